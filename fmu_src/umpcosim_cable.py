@@ -1,0 +1,61 @@
+"""Cable.fmu: the lumped-mass mooring line (kernel: umpcosim/physics/cable.py).
+
+Inputs are the fairlead position and velocity (inertial); within a step the fairlead moves
+as position + velocity * tau. Outputs are the force of the line on the platform at the
+fairlead (direct feedthrough of the fairlead position), the top tension, the anchor force,
+the top-node mass the platform must carry (eq. 14) and the line shape at 21 stations.
+"""
+import importlib.util
+import sys
+from pathlib import Path
+
+
+def _physics():
+    """The kernels packed in this FMU, under a module name no other FMU shares."""
+    packed = Path(__file__).resolve().parent / "umpcosim_physics"
+    if not packed.is_dir():  # running from the source tree
+        import umpcosim.physics as physics
+        return physics
+    name = "_umpcosim_physics_" + (packed / "BUILD_ID").read_text().strip()
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, packed / "__init__.py",
+                                                      submodule_search_locations=[str(packed)])
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+physics = _physics()
+import numpy as np  # noqa: E402
+from pythonfmu import DefaultExperiment  # noqa: E402
+
+_cable = physics.load("cable")
+_interface = physics.load("interface")
+_slave = physics.load("slave")
+
+
+class Cable(_slave.ComponentSlave):
+    description = _interface.DESCRIPTIONS["Cable"]
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
+    variables = _interface.CABLE
+
+    def build(self, params):
+        return _cable.CableModel.from_parameters(params)
+
+    def initial_state(self, model, inputs):
+        top = inputs["fairlead"].copy()
+        r = model.straight_line(top)
+        return {"r": r, "v": np.zeros_like(r), "top": top}
+
+    def advance(self, model, state, inputs, t, h):
+        r, v = model.advance(inputs["fairlead"], inputs["fairlead_velocity"], state["r"], state["v"], h)
+        return {"r": r, "v": v, "top": inputs["fairlead"] + h * inputs["fairlead_velocity"]}
+
+    def outputs(self, model, state, inputs, fresh_inputs=False):
+        # after a step and before new inputs, the top node is where the step left it
+        top = inputs["fairlead"] if fresh_inputs else state["top"]
+        force, tension, anchor = model.fairlead_force(top, inputs["fairlead_velocity"], state["r"], state["v"])
+        return {"fairlead_force": force, "top_tension": tension, "anchor_force": anchor,
+                "top_node_mass": model.top_node_mass,
+                "shape": model.shape(top, state["r"], _interface.N_SHAPE)}

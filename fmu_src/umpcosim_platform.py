@@ -1,0 +1,60 @@
+"""Platform.fmu: the 6-DOF moored platform body (kernel: umpcosim/physics/platform.py).
+
+Inputs are the cable force at the fairlead and the rotor force and moment at the hub, all
+inertial; outputs are the pose of the CB and the kinematics the cable and the rotor need.
+No direct feedthrough: every output is a function of the state alone.
+"""
+import importlib.util
+import sys
+from pathlib import Path
+
+
+def _physics():
+    """The kernels packed in this FMU, under a module name no other FMU shares."""
+    packed = Path(__file__).resolve().parent / "umpcosim_physics"
+    if not packed.is_dir():  # running from the source tree
+        import umpcosim.physics as physics
+        return physics
+    name = "_umpcosim_physics_" + (packed / "BUILD_ID").read_text().strip()
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, packed / "__init__.py",
+                                                      submodule_search_locations=[str(packed)])
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+physics = _physics()
+import numpy as np  # noqa: E402
+from pythonfmu import DefaultExperiment  # noqa: E402
+
+_platform = physics.load("platform")
+_interface = physics.load("interface")
+_slave = physics.load("slave")
+
+
+class Platform(_slave.ComponentSlave):
+    description = _interface.DESCRIPTIONS["Platform"]
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+    variables = _interface.PLATFORM
+
+    def build(self, params):
+        return _platform.PlatformModel.from_parameters(params)
+
+    def initial_state(self, model, inputs):
+        return {"x": model.initial.copy()}
+
+    def advance(self, model, state, inputs, t, h):
+        loads = np.concatenate((inputs["cable_force"], inputs["rotor_force"], inputs["rotor_moment"]))
+        x = model.step(state["x"], loads, h)
+        if not np.all(np.isfinite(x)):
+            raise ArithmeticError("non-finite platform state")
+        return {"x": x}
+
+    def outputs(self, model, state, inputs, fresh_inputs=False):
+        x = state["x"]
+        out = dict(zip(("x", "y", "z", "roll", "yaw", "pitch"), x[:6]))
+        out["angular_velocity"] = x[9:12]
+        out.update(model.kinematics(x))
+        return out

@@ -1,0 +1,189 @@
+"""The one declaration of every FMU variable: name, causality, type, unit, default, range.
+
+The FMU classes register their variables from these lists, `build_fmu.py` writes units,
+descriptions and the model structure from them, the SSD connectors and the documentation
+tables are generated from them, and parameter checks use their ranges. Names follow
+DESIGN.md ("FMU contract"); a dot is part of the FMI name (``cable_force.x``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Var:
+    """One FMI scalar variable.
+
+    causality is "parameter", "input" or "output"; type is "Real", "Integer", "Boolean" or
+    "String". A parameter value v is valid when minimum <= v <= maximum and, if
+    ``positive`` is set, v > minimum (an open lower bound).
+    """
+
+    name: str
+    causality: str
+    unit: str
+    description: str
+    start: float | int | bool | str = 0.0
+    type: str = "Real"
+    minimum: float = -INF
+    maximum: float = INF
+    positive: bool = False
+
+    def range_text(self) -> str:
+        lo = "(" if self.positive else "["
+        return f"{lo}{self.minimum:g}, {self.maximum:g}]"
+
+    def check(self, value) -> str | None:
+        """Return a message naming the variable, its value and the allowed range, or None if valid."""
+        if self.type == "String" or self.type == "Boolean":
+            return None
+        v = float(value)
+        ok = math.isfinite(v) and self.minimum <= v <= self.maximum
+        if ok and self.positive:
+            ok = v > self.minimum
+        if ok:
+            return None
+        return f"parameter {self.name} = {value!r} is outside the allowed range {self.range_text()} {self.unit}".rstrip()
+
+
+AXES = ("x", "y", "z")
+
+
+def vec3(name, causality, unit, description, start=(0.0, 0.0, 0.0), **kw) -> list[Var]:
+    """Three variables name.x, name.y, name.z for a vector quantity."""
+    return [Var(f"{name}.{a}", causality, unit, f"{description} ({a} component)", s, **kw)
+            for a, s in zip(AXES, start)]
+
+
+def P(name, unit, description, start, **kw) -> Var:
+    return Var(name, "parameter", unit, description, start, **kw)
+
+
+# ----------------------------------------------------------------------------------------------
+# Shared environment parameters (the same name on every FMU that has it; a --set without an
+# instance reaches all of them).
+WATER_DENSITY = P("water_density", "kg/m3", "Sea-water density", 1025.0, minimum=0.0, maximum=2000.0, positive=True)
+GRAVITY = P("gravity", "m/s2", "Gravitational acceleration", 9.81, minimum=0.0, maximum=100.0, positive=True)
+CURRENT_SPEED = P("current_speed", "m/s", "Uniform current speed along inertial +X", 0.514, minimum=0.0, maximum=10.0)
+
+PLATFORM = [
+    WATER_DENSITY, GRAVITY, CURRENT_SPEED,
+    P("length", "m", "Hull length along body y", 7.0, minimum=0.0, maximum=1000.0, positive=True),
+    P("diameter", "m", "Hull diameter (strip width for cross-flow drag)", 0.5, minimum=0.0, maximum=100.0, positive=True),
+    P("displaced_volume", "m3", "Displaced volume; buoyancy = water_density*gravity*volume", 1.318, minimum=0.0, maximum=1e6, positive=True),
+    P("net_buoyancy", "N", "Buoyancy minus weight; mass = water_density*volume - net_buoyancy/gravity", 1000.0, minimum=-1e7, maximum=1e7),
+    *vec3("cg", "parameter", "m", "Centre of gravity in the body frame, from the CB", (0.0, -1.5, 0.0), minimum=-1000.0, maximum=1000.0),
+    P("inertia.xx", "kg.m2", "Moment of inertia about body x through the CG", 5119.6, minimum=0.0, maximum=1e9, positive=True),
+    P("inertia.yy", "kg.m2", "Moment of inertia about body y (long axis) through the CG", 39.0, minimum=0.0, maximum=1e9, positive=True),
+    P("inertia.zz", "kg.m2", "Moment of inertia about body z through the CG", 5119.6, minimum=0.0, maximum=1e9, positive=True),
+    P("added_mass.l11", "kg", "Added mass along body x and z (l11 = l33)", 1318.9, minimum=0.0, maximum=1e9),
+    P("added_mass.l22", "kg", "Added mass along body y (long axis)", 16.4, minimum=0.0, maximum=1e9),
+    P("added_mass.l44", "kg.m2", "Added inertia about body x and z (l44 = l66)", 3093.6, minimum=0.0, maximum=1e9),
+    P("added_mass.l55", "kg.m2", "Added inertia about body y (long axis)", 0.0, minimum=0.0, maximum=1e9),
+    P("cd_normal", "1", "Cross-flow drag coefficient of the hull strips (0.0168 = paper-faithful)", 0.0168, minimum=0.0, maximum=10.0),
+    P("cd_axial", "1", "Axial drag coefficient on the maximum cross-section", 0.30, minimum=0.0, maximum=10.0),
+    P("spin_damping", "N.m.s/rad", "Linear damping of spin about the long axis", 5.0, minimum=0.0, maximum=1e9),
+    *vec3("rotor_location", "parameter", "m", "Rotor hub in the body frame", (0.6, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
+    *vec3("fairlead_location", "parameter", "m", "Cable attachment point in the body frame", (0.25, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
+    P("top_node_mass", "kg", "Mass plus added mass of the cable's top node, carried by the platform (eq. 14)", 0.6258, minimum=0.0, maximum=1e6),
+    P("initial.x", "m", "Initial X of the CB", 0.0, minimum=-1e6, maximum=1e6),
+    P("initial.y", "m", "Initial Y of the CB", -13.5, minimum=-1e6, maximum=1e6),
+    P("initial.z", "m", "Initial Z of the CB", 0.0, minimum=-1e6, maximum=1e6),
+    P("initial.roll", "rad", "Initial roll", 0.0, minimum=-1.5, maximum=1.5),
+    P("initial.yaw", "rad", "Initial yaw", 0.0, minimum=-10.0, maximum=10.0),
+    P("initial.pitch", "rad", "Initial pitch", 0.0, minimum=-1.5, maximum=1.5),
+    *vec3("cable_force", "input", "N", "Cable force on the platform at the fairlead, inertial"),
+    *vec3("rotor_force", "input", "N", "Rotor force on the platform at the hub, inertial"),
+    *vec3("rotor_moment", "input", "N.m", "Rotor moment on the platform about the hub, inertial"),
+    Var("x", "output", "m", "X of the CB, inertial"),
+    Var("y", "output", "m", "Y of the CB, inertial"),
+    Var("z", "output", "m", "Z of the CB, inertial"),
+    Var("roll", "output", "rad", "Roll angle (about body x)"),
+    Var("yaw", "output", "rad", "Yaw angle (about body y, the long axis)"),
+    Var("pitch", "output", "rad", "Pitch angle (about body z)"),
+    *vec3("velocity", "output", "m/s", "Velocity of the CB, inertial"),
+    *vec3("angular_velocity", "output", "rad/s", "Angular velocity, body frame"),
+    *vec3("fairlead", "output", "m", "Fairlead position, inertial"),
+    *vec3("fairlead_velocity", "output", "m/s", "Fairlead velocity, inertial"),
+    *vec3("hub", "output", "m", "Rotor hub position, inertial"),
+    *vec3("hub_velocity", "output", "m/s", "Rotor hub velocity, inertial"),
+    *vec3("shaft_axis", "output", "1", "Rotor shaft direction (body x), unit vector, inertial"),
+]
+
+N_SHAPE = 21  # stations of the published cable shape, fairlead (0) to anchor (20)
+
+CABLE = [
+    WATER_DENSITY, GRAVITY, CURRENT_SPEED,
+    P("length", "m", "Unstretched cable length", 20.0, minimum=0.0, maximum=1e5, positive=True),
+    Var("segments", "parameter", "1", "Number of lumped-mass segments", 20, type="Integer", minimum=2, maximum=1000),
+    P("mass_per_length", "kg/m", "Cable mass per unit length (in air)", 1.2, minimum=0.0, maximum=1e4, positive=True),
+    P("diameter", "m", "Cable diameter (drag, buoyancy and added mass)", 0.008, minimum=0.0, maximum=10.0, positive=True),
+    P("youngs_modulus", "Pa", "Extensional modulus E; EA = E*pi*d^2/4", 3.9e8, minimum=0.0, maximum=1e13, positive=True),
+    P("internal_damping", "N.s", "Axial internal damping BA (MoorDyn convention); a negative value -z means z of critical per segment", -0.8, minimum=-100.0, maximum=1e9),
+    P("cd_normal", "1", "Normal drag coefficient on the diameter", 1.2, minimum=0.0, maximum=10.0),
+    P("cd_tangential", "1", "Tangential drag coefficient on the circumference", 0.01, minimum=0.0, maximum=10.0),
+    P("ca_normal", "1", "Normal added-mass coefficient", 1.0, minimum=0.0, maximum=10.0),
+    P("ca_tangential", "1", "Tangential added-mass coefficient", 0.0, minimum=0.0, maximum=10.0),
+    *vec3("anchor", "parameter", "m", "Anchor position, inertial", (0.25, -33.5, 0.0), minimum=-1e6, maximum=1e6),
+    P("max_internal_step", "s", "Largest internal integration step (linearly implicit Rosenbrock ROS2)", 0.05, minimum=0.0, maximum=10.0, positive=True),
+    *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", (0.25, -13.5, 0.0)),
+    *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial"),
+    *vec3("fairlead_force", "output", "N", "Cable force on the platform at the fairlead, inertial (top-node inertia excluded)"),
+    Var("top_tension", "output", "N", "Tension in the top segment"),
+    *vec3("anchor_force", "output", "N", "Cable force on the anchor, inertial"),
+    Var("top_node_mass", "output", "kg", "Top-node mass plus normal added mass (to be carried by the platform)"),
+    *[v for k in range(N_SHAPE) for v in vec3(f"shape[{k}]", "output", "m",
+                                              f"Cable position at unstretched station {k}/{N_SHAPE - 1} from the fairlead, inertial")],
+]
+
+ROTOR = [
+    WATER_DENSITY, CURRENT_SPEED,
+    P("reference_speed", "m/s", "Current speed U0 at which the loads are given", 0.514, minimum=0.0, maximum=10.0, positive=True),
+    P("mean_thrust", "N", "Mean thrust at the reference speed", 181.0, minimum=-1e8, maximum=1e8),
+    P("mean_torque", "N.m", "Mean shaft torque at the reference speed", 148.0, minimum=-1e8, maximum=1e8),
+    P("thrust_ripple", "1", "Relative thrust ripple amplitude", 0.2, minimum=0.0, maximum=10.0),
+    P("torque_ripple", "1", "Relative torque ripple amplitude", 0.2, minimum=0.0, maximum=10.0),
+    P("ripple_frequency", "Hz", "Ripple frequency at the reference speed (scales with U)", 0.262, minimum=0.0, maximum=1000.0),
+    P("ripple_phase", "rad", "Phase of the torque ripple relative to the thrust ripple", 0.0, minimum=-100.0, maximum=100.0),
+    P("rotor_speed", "rad/s", "Rotor speed at the reference speed (scales with U)", 0.823, minimum=0.0, maximum=1e4),
+    Var("force_table", "parameter", "", "CSV file of time, thrust, torque at the reference speed, played periodically; empty = parametric", "", type="String"),
+    Var("relative_inflow", "parameter", "", "Use the current minus the hub velocity as inflow (the paper ignores it)", False, type="Boolean"),
+    *vec3("shaft_axis", "input", "1", "Rotor shaft direction, unit vector, inertial", (1.0, 0.0, 0.0)),
+    *vec3("hub_velocity", "input", "m/s", "Hub velocity, inertial"),
+    *vec3("force", "output", "N", "Rotor force on the platform, inertial"),
+    *vec3("moment", "output", "N.m", "Rotor moment on the platform about the hub, inertial"),
+    Var("thrust", "output", "N", "Thrust"),
+    Var("torque", "output", "N.m", "Shaft torque"),
+    Var("power", "output", "W", "Shaft power, torque times rotor speed"),
+    Var("inflow_speed", "output", "m/s", "Inflow speed used for the loads"),
+]
+
+COMPONENTS = {"Platform": PLATFORM, "Cable": CABLE, "Rotor": ROTOR}
+DESCRIPTIONS = {
+    "Platform": "6-DOF Newton-Euler underwater moored platform (Tian, Mao & Song 2018), added mass, strip hydrodynamics, gravity and buoyancy",
+    "Cable": "Lumped-mass mooring cable with fixed anchor and prescribed fairlead; linearly implicit internal integration",
+    "Rotor": "Periodic rotor thrust and torque of a horizontal-axis current turbine, scaled with (U/U0)^2",
+}
+
+
+def by_name(variables: list[Var]) -> dict[str, Var]:
+    return {v.name: v for v in variables}
+
+
+def parameters(variables: list[Var]) -> dict[str, float | int | bool | str]:
+    """Default parameter values of a component, by name."""
+    return {v.name: v.start for v in variables if v.causality == "parameter"}
+
+
+# SI base-unit exponents of every unit used above (FMI UnitDefinitions and SSP Units).
+UNITS: dict[str, dict[str, int]] = {
+    "1": {}, "rad": {"rad": 1}, "m": {"m": 1}, "m2": {"m": 2}, "m3": {"m": 3}, "s": {"s": 1},
+    "Hz": {"s": -1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "rad/s": {"rad": 1, "s": -1},
+    "kg": {"kg": 1}, "kg/m": {"kg": 1, "m": -1}, "kg/m3": {"kg": 1, "m": -3}, "kg.m2": {"kg": 1, "m": 2},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "N.s": {"kg": 1, "m": 1, "s": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1}, "Pa": {"kg": 1, "m": -1, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+}

@@ -1,0 +1,107 @@
+"""The rotor force source (PHYSICS.md section 6, eqs. 9-10).
+
+    T(t) = T0 (U/U0)^2 [1 + a_T sin(phase(t))]
+    Q(t) = Q0 (U/U0)^2 [1 + a_Q sin(phase(t) + phase_Q)]
+    phase(t) = 2 pi f_p * s(t)/U0,   s(t) = integral of U dt  (so the ripple frequency is f_p U/U0)
+
+or, with a force table (time, thrust, torque at U0, one period), T and Q are the table
+interpolated linearly at tau = s(t)/U0 modulo its period and scaled by (U/U0)^2.
+The thrust acts along inertial +X at the hub (eq. 9), the torque about the shaft axis (eq. 10);
+power = Q * rotor speed, rotor speed = Omega0 U/U0.
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+class RotorError(ValueError):
+    """Unusable rotor parameters or force table."""
+
+
+def read_force_table(path: str | Path) -> np.ndarray:
+    """Read a CSV of time (s), thrust (N), torque (N.m) rows; a header row is allowed. Returns (k, 3)."""
+    rows = []
+    with open(path, newline="") as fh:
+        for i, row in enumerate(csv.reader(fh)):
+            if not row or row[0].strip().startswith("#"):
+                continue
+            try:
+                rows.append([float(c) for c in row[:3]])
+            except ValueError:
+                if i == 0 and not rows:
+                    continue  # header
+                raise RotorError(f"force_table {path}: row {i + 1} is not three numbers: {row}") from None
+    table = np.array(rows, dtype=float)
+    if table.ndim != 2 or table.shape[0] < 2 or table.shape[1] != 3:
+        raise RotorError(f"force_table {path}: needs at least two rows of time, thrust, torque")
+    if not np.all(np.isfinite(table)):
+        raise RotorError(f"force_table {path}: contains non-finite values")
+    if not np.all(np.diff(table[:, 0]) > 0):
+        raise RotorError(f"force_table {path}: time must increase strictly")
+    return table
+
+
+@dataclass(frozen=True)
+class RotorModel:
+    u_ref: float
+    thrust0: float
+    torque0: float
+    thrust_ripple: float
+    torque_ripple: float
+    frequency: float
+    phase_q: float
+    speed0: float
+    current: float
+    relative_inflow: bool
+    table: np.ndarray | None
+
+    @classmethod
+    def from_parameters(cls, p: dict, resources: str | Path | None = None) -> "RotorModel":
+        table = None
+        name = str(p.get("force_table", "") or "").strip()
+        if name:
+            path = Path(name)
+            if not path.is_absolute() and not path.exists() and resources is not None:
+                path = Path(resources) / name
+            if not path.exists():
+                raise RotorError(f"force_table = {name!r}: file not found")
+            table = read_force_table(path)
+        return cls(u_ref=p["reference_speed"], thrust0=p["mean_thrust"], torque0=p["mean_torque"],
+                   thrust_ripple=p["thrust_ripple"], torque_ripple=p["torque_ripple"],
+                   frequency=p["ripple_frequency"], phase_q=p["ripple_phase"], speed0=p["rotor_speed"],
+                   current=p["current_speed"], relative_inflow=bool(p["relative_inflow"]), table=table)
+
+    def inflow(self, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> float:
+        """Inflow speed (m/s): the current, or the current minus the hub velocity along +X."""
+        return self.current - hub_velocity[0] if self.relative_inflow else self.current
+
+    def loads(self, travel: float, inflow: float) -> tuple[float, float]:
+        """Thrust (N) and torque (N.m) after the water has travelled `travel` (m) past the rotor."""
+        scale = (inflow / self.u_ref) ** 2
+        tau = travel / self.u_ref           # time at the reference speed (s)
+        if self.table is not None:
+            t0, t1 = self.table[0, 0], self.table[-1, 0]
+            tt = t0 + np.mod(tau - t0, t1 - t0)
+            thrust = np.interp(tt, self.table[:, 0], self.table[:, 1])
+            torque = np.interp(tt, self.table[:, 0], self.table[:, 2])
+        else:
+            phase = 2.0 * np.pi * self.frequency * tau
+            thrust = self.thrust0 * (1.0 + self.thrust_ripple * np.sin(phase))
+            torque = self.torque0 * (1.0 + self.torque_ripple * np.sin(phase + self.phase_q))
+        return float(scale * thrust), float(scale * torque)
+
+    def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
+        u = self.inflow(shaft_axis, hub_velocity)
+        thrust, torque = self.loads(travel, u)
+        axis = shaft_axis / max(np.linalg.norm(shaft_axis), 1e-12)
+        return {
+            "force": np.array([thrust, 0.0, 0.0]),
+            "moment": torque * axis,
+            "thrust": thrust, "torque": torque,
+            "power": torque * self.speed0 * u / self.u_ref,
+            "inflow_speed": u,
+        }

@@ -1,0 +1,214 @@
+"""The thin pythonfmu adapter shared by the three FMUs.
+
+A component declares its variables once (interface.py) and supplies four hooks:
+
+    build(params)            -> model        (raise ValueError with a message naming the variable)
+    initial_state(model, inputs) -> state    (a dict of NumPy arrays and floats)
+    advance(model, state, inputs, t, h) -> state
+    outputs(model, state, inputs, fresh_inputs) -> dict name -> value (vectors as name -> array);
+                             fresh_inputs is False between a step and the next setting of an input
+
+FMI statuses (pythonfmu 0.7 can return only OK or Discard from Python; a Python exception
+becomes Fatal and may take the importing process down, so nothing here lets one escape):
+  * a parameter outside its range is logged at fmi2Error severity at exitInitializationMode,
+    with the variable, its value and the allowed range; every later doStep returns Discard;
+  * a NaN or infinite input, or a step the physics cannot take (divergence), is logged and
+    doStep returns Discard, leaving the state as it was before the step.
+Outputs with direct feedthrough are recomputed lazily whenever an input has changed, so an
+importer that sets inputs and reads outputs without stepping (initialisation, libcosim) sees
+consistent values.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+import traceback
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+from .interface import Var
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+
+
+class ComponentSlave(Fmi2Slave):
+    """Base class of the three FMU slaves; subclasses set `variables` and the four hooks."""
+
+    variables: list[Var] = []
+    author = "umpcosim"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.values: dict = {v.name: _CAST[v.type](v.start) for v in self.variables}
+        self._decl = {v.name: v for v in self.variables}
+        self._inputs = [v.name for v in self.variables if v.causality == "input"]
+        self._model = None
+        self._state = None
+        self._error: str | None = None
+        self._initialising = True
+        self._stale = True
+        self._fresh_inputs = True
+        for v in self.variables:
+            self._register(v)
+
+    def _register(self, v: Var):
+        causality = getattr(Fmi2Causality, v.causality)
+        variability = (Fmi2Variability.fixed if v.causality == "parameter"
+                       else Fmi2Variability.continuous if v.type == "Real" else Fmi2Variability.discrete)
+        name = v.name
+        self.register_variable(_TYPES[v.type](
+            name, causality=causality, variability=variability, description=v.description,
+            getter=lambda: self._get(name), setter=lambda value: self._set(name, value)), nested=False)
+
+    # -- FMI plumbing -------------------------------------------------------------------------
+    def _get(self, name):
+        if self._stale and self._decl[name].causality == "output":
+            self._refresh()
+        return self.values[name]
+
+    def _set(self, name, value):
+        self.values[name] = _CAST[self._decl[name].type](value)
+        self._stale = True
+        if self._decl[name].causality == "input":
+            self._fresh_inputs = True
+
+    def _params(self) -> dict:
+        return {v.name: self.values[v.name] for v in self.variables if v.causality == "parameter"}
+
+    def _vector_inputs(self) -> dict:
+        """Inputs as arrays: `a.x, a.y, a.z` -> inputs['a'] (3,)."""
+        out = {}
+        for name in self._inputs:
+            base, _, axis = name.rpartition(".")
+            out.setdefault(base, np.zeros(3))["xyz".index(axis)] = self.values[name]
+        return out
+
+    def _check_parameters(self) -> str | None:
+        for v in self.variables:
+            if v.causality == "parameter":
+                msg = v.check(self.values[v.name])
+                if msg:
+                    return msg
+        return None
+
+    def _fail(self, message: str, status=Fmi2Status.error):
+        self._error = f"{self.instance_name}: {message}"
+        self.log(self._error, status)
+
+    def _build(self) -> bool:
+        msg = self._check_parameters()
+        if msg is None:
+            try:
+                self._model = self.build(self._params())
+            except ValueError as e:
+                msg = str(e)
+        if msg is not None:
+            self._model = None
+            self._fail(msg)
+            return False
+        return True
+
+    def _refresh(self):
+        """Recompute the outputs from the state and the current inputs; never raises."""
+        self._stale = False
+        try:
+            if self._initialising:
+                if not self._build():
+                    return
+                self._state = self.initial_state(self._model, self._vector_inputs())
+            if self._model is None or self._state is None:
+                return
+            self._write_outputs(self.outputs(self._model, self._state, self._vector_inputs(), self._fresh_inputs))
+        except Exception as e:  # a bug: report it, never let it escape into the importer
+            self._fail(f"internal error while computing outputs: {e!r}\n{traceback.format_exc()}")
+
+    def _write_outputs(self, outputs: dict):
+        for key, value in outputs.items():
+            if np.ndim(value) == 0:
+                self.values[key] = float(value)
+            else:
+                arr = np.asarray(value, dtype=float)
+                if arr.ndim == 1:
+                    for a, x in zip("xyz", arr):
+                        self.values[f"{key}.{a}"] = float(x)
+                else:  # (k, 3): key[k].x ...
+                    for k, row in enumerate(arr):
+                        for a, x in zip("xyz", row):
+                            self.values[f"{key}[{k}].{a}"] = float(x)
+
+    def enter_initialization_mode(self):
+        self._initialising = True
+        self._error = None
+        self._stale = True
+
+    def exit_initialization_mode(self):
+        self._error = None
+        self._initialising = True
+        self._refresh()
+        self._initialising = False
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._error is not None:
+            self.log(f"{self._error} (step at t = {current_time:g} s refused)", Fmi2Status.error)
+            return False
+        if self._model is None:
+            self._fail("doStep called before a successful initialisation")
+            return False
+        bad = [n for n in self._inputs if not math.isfinite(self.values[n])]
+        if bad:
+            self.log(f"{self.instance_name}: input {bad[0]} = {self.values[bad[0]]!r} at t = {current_time:g} s "
+                     f"is not finite; step refused", Fmi2Status.discard)
+            return False
+        try:
+            self._state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
+        except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:
+            self.log(f"{self.instance_name}: step from t = {current_time:g} s by {step_size:g} s failed: {e}",
+                     Fmi2Status.discard)
+            return False
+        except Exception as e:
+            self._fail(f"internal error in doStep at t = {current_time:g} s: {e!r}\n{traceback.format_exc()}")
+            return False
+        self._stale = True
+        self._fresh_inputs = False
+        return True
+
+    # -- FMU state (complete: variables and internal arrays) -----------------------------------
+    def _get_fmu_state(self):
+        return {"values": dict(self.values), "state": copy.deepcopy(self._state),
+                "error": self._error, "initialising": self._initialising}
+
+    def _set_fmu_state(self, state):
+        self.values = dict(state["values"])
+        self._state = copy.deepcopy(state["state"])
+        self._error = state["error"]
+        self._initialising = state["initialising"]
+        if self._model is None and not self._initialising:
+            self._build()
+        self._stale = True
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        return pickle.loads(state)
+
+    # -- hooks ---------------------------------------------------------------------------------
+    def build(self, params: dict):
+        raise NotImplementedError
+
+    def initial_state(self, model, inputs: dict):
+        raise NotImplementedError
+
+    def advance(self, model, state, inputs: dict, t: float, h: float):
+        raise NotImplementedError
+
+    def outputs(self, model, state, inputs: dict, fresh_inputs: bool) -> dict:
+        raise NotImplementedError

@@ -1,0 +1,56 @@
+"""Figures like the paper's: the six pose components against time (Figs. 6, 8) and the
+cable in the X-Y plane (Figs. 7, 9). Each function takes several labelled runs to overlay."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .physics.interface import N_SHAPE  # noqa: E402
+
+PANELS = [("platform.x", "X (m)", 1.0), ("platform.y", "Y (m)", 1.0), ("platform.z", "Z (m)", 1.0),
+          ("platform.roll", "roll (deg)", 180 / np.pi), ("platform.yaw", "yaw (deg)", 180 / np.pi),
+          ("platform.pitch", "pitch (deg)", 180 / np.pi)]
+
+
+def plot_trajectory(runs, path: str | Path):
+    """runs: [(label, time (k,), data (k, m), column names (m,))]."""
+    fig, axes = plt.subplots(3, 2, figsize=(10, 8), sharex=True)
+    for (name, label, scale), ax in zip(PANELS, axes.T.reshape(-1)):
+        for run_label, t, data, columns in runs:
+            ax.plot(t, data[:, columns.index(name)] * scale, lw=0.8, label=run_label)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    if len(runs) > 1:
+        axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Platform trajectory (CB, inertial; X downstream, Y up)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def shape_of(last: dict) -> np.ndarray:
+    """(21, 3) cable stations from a results row given as {column: value}."""
+    return np.array([[last[f"cable.shape[{k}].{a}"] for a in "xyz"] for k in range(N_SHAPE)])
+
+
+def plot_cable_shape(runs, path: str | Path):
+    """runs: [(label, last row {column: value})]; the line at the final time in the X-Y plane."""
+    fig, ax = plt.subplots(figsize=(5, 7))
+    for label, last in runs:
+        s = shape_of(last)
+        ax.plot(s[:, 0], s[:, 1], "-o", ms=2.5, lw=1, label=label)
+    ax.set_xlabel("X (m)")
+    ax.set_ylabel("Y (m)")
+    ax.set_title("Cable shape at the final time")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

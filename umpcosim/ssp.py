@@ -1,0 +1,309 @@
+"""The SSP system description: written from the variable declarations, read back by the master.
+
+`ssp/SystemStructure.ssd` (components, connectors with units, connections, parameter
+bindings, DefaultExperiment with the step size libcosim reads) and the default parameter
+files `ssp/parameters/<instance>.ssv` are generated here (`python build_fmu.py --ssp-only`);
+a test checks that the committed files match. Named cases are SSV files in `ssp/cases/`
+whose parameter names are `instance.variable`, or a bare `variable` that sets it on every
+component that has it.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .physics import interface
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
+    "osp": "https://opensimulationplatform.com/SSP/1.0",
+}
+for _p, _u in NS.items():
+    ET.register_namespace(_p, _u)
+
+INSTANCES = {"cable": "Cable", "rotor": "Rotor", "platform": "Platform"}  # Gauss-Seidel order
+START_TIME, STOP_TIME, STEP_SIZE = 0.0, 600.0, 0.05
+
+
+def _vec(src, dst):
+    return [(f"{src}.{a}", f"{dst}.{a}") for a in "xyz"]
+
+
+CONNECTIONS = [
+    *[("platform", s, "cable", d) for s, d in _vec("fairlead", "fairlead")],
+    *[("platform", s, "cable", d) for s, d in _vec("fairlead_velocity", "fairlead_velocity")],
+    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force", "cable_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("force", "rotor_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("moment", "rotor_moment")],
+    *[("platform", s, "rotor", d) for s, d in _vec("shaft_axis", "shaft_axis")],
+    *[("platform", s, "rotor", d) for s, d in _vec("hub_velocity", "hub_velocity")],
+]
+
+
+class SSPError(ValueError):
+    """A system description or parameter file that cannot be used, with its place in the file."""
+
+
+def q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _units_element(parent_tag: str, units: set[str]) -> ET.Element:
+    el = ET.Element(q("ssd", "Units")) if parent_tag == "ssd" else ET.Element(q("ssv", "Units"))
+    for name in sorted(units):
+        unit = ET.SubElement(el, q("ssc", "Unit"), name=name)
+        ET.SubElement(unit, q("ssc", "BaseUnit"), {k: str(v) for k, v in interface.UNITS[name].items()})
+    return el
+
+
+def _typed(parent, prefix, var: interface.Var, value=None):
+    attrs = {}
+    if value is not None:
+        attrs["value"] = _fmt(value)
+    if var.type == "Real" and prefix == "ssc" and var.unit:
+        attrs["unit"] = var.unit
+    if var.type == "Real" and prefix == "ssv" and var.unit:
+        attrs["unit"] = var.unit
+    return ET.SubElement(parent, q(prefix, var.type), attrs)
+
+
+def ssv_tree(values: dict[str, object], variables: dict[str, interface.Var] | None = None,
+             name: str = "parameters") -> ET.ElementTree:
+    """An SSV parameter set; units and types come from the declarations where the name is known."""
+    root = ET.Element(q("ssv", "ParameterSet"), version="1.0", name=name)
+    params = ET.SubElement(root, q("ssv", "Parameters"))
+    units = set()
+    for key, value in values.items():
+        var = (variables or {}).get(key)
+        p = ET.SubElement(params, q("ssv", "Parameter"), name=key)
+        if var is None:
+            kind = ("Boolean" if isinstance(value, bool) else "Integer" if isinstance(value, int)
+                    else "String" if isinstance(value, str) else "Real")
+            ET.SubElement(p, q("ssv", kind), value=_fmt(value))
+        else:
+            _typed(p, "ssv", var, value)
+            if var.type == "Real" and var.unit:
+                units.add(var.unit)
+    if units:
+        root.append(_units_element("ssv", units))
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def ssd_tree() -> ET.ElementTree:
+    """The system: three components, their connectors, connections, bindings and experiment."""
+    root = ET.Element(q("ssd", "SystemStructureDescription"), version="1.0", name="UMPSystem")
+    system = ET.SubElement(root, q("ssd", "System"), name="UMPSystem",
+                           description="Underwater moored platform with a current turbine (Tian, Mao & Song 2018)")
+    elements = ET.SubElement(system, q("ssd", "Elements"))
+    units = set()
+    for instance, model in INSTANCES.items():
+        comp = ET.SubElement(elements, q("ssd", "Component"), name=instance,
+                             type="application/x-fmu-sharedlibrary", source=f"resources/{model}.fmu")
+        conns = ET.SubElement(comp, q("ssd", "Connectors"))
+        for var in interface.COMPONENTS[model]:
+            c = ET.SubElement(conns, q("ssd", "Connector"), name=var.name, kind=var.causality)
+            _typed(c, "ssc", var)
+            if var.type == "Real" and var.unit:
+                units.add(var.unit)
+        bindings = ET.SubElement(comp, q("ssd", "ParameterBindings"))
+        ET.SubElement(bindings, q("ssd", "ParameterBinding"), source=f"resources/parameters/{instance}.ssv")
+    connections = ET.SubElement(system, q("ssd", "Connections"))
+    for a, ac, b, bc in CONNECTIONS:
+        ET.SubElement(connections, q("ssd", "Connection"), startElement=a, startConnector=ac,
+                      endElement=b, endConnector=bc)
+    root.append(_units_element("ssd", units))
+    exp = ET.SubElement(root, q("ssd", "DefaultExperiment"), startTime=_fmt(START_TIME), stopTime=_fmt(STOP_TIME))
+    ann = ET.SubElement(ET.SubElement(exp, q("ssd", "Annotations")), q("ssc", "Annotation"),
+                        type="com.opensimulationplatform")
+    algo = ET.SubElement(ann, q("osp", "Algorithm"))
+    ET.SubElement(algo, q("osp", "FixedStepAlgorithm"), baseStepSize=_fmt(STEP_SIZE))
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write_ssp_sources(folder: Path) -> list[Path]:
+    """Write SystemStructure.ssd and parameters/<instance>.ssv into folder; return the paths."""
+    folder = Path(folder)
+    (folder / "parameters").mkdir(parents=True, exist_ok=True)
+    written = [folder / "SystemStructure.ssd"]
+    ssd_tree().write(written[0], encoding="UTF-8", xml_declaration=True)
+    for instance, model in INSTANCES.items():
+        variables = interface.by_name(interface.COMPONENTS[model])
+        path = folder / "parameters" / f"{instance}.ssv"
+        ssv_tree(interface.parameters(interface.COMPONENTS[model]), variables, name=instance).write(
+            path, encoding="UTF-8", xml_declaration=True)
+        written.append(path)
+    return written
+
+
+# ------------------------------------------------------------------------------------------------
+# Reading
+@dataclass
+class Component:
+    name: str
+    source: str
+    connectors: dict[str, tuple[str, str, str]]  # name -> (kind, type, unit)
+    parameters: dict[str, object] = field(default_factory=dict)
+
+
+@dataclass
+class Connection:
+    start: tuple[str, str]
+    end: tuple[str, str]
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass
+class System:
+    path: Path
+    components: dict[str, Component]
+    connections: list[Connection]
+    start_time: float = START_TIME
+    stop_time: float = STOP_TIME
+    step_size: float | None = None
+
+
+def _where(path, el) -> str:
+    return f"{path}: <{el.tag.split('}')[-1]} {' '.join(f'{k}={v!r}' for k, v in el.attrib.items())}>"
+
+
+def _value(el: ET.Element, path) -> object:
+    """The typed value of an ssv:Real/Integer/Boolean/String element."""
+    tag = el.tag.split("}")[-1]
+    raw = el.get("value")
+    if raw is None:
+        raise SSPError(f"{_where(path, el)}: missing value")
+    try:
+        if tag == "Real":
+            return float(raw)
+        if tag == "Integer":
+            return int(raw)
+        if tag == "Boolean":
+            if raw not in ("true", "false", "1", "0"):
+                raise ValueError(raw)
+            return raw in ("true", "1")
+        if tag == "String":
+            return raw
+    except ValueError:
+        raise SSPError(f"{_where(path, el)}: {raw!r} is not a {tag}") from None
+    raise SSPError(f"{_where(path, el)}: unsupported parameter type {tag}")
+
+
+def read_ssv(path: str | Path) -> dict[str, object]:
+    """Parameter name -> value from an SSV file."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as e:
+        raise SSPError(f"{path}: cannot read parameter set: {e}") from None
+    out = {}
+    for p in root.iter(q("ssv", "Parameter")):
+        name = p.get("name")
+        typed = [c for c in p if c.tag.split("}")[-1] in ("Real", "Integer", "Boolean", "String")]
+        if not name or len(typed) != 1:
+            raise SSPError(f"{_where(path, p)}: a parameter needs a name and one typed value")
+        out[name] = _value(typed[0], path)
+    return out
+
+
+def read_ssd(path: str | Path) -> System:
+    """Read an SSD (a file, or a folder holding SystemStructure.ssd) with its parameter bindings.
+
+    Binding sources are resolved relative to the SSD's folder; a `resources/` prefix that does
+    not exist there is also looked up without it (the repository's `ssp/` folder holds
+    `parameters/` beside the SSD, the packed .ssp holds `resources/parameters/`).
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "SystemStructure.ssd"
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as e:
+        raise SSPError(f"{path}: cannot read system structure: {e}") from None
+    system = root.find(q("ssd", "System"))
+    if system is None:
+        raise SSPError(f"{path}: no <ssd:System>")
+    comps: dict[str, Component] = {}
+    elements = system.find(q("ssd", "Elements"))
+    for el in (elements if elements is not None else []):
+        if el.tag != q("ssd", "Component"):
+            continue
+        name = el.get("name")
+        connectors = {}
+        for c in el.iter(q("ssd", "Connector")):
+            typed = [t for t in c if t.tag.split("}")[-1] in ("Real", "Integer", "Boolean", "String")]
+            kind_type = typed[0].tag.split("}")[-1] if typed else "Real"
+            unit = typed[0].get("unit", "") if typed else ""
+            connectors[c.get("name")] = (c.get("kind"), kind_type, unit)
+        comp = Component(name=name, source=el.get("source", ""), connectors=connectors)
+        for b in el.iter(q("ssd", "ParameterBinding")):
+            src = b.get("source")
+            if src is None:
+                inline = b.find(q("ssd", "ParameterValues"))
+                values = {}
+                if inline is not None:
+                    for p in inline.iter(q("ssv", "Parameter")):
+                        typed = [c for c in p if c.tag.split("}")[-1] in ("Real", "Integer", "Boolean", "String")]
+                        values[p.get("name")] = _value(typed[0], path)
+            else:
+                values = read_ssv(resolve(path.parent, src))
+            prefix = b.get("prefix", "")
+            for key, value in values.items():
+                key = key[len(prefix):] if prefix and key.startswith(prefix) else key
+                if connectors and key not in connectors:
+                    raise SSPError(f"{_where(path, b)}: parameter {key!r} is not a connector of component {name!r}")
+                comp.parameters[key] = value
+        comps[name] = comp
+    connections = []
+    cons = system.find(q("ssd", "Connections"))
+    for c in (cons if cons is not None else []):
+        a, ac, b, bc = (c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector"))
+        for comp_name, conn in ((a, ac), (b, bc)):
+            if comp_name not in comps:
+                raise SSPError(f"{_where(path, c)}: unknown component {comp_name!r}")
+            if comps[comp_name].connectors and conn not in comps[comp_name].connectors:
+                raise SSPError(f"{_where(path, c)}: component {comp_name!r} has no connector {conn!r}")
+        ua, ub = comps[a].connectors.get(ac, ("", "", ""))[2], comps[b].connectors.get(bc, ("", "", ""))[2]
+        if ua and ub and ua != ub:
+            raise SSPError(f"{_where(path, c)}: unit mismatch, {a}.{ac} is in {ua} but {b}.{bc} in {ub}")
+        conn = Connection((a, ac), (b, bc))
+        lin = c.find(q("ssc", "LinearTransformation"))
+        if lin is not None:
+            conn.factor = float(lin.get("factor", 1.0))
+            conn.offset = float(lin.get("offset", 0.0))
+        connections.append(conn)
+    out = System(path=path, components=comps, connections=connections)
+    exp = root.find(q("ssd", "DefaultExperiment"))
+    if exp is not None:
+        out.start_time = float(exp.get("startTime", START_TIME))
+        out.stop_time = float(exp.get("stopTime", STOP_TIME))
+        fixed = exp.find(f".//{q('osp', 'FixedStepAlgorithm')}")
+        if fixed is not None:
+            out.step_size = float(fixed.get("baseStepSize"))
+    if out.step_size is not None and not (math.isfinite(out.step_size) and out.step_size > 0):
+        raise SSPError(f"{path}: step size {out.step_size!r} must be positive")
+    return out
+
+
+def resolve(folder: Path, source: str) -> Path:
+    p = folder / source
+    if not p.exists() and source.startswith("resources/"):
+        alt = folder / source[len("resources/"):]
+        if alt.exists():
+            return alt
+    return p
