@@ -117,6 +117,8 @@ class Simulation:
     def __init__(self, system: ssp.System, parameters: dict[str, dict] | None = None):
         self.system = system
         self.units: dict[str, _Unit] = {}
+        self.timings: dict[str, float] = {}  # wall time (s) spent inside each FMU's calls during the last run
+        self.loop_time = 0.0                 # wall time (s) of the last run's step loop
         for name, comp in system.components.items():
             path = _fmu_path(system, comp)
             md = read_model_description(path)
@@ -253,13 +255,20 @@ class Simulation:
             values: dict[tuple[str, str], float] = {}
             src = {u.name: [(c.start, c.factor, c.offset) for c in incoming[u.name]] for u in order}
 
+            clock = time.perf_counter
+            spent = self.timings = {u.name: 0.0 for u in order}
+
             def read_coupling(u):
+                c = clock()
                 for name, x in zip(cpl_io[u.name].names, cpl_io[u.name].get()):
                     values[(u.name, name)] = x
+                spent[u.name] += clock() - c
 
             def set_inputs(u):
                 if src[u.name]:
+                    c = clock()
                     in_io[u.name].set([values[s] * f + o for s, f, o in src[u.name]])
+                    spent[u.name] += clock() - c
 
             exchange_order = [u for u in order if not u.feedthrough] + [u for u in order if u.feedthrough]
 
@@ -312,7 +321,9 @@ class Simulation:
                 nonlocal row_count
                 i = 0
                 for u in order:
+                    c = clock()
                     vals = rec_io[u.name].get()
+                    spent[u.name] += clock() - c
                     row[i:i + len(vals)] = vals
                     i += len(vals)
                 kept[k_row] = row[keep_idx]
@@ -321,7 +332,7 @@ class Simulation:
                 row_count = k_row + 1
 
             record(0, t0)
-            last_flush = time.perf_counter()
+            loop_start = last_flush = time.perf_counter()
             bar = _progress(n_steps, progress)
             gauss_seidel = algorithm == "gauss-seidel"
             for k in range(n_steps):
@@ -329,10 +340,12 @@ class Simulation:
                 for u in order:
                     if gauss_seidel:
                         set_inputs(u)
+                    c = clock()
                     try:
                         u.fmu.doStep(t, h)
                     except FMICallException as e:
                         self._fail(u, t, e)
+                    spent[u.name] += clock() - c
                     if gauss_seidel:
                         read_coupling(u)
                 if not gauss_seidel:
@@ -348,6 +361,7 @@ class Simulation:
                 if bar is not None:
                     bar.update(1)
             t = stop
+            self.loop_time = time.perf_counter() - loop_start
             if bar is not None:
                 bar.close()
             return {"time": times[:row_count], "columns": keep, "data": kept[:row_count],

@@ -18,11 +18,12 @@ two force evaluations, one Jacobian and one banded LU, linear in the segment cou
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import solve_banded
+from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 EPS_MAX = 1.0      # strain beyond which the state is called divergent
@@ -71,6 +72,20 @@ class CableModel:
     def area(self) -> float:
         return 0.25 * np.pi * self.diameter**2
 
+    @cached_property
+    def _cn(self) -> float:
+        """Normal drag per unit length and |u_n| u_n (N.s2/m3): 1/2 rho d Cd_n."""
+        return 0.5 * self.rho * self.diameter * self.cd_n
+
+    @cached_property
+    def _ct(self) -> float:
+        """Tangential drag per unit length and |u_t| u_t (N.s2/m3): 1/2 rho pi d Cd_t."""
+        return 0.5 * self.rho * np.pi * self.diameter * self.cd_t
+
+    @cached_property
+    def _current_floats(self) -> tuple:
+        return tuple(self.current.tolist())
+
     @property
     def wet_weight(self) -> float:
         """Submerged weight per unit length (N/m)."""
@@ -87,40 +102,35 @@ class CableModel:
         return fairlead + s * (self.anchor - fairlead)
 
     # ------------------------------------------------------------------------------------------
-    def segment_loads(self, r: np.ndarray, v: np.ndarray, jacobian: bool = False):
-        """Loads on the segments of the full node set r, v (n+1, 3) (m, m/s).
+    def segment_loads(self, r_lo, r_hi, v_lo, v_hi, jacobian: bool = False):
+        """Loads on segments from nodes r_lo to r_hi (k, 3) moving at v_lo, v_hi (m, m/s).
 
         Returns (tension (n,) N, tangents (n, 3), end-node force f (n, 3) N: the force segment
         j puts on its upper node j from tension alone, drag+weight share (n, 3) N per end node)
         and, with jacobian=True, the 3x3 blocks K_j = d(f_j)/d(r_j+1 - r_j), C_j = d(f_j)/d(v_j+1 - v_j)
         and D_j = d(share_j)/d(v_j) = d(share_j)/d(v_j+1).
         """
-        d = r[1:] - r[:-1]
-        length = np.linalg.norm(d, axis=1)
-        if not np.all(length > 1e-9 * self.l0):
+        d, dv, vm = r_hi - r_lo, v_hi - v_lo, v_hi + v_lo
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        if length.min() <= 1e-9 * self.l0:
             raise CableDivergence("two cable nodes coincide")
         t = d / length[:, None]
-        eps = length / self.l0 - 1.0
-        dv = v[1:] - v[:-1]
-        eps_rate = np.einsum("ij,ij->i", t, dv) / self.l0
-        stretched = eps > 0.0
-        tension = self.ea * np.where(stretched, eps, 0.0) + self.ba * eps_rate
+        stretch = np.maximum(length - self.l0, 0.0)
+        tension = (self.ea / self.l0) * stretch + (self.ba / self.l0) * np.einsum("ij,ij->i", t, dv)
         f_tension = tension[:, None] * t
-        u = self.current - 0.5 * (v[1:] + v[:-1])
+        u = self.current - 0.5 * vm
         ut_s = np.einsum("ij,ij->i", u, t)
-        ut = ut_s[:, None] * t
-        un = u - ut
-        un_mag = np.linalg.norm(un, axis=1)
-        cn = 0.5 * self.rho * self.diameter * self.cd_n * length
-        ct = 0.5 * self.rho * np.pi * self.diameter * self.cd_t * length
-        drag = cn[:, None] * un_mag[:, None] * un + ct[:, None] * np.abs(ut_s)[:, None] * ut
-        share = 0.5 * drag
+        un = u - ut_s[:, None] * t
+        un_mag = np.sqrt(np.einsum("ij,ij->i", un, un))
+        cn = self._cn * length
+        ct = self._ct * length
+        share = (0.5 * cn * un_mag)[:, None] * un + (0.5 * ct * np.abs(ut_s) * ut_s)[:, None] * t
         share[:, 1] -= 0.5 * self.wet_weight * self.l0
         if not jacobian:
             return tension, t, f_tension, share, None
         tt = t[:, :, None] * t[:, None, :]
         eye = np.eye(3)
-        dtdl = np.where(stretched, self.ea / self.l0, 0.0)
+        dtdl = np.where(stretch > 0.0, self.ea / self.l0, 0.0)
         K = dtdl[:, None, None] * tt + (tension / length)[:, None, None] * (eye - tt)
         C = (self.ba / self.l0) * tt
         safe = np.where(un_mag > 1e-12, un_mag, 1.0)
@@ -133,33 +143,75 @@ class CableModel:
 
     def node_forces(self, r, v, jacobian=False):
         """Net force (n+1, 3) on every node (N), plus the segment results of segment_loads."""
-        tension, t, ft, share, jac = self.segment_loads(r, v, jacobian)
+        tension, t, ft, share, jac = self.segment_loads(r[:-1], r[1:], v[:-1], v[1:], jacobian)
         f = np.zeros_like(r)
         f[:-1] += ft + share
         f[1:] += -ft + share
         return f, (tension, t, ft, share, jac)
 
-    def mass_blocks(self, t: np.ndarray) -> np.ndarray:
-        """3x3 mass + added-mass matrices (n-1, 3, 3) of the free nodes (kg) from segment tangents t."""
+    def node_tangents(self, t: np.ndarray) -> np.ndarray:
+        """Unit mean tangents (n-1, 3) of the free nodes from the segment tangents t (n, 3)."""
         tm = t[:-1] + t[1:]
-        tm /= np.linalg.norm(tm, axis=1)[:, None]
-        tt = tm[:, :, None] * tm[:, None, :]
-        added = self.rho * self.area * self.l0 * (self.ca_n * (np.eye(3) - tt) + self.ca_t * tt)
-        return self.mu * self.l0 * np.eye(3) + added
+        return tm / np.sqrt(np.einsum("ij,ij->i", tm, tm))[:, None]
+
+    @cached_property
+    def mass_coefficients(self) -> tuple[float, float]:
+        """(alpha, beta) of the free-node mass matrix M = alpha*I + beta*t t^T (kg)."""
+        added = self.rho * self.area * self.l0
+        return self.mu * self.l0 + added * self.ca_n, added * (self.ca_t - self.ca_n)
+
+    def mass_blocks(self, tm: np.ndarray) -> np.ndarray:
+        """3x3 mass + added-mass matrices (n-1, 3, 3) of the free nodes (kg) from node tangents tm."""
+        alpha, beta = self.mass_coefficients
+        return alpha * np.eye(3) + beta * tm[:, :, None] * tm[:, None, :]
+
+    def mass_times(self, tm: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """M x per node (n-1, 3)."""
+        alpha, beta = self.mass_coefficients
+        return alpha * x + beta * np.einsum("ij,ij->i", tm, x)[:, None] * tm
+
+    def mass_solve(self, tm: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """M^-1 f per node (n-1, 3): (f - beta/(alpha+beta) (t.f) t)/alpha."""
+        alpha, beta = self.mass_coefficients
+        return (f - (beta / (alpha + beta)) * np.einsum("ij,ij->i", tm, f)[:, None] * tm) / alpha
 
     def fairlead_force(self, r_top: np.ndarray, v_top: np.ndarray, r: np.ndarray, v: np.ndarray):
         """Cable force on the platform at the fairlead (N, inertial), top-segment tension (N), anchor force (N).
 
         The force is the resultant on node 0 from the rest of the line (top-segment tension,
         half of its drag and wet weight); node 0's inertia belongs to the platform (eq. 14).
+        Only the two end segments are evaluated, on floats (see end_segment).
         """
-        rr, vv = self._full(r_top, v_top, r, v)
-        tension, t, ft, share, _ = self.segment_loads(rr, vv)
-        return ft[0] + share[0], float(tension[0]), share[-1] - ft[-1]
+        tension, ft, share = self.end_segment(r_top.tolist(), r[0].tolist(), v_top.tolist(), v[0].tolist())
+        _, ft_a, share_a = self.end_segment(r[-1].tolist(), self.anchor.tolist(), v[-1].tolist(), (0.0, 0.0, 0.0))
+        return (np.array([ft[i] + share[i] for i in range(3)]), tension,
+                np.array([share_a[i] - ft_a[i] for i in range(3)]))
+
+    def end_segment(self, r_lo, r_hi, v_lo, v_hi):
+        """segment_loads for one segment on 3-tuples of floats: (tension, tension force on the
+        upper node, drag + weight share per end node). The same law; a test checks they agree."""
+        d = [r_hi[i] - r_lo[i] for i in range(3)]
+        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        if length <= 1e-9 * self.l0:
+            raise CableDivergence("two cable nodes coincide")
+        t = [x / length for x in d]
+        rate = sum(t[i] * (v_hi[i] - v_lo[i]) for i in range(3))
+        tension = (self.ea / self.l0) * max(length - self.l0, 0.0) + (self.ba / self.l0) * rate
+        c = self._current_floats
+        u = [c[i] - 0.5 * (v_hi[i] + v_lo[i]) for i in range(3)]
+        ut = sum(u[i] * t[i] for i in range(3))
+        un = [u[i] - ut * t[i] for i in range(3)]
+        un_mag = math.sqrt(un[0] * un[0] + un[1] * un[1] + un[2] * un[2])
+        kn, kt = 0.5 * self._cn * length * un_mag, 0.5 * self._ct * length * abs(ut) * ut
+        share = [kn * un[i] + kt * t[i] for i in range(3)]
+        share[1] -= 0.5 * self.wet_weight * self.l0
+        return tension, [tension * x for x in t], share
 
     def _full(self, r_top, v_top, r, v):
-        rr = np.vstack((r_top, r, self.anchor))
-        vv = np.vstack((v_top, v, np.zeros(3)))
+        rr = np.empty((self.n + 1, 3))
+        vv = np.zeros((self.n + 1, 3))
+        rr[0], rr[1:-1], rr[-1] = r_top, r, self.anchor
+        vv[0], vv[1:-1] = v_top, v
         return rr, vv
 
     # ------------------------------------------------------------------------------------------
@@ -167,19 +219,21 @@ class CableModel:
         """Free-node accelerations (n-1, 3) (m/s2)."""
         rr, vv = self._full(r_top, v_top, r, v)
         f, (_, t, *_rest) = self.node_forces(rr, vv)
-        return np.linalg.solve(self.mass_blocks(t), f[1:-1][:, :, None])[:, :, 0]
+        return self.mass_solve(self.node_tangents(t), f[1:-1])
 
     def _banded_w(self, M, K, C, D, hg):
-        """Banded storage (scipy solve_banded, 5 sub- and 5 super-diagonals) of
+        """Banded storage (LAPACK gbtrf, 5 sub- and 5 super-diagonals) of
         M - hg*dF/dv - hg^2*dF/dr over the free nodes, from the segment blocks K, C, D.
 
         dF_i/dr_i = -(K_i-1 + K_i), dF_i/dr_i+1 = K_i; dF_i/dv_i = -(C_i-1 + C_i) + D_i-1 + D_i,
         dF_i/dv_i+1 = C_i + D_i (full node and segment indices; all blocks symmetric).
         """
-        diag = M + hg * (C[:-1] + C[1:] - D[:-1] - D[1:]) + hg**2 * (K[:-1] + K[1:])
-        off = -hg * (C[1:-1] + D[1:-1]) - hg**2 * K[1:-1]
+        a = (hg * hg) * K + hg * C
+        g = a - hg * D
+        diag = M + g[:-1] + g[1:]
+        off = -(a[1:-1] + hg * D[1:-1])
         rows, cols = self.band_index
-        ab = np.zeros((11, 3 * (self.n - 1)))
+        ab = np.zeros((16, 3 * (self.n - 1)))   # LAPACK gbtrf layout: 5 extra rows for the fill-in
         ab[rows, cols] = np.concatenate((diag.reshape(-1), off.reshape(-1), off.transpose(0, 2, 1).reshape(-1)))
         return ab
 
@@ -195,57 +249,50 @@ class CableModel:
         i_l, j_l = 3 * (ku + 1) + a, 3 * ku + b
         i = np.concatenate([x.reshape(-1) for x in (i_d, i_u, i_l)])
         j = np.concatenate([x.reshape(-1) for x in (j_d, j_u, j_l)])
-        return 5 + i - j, j
+        return 10 + i - j, j
 
     def step(self, r_top0, v_top, r, v, h):
         """One ROS2 step of length h (s) with the top node moving as r_top0 + v_top*tau.
 
         r, v: free-node positions (m) and velocities (m/s), (n-1, 3). Returns the new (r, v).
+        With y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
+            a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
+        (plus the top node's motion through segment 0), M frozen at the step start.
         """
         nf = self.n - 1
         hg = GAMMA * h
         rr, vv = self._full(r_top0, v_top, r, v)
         f, (_, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
-        M = self.mass_blocks(t)
-        ab = self._banded_w(M, K, C, D, hg)
+        tm = self.node_tangents(t)
+        lu, piv, info = dgbtrf(self._banded_w(self.mass_blocks(tm), K, C, D, hg), 5, 5)
+        if info != 0:
+            raise CableDivergence("singular implicit-step matrix")
 
-        def solve(p_r, force_minus_mq, top_dr):
-            # rows: a - hg b = p_r ; (M - hg C - hg^2 K) b = Mq + hg (K p_r + K_top top_dr)
-            kp = self._k_times(K, p_r)
-            kp[0] += K[0] @ top_dr      # coupling of node 1 to the moving top node through segment 0
-            rhs = force_minus_mq + hg * kp
-            b = solve_banded((5, 5), ab, rhs.reshape(-1), overwrite_ab=False, check_finite=False).reshape(nf, 3)
+        def solve(p_r, mq, top_dr):
+            kp = self._k_times(K, p_r, top_dr)   # node 1 follows the moving top node through segment 0
+            b, _ = dgbtrs(lu, 5, 5, (mq + hg * kp).reshape(-1), piv)
+            b = b.reshape(nf, 3)
             return p_r + hg * b, b
 
-        # stage 1: f(y_n); the top node rate is v_top
-        a1, b1 = solve(v.copy(), f[1:-1], v_top)
-        # stage 2: f(y_n + h k1) - 2 k1
-        r2, v2 = r + h * a1, v + h * b1
+        a1, b1 = solve(v, f[1:-1], v_top)                      # stage 1: f(y_n)
+        r2, v2 = r + h * a1, v + h * b1                        # stage 2: f(y_n + h k1) - 2 k1
         rr2, vv2 = self._full(r_top0 + h * v_top, v_top, r2, v2)
         f2, (_, t2, *_unused) = self.node_forces(rr2, vv2)
-        acc2 = np.linalg.solve(self.mass_blocks(t2), f2[1:-1][:, :, None])[:, :, 0]
-        mq = np.einsum("nij,nj->ni", M, acc2 - 2.0 * b1)
-        a2, b2 = solve(v2 - 2.0 * a1, mq, v_top - 2.0 * v_top)
+        acc2 = self.mass_solve(self.node_tangents(t2), f2[1:-1])
+        a2, b2 = solve(v2 - 2.0 * a1, self.mass_times(tm, acc2 - 2.0 * b1), -v_top)
         r_new = r + h * (1.5 * a1 + 0.5 * a2)
         v_new = v + h * (1.5 * b1 + 0.5 * b2)
-        if not (np.all(np.isfinite(r_new)) and np.all(np.isfinite(v_new))):
+        if not math.isfinite(r_new.sum() + v_new.sum()):
             raise CableDivergence("non-finite cable state")
         return r_new, v_new
 
     @staticmethod
-    def _k_times(K, p):
-        """(K_tot p) for the free nodes: sum over adjacent segments of K_seg (p_other - p_self)."""
-        nf = p.shape[0]
-        out = np.zeros_like(p)
-        # segment j joins full nodes j and j+1; free index i = full index - 1
-        # segment i+1 (free i to free i+1): force on i is K (p_{i+1} - p_i), on i+1 is -K (p_{i+1} - p_i)
-        if nf > 1:
-            dp = np.einsum("nij,nj->ni", K[1:-1], p[1:] - p[:-1])
-            out[:-1] += dp
-            out[1:] -= dp
-        out[0] -= K[0] @ p[0]           # segment 0: top node (handled by the caller) to free node 0
-        out[-1] -= K[-1] @ p[-1]        # last segment to the fixed anchor
-        return out
+    def _k_times(K, p, p_top):
+        """dF/dr applied to free-node displacements p (n-1, 3) with the top node displaced by p_top."""
+        full = np.zeros((p.shape[0] + 2, 3))
+        full[0], full[1:-1] = p_top, p
+        kd = np.einsum("nij,nj->ni", K, full[1:] - full[:-1])   # per segment, on its upper node
+        return kd[1:] - kd[:-1]
 
     def advance(self, r_top0, v_top, r, v, h):
         """Advance by h (s) in equal internal steps no longer than max_step; returns (r, v)."""
@@ -253,14 +300,26 @@ class CableModel:
         dt = h / n_sub
         for k in range(n_sub):
             r, v = self.step(r_top0 + k * dt * v_top, v_top, r, v, dt)
-        strain = np.linalg.norm(np.diff(self._full(r_top0 + h * v_top, v_top, r, v)[0], axis=0), axis=1) / self.l0 - 1
-        if strain.max() > EPS_MAX:
-            raise CableDivergence(f"cable strain {strain.max():.3g} exceeds {EPS_MAX:g}")
+        d = np.diff(self._full(r_top0 + h * v_top, v_top, r, v)[0], axis=0)
+        strain = np.sqrt(np.einsum("ij,ij->i", d, d).max()) / self.l0 - 1.0
+        if strain > EPS_MAX:
+            raise CableDivergence(f"cable strain {strain:.3g} exceeds {EPS_MAX:g}")
         return r, v
 
     def shape(self, r_top, r, stations: int) -> np.ndarray:
         """Line positions (stations, 3) at evenly spaced unstretched arc length, fairlead to anchor (m)."""
-        full = np.vstack((r_top, r, self.anchor))
-        s_nodes = np.linspace(0.0, 1.0, self.n + 1)
-        s = np.linspace(0.0, 1.0, stations)
-        return np.column_stack([np.interp(s, s_nodes, full[:, k]) for k in range(3)])
+        full, _ = self._full(r_top, np.zeros(3), r, r)
+        return self._shape_matrix(stations) @ full
+
+    def _shape_matrix(self, stations: int) -> np.ndarray:
+        """Linear interpolation from the n+1 nodes to `stations` evenly spaced stations (cached)."""
+        cache = self.__dict__.setdefault("_shape_cache", {})
+        if stations not in cache:
+            s = np.linspace(0.0, 1.0, stations) * self.n
+            i = np.minimum(np.floor(s).astype(int), self.n - 1)
+            w = s - i
+            m = np.zeros((stations, self.n + 1))
+            m[np.arange(stations), i] = 1.0 - w
+            m[np.arange(stations), i + 1] += w
+            cache[stations] = m
+        return cache[stations]

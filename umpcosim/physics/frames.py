@@ -8,6 +8,8 @@ All angles in rad.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -16,24 +18,33 @@ def skew(a: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
+def cross(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross is ~20x slower on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def rotation_entries(roll: float, yaw: float, pitch: float) -> tuple:
+    """The nine entries, row by row, of R = R_y(yaw) R_z(pitch) R_x(roll), multiplied out."""
+    cf, sf = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(yaw), math.sin(yaw)
+    ct, st = math.cos(pitch), math.sin(pitch)
+    return (cp * ct, -cp * st * cf + sp * sf, cp * st * sf + sp * cf,
+            st, ct * cf, -ct * sf,
+            -sp * ct, sp * st * cf + cp * sf, -sp * st * sf + cp * cf)
+
+
 def rotation_matrix(roll: float, yaw: float, pitch: float) -> np.ndarray:
     """Body-to-inertial rotation R = R_y(yaw) R_z(pitch) R_x(roll) (dimensionless, 3x3).
 
     A body vector v_b maps to the inertial frame as R @ v_b; R.T maps back.
     """
-    cf, sf = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(yaw), np.sin(yaw)
-    ct, st = np.cos(pitch), np.sin(pitch)
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rz = np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
-    return ry @ rz @ rx
+    return np.array(rotation_entries(roll, yaw, pitch)).reshape(3, 3)
 
 
 def euler_rate_matrix(roll: float, pitch: float) -> np.ndarray:
     """C2 with [roll_dot, yaw_dot, pitch_dot] = C2 @ omega_body (eq. 1); singular at pitch = +-90 deg."""
-    cf, sf = np.cos(roll), np.sin(roll)
-    ct, tt = np.cos(pitch), np.tan(pitch)
+    cf, sf = math.cos(roll), math.sin(roll)
+    ct, tt = math.cos(pitch), math.tan(pitch)
     return np.array([
         [1.0, -tt * cf, tt * sf],
         [0.0, cf / ct, -sf / ct],

@@ -14,11 +14,13 @@ M_1* the top cable node carried as a point mass at the fairlead (eq. 14), F_m th
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from .frames import euler_rate_matrix, rotation_matrix, skew
+from .frames import cross, rotation_entries, rotation_matrix, skew  # noqa: F401
 
 N_STRIPS = 20
 STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "wy", "wz")
@@ -41,33 +43,60 @@ def rigid_body_mass_matrix(mass: float, r_g: np.ndarray, inertia_cg: np.ndarray)
     return m
 
 
-def coriolis_force(mass_matrix: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """-C(nu) nu for a symmetric 6x6 mass matrix, C from Fossen's m2c (N, N.m)."""
-    v, w = nu[:3], nu[3:]
-    a1 = mass_matrix[:3, :3] @ v + mass_matrix[:3, 3:] @ w
-    a2 = mass_matrix[3:, :3] @ v + mass_matrix[3:, 3:] @ w
-    return -np.concatenate((np.cross(w, a1), np.cross(v, a1) + np.cross(w, a2)))
+def strip_positions(length: float, n_strips: int = N_STRIPS) -> np.ndarray:
+    """Centres y_j (m) of n equal strips along the long axis, CB at mid-length."""
+    dy = length / n_strips
+    return -0.5 * length + (np.arange(n_strips) + 0.5) * dy
 
 
 def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd_axial, spin_damping,
-                        n_strips: int = N_STRIPS) -> np.ndarray:
-    """Hull force and moment about the CB, body frame (N, N.m), section 5.3.
+                        yj: np.ndarray | None = None) -> tuple:
+    """Hull force and moment about the CB, body frame (N, N.m), section 5.3; a 6-tuple of floats.
 
     v, w: body linear (m/s) and angular (rad/s) velocity; current_body: the current in the body
-    frame (m/s). Cross-flow drag on n strips along the long axis y, axial drag on the
-    maximum cross-section at the CB, and linear spin damping about y.
+    frame (m/s); yj: strip centres (m), default N_STRIPS equal strips. On strip j, at
+    r_j = (0, y_j, 0), the cross-flow water velocity u_j = u_c - (v + w x r_j) has x and z
+    components c_x + w_z y_j and c_z - w_x y_j, and the drag is 1/2 rho Cd_n D dy |u_j| u_j.
+    Summing needs only the moments S_k = sum |u_j| y_j^k, k = 0, 1, 2. Axial drag acts on the
+    maximum cross-section at the CB; spin about y is damped linearly.
     """
-    dy = length / n_strips
-    yj = -0.5 * length + (np.arange(n_strips) + 0.5) * dy
-    # water velocity relative to strip j: u_c - (v + w x r_j), r_j = (0, y_j, 0)
-    unx = current_body[0] - v[0] + w[2] * yj
-    unz = current_body[2] - v[2] - w[0] * yj
-    k = 0.5 * rho * cd_normal * diameter * dy * np.hypot(unx, unz)
-    fx, fz = k * unx, k * unz
+    if yj is None:
+        yj = strip_positions(length)
+    c = 0.5 * rho * cd_normal * diameter * length / len(yj)
+    cx, cz = current_body[0] - v[0], current_body[2] - v[2]
+    ux = cx + w[2] * yj
+    uz = cz - w[0] * yj
+    s0, s1, s2 = (np.sqrt(ux * ux + uz * uz) @ _powers(yj)).tolist()
+    fx = c * (cx * s0 + w[2] * s1)
+    fz = c * (cz * s0 - w[0] * s1)
+    mx = c * (cz * s1 - w[0] * s2)            # sum y_j fz_j
+    mz = -c * (cx * s1 + w[2] * s2)           # -sum y_j fx_j
     ua = current_body[1] - v[1]
-    area = 0.25 * np.pi * diameter**2
-    fy = 0.5 * rho * area * cd_axial * abs(ua) * ua
-    return np.array([fx.sum(), fy, fz.sum(), (yj * fz).sum(), -spin_damping * w[1], -(yj * fx).sum()])
+    fy = 0.5 * rho * 0.25 * math.pi * diameter**2 * cd_axial * abs(ua) * ua
+    return (fx, fy, fz, mx, -spin_damping * w[1], mz)
+
+
+def _powers(yj: np.ndarray) -> np.ndarray:
+    """(n, 3) columns 1, y, y^2 (cached per strip array)."""
+    key = (yj.size, float(yj[0]), float(yj[-1]))
+    cached = _POWERS.get(key)
+    if cached is None:
+        cached = _POWERS[key] = np.column_stack((np.ones_like(yj), yj, yj * yj))
+    return cached
+
+
+_POWERS: dict = {}
+
+
+def _mtv(r, f):
+    """R^T f for row-major R entries r (9 floats) and a 3-vector f."""
+    return (r[0] * f[0] + r[3] * f[1] + r[6] * f[2],
+            r[1] * f[0] + r[4] * f[1] + r[7] * f[2],
+            r[2] * f[0] + r[5] * f[1] + r[8] * f[2])
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @dataclass(frozen=True)
@@ -92,6 +121,23 @@ class PlatformModel:
     m_added: np.ndarray     # M_A
     m_inv: np.ndarray       # (M_RB + M_A + M_1*)^-1
     initial: np.ndarray
+    strips: np.ndarray      # strip centres y_j (m)
+
+    @cached_property
+    def m_added_diag(self) -> tuple:
+        return tuple(np.diag(self.m_added).tolist())
+
+    @cached_property
+    def rc(self) -> tuple:
+        return tuple(self.r_fairlead.tolist())
+
+    @cached_property
+    def rr(self) -> tuple:
+        return tuple(self.r_rotor.tolist())
+
+    @cached_property
+    def rg(self) -> tuple:
+        return tuple(self.r_g.tolist())
 
     @classmethod
     def from_parameters(cls, p: dict) -> "PlatformModel":
@@ -119,34 +165,57 @@ class PlatformModel:
                    mass=mass, weight=mass * g, net_buoyancy=n, r_g=r_g, r_rotor=vec("rotor_location"),
                    r_fairlead=r_c, cd_normal=p["cd_normal"], cd_axial=p["cd_axial"],
                    spin_damping=p["spin_damping"], m_body=m_body, m_added=m_added,
-                   m_inv=np.linalg.inv(m_total), initial=initial)
-
-    def body_loads(self, R: np.ndarray, cable_force, rotor_force, rotor_moment) -> np.ndarray:
-        """External loads given in the inertial frame, as a body-frame wrench about the CB (N, N.m)."""
-        fc = R.T @ cable_force
-        fr = R.T @ rotor_force
-        return np.concatenate((fc + fr, np.cross(self.r_fairlead, fc) + R.T @ rotor_moment
-                               + np.cross(self.r_rotor, fr)))
+                   m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]))
 
     def derivative(self, state: np.ndarray, loads_inertial: np.ndarray) -> np.ndarray:
-        """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment]."""
-        roll, yaw, pitch = state[3:6]
-        v, w = state[6:9], state[9:12]
-        R = rotation_matrix(roll, yaw, pitch)
-        current_b = R.T @ np.array([self.current, 0.0, 0.0])
-        nu = state[6:12]
-        nu_r = np.concatenate((v - current_b, w))
-        tau = (coriolis_force(self.m_body, nu) + coriolis_force(self.m_added, nu_r)
-               + strip_hydrodynamics(v, w, current_b, self.rho, self.length, self.diameter,
-                                     self.cd_normal, self.cd_axial, self.spin_damping)
-               + self.body_loads(R, loads_inertial[0:3], loads_inertial[3:6], loads_inertial[6:9]))
-        # gravity and buoyancy: net buoyancy at the CB, the weight's moment about the CB
-        tau[:3] += R.T[:, 1] * self.net_buoyancy
-        tau[3:] += np.cross(self.r_g, -self.weight * R.T[:, 1])
-        tau -= self.m_added @ np.concatenate((np.cross(w, current_b), np.zeros(3)))
+        """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment].
+
+        Written on Python floats (3-vectors as tuples) because it runs four times per step:
+        NumPy's per-call overhead on 3-vectors would dominate. The terms, in the body frame:
+          -C_RB(V)V - C_A(V_r)V_r = [a1 x w ; a1 x v + a2 x w] with a = M nu, for both matrices;
+          F_G = [N up_b ; -G r_g x up_b],  up_b = R^T e_Y;   F_cur = -M_A [w x u_c,b ; 0];
+          cable and rotor: f_b = R^T F, moments r x f_b (+ R^T M_rotor).
+        """
+        x = state.tolist()
+        roll, yaw, pitch = x[3], x[4], x[5]
+        v, w = x[6:9], x[9:12]
+        r = rotation_entries(roll, yaw, pitch)             # row-major R (body -> inertial)
+        u = self.current
+        cb = (u * r[0], u * r[1], u * r[2])                 # R^T (U, 0, 0)
+        up = (r[3], r[4], r[5])                             # R^T (0, 1, 0)
+        L = loads_inertial.tolist()
+        fc = _mtv(r, L[0:3])
+        fr = _mtv(r, L[3:6])
+        mr = _mtv(r, L[6:9])
+        vr = (v[0] - cb[0], v[1] - cb[1], v[2] - cb[2])
+        a = (self.m_body @ state[6:12]).tolist()
+        ma = self.m_added_diag
+        b = (ma[0] * vr[0], ma[1] * vr[1], ma[2] * vr[2], ma[3] * w[0], ma[4] * w[1], ma[5] * w[2])
+        hyd = strip_hydrodynamics(v, w, cb, self.rho, self.length, self.diameter, self.cd_normal,
+                                  self.cd_axial, self.spin_damping, self.strips)
+        a1w = _cross((a[0] + b[0], a[1] + b[1], a[2] + b[2]), w)
+        a1v = _cross(a[0:3], v)
+        b1v = _cross(b[0:3], vr)
+        a2w = _cross((a[3] + b[3], a[4] + b[4], a[5] + b[5]), w)
+        mc = _cross(self.rc, fc)
+        mrot = _cross(self.rr, fr)
+        mg = _cross(self.rg, up)
+        wc = _cross(w, cb)
+        nb, wt = self.net_buoyancy, self.weight
+        tau = np.array([
+            a1w[i] + hyd[i] + fc[i] + fr[i] + nb * up[i] - ma[i] * wc[i] for i in range(3)
+        ] + [
+            a1v[i] + b1v[i] + a2w[i] + hyd[3 + i] + mc[i] + mr[i] + mrot[i] - wt * mg[i] for i in range(3)
+        ])
         out = np.empty(12)
-        out[:3] = R @ v
-        out[3:6] = euler_rate_matrix(roll, pitch) @ w
+        out[0:3] = (r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
+                    r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
+                    r[6] * v[0] + r[7] * v[1] + r[8] * v[2])
+        cf, sf = math.cos(roll), math.sin(roll)
+        ct, tt = math.cos(pitch), math.tan(pitch)
+        out[3:6] = (w[0] - tt * (cf * w[1] - sf * w[2]),      # C2 @ w (eq. 1)
+                    (cf * w[1] - sf * w[2]) / ct,
+                    sf * w[1] + cf * w[2])
         out[6:] = self.m_inv @ tau
         return out
 
@@ -165,8 +234,8 @@ class PlatformModel:
         return {
             "velocity": R @ v,
             "fairlead": pos + R @ self.r_fairlead,
-            "fairlead_velocity": R @ (v + np.cross(w, self.r_fairlead)),
+            "fairlead_velocity": R @ (v + cross(w, self.r_fairlead)),
             "hub": pos + R @ self.r_rotor,
-            "hub_velocity": R @ (v + np.cross(w, self.r_rotor)),
+            "hub_velocity": R @ (v + cross(w, self.r_rotor)),
             "shaft_axis": R[:, 0].copy(),
         }

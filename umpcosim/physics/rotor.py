@@ -12,6 +12,7 @@ power = Q * rotor speed, rotor speed = Omega0 U/U0.
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,15 +90,16 @@ class RotorModel:
             thrust = np.interp(tt, self.table[:, 0], self.table[:, 1])
             torque = np.interp(tt, self.table[:, 0], self.table[:, 2])
         else:
-            phase = 2.0 * np.pi * self.frequency * tau
-            thrust = self.thrust0 * (1.0 + self.thrust_ripple * np.sin(phase))
-            torque = self.torque0 * (1.0 + self.torque_ripple * np.sin(phase + self.phase_q))
+            phase = 2.0 * math.pi * self.frequency * tau
+            thrust = self.thrust0 * (1.0 + self.thrust_ripple * math.sin(phase))
+            torque = self.torque0 * (1.0 + self.torque_ripple * math.sin(phase + self.phase_q))
         return float(scale * thrust), float(scale * torque)
 
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         u = self.inflow(shaft_axis, hub_velocity)
         thrust, torque = self.loads(travel, u)
-        axis = shaft_axis / max(np.linalg.norm(shaft_axis), 1e-12)
+        norm = math.sqrt(shaft_axis[0] ** 2 + shaft_axis[1] ** 2 + shaft_axis[2] ** 2)
+        axis = shaft_axis / max(norm, 1e-12)
         return {
             "force": np.array([thrust, 0.0, 0.0]),
             "moment": torque * axis,

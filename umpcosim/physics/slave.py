@@ -48,6 +48,9 @@ class ComponentSlave(Fmi2Slave):
         self.values: dict = {v.name: _CAST[v.type](v.start) for v in self.variables}
         self._decl = {v.name: v for v in self.variables}
         self._inputs = [v.name for v in self.variables if v.causality == "input"]
+        # every input is a component of a vector a.x, a.y, a.z, declared in that order
+        self._input_vectors = [n.rpartition(".")[0] for n in self._inputs[::3]]
+        assert all(n == f"{self._input_vectors[i // 3]}.{'xyz'[i % 3]}" for i, n in enumerate(self._inputs))
         self._model = None
         self._state = None
         self._error: str | None = None
@@ -56,6 +59,9 @@ class ComponentSlave(Fmi2Slave):
         self._fresh_inputs = True
         for v in self.variables:
             self._register(v)
+        self._vr_name = {vr: var.name for vr, var in self.vars.items()}
+        self._real_vrs = {vr for vr, var in self.vars.items() if isinstance(var, Real)}
+        self._expanded: dict = {}
 
     def _register(self, v: Var):
         causality = getattr(Fmi2Causality, v.causality)
@@ -78,16 +84,31 @@ class ComponentSlave(Fmi2Slave):
         if self._decl[name].causality == "input":
             self._fresh_inputs = True
 
+    def get_real(self, vrs):
+        """Fast path of pythonfmu's get_real (one dict lookup per value); never raises for a Real."""
+        if self._stale:
+            self._refresh()
+        names, values = self._vr_name, self.values
+        return [float(values[names[vr]]) if vr in self._real_vrs else math.nan for vr in vrs]
+
+    def set_real(self, vrs, values):
+        names, decl = self._vr_name, self._decl
+        for vr, value in zip(vrs, values):
+            if vr in self._real_vrs:
+                name = names[vr]
+                self.values[name] = float(value)
+                if decl[name].causality == "input":
+                    self._fresh_inputs = True
+        self._stale = True
+
     def _params(self) -> dict:
         return {v.name: self.values[v.name] for v in self.variables if v.causality == "parameter"}
 
     def _vector_inputs(self) -> dict:
         """Inputs as arrays: `a.x, a.y, a.z` -> inputs['a'] (3,)."""
-        out = {}
-        for name in self._inputs:
-            base, _, axis = name.rpartition(".")
-            out.setdefault(base, np.zeros(3))["xyz".index(axis)] = self.values[name]
-        return out
+        values = self.values
+        rows = np.array([values[n] for n in self._inputs], dtype=float).reshape(-1, 3)
+        return dict(zip(self._input_vectors, rows))
 
     def _check_parameters(self) -> str | None:
         for v in self.variables:
@@ -129,18 +150,19 @@ class ComponentSlave(Fmi2Slave):
             self._fail(f"internal error while computing outputs: {e!r}\n{traceback.format_exc()}")
 
     def _write_outputs(self, outputs: dict):
+        """Scalars go to `key`, (3,) vectors to `key.x..z`, (k, 3) arrays to `key[i].x..z`."""
+        values = self.values
         for key, value in outputs.items():
-            if np.ndim(value) == 0:
-                self.values[key] = float(value)
-            else:
-                arr = np.asarray(value, dtype=float)
-                if arr.ndim == 1:
-                    for a, x in zip("xyz", arr):
-                        self.values[f"{key}.{a}"] = float(x)
-                else:  # (k, 3): key[k].x ...
-                    for k, row in enumerate(arr):
-                        for a, x in zip("xyz", row):
-                            self.values[f"{key}[{k}].{a}"] = float(x)
+            if isinstance(value, float):
+                values[key] = value
+                continue
+            arr = np.asarray(value, dtype=float)
+            names = self._expanded.get(key)
+            if names is None:
+                names = ([key] if arr.ndim == 0 else [f"{key}.{a}" for a in "xyz"] if arr.ndim == 1
+                         else [f"{key}[{k}].{a}" for k in range(arr.shape[0]) for a in "xyz"])
+                self._expanded[key] = names
+            values.update(zip(names, arr.reshape(-1).tolist()))
 
     def enter_initialization_mode(self):
         self._initialising = True
@@ -180,14 +202,15 @@ class ComponentSlave(Fmi2Slave):
 
     # -- FMU state (complete: variables and internal arrays) -----------------------------------
     def _get_fmu_state(self):
-        return {"values": dict(self.values), "state": copy.deepcopy(self._state),
-                "error": self._error, "initialising": self._initialising}
+        return {"values": dict(self.values), "state": copy.deepcopy(self._state), "error": self._error,
+                "initialising": self._initialising, "fresh_inputs": self._fresh_inputs}
 
     def _set_fmu_state(self, state):
         self.values = dict(state["values"])
         self._state = copy.deepcopy(state["state"])
         self._error = state["error"]
         self._initialising = state["initialising"]
+        self._fresh_inputs = state["fresh_inputs"]
         if self._model is None and not self._initialising:
             self._build()
         self._stale = True
