@@ -16,70 +16,26 @@ fairlead before its first step).
 """
 from __future__ import annotations
 
-import ctypes
 import math
 import shutil
 import sys
 import tempfile
 import time
 import zipfile
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
-                       fmi2ValueReference)
-from fmpy.fmi1 import FMICallException
 
 from . import ssp
+from .fmu import FMICallException, FmuInstance
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # parameters of one component that must equal an output of another before initialisation ends
 PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
-_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 
 class SimulationError(RuntimeError):
     """A run that cannot go on; the message names the instance, the time and the FMU's words."""
-
-
-@dataclass
-class _Unit:
-    """One FMU instance and its pre-built value-reference arrays."""
-
-    name: str
-    path: Path
-    md: object
-    fmu: FMU2Slave | None = None
-    unzip: str = ""
-    variables: dict = field(default_factory=dict)
-    feedthrough: bool = False
-    outputs: list[str] = field(default_factory=list)
-    messages: list[str] = field(default_factory=list)
-
-    def vr_array(self, names):
-        return (fmi2ValueReference * len(names))(*[self.variables[n].valueReference for n in names])
-
-
-class _RealIO:
-    """getReal/setReal on a fixed list of variables, without per-call allocation."""
-
-    def __init__(self, unit: _Unit, names: list[str]):
-        self.unit, self.names, self.n = unit, names, len(names)
-        self.vr = unit.vr_array(names)
-        self.buf = (fmi2Real * self.n)()
-        self.np = np.ctypeslib.as_array(self.buf)
-
-    def get(self) -> np.ndarray:
-        if self.n:
-            self.unit.fmu.fmi2GetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
-        return self.np
-
-    def set(self, values):
-        if self.n:
-            self.np[:] = values
-            self.unit.fmu.fmi2SetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
 
 
 def load_system(path: str | Path, fmu_dir: str | Path | None = None, workdir: str | None = None) -> ssp.System:
@@ -116,17 +72,11 @@ class Simulation:
 
     def __init__(self, system: ssp.System, parameters: dict[str, dict] | None = None):
         self.system = system
-        self.units: dict[str, _Unit] = {}
+        self.units: dict[str, FmuInstance] = {}
         self.timings: dict[str, float] = {}  # wall time (s) spent inside each FMU's calls during the last run
         self.loop_time = 0.0                 # wall time (s) of the last run's step loop
         for name, comp in system.components.items():
-            path = _fmu_path(system, comp)
-            md = read_model_description(path)
-            unit = _Unit(name=name, path=path, md=md)
-            unit.variables = {v.name: v for v in md.modelVariables}
-            unit.outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-            unit.feedthrough = any(u.dependencies for u in md.outputs)
-            self.units[name] = unit
+            self.units[name] = FmuInstance(_fmu_path(system, comp), name)
         self.parameters = {name: dict(comp.parameters) for name, comp in system.components.items()}
         self.user_set: set[tuple[str, str]] = set()
         for inst, values in (parameters or {}).items():
@@ -150,61 +100,12 @@ class Simulation:
             valid = sorted(n for n, x in self.units[inst].variables.items() if x.causality == "parameter")
             raise SimulationError(f"{inst} has no parameter {var!r}; its parameters are: {', '.join(valid)}")
 
-    # -- FMU life cycle ------------------------------------------------------------------------
-    def _logger_for(self, unit: _Unit):
-        def log(env, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            unit.messages.append(f"[{_STATUS[status] if 0 <= status < 6 else status}] {text}")
-            if len(unit.messages) > 200:
-                del unit.messages[:100]
-        return fmi2CallbackLoggerTYPE(log)
-
-    def _instantiate(self, workdir: Path):
-        for unit in self.units.values():
-            unit.unzip = extract(unit.path, unzipdir=str(workdir / unit.name))
-            unit.fmu = FMU2Slave(guid=unit.md.guid, unzipDirectory=unit.unzip,
-                                 modelIdentifier=unit.md.coSimulation.modelIdentifier, instanceName=unit.name)
-            callbacks = fmi2CallbackFunctions()
-            callbacks.logger = self._logger_for(unit)
-            callbacks.allocateMemory = defaultCallbacks.allocateMemory
-            callbacks.freeMemory = defaultCallbacks.freeMemory
-            try:
-                from fmpy.logging import addLoggerProxy
-                addLoggerProxy(ctypes.byref(callbacks))
-            except Exception:  # formatting of printf-style messages is a nicety
-                pass
-            unit._callbacks = callbacks  # keep alive as long as the FMU
-            unit.fmu.instantiate(callbacks=callbacks, loggingOn=True)
-
-    def _set_parameter(self, unit: _Unit, var: str, value):
-        v = unit.variables[var]
-        vr = [v.valueReference]
-        if v.type == "Real":
-            unit.fmu.setReal(vr, [float(value)])
-        elif v.type in ("Integer", "Enumeration"):
-            unit.fmu.setInteger(vr, [int(value)])
-        elif v.type == "Boolean":
-            unit.fmu.setBoolean(vr, [bool(value)])
-        else:
-            unit.fmu.setString(vr, [str(value)])
-
     def _free(self):
         for unit in self.units.values():
-            if unit.fmu is None:
-                continue
-            try:
-                unit.fmu.terminate()
-            except Exception:
-                pass
-            try:
-                unit.fmu.freeInstance()
-            except Exception:
-                pass
-            unit.fmu = None
+            unit.free()
 
-    def _fail(self, unit: _Unit, t: float, e: Exception):
-        words = [m for m in unit.messages if not m.startswith("[ok]")]
-        detail = words[-1] if words else str(e)
+    def _fail(self, unit: FmuInstance, t: float, e: Exception):
+        detail = unit.problem_text() or str(e)
         raise SimulationError(f"{unit.name} at t = {t:g} s: {detail}") from None
 
     # -- the run -------------------------------------------------------------------------------
@@ -243,15 +144,16 @@ class Simulation:
         row_count = 0
         t = t0
         try:
-            self._instantiate(tmp)
+            for u in self.units.values():
+                u.instantiate(tmp)
             order = list(self.units.values())
             # inputs and coupling outputs per unit
             incoming = {u.name: [c for c in self.system.connections if c.end[0] == u.name] for u in order}
             coupling_out = {u.name: sorted({c.start[1] for c in self.system.connections if c.start[0] == u.name},
                                            key=u.outputs.index) for u in order}
-            in_io = {u.name: _RealIO(u, [c.end[1] for c in incoming[u.name]]) for u in order}
-            cpl_io = {u.name: _RealIO(u, coupling_out[u.name]) for u in order}
-            rec_io = {u.name: _RealIO(u, u.outputs) for u in order}
+            in_io = {u.name: u.real_io([c.end[1] for c in incoming[u.name]]) for u in order}
+            cpl_io = {u.name: u.real_io(coupling_out[u.name]) for u in order}
+            rec_io = {u.name: u.real_io(u.outputs) for u in order}
             values: dict[tuple[str, str], float] = {}
             src = {u.name: [(c.start, c.factor, c.offset) for c in incoming[u.name]] for u in order}
 
@@ -285,13 +187,13 @@ class Simulation:
             for u in order:
                 u.fmu.setupExperiment(startTime=t0, stopTime=stop)
                 for var, value in self.parameters[u.name].items():
-                    self._set_parameter(u, var, value)
+                    u.set(var, value)
             for u in order:
                 u.fmu.enterInitializationMode()
             for (si, sv), (di, dv) in PARAMETER_LINKS:
                 if si in self.units and di in self.units and (di, dv) not in self.user_set:
-                    value = self.units[si].fmu.getReal([self.units[si].variables[sv].valueReference])[0]
-                    self._set_parameter(self.units[di], dv, value)
+                    value = self.units[si].get(sv)
+                    self.units[di].set(dv, value)
                     self.parameters[di][dv] = value
             for u in exchange_order:
                 if not u.feedthrough:
@@ -303,9 +205,8 @@ class Simulation:
                 except FMICallException as e:
                     self._fail(u, t0, e)
             for u in order:  # an FMU that refused its parameters logs it at initialisation
-                errors = [m for m in u.messages if m.startswith("[error]") or m.startswith("[fatal]")]
-                if errors:
-                    raise SimulationError(f"{u.name} at t = {t0:g} s: {errors[-1]}")
+                if any(m.startswith(("[error]", "[fatal]")) for m in u.messages):
+                    raise SimulationError(f"{u.name} at t = {t0:g} s: {u.problem_text()}")
             for u in exchange_order:
                 if not u.feedthrough:
                     read_coupling(u)

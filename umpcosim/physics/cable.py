@@ -176,15 +176,16 @@ class CableModel:
         return (f - (beta / (alpha + beta)) * np.einsum("ij,ij->i", tm, f)[:, None] * tm) / alpha
 
     def fairlead_force(self, r_top: np.ndarray, v_top: np.ndarray, r: np.ndarray, v: np.ndarray):
-        """Cable force on the platform at the fairlead (N, inertial), top-segment tension (N), anchor force (N).
+        """Cable force on the platform at the fairlead (N, inertial), fairlead tension |force| (N), anchor force (N).
 
         The force is the resultant on node 0 from the rest of the line (top-segment tension,
         half of its drag and wet weight); node 0's inertia belongs to the platform (eq. 14).
         Only the two end segments are evaluated, on floats (see end_segment).
         """
-        tension, ft, share = self.end_segment(r_top.tolist(), r[0].tolist(), v_top.tolist(), v[0].tolist())
+        _, ft, share = self.end_segment(r_top.tolist(), r[0].tolist(), v_top.tolist(), v[0].tolist())
         _, ft_a, share_a = self.end_segment(r[-1].tolist(), self.anchor.tolist(), v[-1].tolist(), (0.0, 0.0, 0.0))
-        return (np.array([ft[i] + share[i] for i in range(3)]), tension,
+        force = [ft[i] + share[i] for i in range(3)]
+        return (np.array(force), math.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2),
                 np.array([share_a[i] - ft_a[i] for i in range(3)]))
 
     def end_segment(self, r_lo, r_hi, v_lo, v_hi):

@@ -132,7 +132,7 @@ CABLE = [
     *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", (0.25, -13.5, 0.0)),
     *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial"),
     *vec3("fairlead_force", "output", "N", "Cable force on the platform at the fairlead, inertial (top-node inertia excluded)"),
-    Var("top_tension", "output", "N", "Tension in the top segment"),
+    Var("top_tension", "output", "N", "Tension at the fairlead: magnitude of the line's force on the platform"),
     *vec3("anchor_force", "output", "N", "Cable force on the anchor, inertial"),
     Var("top_node_mass", "output", "kg", "Top-node mass plus normal added mass (to be carried by the platform)"),
     *[v for k in range(N_SHAPE) for v in vec3(f"shape[{k}]", "output", "m",

@@ -1,0 +1,151 @@
+"""The lumped-mass cable kernel: tension law, Jacobian, static shape against MoorPy, time accuracy."""
+import numpy as np
+import pytest
+
+from umpcosim.physics import interface
+from umpcosim.physics.cable import CableDivergence, CableModel
+
+
+def model(**over):
+    return CableModel.from_parameters(dict(interface.parameters(interface.CABLE), **over))
+
+
+def test_internal_damping_as_fraction_of_critical():
+    m = model(internal_damping=-0.8)
+    assert m.ba == pytest.approx(0.8 * m.l0 * np.sqrt(m.ea * m.mu), rel=1e-12)
+    assert model(internal_damping=50.0).ba == 50.0
+
+
+def test_tension_only_when_stretched_and_damping_also_in_slack():
+    m = model(internal_damping=0.0)
+    lo, vz = np.zeros((1, 3)), np.zeros((1, 3))
+    slack = np.array([[0.0, 0.9 * m.l0, 0.0]])
+    taut = np.array([[0.0, 1.01 * m.l0, 0.0]])
+    assert m.segment_loads(lo, slack, vz, vz)[0][0] == 0.0
+    assert m.segment_loads(lo, taut, vz, vz)[0][0] == pytest.approx(m.ea * 0.01, rel=1e-12)
+    md = model(internal_damping=100.0)
+    v_hi = np.array([[0.0, 0.5, 0.0]])
+    assert md.segment_loads(lo, slack, vz, v_hi)[0][0] == pytest.approx(100.0 * 0.5 / md.l0, rel=1e-12)
+
+
+def test_scalar_end_segment_agrees_with_vector_law():
+    m = model()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        rl, vl, vh = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        rh = rl + rng.normal(scale=0.3, size=3) + [0.0, m.l0, 0.0]
+        T, _, ft, share, _ = m.segment_loads(rl[None], rh[None], vl[None], vh[None])
+        T2, ft2, share2 = m.end_segment(rl.tolist(), rh.tolist(), vl.tolist(), vh.tolist())
+        assert T2 == pytest.approx(T[0], rel=1e-12, abs=1e-9)
+        np.testing.assert_allclose(ft2, ft[0], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(share2, share[0], rtol=1e-12, atol=1e-12)
+
+
+def _dense(diag_lo, diag_hi, off):
+    """Dense free-node matrix from per-segment blocks: diagonal i = diag_lo[i] + diag_hi[i],
+    (i, i+1) = off[i], (i+1, i) = off[i]^T."""
+    nf = len(diag_lo)
+    A = np.zeros((3 * nf, 3 * nf))
+    for i in range(nf):
+        A[3 * i:3 * i + 3, 3 * i:3 * i + 3] = diag_lo[i] + diag_hi[i]
+        if i + 1 < nf:
+            A[3 * i:3 * i + 3, 3 * i + 3:3 * i + 6] = off[i]
+            A[3 * i + 3:3 * i + 6, 3 * i:3 * i + 3] = off[i].T
+    return A
+
+
+def _fd_jacobians(m, top, vtop, r, v, eps=1e-6):
+    nf = m.n - 1
+
+    def F(r_, v_):
+        return m.node_forces(*m._full(top, vtop, r_, v_))[0][1:-1].reshape(-1)
+    Jr, Jv = np.zeros((3 * nf, 3 * nf)), np.zeros((3 * nf, 3 * nf))
+    for k in range(3 * nf):
+        d = np.zeros(3 * nf)
+        d[k] = eps
+        d = d.reshape(nf, 3)
+        Jr[:, k] = (F(r + d, v) - F(r - d, v)) / (2 * eps)
+        Jv[:, k] = (F(r, v + d) - F(r, v - d)) / (2 * eps)
+    return Jr, Jv
+
+
+def test_jacobian_blocks_match_finite_differences():
+    """dF/dv (damping and drag) exactly; dF/dr (elastic + geometric stiffness) exactly when the
+    parts deliberately left out of it (position dependence of damping and drag) are switched off.
+    ROS2 stays second order with an approximate Jacobian, so those parts only cost efficiency."""
+    rng = np.random.default_rng(2)
+    top, vtop = np.array([2.0, -13.0, 0.5]), np.array([0.1, 0.0, 0.05])
+    m = model(current_speed=0.5)
+    r = m.straight_line(top) * 1.0 + rng.normal(scale=0.02, size=(m.n - 1, 3))
+    r[:, 1] *= 1.01
+    v = rng.normal(scale=0.2, size=r.shape)
+    _, (_, _, _, _, (K, C, D)) = m.node_forces(*m._full(top, vtop, r, v), jacobian=True)
+    _, Jv = _fd_jacobians(m, top, vtop, r, v)
+    ours_v = _dense(D[:-1] - C[:-1], D[1:] - C[1:], C[1:-1] + D[1:-1])
+    np.testing.assert_allclose(ours_v, Jv, atol=1e-6 * np.abs(Jv).max())
+
+    m0 = model(current_speed=0.0, internal_damping=0.0, cd_normal=0.0, cd_tangential=0.0)
+    _, (_, _, _, _, (K0, _, _)) = m0.node_forces(*m0._full(top, vtop, r, v), jacobian=True)
+    Jr, _ = _fd_jacobians(m0, top, vtop, r, v)
+    ours_r = _dense(-K0[:-1], -K0[1:], K0[1:-1])
+    np.testing.assert_allclose(ours_r, Jr, atol=1e-6 * np.abs(Jr).max())
+
+
+def catenary_line(m, top, t_end=200.0, h=0.05):
+    r = m.straight_line(top)
+    v = np.zeros_like(r)
+    for _ in range(int(round(t_end / h))):
+        r, v = m.advance(top, np.zeros(3), r, v, h)
+    return r, v
+
+
+def test_static_line_matches_moorpy_catenary():
+    from moorpy.Catenary import catenary
+    m = model(current_speed=0.0, **{"anchor.x": 0.0, "anchor.y": -33.5, "anchor.z": 0.0})
+    top = np.array([8.0, -15.0, 0.0])
+    r, v = catenary_line(m, top)
+    force, tension, anchor = m.fairlead_force(top, np.zeros(3), r, v)
+    fAH, fAV, fBH, fBV, _info = catenary(8.0, 18.5, m.l0 * m.n, m.ea, m.wet_weight, CB=0)
+    # MoorPy's fB is the force of the line on its top end point (the fairlead)
+    assert force[0] == pytest.approx(fBH, rel=0.01)
+    assert force[1] == pytest.approx(fBV, rel=0.01)
+    assert np.linalg.norm(force) == pytest.approx(np.hypot(fBH, fBV), rel=0.01)
+    assert np.abs(v).max() < 1e-3
+
+
+def test_time_step_convergence_with_moving_fairlead():
+    """Fairlead oscillating in surge: 0.05 s internal steps agree with 1/16 of that within 0.5 %
+    of the force oscillation amplitude (its largest component) once the start-up transient is over."""
+    forces = {}
+    for h_int in (0.05, 0.003125):
+        m = model(max_internal_step=h_int)
+        top0 = np.array([0.25, -12.5, 0.0])
+        r, v = m.straight_line(top0), np.zeros((m.n - 1, 3))
+        out = []
+        for k in range(1600):
+            t = 0.05 * k
+            top = top0 + [0.6 * np.sin(0.5 * t), 0, 0]
+            vt = np.array([0.3 * np.cos(0.5 * t), 0, 0])
+            r, v = m.advance(top, vt, r, v, 0.05)
+            out.append(m.fairlead_force(top + 0.05 * vt, vt, r, v)[0])
+        forces[h_int] = np.array(out)[800:]
+    amp = (np.ptp(forces[0.003125], axis=0) / 2).max()
+    err = np.linalg.norm(forces[0.05] - forces[0.003125], axis=1).max()
+    assert err < 0.005 * amp, (err, amp)
+
+
+def test_divergence_is_reported_not_hidden():
+    m = model()
+    r = m.straight_line(np.array([0.25, -13.5, 0.0]))
+    with pytest.raises(CableDivergence):
+        m.advance(np.array([0.25, 30.0, 0.0]), np.zeros(3), r, np.zeros_like(r), 0.05)
+
+
+@pytest.mark.parametrize("segments", [10, 20, 40])
+def test_shape_stations_run_fairlead_to_anchor(segments):
+    m = model(segments=segments)
+    top = np.array([1.0, -14.0, 0.0])
+    s = m.shape(top, m.straight_line(top), 21)
+    np.testing.assert_allclose(s[0], top)
+    np.testing.assert_allclose(s[-1], m.anchor)
+    np.testing.assert_allclose(s[10], 0.5 * (top + m.anchor), atol=1e-12)

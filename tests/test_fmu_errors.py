@@ -1,0 +1,56 @@
+"""Bad input reaches the importer as an FMI status with a message naming the variable; the
+Python process never crashes. (pythonfmu lets Python return only OK or Discard: a parameter
+error is logged at fmi2Error severity at initialisation and every step is then refused.)"""
+import math
+
+import pytest
+
+from umpcosim.fmu import FMICallException, FmuInstance
+
+pytestmark = pytest.mark.fmu
+
+CASES = [
+    ("Platform", {"length": -7.0}, {}, "length"),
+    ("Platform", {"displaced_volume": 0.0}, {}, "displaced_volume"),
+    ("Platform", {"net_buoyancy": 20000.0}, {}, "net_buoyancy"),           # mass <= 0
+    ("Platform", {}, {"cable_force.y": math.nan}, "cable_force.y"),
+    ("Cable", {"length": -20.0}, {}, "length"),
+    ("Cable", {"mass_per_length": 0.0}, {}, "mass_per_length"),
+    ("Cable", {"mass_per_length": -1.2}, {}, "mass_per_length"),
+    ("Cable", {"segments": 0}, {}, "segments"),
+    ("Cable", {}, {"fairlead.x": math.nan}, "fairlead.x"),
+    ("Rotor", {"reference_speed": -0.5}, {}, "reference_speed"),
+    ("Rotor", {"force_table": "/no/such/table.csv"}, {}, "force_table"),
+    ("Rotor", {}, {"hub_velocity.x": math.inf}, "hub_velocity.x"),
+]
+
+
+@pytest.mark.parametrize("model, params, inputs, name", CASES, ids=[f"{c[0]}-{c[3]}" for c in CASES])
+def test_bad_input_gives_fmi_status_naming_the_variable(built, model, params, inputs, name):
+    with FmuInstance(built[model], model.lower()) as f:
+        f.initialise(params)
+        for k, v in inputs.items():
+            f.set(k, v)
+        with pytest.raises(FMICallException) as err:
+            f.fmu.doStep(0.0, 0.05)
+        assert err.value.status in (2, 3)           # discard or error, never fatal
+        problem = f.problem()
+        assert problem is not None and name in problem, f.messages
+        if params:
+            assert problem.startswith("[error]")
+            assert "allowed range" in problem or "mass" in problem or "not found" in problem
+        # the instance still answers (no crash, no corruption)
+        assert isinstance(f.get(f.outputs[0]), float)
+
+
+def test_a_refused_step_leaves_the_state_as_it_was(built):
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise({}, inputs={"fairlead.y": -13.0})
+        f.fmu.doStep(0.0, 0.05)
+        before = f.get_vector("shape[10]")
+        f.set("fairlead_velocity.z", math.nan)
+        with pytest.raises(FMICallException):
+            f.fmu.doStep(0.05, 0.05)
+        f.set("fairlead_velocity.z", 0.0)
+        assert (f.get_vector("shape[10]") == before).all()
+        f.fmu.doStep(0.05, 0.05)                   # and it goes on once the input is good again

@@ -1,0 +1,44 @@
+"""The model descriptions: validator-clean, a unit on every Real, complete model structure."""
+import zipfile
+import xml.etree.ElementTree as ET
+
+import pytest
+from fmpy.validation import validate_fmu
+
+from umpcosim.physics import interface
+
+pytestmark = pytest.mark.fmu
+MODELS = ["Platform", "Cable", "Rotor"]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_validate_fmu_finds_no_problem(built, model):
+    assert validate_fmu(str(built[model])) == []
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_units_descriptions_and_structure(built, model):
+    with zipfile.ZipFile(built[model]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        names = z.namelist()
+    assert "documentation/index.html" in names
+    units = {u.get("name") for u in root.find("UnitDefinitions")}
+    variables = list(root.find("ModelVariables"))
+    decl = interface.by_name(interface.COMPONENTS[model])
+    assert [v.get("name") for v in variables] == [v.name for v in interface.COMPONENTS[model]]
+    for sv in variables:
+        assert sv.get("description")
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") == decl[sv.get("name")].unit
+            assert real.get("unit") in units
+    outputs = [i + 1 for i, v in enumerate(variables) if v.get("causality") == "output"]
+    structure = root.find("ModelStructure")
+    assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs
+    assert [int(u.get("index")) for u in structure.find("InitialUnknowns")] == outputs
+    deps = {u.get("dependencies") for u in structure.find("Outputs")}
+    assert deps == ({""} if model == "Platform" else {" ".join(
+        str(i + 1) for i, v in enumerate(variables) if v.get("causality") == "input")})
+    cs = root.find("CoSimulation")
+    assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
+    assert root.find("DefaultExperiment").get("stepSize") == "0.05"

@@ -1,0 +1,74 @@
+"""The SSP sources: generated from the declarations, read back, checked for wrong names."""
+import shutil
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from umpcosim import ssp
+from umpcosim.runner import SSP_DIR, case_names, case_parameters, distribute
+
+
+def test_committed_ssp_sources_are_up_to_date(tmp_path):
+    """ssp/SystemStructure.ssd and ssp/parameters/*.ssv are what `build_fmu.py --ssp-only` writes."""
+    for path in ssp.write_ssp_sources(tmp_path):
+        committed = SSP_DIR / path.relative_to(tmp_path)
+        assert committed.read_text() == path.read_text(), f"{committed} is stale: run python build_fmu.py --ssp-only"
+
+
+def test_read_ssd_gives_components_connections_bindings_and_experiment():
+    system = ssp.read_ssd(SSP_DIR)
+    assert list(system.components) == ["cable", "rotor", "platform"]
+    assert system.step_size == 0.05 and system.stop_time == 600.0
+    assert system.components["platform"].parameters["net_buoyancy"] == 1000.0
+    assert system.components["cable"].parameters["segments"] == 20
+    assert len(system.connections) == 21
+    units = {c.start: system.components[c.start[0]].connectors[c.start[1]][2] for c in system.connections}
+    assert units[("cable", "fairlead_force.x")] == "N"
+
+
+def test_every_case_names_only_known_parameters():
+    system = ssp.read_ssd(SSP_DIR)
+    assert {"paper_n1000_u0514", "paper_n1200_u0514", "paper_n1400_u0514", "paper_n1000_u0257",
+            "paper_n1000_u0386", "physical_drag"} <= set(case_names())
+    for case in case_names():
+        distribute(system, case_parameters(case), case)
+    spread = distribute(system, {"current_speed": 0.386}, "test")
+    assert set(spread) == {"platform", "cable", "rotor"}
+
+
+def _edited(tmp_path, old, new):
+    folder = tmp_path / "ssp"
+    shutil.copytree(SSP_DIR, folder)
+    ssd = folder / "SystemStructure.ssd"
+    text = ssd.read_text()
+    assert old in text
+    ssd.write_text(text.replace(old, new, 1))
+    return folder
+
+
+def test_unknown_connector_is_an_error_naming_it(tmp_path):
+    folder = _edited(tmp_path, 'startConnector="fairlead_force.x"', 'startConnector="fairlead_farce.x"')
+    with pytest.raises(ssp.SSPError, match="fairlead_farce.x"):
+        ssp.read_ssd(folder)
+
+
+def test_unit_mismatch_between_connected_connectors_is_an_error(tmp_path):
+    folder = _edited(tmp_path, '<ssd:Connector name="cable_force.x" kind="input">\n            <ssc:Real unit="N" />',
+                     '<ssd:Connector name="cable_force.x" kind="input">\n            <ssc:Real unit="N.m" />')
+    with pytest.raises(ssp.SSPError, match="unit mismatch"):
+        ssp.read_ssd(folder)
+
+
+def test_unknown_parameter_in_a_binding_is_an_error(tmp_path):
+    folder = tmp_path / "ssp"
+    shutil.copytree(SSP_DIR, folder)
+    ssv = folder / "parameters" / "rotor.ssv"
+    ssv.write_text(ssv.read_text().replace('name="mean_thrust"', 'name="mean_thrusst"'))
+    with pytest.raises(ssp.SSPError, match="mean_thrusst"):
+        ssp.read_ssd(folder)
+
+
+def test_ssd_is_namespaced_xml_with_units():
+    root = ET.parse(SSP_DIR / "SystemStructure.ssd").getroot()
+    assert root.tag == f"{{{ssp.NS['ssd']}}}SystemStructureDescription"
+    assert root.find(ssp.q("ssd", "Units")) is not None

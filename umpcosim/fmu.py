@@ -1,0 +1,157 @@
+"""One FMI 2.0 co-simulation FMU driven through fmpy: load, instantiate with a capturing
+logger, get/set by name, free. Used by the master, the tests and the benchmarks."""
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+                       fmi2ValueReference)
+
+STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+__all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS"]
+
+
+class FmuInstance:
+    """An FMU and, once instantiated, one instance of it.
+
+    `messages` collects what the FMU logs, as "[status] text"; `problem()` is the last one
+    that is not OK. Use as a context manager to instantiate into a temporary folder and free
+    the instance (and the folder) on exit, errors included.
+    """
+
+    def __init__(self, path: str | Path, name: str):
+        self.path, self.name = Path(path), name
+        self.md = read_model_description(self.path)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+        self.feedthrough = any(u.dependencies for u in self.md.outputs)
+        self.fmu: FMU2Slave | None = None
+        self.messages: list[str] = []
+        self._tmp: Path | None = None
+
+    # -- life cycle ------------------------------------------------------------------------
+    def instantiate(self, workdir: str | Path | None = None):
+        if workdir is None:
+            self._tmp = Path(tempfile.mkdtemp(prefix=f"umpcosim_{self.name}_"))
+            workdir = self._tmp
+        unzip = extract(self.path, unzipdir=str(Path(workdir) / self.name))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        # No fmpy.logging.addLoggerProxy: it keeps one global pointer to the last Python logger,
+        # so messages of all FMUs reach one callback and a freed callback may be called later.
+        # pythonfmu passes each message whole, so no printf formatting is needed.
+        self._callbacks = callbacks  # must outlive the instance
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        return self
+
+    def _log(self, env, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        self.messages.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
+        if len(self.messages) > 200:
+            del self.messages[:100]
+
+    def initialise(self, parameters: dict | None = None, start_time: float = 0.0, stop_time: float | None = None,
+                   inputs: dict | None = None):
+        """setupExperiment, parameters, initialisation mode (with inputs), exit."""
+        self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+        for k, v in (parameters or {}).items():
+            self.set(k, v)
+        self.fmu.enterInitializationMode()
+        for k, v in (inputs or {}).items():
+            self.set(k, v)
+        self.fmu.exitInitializationMode()
+
+    def free(self):
+        """Terminate and free the instance; never raises. The shared library stays loaded:
+        unloading pythonfmu's library while the interpreter that it used lives on is unsafe."""
+        if self.fmu is not None:
+            for call in (self.fmu.terminate, lambda: self.fmu.fmi2FreeInstance(self.fmu.component)):
+                try:
+                    call()
+                except Exception:
+                    pass
+            self.fmu = None
+        if self._tmp is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+
+    def __enter__(self):
+        if self.fmu is None:
+            self.instantiate()
+        return self
+
+    def __exit__(self, *exc):
+        self.free()
+
+    # -- values ------------------------------------------------------------------------------
+    def set(self, name: str, value):
+        v = self.variables[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            self.fmu.setReal(vr, [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.fmu.setInteger(vr, [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean(vr, [bool(value)])
+        else:
+            self.fmu.setString(vr, [str(value)])
+
+    def get(self, name: str):
+        v = self.variables[name]
+        vr = [v.valueReference]
+        getter = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger,
+                  "Boolean": self.fmu.getBoolean}.get(v.type, self.fmu.getString)
+        return getter(vr)[0]
+
+    def get_vector(self, base: str) -> np.ndarray:
+        return np.array([self.get(f"{base}.{a}") for a in "xyz"])
+
+    def set_vector(self, base: str, value):
+        for a, x in zip("xyz", value):
+            self.set(f"{base}.{a}", x)
+
+    def problem(self) -> str | None:
+        """The last message that is not OK, as "[status] text", or None."""
+        bad = [m for m in self.messages if not m.startswith("[ok]")]
+        return bad[-1] if bad else None
+
+    def problem_text(self) -> str | None:
+        """problem() without the status tag and the instance-name prefix the FMUs put first."""
+        p = self.problem()
+        if p is None:
+            return None
+        text = p.split("] ", 1)[-1]
+        return text[len(self.name) + 2:] if text.startswith(f"{self.name}: ") else text
+
+    def real_io(self, names: list[str]) -> "RealIO":
+        return RealIO(self, names)
+
+
+class RealIO:
+    """getReal/setReal on a fixed list of Real variables, without per-call allocation."""
+
+    def __init__(self, unit: FmuInstance, names: list[str]):
+        self.unit, self.names, self.n = unit, list(names), len(names)
+        self.vr = (fmi2ValueReference * self.n)(*[unit.variables[n].valueReference for n in names])
+        self.buf = (fmi2Real * self.n)()
+        self.np = np.ctypeslib.as_array(self.buf) if self.n else np.zeros(0)
+
+    def get(self) -> np.ndarray:
+        if self.n:
+            self.unit.fmu.fmi2GetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
+        return self.np
+
+    def set(self, values):
+        if self.n:
+            self.np[:] = values
+            self.unit.fmu.fmi2SetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
