@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import html
+import os
 import shutil
 import sys
 import tempfile
@@ -168,20 +169,28 @@ def build_ssp(out: Path, fmus: dict[str, Path]) -> Path:
 
 
 def build(out: Path = ROOT / "build", quiet: bool = False) -> dict[str, Path]:
-    """Build everything into out/; returns the paths written."""
+    """Build everything into out/; returns the paths written.
+
+    Files are made in a private folder and renamed into place, so a process reading out/ while
+    another rebuilds it sees either the old or the new file, never a half-written one."""
     out = Path(out)
     build_id = sources_digest()
     (out / "fmu").mkdir(parents=True, exist_ok=True)
-    fmus = {}
-    for model in SCRIPTS:
-        fmus[model] = build_fmu(model, out / "fmu", build_id)
-        if not quiet:
-            print(f"built {fmus[model]}")
-    target = build_ssp(out, fmus)
-    (out / "fmu" / "BUILD_ID").write_text(build_id + "\n")
-    if not quiet:
-        print(f"built {target}")
-    return {**fmus, "ssp": target}
+    with tempfile.TemporaryDirectory(prefix=".building_", dir=out) as staging:
+        staging = Path(staging)
+        (staging / "fmu").mkdir()
+        made = {model: build_fmu(model, staging / "fmu", build_id) for model in SCRIPTS}
+        made["ssp"] = build_ssp(staging, {m: made[m] for m in SCRIPTS})
+        (staging / "fmu" / "BUILD_ID").write_text(build_id + "\n")
+        result = {}
+        for key, path in made.items():
+            target = out / path.relative_to(staging)
+            os.replace(path, target)
+            result[key] = target
+            if not quiet:
+                print(f"built {target}")
+        os.replace(staging / "fmu" / "BUILD_ID", out / "fmu" / "BUILD_ID")
+    return result
 
 
 def main(argv=None):

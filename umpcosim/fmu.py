@@ -2,6 +2,7 @@
 logger, get/set by name, free. Used by the master, the tests and the benchmarks."""
 from __future__ import annotations
 
+import atexit
 import shutil
 import tempfile
 from pathlib import Path
@@ -15,6 +16,24 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2C
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 __all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS"]
+
+
+_EXTRACTED: dict[tuple, str] = {}
+_WORKDIR: list[Path] = []
+
+
+def extracted(path: Path) -> str:
+    """The folder an FMU is unzipped in, extracted on first use per (path, size, mtime) and
+    removed when the process exits. Instances of one FMU share it (pythonfmu reads only)."""
+    st = Path(path).stat()
+    key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+    if key not in _EXTRACTED or not Path(_EXTRACTED[key]).is_dir():
+        if not _WORKDIR:
+            _WORKDIR.append(Path(tempfile.mkdtemp(prefix="umpcosim_fmus_")))
+            atexit.register(shutil.rmtree, _WORKDIR[0], True)
+        target = _WORKDIR[0] / f"{Path(path).stem}_{len(_EXTRACTED)}"
+        _EXTRACTED[key] = extract(str(path), unzipdir=str(target))
+    return _EXTRACTED[key]
 
 
 class FmuInstance:
@@ -33,14 +52,11 @@ class FmuInstance:
         self.feedthrough = any(u.dependencies for u in self.md.outputs)
         self.fmu: FMU2Slave | None = None
         self.messages: list[str] = []
-        self._tmp: Path | None = None
 
     # -- life cycle ------------------------------------------------------------------------
-    def instantiate(self, workdir: str | Path | None = None):
-        if workdir is None:
-            self._tmp = Path(tempfile.mkdtemp(prefix=f"umpcosim_{self.name}_"))
-            workdir = self._tmp
-        unzip = extract(self.path, unzipdir=str(Path(workdir) / self.name))
+    def instantiate(self):
+        """Create one instance; the FMU is extracted once per process and file version."""
+        unzip = extracted(self.path)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
         callbacks = fmi2CallbackFunctions()
@@ -81,9 +97,6 @@ class FmuInstance:
                 except Exception:
                     pass
             self.fmu = None
-        if self._tmp is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
-            self._tmp = None
 
     def __enter__(self):
         if self.fmu is None:

@@ -6,20 +6,18 @@ Coupling (fixed macro step h on the integer grid t_k = t0 + k*h):
   platform). The cable and the rotor step from the platform's kinematics at t_k; the platform
   then steps with the forces they give at t_k+1. The platform is the only component with
   inertia in the loop and no direct feedthrough, so this order lets it see the newest loads.
-* Jacobi: every component steps from the values exchanged at t_k (what libcosim does).
+* Jacobi: every component steps from the values of t_k; then all outputs are read and all
+  inputs set (the fixed-step algorithm of libcosim).
 
-After every step the values are exchanged in dependency order: the outputs of components
-without direct feedthrough (the platform) go to the inputs of the others first, their
-outputs are read again, and those go on to the rest. So at each communication point every
-input and output is consistent, including at t0 (the cable sees the platform's initial
-fairlead before its first step).
+At t0, and before every recorded row, the values are settled in dependency order: outputs of
+components without direct feedthrough (the platform) go to the others first, whose outputs are
+read again and passed on. So the initial inputs are consistent (the cable sees the platform's
+initial fairlead before its first step) and every recorded row is a consistent snapshot.
 """
 from __future__ import annotations
 
 import math
-import shutil
 import sys
-import tempfile
 import time
 import zipfile
 from pathlib import Path
@@ -131,147 +129,160 @@ class Simulation:
             raise SimulationError(f"stop time {stop:g} s is not a whole number of steps of {h:g} s after {t0:g} s")
         every = 1 if output_interval is None else max(1, int(round(output_interval / h)))
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
-        keep = keep or [c for c in columns if c.split(".", 1)[0] == "platform"
-                        and c.split(".", 1)[1] in ("x", "y", "z", "roll", "yaw", "pitch")] + \
-            [c for c in columns if c == "cable.top_tension"]
+        keep = keep or [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")] + ["cable.top_tension"]
+        keep = [c for c in keep if c in columns]
         keep_idx = [columns.index(c) for c in keep]
         n_rows = n_steps // every + 1
         kept = np.full((n_rows, len(keep)), np.nan)
         times = t0 + np.arange(n_rows) * every * h
-
-        tmp = Path(tempfile.mkdtemp(prefix="umpcosim_"))
+        row = np.empty(len(columns))
         out = None
-        row_count = 0
-        t = t0
+        rows = 0
         try:
-            for u in self.units.values():
-                u.instantiate(tmp)
-            order = list(self.units.values())
-            # inputs and coupling outputs per unit
-            incoming = {u.name: [c for c in self.system.connections if c.end[0] == u.name] for u in order}
-            coupling_out = {u.name: sorted({c.start[1] for c in self.system.connections if c.start[0] == u.name},
-                                           key=u.outputs.index) for u in order}
-            in_io = {u.name: u.real_io([c.end[1] for c in incoming[u.name]]) for u in order}
-            cpl_io = {u.name: u.real_io(coupling_out[u.name]) for u in order}
-            rec_io = {u.name: u.real_io(u.outputs) for u in order}
-            values: dict[tuple[str, str], float] = {}
-            src = {u.name: [(c.start, c.factor, c.offset) for c in incoming[u.name]] for u in order}
-
-            clock = time.perf_counter
-            spent = self.timings = {u.name: 0.0 for u in order}
-
-            def read_coupling(u):
-                c = clock()
-                for name, x in zip(cpl_io[u.name].names, cpl_io[u.name].get()):
-                    values[(u.name, name)] = x
-                spent[u.name] += clock() - c
-
-            def set_inputs(u):
-                if src[u.name]:
-                    c = clock()
-                    in_io[u.name].set([values[s] * f + o for s, f, o in src[u.name]])
-                    spent[u.name] += clock() - c
-
-            exchange_order = [u for u in order if not u.feedthrough] + [u for u in order if u.feedthrough]
-
-            def exchange():
-                # state-only outputs first, then feedthrough units (inputs set, outputs re-read), then the rest
-                for u in exchange_order:
-                    if u.feedthrough:
-                        set_inputs(u)
-                        read_coupling(u)
-                for u in order:
-                    if not u.feedthrough:
-                        set_inputs(u)
-
-            for u in order:
-                u.fmu.setupExperiment(startTime=t0, stopTime=stop)
-                for var, value in self.parameters[u.name].items():
-                    u.set(var, value)
-            for u in order:
-                u.fmu.enterInitializationMode()
-            for (si, sv), (di, dv) in PARAMETER_LINKS:
-                if si in self.units and di in self.units and (di, dv) not in self.user_set:
-                    value = self.units[si].get(sv)
-                    self.units[di].set(dv, value)
-                    self.parameters[di][dv] = value
-            for u in exchange_order:
-                if not u.feedthrough:
-                    read_coupling(u)
-            exchange()
-            for u in order:
-                try:
-                    u.fmu.exitInitializationMode()
-                except FMICallException as e:
-                    self._fail(u, t0, e)
-            for u in order:  # an FMU that refused its parameters logs it at initialisation
-                if any(m.startswith(("[error]", "[fatal]")) for m in u.messages):
-                    raise SimulationError(f"{u.name} at t = {t0:g} s: {u.problem_text()}")
-            for u in exchange_order:
-                if not u.feedthrough:
-                    read_coupling(u)
-            exchange()
-
+            self._connect()
+            self._initialise(t0, stop)
             if results_csv is not None:
                 out = open(results_csv, "w", buffering=1 << 20)
                 out.write(",".join(["time"] + columns) + "\n")
             fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"
-            row = np.empty(len(columns))
 
-            def record(k_row, t_row):
-                nonlocal row_count
-                i = 0
-                for u in order:
-                    c = clock()
-                    vals = rec_io[u.name].get()
-                    spent[u.name] += clock() - c
-                    row[i:i + len(vals)] = vals
-                    i += len(vals)
-                kept[k_row] = row[keep_idx]
+            def record(t_row):
+                nonlocal rows
+                self._read_all(row)
+                kept[rows] = row[keep_idx]
                 if out is not None:
                     out.write(fmt % (t_row, *row))
-                row_count = k_row + 1
+                rows += 1
 
-            record(0, t0)
+            record(t0)
             loop_start = last_flush = time.perf_counter()
             bar = _progress(n_steps, progress)
-            gauss_seidel = algorithm == "gauss-seidel"
+            step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
             for k in range(n_steps):
-                t = t0 + k * h
-                for u in order:
-                    if gauss_seidel:
-                        set_inputs(u)
-                    c = clock()
-                    try:
-                        u.fmu.doStep(t, h)
-                    except FMICallException as e:
-                        self._fail(u, t, e)
-                    spent[u.name] += clock() - c
-                    if gauss_seidel:
-                        read_coupling(u)
-                if not gauss_seidel:
-                    for u in order:
-                        read_coupling(u)
-                exchange()
+                step(t0 + k * h, h)
                 if (k + 1) % every == 0:
-                    record((k + 1) // every, t0 + (k + 1) * h)
+                    self._settle_feedthrough()
+                    record(t0 + (k + 1) * h)
                     now = time.perf_counter()
                     if out is not None and now - last_flush > 1.0:
                         out.flush()
                         last_flush = now
                 if bar is not None:
                     bar.update(1)
-            t = stop
             self.loop_time = time.perf_counter() - loop_start
             if bar is not None:
                 bar.close()
-            return {"time": times[:row_count], "columns": keep, "data": kept[:row_count],
+            return {"time": times[:rows], "columns": keep, "data": kept[:rows],
                     "last": dict(zip(columns, row.tolist())), "all_columns": columns}
         finally:
             if out is not None:
                 out.close()
             self._free()
-            shutil.rmtree(tmp, ignore_errors=True)
+
+    # -- pieces of a run -----------------------------------------------------------------------
+    def _connect(self):
+        """Instantiate every FMU and prepare the value routing of the SSD's connections."""
+        self.order = list(self.units.values())
+        conns = self.system.connections
+        self.values: dict[tuple[str, str], float] = {}
+        self.timings = {u.name: 0.0 for u in self.order}
+        self._src, self._in_io, self._cpl_io, self._rec_io = {}, {}, {}, {}
+        for u in self.order:
+            u.instantiate()
+            incoming = [c for c in conns if c.end[0] == u.name]
+            self._src[u.name] = [(c.start, c.factor, c.offset) for c in incoming]
+            self._in_io[u.name] = u.real_io([c.end[1] for c in incoming])
+            coupling = sorted({c.start[1] for c in conns if c.start[0] == u.name}, key=u.outputs.index)
+            self._cpl_io[u.name] = u.real_io(coupling)
+            self._rec_io[u.name] = u.real_io(u.outputs)
+
+    def _read_coupling(self, u: FmuInstance):
+        c = time.perf_counter()
+        io = self._cpl_io[u.name]
+        for name, x in zip(io.names, io.get()):
+            self.values[(u.name, name)] = x
+        self.timings[u.name] += time.perf_counter() - c
+
+    def _set_inputs(self, u: FmuInstance):
+        src = self._src[u.name]
+        if src:
+            c = time.perf_counter()
+            values = self.values
+            self._in_io[u.name].set([values[s] * f + o for s, f, o in src])
+            self.timings[u.name] += time.perf_counter() - c
+
+    def _do_step(self, u: FmuInstance, t: float, h: float):
+        c = time.perf_counter()
+        try:
+            u.fmu.doStep(t, h)
+        except FMICallException as e:
+            self._fail(u, t, e)
+        self.timings[u.name] += time.perf_counter() - c
+
+    def _read_all(self, row: np.ndarray):
+        i = 0
+        for u in self.order:
+            c = time.perf_counter()
+            vals = self._rec_io[u.name].get()
+            self.timings[u.name] += time.perf_counter() - c
+            row[i:i + len(vals)] = vals
+            i += len(vals)
+
+    def _settle_feedthrough(self):
+        """Make every input and output consistent at the current communication point: outputs
+        of units without direct feedthrough go to the units with it, whose outputs are re-read
+        and passed on. Does not change what the coupling gave the units for the past step."""
+        for u in self.order:
+            if not u.feedthrough:
+                self._read_coupling(u)
+        for u in self.order:
+            if u.feedthrough:
+                self._set_inputs(u)
+                self._read_coupling(u)
+        for u in self.order:
+            if not u.feedthrough:
+                self._set_inputs(u)
+
+    def _initialise(self, t0: float, stop: float):
+        """Parameters, consistent initial inputs (the cable sees the platform's fairlead), exit."""
+        for u in self.order:
+            u.fmu.setupExperiment(startTime=t0, stopTime=stop)
+            for var, value in self.parameters[u.name].items():
+                u.set(var, value)
+        for u in self.order:
+            u.fmu.enterInitializationMode()
+        for (si, sv), (di, dv) in PARAMETER_LINKS:
+            if si in self.units and di in self.units and (di, dv) not in self.user_set:
+                value = self.units[si].get(sv)
+                self.units[di].set(dv, value)
+                self.parameters[di][dv] = value
+        self._settle_feedthrough()
+        for u in self.order:
+            try:
+                u.fmu.exitInitializationMode()
+            except FMICallException as e:
+                self._fail(u, t0, e)
+        for u in self.order:  # an FMU that refused its parameters logs it at initialisation
+            if any(m.startswith(("[error]", "[fatal]")) for m in u.messages):
+                raise SimulationError(f"{u.name} at t = {t0:g} s: {u.problem_text()}")
+        self._settle_feedthrough()
+
+    def _step_gauss_seidel(self, t: float, h: float):
+        """Each unit in SSD order takes its inputs from the newest outputs, steps, publishes."""
+        for u in self.order:
+            self._set_inputs(u)
+            self._do_step(u, t, h)
+            self._read_coupling(u)
+
+    def _step_jacobi(self, t: float, h: float):
+        """Every unit steps from the inputs of t; then all outputs are read and all inputs set
+        (the fixed-step algorithm of libcosim)."""
+        for u in self.order:
+            self._do_step(u, t, h)
+        for u in self.order:
+            self._read_coupling(u)
+        for u in self.order:
+            self._set_inputs(u)
 
 
 def _progress(total: int, enabled: bool | None):
