@@ -36,7 +36,7 @@ _slave = physics.load("slave")
 
 class Platform(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Platform"]
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
     variables = _interface.PLATFORM
 
     def build(self, params):

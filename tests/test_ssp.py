@@ -72,3 +72,13 @@ def test_ssd_is_namespaced_xml_with_units():
     root = ET.parse(SSP_DIR / "SystemStructure.ssd").getroot()
     assert root.tag == f"{{{ssp.NS['ssd']}}}SystemStructureDescription"
     assert root.find(ssp.q("ssd", "Units")) is not None
+
+
+def test_ssd_and_every_ssv_validate_against_the_ssp_schemas():
+    from fmpy.ssp.ssd import validate_tree
+    from lxml import etree
+    validate_tree(etree.parse(str(SSP_DIR / "SystemStructure.ssd")).getroot(), "SystemStructureDescription.xsd")
+    files = sorted((SSP_DIR / "parameters").glob("*.ssv")) + sorted((SSP_DIR / "cases").glob("*.ssv"))
+    assert len(files) >= 9
+    for f in files:
+        validate_tree(etree.parse(str(f)).getroot(), "SystemStructureParameterValues.xsd")

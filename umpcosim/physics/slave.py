@@ -52,6 +52,7 @@ class ComponentSlave(Fmi2Slave):
         self._input_vectors = [n.rpartition(".")[0] for n in self._inputs[::3]]
         assert all(n == f"{self._input_vectors[i // 3]}.{'xyz'[i % 3]}" for i, n in enumerate(self._inputs))
         self._model = None
+        self._model_params: dict | None = None
         self._state = None
         self._error: str | None = None
         self._initialising = True
@@ -126,7 +127,8 @@ class ComponentSlave(Fmi2Slave):
         msg = self._check_parameters()
         if msg is None:
             try:
-                self._model = self.build(self._params())
+                self._model_params = self._params()
+                self._model = self.build(self._model_params)
             except ValueError as e:
                 msg = str(e)
         if msg is not None:
@@ -211,8 +213,8 @@ class ComponentSlave(Fmi2Slave):
         self._error = state["error"]
         self._initialising = state["initialising"]
         self._fresh_inputs = state["fresh_inputs"]
-        if self._model is None and not self._initialising:
-            self._build()
+        if not self._initialising and (self._model is None or self._model_params != self._params()):
+            self._build()      # the saved parameters differ from those the model was built from
         self._stale = True
 
     @staticmethod

@@ -1,0 +1,39 @@
+"""Each FMU runs alone with `fmpy simulate` on its default experiment, with sensible outputs."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.fmu
+
+
+def simulate(fmu, tmp_path):
+    out = tmp_path / f"{fmu.stem}.csv"
+    proc = subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate", str(fmu), "--output-file", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    data = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
+    assert all(np.isfinite(data[n]).all() for n in data.dtype.names)
+    return data
+
+
+def test_platform_alone_rises_at_its_net_buoyancy(built, tmp_path):
+    d = simulate(built["Platform"], tmp_path)
+    assert d["time"][-1] == pytest.approx(20.0)
+    assert d["y"][-1] > -13.5 + 10.0            # no cable: it floats up (axial drag limits the speed)
+    assert np.abs(d["z"]).max() < 1e-9
+
+
+def test_cable_alone_hangs_from_its_fairlead(built, tmp_path):
+    d = simulate(built["Cable"], tmp_path)
+    assert d["time"][-1] == pytest.approx(100.0)
+    assert d["fairlead_force.y"][-1] < -100.0    # the line pulls the fairlead down
+    assert d["fairlead_force.x"][-1] > 0.0       # the current bows it downstream
+    assert d["shape[20].y"][-1] == pytest.approx(-33.5)
+
+
+def test_rotor_alone_gives_its_mean_thrust(built, tmp_path):
+    d = simulate(built["Rotor"], tmp_path)
+    assert d["thrust"].mean() == pytest.approx(181.0, rel=0.02)
+    assert d["power"].mean() > 0.0
