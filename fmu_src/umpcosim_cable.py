@@ -55,7 +55,4 @@ class Cable(_slave.ComponentSlave):
     def outputs(self, model, state, inputs, fresh_inputs=False):
         # after a step and before new inputs, the top node is where the step left it
         top = inputs["fairlead"] if fresh_inputs else state["top"]
-        force, tension, anchor = model.fairlead_force(top, inputs["fairlead_velocity"], state["r"], state["v"])
-        return {"fairlead_force": force, "top_tension": tension, "anchor_force": anchor,
-                "top_node_mass": model.top_node_mass,
-                "shape": model.shape(top, state["r"], _interface.N_SHAPE)}
+        return model.outputs(top, inputs["fairlead_velocity"], state["r"], state["v"], _interface.N_SHAPE)

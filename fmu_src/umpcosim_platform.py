@@ -53,8 +53,4 @@ class Platform(_slave.ComponentSlave):
         return {"x": x}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
-        x = state["x"]
-        out = dict(zip(("x", "y", "z", "roll", "yaw", "pitch"), x[:6]))
-        out["angular_velocity"] = x[9:12]
-        out.update(model.kinematics(x))
-        return out
+        return model.outputs(state["x"])

@@ -22,6 +22,28 @@ def _fmt_summary(s: dict) -> str:
     ])
 
 
+def _sweep(args) -> int:
+    from .sweep import parse_grid, run_sweep
+    if args.workers is not None and args.workers < 0:
+        raise SimulationError("--workers must be 0 (serial, in this process) or more")
+    rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
+                     step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
+                     workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
+                     resume=not args.rerun)
+    deg = 180 / math.pi
+    width = max(len(r["case"]) for r in rows)
+    for r in rows:
+        if r["status"] == "ok":
+            print(f"{r['case']:<{width}}  ok     final X {r['final.platform.x']:7.3f} m, mean roll "
+                  f"{r['mean.platform.roll'] * deg:6.3f} deg, top tension {r['mean.cable.top_tension']:7.1f} N"
+                  f"  ({'reused' if r['reused'] else f'{r[chr(119) + "all_time_s"]:.1f} s'})")
+        else:
+            print(f"{r['case']:<{width}}  error  {r['error']}")
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"{len(rows)} cases, {failed} failed; table {args.out}/sweep.csv, plots in {args.out}/")
+    return 1 if failed else 0
+
+
 def main(argv=None) -> int:
     from .runner import DEFAULT_CASE, case_names
 
@@ -39,6 +61,34 @@ def main(argv=None) -> int:
     run.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s (default: every step)")
     run.add_argument("--out", default=None, help="output folder (default runs/CASE)")
     run.add_argument("--no-plots", action="store_true", help="skip trajectory.png and cable_shape.png")
+    ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
+                         "integrated at tight tolerance; same outputs as run")
+    ref.add_argument("--case", default=DEFAULT_CASE, help="named case (as for run)")
+    ref.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE", help="as for run")
+    ref.add_argument("--stop-time", type=float, default=None, help="end time in s (default 600)")
+    ref.add_argument("--step", type=float, default=None, help="output interval in s (default 0.05)")
+    ref.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
+    ref.add_argument("--out", default=None, help="output folder (default runs/CASE_reference)")
+    ref.add_argument("--no-plots", action="store_true")
+    sw = sub.add_parser("sweep", help="run the Cartesian grid of parameter values over a case, on a Dask cluster")
+    sw.add_argument("--grid", action="append", default=[], required=True, metavar="INSTANCE.VARIABLE=V1,V2,...",
+                    help="swept values of one parameter; repeatable (the grid is their Cartesian product); "
+                    "a bare name (current_speed=0.257,0.386) sets it on every FMU that has it")
+    sw.add_argument("--case", default=DEFAULT_CASE, help=f"base case in ssp/cases (default {DEFAULT_CASE})")
+    sw.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
+                    help="a fixed override for every case; repeatable")
+    sw.add_argument("--stop-time", type=float, default=None, help="end time in s (default: the SSD's, 600)")
+    sw.add_argument("--step", type=float, default=None, help="macro step in s (default: the SSD's, 0.05)")
+    sw.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel", help="coupling (default gauss-seidel)")
+    sw.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="worker processes of a local Dask cluster (default: one per core; 0: run here, serially)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    sw.add_argument("--out", required=True, help="sweep folder: sweep.csv, comparison plots, one folder per case")
+    sw.add_argument("--no-case-plots", action="store_true", help="skip each case's own trajectory/cable plots")
+    sw.add_argument("--rerun", action="store_true", help="run every case, even those already done in --out")
     build = sub.add_parser("build", help="build the FMUs and the SSP (same as python build_fmu.py)")
     build.add_argument("--out", default=None)
     args = ap.parse_args(argv)
@@ -52,6 +102,14 @@ def main(argv=None) -> int:
             spec.loader.exec_module(mod)
             mod.build(args.out or ROOT / "build")
             return 0
+        if args.command == "reference":
+            from .reference import run_reference
+            summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
+                                    plots=not args.no_plots, rtol=args.rtol)
+            print(_fmt_summary(summary))
+            return 0
+        if args.command == "sweep":
+            return _sweep(args)
         from .runner import run_case
         summary = run_case(case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,

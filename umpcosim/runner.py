@@ -98,6 +98,35 @@ def summarise(result: dict, window: float = 100.0) -> dict:
     return {"final": final, "mean_last_100s": mean, "amplitude_last_100s": amp}
 
 
+def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str, dict]:
+    """{instance: {variable: value}} of a named case plus --set items, names checked."""
+    params = distribute(system, case_parameters(case), f"case {case}")
+    for inst, values in distribute(system, parse_sets(sets), "--set").items():
+        params.setdefault(inst, {}).update(values)
+    return params
+
+
+def write_run(out: Path, case: str, result: dict, parameters: dict[str, dict], wall: float, step: float,
+              algorithm: str, plots: bool = True) -> dict:
+    """summary.json (and the plots) of a finished run; returns the summary."""
+    summary = {
+        "case": case,
+        "stop_time": float(result["time"][-1]),
+        "step_size": float(step),
+        "algorithm": algorithm,
+        "wall_time_s": wall,
+        **summarise(result),
+        "parameters": {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if plots:
+        from .plots import plot_cable_shape, plot_trajectory
+        plot_trajectory([(case, result["time"], result["data"], result["columns"])], out / "trajectory.png")
+        plot_cable_shape([(case, result["last"])], out / "cable_shape.png")
+    summary["out"] = str(out)
+    return summary
+
+
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
@@ -107,28 +136,10 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     out = Path(out or ROOT / "runs" / case)
     out.mkdir(parents=True, exist_ok=True)
     system = load_system(system_path or SSP_DIR, fmu_dir=fmu_dir)
-    flat = case_parameters(case)
-    params = distribute(system, flat, f"case {case}")
-    for inst, values in distribute(system, parse_sets(sets), "--set").items():
-        params.setdefault(inst, {}).update(values)
-    sim = Simulation(system, params)
+    sim = Simulation(system, overrides(system, case, sets))
     wall = time.perf_counter()
     result = sim.run(stop_time=stop_time, step_size=step, algorithm=algorithm,
                      results_csv=out / "results.csv", output_interval=output_interval, progress=progress)
     wall = time.perf_counter() - wall
-    summary = {
-        "case": case,
-        "stop_time": float(result["time"][-1]),
-        "step_size": float(step or system.step_size or ssp.STEP_SIZE),
-        "algorithm": algorithm,
-        "wall_time_s": wall,
-        **summarise(result),
-        "parameters": {f"{i}.{k}": v for i, values in sim.parameters.items() for k, v in sorted(values.items())},
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    if plots:
-        from .plots import plot_cable_shape, plot_trajectory
-        plot_trajectory([(case, result["time"], result["data"], result["columns"])], out / "trajectory.png")
-        plot_cable_shape([(case, result["last"])], out / "cable_shape.png")
-    summary["out"] = str(out)
-    return summary
+    return write_run(out, case, result, sim.parameters, wall, step or system.step_size or ssp.STEP_SIZE,
+                     algorithm, plots)

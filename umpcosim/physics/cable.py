@@ -208,6 +208,12 @@ class CableModel:
         share[1] -= 0.5 * self.wet_weight * self.l0
         return tension, [tension * x for x in t], share
 
+    def outputs(self, r_top, v_top, r, v, stations: int = 21) -> dict:
+        """Every output of Cable.fmu (interface.CABLE) with the top node at r_top, v_top."""
+        force, tension, anchor = self.fairlead_force(r_top, v_top, r, v)
+        return {"fairlead_force": force, "top_tension": tension, "anchor_force": anchor,
+                "top_node_mass": self.top_node_mass, "shape": self.shape(r_top, r, stations)}
+
     def _full(self, r_top, v_top, r, v):
         rr = np.empty((self.n + 1, 3))
         vv = np.zeros((self.n + 1, 3))

@@ -169,6 +169,17 @@ DESCRIPTIONS = {
 }
 
 
+def flat_names(key: str, value) -> list[str]:
+    """FMI names of an output value: a scalar is `key`, a (3,) vector `key.x, key.y, key.z`,
+    a (k, 3) array `key[0].x ... key[k-1].z` (row by row)."""
+    ndim = len(getattr(value, "shape", ()))
+    if ndim == 0:
+        return [key]
+    if ndim == 1:
+        return [f"{key}.{a}" for a in AXES]
+    return [f"{key}[{k}].{a}" for k in range(value.shape[0]) for a in AXES]
+
+
 def by_name(variables: list[Var]) -> dict[str, Var]:
     return {v.name: v for v in variables}
 

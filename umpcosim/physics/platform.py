@@ -227,6 +227,13 @@ class PlatformModel:
         k4 = self.derivative(state + h * k3, loads_inertial)
         return state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
+    def outputs(self, state: np.ndarray) -> dict:
+        """Every output of Platform.fmu (interface.PLATFORM) from a state."""
+        out = dict(zip(("x", "y", "z", "roll", "yaw", "pitch"), state[:6].tolist()))
+        out["angular_velocity"] = state[9:12]
+        out.update(self.kinematics(state))
+        return out
+
     def kinematics(self, state: np.ndarray) -> dict[str, np.ndarray]:
         """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector)."""
         R = rotation_matrix(*state[3:6])

@@ -29,7 +29,7 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-from .interface import Var
+from .interface import Var, flat_names
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -161,9 +161,7 @@ class ComponentSlave(Fmi2Slave):
             arr = np.asarray(value, dtype=float)
             names = self._expanded.get(key)
             if names is None:
-                names = ([key] if arr.ndim == 0 else [f"{key}.{a}" for a in "xyz"] if arr.ndim == 1
-                         else [f"{key}[{k}].{a}" for k in range(arr.shape[0]) for a in "xyz"])
-                self._expanded[key] = names
+                names = self._expanded[key] = flat_names(key, arr)
             values.update(zip(names, arr.reshape(-1).tolist()))
 
     def enter_initialization_mode(self):

@@ -1,0 +1,172 @@
+"""The single-process reference: the same coupled system as one ODE, no FMI, no coupling error.
+
+    y = [platform state (12), cable free-node positions (3(n-1)), velocities (3(n-1)), rotor travel (1)]
+
+The platform, cable and rotor kernels are exactly those packed in the FMUs; here the top
+cable node is the platform's fairlead at every instant, so the only error left is the
+integrator's. scipy's Radau (implicit, order 5, stiffly accurate) integrates it at tight
+tolerance, with the sparsity of the Jacobian declared (platform block, its coupling to the
+top cable node, block-tridiagonal cable) so that finite-difference Jacobians cost few
+evaluations. The run is integrated in chunks and written as it goes.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.sparse import lil_matrix
+
+from . import ssp
+from .physics import interface
+from .physics.cable import CableModel
+from .physics.platform import PlatformModel
+from .physics.rotor import RotorModel
+
+
+def model_name(comp: ssp.Component) -> str:
+    return Path(comp.source).stem
+
+
+class CoupledSystem:
+    """The three kernels joined as the SSD joins the FMUs (DESIGN.md, Connections)."""
+
+    def __init__(self, parameters: dict[str, dict]):
+        self.p = {inst: dict(interface.parameters(interface.COMPONENTS[m]), **parameters.get(inst, {}))
+                  for inst, m in (("platform", "Platform"), ("cable", "Cable"), ("rotor", "Rotor"))}
+        self.cable = CableModel.from_parameters(self.p["cable"])
+        if "top_node_mass" not in parameters.get("platform", {}):
+            self.p["platform"]["top_node_mass"] = self.cable.top_node_mass     # as the master does
+        self.platform = PlatformModel.from_parameters(self.p["platform"])
+        self.rotor = RotorModel.from_parameters(self.p["rotor"])
+        self.nf = self.cable.n - 1
+
+    def initial_state(self) -> np.ndarray:
+        x0 = self.platform.initial.copy()
+        top = self.platform.kinematics(x0)["fairlead"]
+        r0 = self.cable.straight_line(top)
+        return np.concatenate((x0, r0.reshape(-1), np.zeros(3 * self.nf), [0.0]))
+
+    def split(self, y):
+        nf3 = 3 * self.nf
+        return (y[:12], y[12:12 + nf3].reshape(self.nf, 3), y[12 + nf3:12 + 2 * nf3].reshape(self.nf, 3),
+                y[12 + 2 * nf3])
+
+    def loads(self, x, r, v, travel):
+        k = self.platform.kinematics(x)
+        force, _, _ = self.cable.fairlead_force(k["fairlead"], k["fairlead_velocity"], r, v)
+        rot = self.rotor.outputs(travel, k["shaft_axis"], k["hub_velocity"])
+        return k, np.concatenate((force, rot["force"], rot["moment"])), rot["inflow_speed"]
+
+    def rhs(self, t, y):
+        x, r, v, travel = self.split(y)
+        k, loads, inflow = self.loads(x, r, v, travel)
+        acc = self.cable.acceleration(k["fairlead"], k["fairlead_velocity"], r, v)
+        return np.concatenate((self.platform.derivative(x, loads), v.reshape(-1), acc.reshape(-1), [inflow]))
+
+    def sparsity(self):
+        """Which state each derivative can depend on."""
+        nf, n = self.nf, 12 + 6 * self.nf + 1
+        S = lil_matrix((n, n), dtype=bool)
+        pos = lambda i: 12 + 3 * i            # noqa: E731  free node i position block
+        vel = lambda i: 12 + 3 * nf + 3 * i   # noqa: E731
+        S[0:12, 0:12] = True
+        S[6:12, pos(0):pos(0) + 3] = True     # cable force on the platform: top segment
+        S[6:12, vel(0):vel(0) + 3] = True
+        S[6:12, n - 1] = True                 # rotor ripple phase
+        S[n - 1, 0:12] = True
+        for i in range(nf):
+            S[pos(i):pos(i) + 3, vel(i):vel(i) + 3] = True
+            for j in (i - 1, i, i + 1):
+                if 0 <= j < nf:
+                    S[vel(i):vel(i) + 3, pos(j):pos(j) + 3] = True
+                    S[vel(i):vel(i) + 3, vel(j):vel(j) + 3] = True
+        S[vel(0):vel(0) + 3, 0:12] = True     # node 1 feels the moving fairlead
+        return S.tocsr()
+
+    def output_row(self, y) -> dict:
+        """Every FMU output at state y, keyed instance.variable, as the co-simulation records it."""
+        x, r, v, travel = self.split(y)
+        k = self.platform.kinematics(x)
+        parts = {
+            "cable": self.cable.outputs(k["fairlead"], k["fairlead_velocity"], r, v, interface.N_SHAPE),
+            "rotor": self.rotor.outputs(travel, k["shaft_axis"], k["hub_velocity"]),
+            "platform": self.platform.outputs(x),
+        }
+        row = {}
+        for inst, outputs in parts.items():
+            for key, value in outputs.items():
+                for name, val in zip(interface.flat_names(key, value), np.ravel(value).tolist()):
+                    row[f"{inst}.{name}"] = val
+        return row
+
+
+def integrate(system: CoupledSystem, stop_time: float, step: float, t0: float = 0.0, rtol: float = 1e-8,
+              atol: float = 1e-9, method: str = "Radau", results_csv: Path | None = None, chunk: float = 10.0,
+              keep: list[str] | None = None) -> dict:
+    """Integrate to stop_time, output every `step` on the grid t0 + k*step; same result dict as the master."""
+    n_steps = int(round((stop_time - t0) / step))
+    grid = t0 + np.arange(n_steps + 1) * step
+    y = system.initial_state()
+    columns = list(system.output_row(y))
+    keep = keep or [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")] + ["cable.top_tension"]
+    kept = np.empty((len(grid), len(keep)))
+    out = open(results_csv, "w") if results_csv else None
+    fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"
+    sparsity = system.sparsity()
+    try:
+        if out:
+            out.write(",".join(["time"] + columns) + "\n")
+        per_chunk = max(1, int(round(chunk / step)))
+        row = system.output_row(y)
+        k = 0
+        while True:
+            values = [row[c] for c in columns]
+            kept[k] = [row[c] for c in keep]
+            if out:
+                out.write(fmt % (grid[k], *values))
+            if k == n_steps:
+                break
+            k_end = min(n_steps, k + per_chunk)
+            sol = solve_ivp(system.rhs, (grid[k], grid[k_end]), y, method=method, t_eval=grid[k:k_end + 1],
+                            rtol=rtol, atol=atol, jac_sparsity=sparsity)
+            if not sol.success or not np.all(np.isfinite(sol.y)):
+                raise RuntimeError(f"reference integration failed at t = {grid[k]:g} s: {sol.message}")
+            for j in range(1, sol.y.shape[1] - 1):
+                row = system.output_row(sol.y[:, j])
+                kept[k + j] = [row[c] for c in keep]
+                if out:
+                    out.write(fmt % (grid[k + j], *[row[c] for c in columns]))
+            y = sol.y[:, -1]
+            k = k_end
+            row = system.output_row(y)
+            if out:
+                out.flush()
+    finally:
+        if out:
+            out.close()
+    return {"time": grid, "columns": keep, "data": kept, "last": row, "all_columns": columns}
+
+
+def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
+                  step: float | None = None, out: str | Path | None = None, plots: bool = True,
+                  rtol: float = 1e-8, atol: float = 1e-9) -> dict:
+    """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots."""
+    from .runner import ROOT, SSP_DIR, overrides, write_run
+    system_desc = ssp.read_ssd(SSP_DIR)
+    params = {name: dict(comp.parameters) for name, comp in system_desc.components.items()}
+    for inst, values in overrides(system_desc, case, sets).items():
+        params[inst].update(values)
+    coupled = CoupledSystem(params)
+    stop = system_desc.stop_time if stop_time is None else float(stop_time)
+    h = step or system_desc.step_size or ssp.STEP_SIZE
+    out = Path(out or ROOT / "runs" / f"{case}_reference")
+    out.mkdir(parents=True, exist_ok=True)
+    wall = time.perf_counter()
+    result = integrate(coupled, stop, h, system_desc.start_time, rtol=rtol, atol=atol,
+                       results_csv=out / "results.csv")
+    wall = time.perf_counter() - wall
+    return write_run(out, case, result, coupled.p, wall, h, f"reference (Radau, rtol {rtol:g})", plots)
+
+
