@@ -1,9 +1,10 @@
 """Cable.fmu: the lumped-mass mooring line (kernel: umpcosim/physics/cable.py).
 
-Inputs are the fairlead position and velocity (inertial); within a step the fairlead moves
-as position + velocity * tau. Outputs are the force of the line on the platform at the
-fairlead (direct feedthrough of the fairlead position), the top tension, the anchor force,
-the top-node mass the platform must carry (eq. 14) and the line shape at 21 stations.
+Inputs are the fairlead position, velocity and acceleration (inertial); within a step the
+fairlead moves as position + velocity*tau + acceleration*tau^2/2. Outputs are the force of the
+line on the platform at the fairlead (direct feedthrough of the fairlead position) and its mean
+over the last step, the top tension, the anchor force, the top-node mass the platform must
+carry (eq. 14) and the line shape at 21 stations.
 """
 import importlib.util
 import sys
@@ -44,15 +45,24 @@ class Cable(_slave.ComponentSlave):
         return _cable.CableModel.from_parameters(params)
 
     def initial_state(self, model, inputs):
-        top = inputs["fairlead"].copy()
+        top, top_v = inputs["fairlead"].copy(), inputs["fairlead_velocity"].copy()
         r = model.straight_line(top)
-        return {"r": r, "v": np.zeros_like(r), "top": top}
+        v = np.zeros_like(r)
+        return {"r": r, "v": v, "top": top, "top_v": top_v, "dt": None,
+                "force_mean": model.fairlead_force(top, top_v, r, v)[0]}
 
     def advance(self, model, state, inputs, t, h):
-        r, v = model.advance(inputs["fairlead"], inputs["fairlead_velocity"], state["r"], state["v"], h)
-        return {"r": r, "v": v, "top": inputs["fairlead"] + h * inputs["fairlead_velocity"]}
+        fl, fv, fa = inputs["fairlead"], inputs["fairlead_velocity"], inputs["fairlead_acceleration"]
+        r, v, mean, dt = model.advance(fl, fv, state["r"], state["v"], h, fa, state["dt"])
+        return {"r": r, "v": v, "top": fl + h * fv + 0.5 * h * h * fa, "top_v": fv + h * fa, "dt": dt,
+                "force_mean": mean}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         # after a step and before new inputs, the top node is where the step left it
-        top = inputs["fairlead"] if fresh_inputs else state["top"]
-        return model.outputs(top, inputs["fairlead_velocity"], state["r"], state["v"], _interface.N_SHAPE)
+        if fresh_inputs:
+            top, top_v = inputs["fairlead"], inputs["fairlead_velocity"]
+        else:
+            top, top_v = state["top"], state["top_v"]
+        out = model.outputs(top, top_v, state["r"], state["v"], _interface.N_SHAPE)
+        out["fairlead_force_mean"] = state["force_mean"]
+        return out

@@ -1,8 +1,9 @@
 """Platform.fmu: the 6-DOF moored platform body (kernel: umpcosim/physics/platform.py).
 
 Inputs are the cable force at the fairlead and the rotor force and moment at the hub, all
-inertial; outputs are the pose of the CB and the kinematics the cable and the rotor need.
-No direct feedthrough: every output is a function of the state alone.
+inertial, held over each step; outputs are the pose of the CB and the kinematics the cable and
+the rotor need, including the fairlead acceleration under the loads of the last step. No direct
+feedthrough: every output is a function of the state (and the loads it last stepped with).
 """
 import importlib.util
 import sys
@@ -42,15 +43,22 @@ class Platform(_slave.ComponentSlave):
     def build(self, params):
         return _platform.PlatformModel.from_parameters(params)
 
+    @staticmethod
+    def _loads(inputs):
+        return np.concatenate((inputs["cable_force"], inputs["rotor_force"], inputs["rotor_moment"]))
+
     def initial_state(self, model, inputs):
-        return {"x": model.initial.copy()}
+        return {"x": model.initial.copy(), "loads": self._loads(inputs)}
 
     def advance(self, model, state, inputs, t, h):
-        loads = np.concatenate((inputs["cable_force"], inputs["rotor_force"], inputs["rotor_moment"]))
+        loads = self._loads(inputs)
         x = model.step(state["x"], loads, h)
         if not np.all(np.isfinite(x)):
             raise ArithmeticError("non-finite platform state")
-        return {"x": x}
+        return {"x": x, "loads": loads}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
-        return model.outputs(state["x"])
+        out = model.outputs(state["x"])
+        # with the loads held over the last step (at t0: the initial inputs), so no feedthrough
+        out["fairlead_acceleration"] = model.fairlead_acceleration(state["x"], state["loads"])
+        return out

@@ -42,11 +42,19 @@ class Rotor(_slave.ComponentSlave):
         return _rotor.RotorModel.from_parameters(params, self.resources)
 
     def initial_state(self, model, inputs):
-        return {"travel": 0.0}
+        now = model.outputs(0.0, inputs["shaft_axis"], inputs["hub_velocity"])
+        return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"]}
 
     def advance(self, model, state, inputs, t, h):
-        u = model.inflow(inputs["shaft_axis"], inputs["hub_velocity"])
-        return {"travel": state["travel"] + u * h}
+        axis, hub_v = inputs["shaft_axis"], inputs["hub_velocity"]
+        u = model.inflow(axis, hub_v)
+        start = model.outputs(state["travel"], axis, hub_v)
+        travel = state["travel"] + u * h
+        end = model.outputs(travel, axis, hub_v)
+        return {"travel": travel, "force_mean": 0.5 * (start["force"] + end["force"]),
+                "moment_mean": 0.5 * (start["moment"] + end["moment"])}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
-        return model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
+        out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
+        out["force_mean"], out["moment_mean"] = state["force_mean"], state["moment_mean"]
+        return out

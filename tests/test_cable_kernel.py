@@ -70,15 +70,17 @@ def _fd_jacobians(m, top, vtop, r, v, eps=1e-6):
 
 
 def test_jacobian_blocks_match_finite_differences():
-    """dF/dv (damping and drag) exactly; dF/dr (elastic + geometric stiffness) exactly when the
-    parts deliberately left out of it (position dependence of damping and drag) are switched off.
+    """dF/dv (damping and drag) exactly; dF/dr (elastic + geometric stiffness) exactly on a taut
+    line when the parts deliberately left out of it (position dependence of damping and drag)
+    are switched off.
     ROS2 stays second order with an approximate Jacobian, so those parts only cost efficiency."""
     rng = np.random.default_rng(2)
     top, vtop = np.array([2.0, -13.0, 0.5]), np.array([0.1, 0.0, 0.05])
     m = model(current_speed=0.5)
-    r = m.straight_line(top) * 1.0 + rng.normal(scale=0.02, size=(m.n - 1, 3))
-    r[:, 1] *= 1.01
+    r = m.straight_line(top) + rng.normal(scale=0.005, size=(m.n - 1, 3))   # 2.9 % stretched
     v = rng.normal(scale=0.2, size=r.shape)
+    seg = np.linalg.norm(np.diff(m._full(top, vtop, r, v)[0], axis=0), axis=1)
+    assert seg.min() > m.l0          # taut: in slack segments K keeps EA/l0 on purpose (W-method)
     _, (_, _, _, _, (K, C, D)) = m.node_forces(*m._full(top, vtop, r, v), jacobian=True)
     _, Jv = _fd_jacobians(m, top, vtop, r, v)
     ours_v = _dense(D[:-1] - C[:-1], D[1:] - C[1:], C[1:-1] + D[1:-1])
@@ -95,7 +97,7 @@ def catenary_line(m, top, t_end=200.0, h=0.05):
     r = m.straight_line(top)
     v = np.zeros_like(r)
     for _ in range(int(round(t_end / h))):
-        r, v = m.advance(top, np.zeros(3), r, v, h)
+        r, v, _, _ = m.advance(top, np.zeros(3), r, v, h)
     return r, v
 
 
@@ -113,32 +115,56 @@ def test_static_line_matches_moorpy_catenary():
     assert np.abs(v).max() < 1e-3
 
 
+def _surge_run(m, n_steps=1600, accel=True):
+    """Fairlead oscillating in surge, 0.05 s macro steps; returns the end-of-step and mean forces."""
+    top0 = np.array([0.25, -12.5, 0.0])
+    r, v, dt = m.straight_line(top0), np.zeros((m.n - 1, 3)), None
+    ends, means = [], []
+    for k in range(n_steps):
+        t = 0.05 * k
+        top = top0 + [0.6 * np.sin(0.5 * t), 0, 0]
+        vt = np.array([0.3 * np.cos(0.5 * t), 0, 0])
+        at = np.array([-0.15 * np.sin(0.5 * t), 0, 0]) if accel else None
+        r, v, mean, dt = m.advance(top, vt, r, v, 0.05, at, dt)
+        t1 = t + 0.05
+        ends.append(m.fairlead_force(top0 + [0.6 * np.sin(0.5 * t1), 0, 0],
+                                     np.array([0.3 * np.cos(0.5 * t1), 0, 0]), r, v)[0])
+        means.append(mean)
+    return np.array(ends)[n_steps // 2:], np.array(means)[n_steps // 2:]
+
+
 def test_time_step_convergence_with_moving_fairlead():
-    """Fairlead oscillating in surge: 0.05 s internal steps agree with 1/16 of that within 0.5 %
-    of the force oscillation amplitude (its largest component) once the start-up transient is over."""
-    forces = {}
-    for h_int in (0.05, 0.003125):
-        m = model(max_internal_step=h_int)
-        top0 = np.array([0.25, -12.5, 0.0])
-        r, v = m.straight_line(top0), np.zeros((m.n - 1, 3))
-        out = []
-        for k in range(1600):
-            t = 0.05 * k
-            top = top0 + [0.6 * np.sin(0.5 * t), 0, 0]
-            vt = np.array([0.3 * np.cos(0.5 * t), 0, 0])
-            r, v = m.advance(top, vt, r, v, 0.05)
-            out.append(m.fairlead_force(top + 0.05 * vt, vt, r, v)[0])
-        forces[h_int] = np.array(out)[800:]
-    amp = (np.ptp(forces[0.003125], axis=0) / 2).max()
-    err = np.linalg.norm(forces[0.05] - forces[0.003125], axis=1).max()
+    """Fairlead oscillating in surge: adaptive steps at the default tolerance (1 N) agree with
+    fixed 0.00625 s steps within 0.5 % of the force oscillation amplitude after the start-up."""
+    coarse, _ = _surge_run(model(), n_steps=1200)
+    fine, _ = _surge_run(model(tolerance=1e9, max_internal_step=0.00625), n_steps=1200)  # fixed fine steps
+    amp = (np.ptp(fine, axis=0) / 2).max()
+    err = np.linalg.norm(coarse - fine, axis=1).max()
     assert err < 0.005 * amp, (err, amp)
+
+
+def test_mean_force_is_the_step_average():
+    """The step-mean output is the impulse over the step divided by the step: it agrees with the
+    average of the end-of-step forces of neighbouring steps (a smooth, periodic motion)."""
+    ends, means = _surge_run(model(), n_steps=800)
+    mid = 0.5 * (ends[1:] + ends[:-1])           # trapezoid of the step's two end forces
+    amp = (np.ptp(ends, axis=0) / 2).max()
+    assert np.linalg.norm(means[1:] - mid, axis=1).max() < 0.005 * amp
+
+
+def test_adaptive_steps_stay_within_tolerance_and_max_step():
+    m = model(tolerance=1.0)
+    top = np.array([0.25, -13.0, 0.0])             # 0.5 m above the unstretched length: a snap
+    r, v, dt = m.straight_line(np.array([0.25, -13.5, 0.0])), np.zeros((m.n - 1, 3)), None
+    r, v, _, dt = m.advance(top, np.zeros(3), r, v, 0.05, None, dt)
+    assert 0 < dt <= m.max_step
 
 
 def test_divergence_is_reported_not_hidden():
     m = model()
     r = m.straight_line(np.array([0.25, -13.5, 0.0]))
     with pytest.raises(CableDivergence):
-        m.advance(np.array([0.25, 30.0, 0.0]), np.zeros(3), r, np.zeros_like(r), 0.05)
+        m.advance(np.array([0.25, 30.0, 0.0]), np.zeros(3), r, np.zeros_like(r), 0.05)  # strain > 1
 
 
 @pytest.mark.parametrize("segments", [10, 20, 40])

@@ -1,4 +1,10 @@
-"""Each FMU runs alone with `fmpy simulate` on its default experiment, with sensible outputs."""
+"""Each FMU runs alone with `fmpy simulate` on its default experiment, with sensible outputs.
+
+fmpy unloads an FMU's shared library after the run; a pythonfmu library unloaded while its host
+interpreter lives on can corrupt the heap at exit ("corrupted double-linked list"; upstream:
+NTNU-IHB/PythonFMU issue 228). It was seen here about once in twenty runs. The command line is
+run with fmpy's library unloading switched off, the workaround fmpy's maintainer gives
+(CATIA-Systems/FMPy issue 147); our own master never unloads the libraries."""
 import subprocess
 import sys
 
@@ -10,7 +16,9 @@ pytestmark = pytest.mark.fmu
 
 def simulate(fmu, tmp_path):
     out = tmp_path / f"{fmu.stem}.csv"
-    proc = subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate", str(fmu), "--output-file", str(out)],
+    code = ("import sys, fmpy.fmi1; fmpy.fmi1._FMU.freeLibrary = lambda self: None; "
+            "from fmpy.cli import main; sys.argv[0] = 'fmpy'; main()")
+    proc = subprocess.run([sys.executable, "-c", code, "simulate", str(fmu), "--output-file", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     data = np.genfromtxt(out, delimiter=",", names=True, deletechars="")

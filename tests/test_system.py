@@ -59,16 +59,40 @@ def test_platform_drifts_downstream_in_the_first_half_minute(short_run):
     assert abs(s["final"]["platform.z"]) < 0.2
 
 
-def test_jacobi_and_gauss_seidel_converge_together(tmp_path):
-    """Over the violent first 10 s (the unstretched cable snaps taut) the two couplings differ by
-    a few cm at 0.05 s; halving the step brings them together (both are consistent)."""
-    gap = {}
+@pytest.fixture(scope="module")
+def reference_10s():
+    from umpcosim import ssp
+    from umpcosim.reference import CoupledSystem, integrate
+    from umpcosim.runner import SSP_DIR
+    system = ssp.read_ssd(SSP_DIR)
+    coupled = CoupledSystem({n: dict(c.parameters) for n, c in system.components.items()})
+    r = integrate(coupled, 10.0, 0.05, rtol=1e-8, atol=1e-9)
+    return {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
+
+
+def test_gauss_seidel_tracks_the_single_process_reference(tmp_path, reference_10s):
+    """The first 10 s hold the violent start (the unstretched cable snaps taut: top tension
+    0 to 1.9 kN). Measured: 0.3 mm in X, 1.6 mm in Y (docs/VALIDATION.md); bound 5 mm."""
+    run_case(stop_time=10.0, out=tmp_path, plots=False, progress=False)
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    for name in ("platform.x", "platform.y", "platform.z"):
+        err = np.abs(data[:, header.index(name)] - reference_10s[name]).max()
+        assert err < 0.005, (name, err)
+    roll_err = np.degrees(np.abs(data[:, header.index("platform.roll")] - reference_10s["platform.roll"]).max())
+    assert roll_err < 0.02
+
+
+def test_jacobi_converges_to_the_reference(tmp_path, reference_10s):
+    """Jacobi gives the platform the loads' means over the previous step, a lag of one step:
+    first order. Halving the step must bring it closer to the reference."""
+    err = {}
     for h in (0.05, 0.025):
-        a = run_case(stop_time=10.0, step=h, out=tmp_path / "gs", plots=False, progress=False)
-        b = run_case(stop_time=10.0, step=h, out=tmp_path / "j", algorithm="jacobi", plots=False, progress=False)
-        gap[h] = max(abs(a["final"][k] - b["final"][k]) for k in ("platform.x", "platform.y"))
-    assert gap[0.05] < 0.1
-    assert gap[0.025] < 0.6 * gap[0.05]
+        s = run_case(stop_time=10.0, step=h, algorithm="jacobi", out=tmp_path / str(h), plots=False,
+                     progress=False)
+        err[h] = max(abs(s["final"][k] - reference_10s[k][-1]) for k in ("platform.x", "platform.y"))
+    assert err[0.05] < 0.05
+    assert err[0.025] < 0.8 * err[0.05]
 
 
 def test_current_speed_without_instance_reaches_all_three_fmus(tmp_path):

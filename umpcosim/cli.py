@@ -34,9 +34,10 @@ def _sweep(args) -> int:
     width = max(len(r["case"]) for r in rows)
     for r in rows:
         if r["status"] == "ok":
+            when = "reused" if r["reused"] else f"{r['wall_time_s']:.1f} s"
             print(f"{r['case']:<{width}}  ok     final X {r['final.platform.x']:7.3f} m, mean roll "
                   f"{r['mean.platform.roll'] * deg:6.3f} deg, top tension {r['mean.cable.top_tension']:7.1f} N"
-                  f"  ({'reused' if r['reused'] else f'{r[chr(119) + "all_time_s"]:.1f} s'})")
+                  f"  ({when})")
         else:
             print(f"{r['case']:<{width}}  error  {r['error']}")
     failed = sum(r["status"] != "ok" for r in rows)

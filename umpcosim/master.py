@@ -9,10 +9,14 @@ Coupling (fixed macro step h on the integer grid t_k = t0 + k*h):
 * Jacobi: every component steps from the values of t_k; then all outputs are read and all
   inputs set (the fixed-step algorithm of libcosim).
 
-At t0, and before every recorded row, the values are settled in dependency order: outputs of
-components without direct feedthrough (the platform) go to the others first, whose outputs are
-read again and passed on. So the initial inputs are consistent (the cable sees the platform's
-initial fairlead before its first step) and every recorded row is a consistent snapshot.
+At t0, and in Gauss-Seidel before every recorded row, the values are settled in dependency
+order: outputs of components without direct feedthrough (the platform) go to the others first,
+whose outputs are read again and passed on. So the initial inputs are consistent (the cable sees
+the platform's initial fairlead before its first step) and every recorded row is a consistent
+snapshot. Jacobi needs no settling between steps: its exchange has already given every unit the
+outputs of t_k+1, and units with feedthrough recompute theirs from those inputs when read;
+settling would hand the platform re-evaluated loads, which is not libcosim's algorithm and would
+make the trajectory depend on the output interval.
 """
 from __future__ import annotations
 
@@ -161,7 +165,8 @@ class Simulation:
             for k in range(n_steps):
                 step(t0 + k * h, h)
                 if (k + 1) % every == 0:
-                    self._settle_feedthrough()
+                    if algorithm == "gauss-seidel":
+                        self._settle_feedthrough()
                     record(t0 + (k + 1) * h)
                     now = time.perf_counter()
                     if out is not None and now - last_flush > 1.0:

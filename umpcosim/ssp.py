@@ -34,12 +34,16 @@ def _vec(src, dst):
     return [(f"{src}.{a}", f"{dst}.{a}") for a in "xyz"]
 
 
+# The platform takes the loads' means over the step the force sources have just taken: with
+# the sources stepped first (Gauss-Seidel) that is the impulse each puts on the platform over
+# the platform's own step (see docs/VALIDATION.md, coupling).
 CONNECTIONS = [
     *[("platform", s, "cable", d) for s, d in _vec("fairlead", "fairlead")],
     *[("platform", s, "cable", d) for s, d in _vec("fairlead_velocity", "fairlead_velocity")],
-    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force", "cable_force")],
-    *[("rotor", s, "platform", d) for s, d in _vec("force", "rotor_force")],
-    *[("rotor", s, "platform", d) for s, d in _vec("moment", "rotor_moment")],
+    *[("platform", s, "cable", d) for s, d in _vec("fairlead_acceleration", "fairlead_acceleration")],
+    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force_mean", "cable_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("force_mean", "rotor_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("moment_mean", "rotor_moment")],
     *[("platform", s, "rotor", d) for s, d in _vec("shaft_axis", "shaft_axis")],
     *[("platform", s, "rotor", d) for s, d in _vec("hub_velocity", "hub_velocity")],
 ]

@@ -52,6 +52,7 @@ class CableModel:
     ca_t: float
     anchor: np.ndarray
     max_step: float
+    tolerance: float
 
     @classmethod
     def from_parameters(cls, p: dict) -> "CableModel":
@@ -66,7 +67,7 @@ class CableModel:
                    rho=p["water_density"], g=p["gravity"], current=np.array([p["current_speed"], 0.0, 0.0]),
                    cd_n=p["cd_normal"], cd_t=p["cd_tangential"], ca_n=p["ca_normal"], ca_t=p["ca_tangential"],
                    anchor=np.array([p[f"anchor.{a}"] for a in "xyz"], dtype=float),
-                   max_step=p["max_internal_step"])
+                   max_step=p["max_internal_step"], tolerance=p["tolerance"])
 
     @property
     def area(self) -> float:
@@ -130,8 +131,10 @@ class CableModel:
             return tension, t, f_tension, share, None
         tt = t[:, :, None] * t[:, None, :]
         eye = np.eye(3)
-        dtdl = np.where(stretch > 0.0, self.ea / self.l0, 0.0)
-        K = dtdl[:, None, None] * tt + (tension / length)[:, None, None] * (eye - tt)
+        # W-matrix stiffness: EA/l0 in slack segments too. A segment slack at the step start but
+        # taut in stage 2 would otherwise be integrated explicitly (h*omega ~ 13) and can lock
+        # into a spurious compressed state; ROS2 stays second order for any W.
+        K = (self.ea / self.l0) * tt + (tension / length)[:, None, None] * (eye - tt)
         C = (self.ba / self.l0) * tt
         safe = np.where(un_mag > 1e-12, un_mag, 1.0)
         dn = cn[:, None, None] * (un_mag[:, None, None] * (eye - tt)
@@ -258,16 +261,19 @@ class CableModel:
         j = np.concatenate([x.reshape(-1) for x in (j_d, j_u, j_l)])
         return 10 + i - j, j
 
-    def step(self, r_top0, v_top, r, v, h):
-        """One ROS2 step of length h (s) with the top node moving as r_top0 + v_top*tau.
+    def step(self, r_top0, v_top, r, v, h, a_top=None, want_error=False):
+        """One ROS2 step of length h (s) with the top node on the path
+        r_top0 + v_top*tau + a_top*tau^2/2 (a_top = 0 if None).
 
         r, v: free-node positions (m) and velocities (m/s), (n-1, 3). Returns the new (r, v).
         With y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
             a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
-        (plus the top node's motion through segment 0), M frozen at the step start.
+        plus the top node's own stage increments through segment 0 (the top node is a state with
+        d(r_top)/dt = v_top, d(v_top)/dt = a_top, integrated exactly); M frozen at the step start.
         """
         nf = self.n - 1
         hg = GAMMA * h
+        a_top = np.zeros(3) if a_top is None else a_top
         rr, vv = self._full(r_top0, v_top, r, v)
         f, (_, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
         tm = self.node_tangents(t)
@@ -281,16 +287,24 @@ class CableModel:
             b = b.reshape(nf, 3)
             return p_r + hg * b, b
 
-        a1, b1 = solve(v, f[1:-1], v_top)                      # stage 1: f(y_n)
+        top1 = v_top + hg * a_top                              # stage-1 increment of the top position
+        a1, b1 = solve(v, f[1:-1], top1)                       # stage 1: f(y_n)
         r2, v2 = r + h * a1, v + h * b1                        # stage 2: f(y_n + h k1) - 2 k1
-        rr2, vv2 = self._full(r_top0 + h * v_top, v_top, r2, v2)
+        rr2, vv2 = self._full(r_top0 + h * top1, v_top + h * a_top, r2, v2)
         f2, (_, t2, *_unused) = self.node_forces(rr2, vv2)
         acc2 = self.mass_solve(self.node_tangents(t2), f2[1:-1])
-        a2, b2 = solve(v2 - 2.0 * a1, self.mass_times(tm, acc2 - 2.0 * b1), -v_top)
+        top2 = -v_top + (h - 3.0 * hg) * a_top
+        a2, b2 = solve(v2 - 2.0 * a1, self.mass_times(tm, acc2 - 2.0 * b1), top2)
         r_new = r + h * (1.5 * a1 + 0.5 * a2)
         v_new = v + h * (1.5 * b1 + 0.5 * b2)
         if not math.isfinite(r_new.sum() + v_new.sum()):
             raise CableDivergence("non-finite cable state")
+        if want_error:
+            # embedded first-order solution y + h k1 (linearly implicit Euler): error ~ h (k1 + k2)/2,
+            # measured as the axial force it would put on a segment (N)
+            er = np.sqrt(np.einsum("ij,ij->i", a1 + a2, a1 + a2)).max()
+            ev = np.sqrt(np.einsum("ij,ij->i", b1 + b2, b1 + b2)).max()
+            return r_new, v_new, 0.5 * h * ((self.ea / self.l0) * er + (self.ba / self.l0) * ev)
         return r_new, v_new
 
     @staticmethod
@@ -301,17 +315,41 @@ class CableModel:
         kd = np.einsum("nij,nj->ni", K, full[1:] - full[:-1])   # per segment, on its upper node
         return kd[1:] - kd[:-1]
 
-    def advance(self, r_top0, v_top, r, v, h):
-        """Advance by h (s) in equal internal steps no longer than max_step; returns (r, v)."""
-        n_sub = max(1, int(np.ceil(h / self.max_step - 1e-9)))
-        dt = h / n_sub
-        for k in range(n_sub):
-            r, v = self.step(r_top0 + k * dt * v_top, v_top, r, v, dt)
-        d = np.diff(self._full(r_top0 + h * v_top, v_top, r, v)[0], axis=0)
+    def advance(self, r_top0, v_top, r, v, h, a_top=None, dt=None):
+        """Advance by h (s), the top node on the path r_top0 + v_top*tau + a_top*tau^2/2.
+
+        Internal steps are chosen by the ROS2 error estimate so that the local error, as an
+        axial force on a segment, stays below `tolerance` (N); no step is longer than max_step
+        and the last one ends exactly at h. dt is the step to try first (the last accepted one).
+        Returns (r, v, mean fairlead force over the step (N, inertial, trapezoidal rule over the
+        internal steps), the step to try next time).
+        """
+        a_top = np.zeros(3) if a_top is None else np.asarray(a_top, dtype=float)
+        dt = min(self.max_step, h) if dt is None else min(dt, self.max_step)
+        tau, top, vtop = 0.0, r_top0, v_top
+        f_prev = self.fairlead_force(top, vtop, r, v)[0]
+        impulse = np.zeros(3)
+        tiny = h * 1e-6
+        while tau < h - tiny:
+            step = min(dt, h - tau)
+            if h - tau - step < 0.1 * step:           # do not leave a sliver for the last step
+                step = h - tau
+            r1, v1, err = self.step(top, vtop, r, v, step, a_top, want_error=True)
+            if err > self.tolerance and step > h / 256:
+                dt = step * max(0.2, 0.9 * math.sqrt(self.tolerance / err))
+                continue
+            tau += step
+            r, v = r1, v1
+            top, vtop = r_top0 + tau * v_top + 0.5 * tau * tau * a_top, v_top + tau * a_top
+            f_now = self.fairlead_force(top, vtop, r, v)[0]
+            impulse += 0.5 * step * (f_prev + f_now)
+            f_prev = f_now
+            dt = step * min(4.0, max(0.2, 0.9 * math.sqrt(self.tolerance / max(err, 1e-300))))
+        d = np.diff(self._full(top, vtop, r, v)[0], axis=0)
         strain = np.sqrt(np.einsum("ij,ij->i", d, d).max()) / self.l0 - 1.0
         if strain > EPS_MAX:
             raise CableDivergence(f"cable strain {strain:.3g} exceeds {EPS_MAX:g}")
-        return r, v
+        return r, v, impulse / h, min(dt, self.max_step)
 
     def shape(self, r_top, r, stations: int) -> np.ndarray:
         """Line positions (stations, 3) at evenly spaced unstretched arc length, fairlead to anchor (m)."""

@@ -234,6 +234,15 @@ class PlatformModel:
         out.update(self.kinematics(state))
         return out
 
+    def fairlead_acceleration(self, state: np.ndarray, loads_inertial: np.ndarray) -> np.ndarray:
+        """Inertial acceleration of the fairlead (m/s2) in state under the given loads:
+        d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
+        d = self.derivative(state, loads_inertial)
+        R = rotation_matrix(*state[3:6])
+        v, w = state[6:9], state[9:12]
+        rel = v + cross(w, self.r_fairlead)
+        return R @ (cross(w, rel) + d[6:9] + cross(d[9:12], self.r_fairlead))
+
     def kinematics(self, state: np.ndarray) -> dict[str, np.ndarray]:
         """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector)."""
         R = rotation_matrix(*state[3:6])

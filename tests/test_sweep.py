@@ -1,0 +1,131 @@
+"""umpcosim sweep: the grid, a 4-case sweep on 2 local Dask workers, failures, re-runs, the CLI."""
+import json
+import math
+
+import pytest
+
+from umpcosim.cli import main
+from umpcosim.master import SimulationError
+from umpcosim.sweep import case_name, expand, parse_grid, read_table, run_sweep
+
+pytest.importorskip("distributed")
+
+GRID = ["platform.net_buoyancy=1000,1400", "current_speed=0.386,0.514"]
+STOP = 5.0
+
+
+# -- the grid (no FMUs) ------------------------------------------------------------------------
+def test_grid_parsing_and_expansion():
+    grid = parse_grid(GRID)
+    assert grid == [("platform.net_buoyancy", ["1000", "1400"]), ("current_speed", ["0.386", "0.514"])]
+    cases = expand(grid)
+    assert cases == [{"platform.net_buoyancy": a, "current_speed": b} for a in ("1000", "1400")
+                     for b in ("0.386", "0.514")]
+    assert case_name(cases[1]) == "net_buoyancy-1000__current_speed-0.514"
+    # same variable on two instances: the instance stays in the name; odd characters get a hash
+    assert case_name({"cable.x": "1", "platform.x": "2"}) == "cable.x-1__platform.x-2"
+    odd = case_name({"rotor.table_file": "/data/cfd run.csv"})
+    assert "/" not in odd and " " not in odd and odd != case_name({"rotor.table_file": "/data/cfd_run.csv"})
+    for bad in (["platform.net_buoyancy"], ["platform.net_buoyancy="], ["x=1,,2"], ["x=1,1"], ["x=1", "x=2"], []):
+        with pytest.raises(SimulationError):
+            parse_grid(bad)
+
+
+# -- a real sweep ------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def sweep4(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    rows = run_sweep(parse_grid(GRID), out=out, stop_time=STOP, workers=2, progress=False)
+    return out, rows
+
+
+@pytest.mark.fmu
+def test_four_case_sweep_on_two_workers(sweep4):
+    out, rows = sweep4
+    table = read_table(out / "sweep.csv")
+    assert [r["case"] for r in table] == [r["case"] for r in rows] and len(table) == 4
+    assert {(r["platform.net_buoyancy"], r["current_speed"]) for r in table} == {
+        (1000, 0.386), (1000, 0.514), (1400, 0.386), (1400, 0.514)}
+    header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
+    for col in ("case", "status", "platform.net_buoyancy", "current_speed", "final.platform.x",
+                "mean.platform.roll", "amplitude.platform.roll", "final.cable.top_tension",
+                "mean.cable.top_tension", "amplitude.cable.top_tension", "wall_time_s", "error"):
+        assert col in header
+    pids = {}
+    for r in table:
+        assert r["status"] == "ok" and r["error"] == "" and not r["reused"]
+        assert r["wall_time_s"] > 0
+        case = out / r["folder"]
+        for f in ("results.csv", "summary.json", "case.json"):
+            assert (case / f).exists()
+        for f in ("trajectory.png", "cable_shape.png"):
+            assert (case / f).stat().st_size > 10_000
+        s = json.loads((case / "summary.json").read_text())
+        assert s["stop_time"] == STOP
+        assert r["final.platform.x"] == pytest.approx(s["final"]["platform.x"])
+        assert r["mean.platform.roll"] == pytest.approx(s["mean_last_100s"]["platform.roll"])
+        assert s["parameters"]["platform.net_buoyancy"] == r["platform.net_buoyancy"]
+        for inst in ("platform", "cable", "rotor"):     # a bare name reaches all three FMUs
+            assert s["parameters"][f"{inst}.current_speed"] == r["current_speed"]
+        record = json.loads((case / "case.json").read_text())
+        pids.setdefault(record["worker_pid"], []).append(record["fmu_extractions_in_process"])
+    # two worker processes, each extracting the three FMUs once however many cases it ran
+    assert len(pids) <= 2 and sum(len(v) for v in pids.values()) == 4
+    assert all(v == 3 for counts in pids.values() for v in counts)
+    by = {(r["platform.net_buoyancy"], r["current_speed"]): r for r in table}
+    for n in (1000, 1400):   # a faster current pushes the platform further downstream
+        assert by[(n, 0.514)]["final.platform.x"] > by[(n, 0.386)]["final.platform.x"] > 0
+    for f in ("trajectories.png", "cable_shapes.png", "offset_roll_vs_platform.net_buoyancy.png",
+              "offset_roll_vs_current_speed.png"):
+        assert (out / f).stat().st_size > 10_000
+
+
+@pytest.mark.fmu
+def test_rerun_skips_the_cases_already_done(sweep4):
+    out, rows = sweep4
+    before = {f: (out / f / "results.csv").stat().st_mtime_ns for f in (r["folder"] for r in rows)}
+    again = run_sweep(parse_grid(GRID), out=out, stop_time=STOP, workers=0, progress=False)
+    assert all(r["reused"] and r["status"] == "ok" for r in again)
+    assert [r["final.platform.x"] for r in again] == [r["final.platform.x"] for r in rows]
+    assert before == {f: (out / f / "results.csv").stat().st_mtime_ns for f in before}
+    assert all(r["reused"] for r in read_table(out / "sweep.csv"))
+
+
+@pytest.mark.fmu
+def test_a_failing_case_does_not_stop_the_others(tmp_path):
+    grid = parse_grid(["cable.mass_per_length=0,1.2,1.5"])    # 0 is outside the allowed range
+    rows = run_sweep(grid, out=tmp_path, stop_time=2.0, workers=2, progress=False, case_plots=False)
+    status = {r["cable.mass_per_length"]: r for r in rows}
+    bad = status[0]
+    assert bad["status"] == "error"
+    assert "cable" in bad["error"] and "mass_per_length" in bad["error"] and "allowed range" in bad["error"]
+    assert math.isnan(bad["final.platform.x"])
+    for good in (status[1.2], status[1.5]):
+        assert good["status"] == "ok" and good["error"] == ""
+        assert (tmp_path / good["folder"] / "summary.json").exists()
+    table = read_table(tmp_path / "sweep.csv")
+    assert [r["status"] for r in table] == ["error", "ok", "ok"]
+    assert json.loads((tmp_path / bad["folder"] / "case.json").read_text())["status"] == "error"
+    assert (tmp_path / "trajectories.png").exists() and (tmp_path / "cable_shapes.png").exists()
+    # a re-run retries the failed case only
+    again = run_sweep(grid, out=tmp_path, stop_time=2.0, workers=0, progress=False, case_plots=False)
+    assert [(r["status"], r["reused"]) for r in again] == [("error", False), ("ok", True), ("ok", True)]
+    # a different horizon is a different case: nothing is reused
+    other = run_sweep(parse_grid(["cable.mass_per_length=1.2"]), out=tmp_path, stop_time=1.0, workers=0,
+                      progress=False, case_plots=False, plots=False)
+    assert not other[0]["reused"] and other[0]["status"] == "ok"
+
+
+@pytest.mark.fmu
+def test_cli_sweep(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["sweep", "--grid", "platform.net_buoyancy=1000,1200", "--stop-time", "1", "--workers", "0",
+                 "--no-case-plots", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "net_buoyancy-1200" in text and "2 cases, 0 failed" in text
+    assert len(read_table(out / "sweep.csv")) == 2
+    assert main(["sweep", "--grid", "platform.nett_buoyancy=1,2", "--workers", "0", "--out", str(out)]) == 2
+    assert "net_buoyancy" in capsys.readouterr().err
+    assert main(["sweep", "--grid", "cable.mass_per_length=0,1.2", "--stop-time", "1", "--workers", "0",
+                 "--no-case-plots", "--out", str(out)]) == 1
+    assert "1 failed" in capsys.readouterr().out
