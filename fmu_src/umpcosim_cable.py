@@ -40,6 +40,7 @@ class Cable(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Cable"]
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
     variables = _interface.CABLE
+    step_output_keys = ("fairlead_force_mean",)
 
     def build(self, params):
         return _cable.CableModel.from_parameters(params)
@@ -64,5 +65,8 @@ class Cable(_slave.ComponentSlave):
         else:
             top, top_v = state["top"], state["top_v"]
         out = model.outputs(top, top_v, state["r"], state["v"], _interface.N_SHAPE)
-        out["fairlead_force_mean"] = state["force_mean"]
+        out.update(self.step_outputs(model, state))
         return out
+
+    def step_outputs(self, model, state):
+        return {"fairlead_force_mean": state["force_mean"]}

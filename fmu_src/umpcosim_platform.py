@@ -45,20 +45,21 @@ class Platform(_slave.ComponentSlave):
 
     @staticmethod
     def _loads(inputs):
+        """[cable_force, rotor_force, rotor_moment] (9,), inertial."""
         return np.concatenate((inputs["cable_force"], inputs["rotor_force"], inputs["rotor_moment"]))
 
     def initial_state(self, model, inputs):
-        return {"x": model.initial.copy(), "loads": self._loads(inputs)}
+        x = model.initial.copy()
+        return {"x": x, "rate": model.derivative(x, self._loads(inputs))}
 
     def advance(self, model, state, inputs, t, h):
-        loads = self._loads(inputs)
-        x = model.step(state["x"], loads, h)
+        x, rate = model.step(state["x"], self._loads(inputs), h)
         if not np.all(np.isfinite(x)):
             raise ArithmeticError("non-finite platform state")
-        return {"x": x, "loads": loads}
+        return {"x": x, "rate": rate}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["x"])
-        # with the loads held over the last step (at t0: the initial inputs), so no feedthrough
-        out["fairlead_acceleration"] = model.fairlead_acceleration(state["x"], state["loads"])
+        # under the loads held over the last step (at t0: the initial inputs), so no feedthrough
+        out["fairlead_acceleration"] = model.fairlead_acceleration(state["x"], state["rate"])
         return out

@@ -37,6 +37,7 @@ class Rotor(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Rotor"]
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
     variables = _interface.ROTOR
+    step_output_keys = ("force_mean", "moment_mean")
 
     def build(self, params):
         return _rotor.RotorModel.from_parameters(params, self.resources)
@@ -56,5 +57,8 @@ class Rotor(_slave.ComponentSlave):
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
-        out["force_mean"], out["moment_mean"] = state["force_mean"], state["moment_mean"]
+        out.update(self.step_outputs(model, state))
         return out
+
+    def step_outputs(self, model, state):
+        return {"force_mean": state["force_mean"], "moment_mean": state["moment_mean"]}

@@ -61,8 +61,14 @@ def md_to_ours(f) -> np.ndarray:
     return np.array([f[0], f[2], -f[1]])
 
 
+# Our integrator's local-error tolerance for these comparisons. The default (5 N, chosen for the
+# speed of the coupled run, whose line tension is ~1 kN) is coarse for the slack line here, whose
+# tension oscillates by only 5-9 N: there the amplitudes differ from MoorDyn's by up to 4 %.
+OUR_TOLERANCE = 1.0
+
+
 def cable_parameters(n: int = 20, **over) -> dict:
-    p = dict(interface.parameters(interface.CABLE), segments=n, current_speed=0.0,
+    p = dict(interface.parameters(interface.CABLE), segments=n, current_speed=0.0, tolerance=OUR_TOLERANCE,
              **{f"anchor.{a}": float(ANCHOR[i]) for i, a in enumerate("xyz")})
     p.update(over)
     return p
@@ -209,7 +215,11 @@ def test_static_equilibrium_force_vector_and_sign(case):
                                        ("slack", "surge"), ("slack", "heave")])
 def test_prescribed_motion_against_moordyn(case, kind):
     pos = prescribed(case, kind)
-    ts, f_ours, *_ = run_ours(pos, T_END)
+    # On the nearly slack line the oscillation is small (5-9 N on 234 N) and a single 0.05 s ROS2
+    # step per macro step overestimates its amplitude by up to 4 %: there the internal step is
+    # capped at 0.025 s (the macro step stays 0.05 s). The taut line runs on the defaults.
+    over = {"max_internal_step": 0.025} if case == "slack" else {}
+    ts, f_ours, *_ = run_ours(pos, T_END, **over)
     _, f_md, *_ = run_moordyn(pos, T_END)
     t_ours, t_md = np.linalg.norm(f_ours, axis=1), np.linalg.norm(f_md, axis=1)
     mean_o, amp_o = statistics(ts, t_ours)

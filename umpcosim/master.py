@@ -166,7 +166,7 @@ class Simulation:
                 step(t0 + k * h, h)
                 if (k + 1) % every == 0:
                     if algorithm == "gauss-seidel":
-                        self._settle_feedthrough()
+                        self._refresh_feedthrough()
                     record(t0 + (k + 1) * h)
                     now = time.perf_counter()
                     if out is not None and now - last_flush > 1.0:
@@ -246,6 +246,15 @@ class Simulation:
                 self._read_coupling(u)
         for u in self.order:
             if not u.feedthrough:
+                self._set_inputs(u)
+
+    def _refresh_feedthrough(self):
+        """After a Gauss-Seidel step the platform (stepped last) has published its new state:
+        hand it to the units with feedthrough so that the recorded row is consistent. Their
+        re-read outputs are not passed on: in Gauss-Seidel every unit takes its inputs afresh
+        just before it steps."""
+        for u in self.order:
+            if u.feedthrough:
                 self._set_inputs(u)
 
     def _initialise(self, t0: float, stop: float):

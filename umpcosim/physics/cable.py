@@ -194,21 +194,22 @@ class CableModel:
     def end_segment(self, r_lo, r_hi, v_lo, v_hi):
         """segment_loads for one segment on 3-tuples of floats: (tension, tension force on the
         upper node, drag + weight share per end node). The same law; a test checks they agree."""
-        d = [r_hi[i] - r_lo[i] for i in range(3)]
-        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        dx, dy, dz = r_hi[0] - r_lo[0], r_hi[1] - r_lo[1], r_hi[2] - r_lo[2]
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
         if length <= 1e-9 * self.l0:
             raise CableDivergence("two cable nodes coincide")
-        t = [x / length for x in d]
-        rate = sum(t[i] * (v_hi[i] - v_lo[i]) for i in range(3))
+        tx, ty, tz = dx / length, dy / length, dz / length
+        rate = tx * (v_hi[0] - v_lo[0]) + ty * (v_hi[1] - v_lo[1]) + tz * (v_hi[2] - v_lo[2])
         tension = (self.ea / self.l0) * max(length - self.l0, 0.0) + (self.ba / self.l0) * rate
         c = self._current_floats
-        u = [c[i] - 0.5 * (v_hi[i] + v_lo[i]) for i in range(3)]
-        ut = sum(u[i] * t[i] for i in range(3))
-        un = [u[i] - ut * t[i] for i in range(3)]
-        un_mag = math.sqrt(un[0] * un[0] + un[1] * un[1] + un[2] * un[2])
-        kn, kt = 0.5 * self._cn * length * un_mag, 0.5 * self._ct * length * abs(ut) * ut
-        share = [kn * un[i] + kt * t[i] for i in range(3)]
-        share[1] -= 0.5 * self.wet_weight * self.l0
+        ux, uy, uz = (c[0] - 0.5 * (v_hi[0] + v_lo[0]), c[1] - 0.5 * (v_hi[1] + v_lo[1]),
+                      c[2] - 0.5 * (v_hi[2] + v_lo[2]))
+        ut = ux * tx + uy * ty + uz * tz
+        nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
+        kn = 0.5 * self._cn * length * math.sqrt(nx * nx + ny * ny + nz * nz)
+        kt = 0.5 * self._ct * length * abs(ut) * ut
+        share = [kn * nx + kt * tx, kn * ny + kt * ty - 0.5 * self.wet_weight * self.l0, kn * nz + kt * tz]
+        t = (tx, ty, tz)
         return tension, [tension * x for x in t], share
 
     def outputs(self, r_top, v_top, r, v, stations: int = 21) -> dict:
@@ -275,7 +276,7 @@ class CableModel:
         hg = GAMMA * h
         a_top = np.zeros(3) if a_top is None else a_top
         rr, vv = self._full(r_top0, v_top, r, v)
-        f, (_, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
+        f, (f_seg_tension, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
         tm = self.node_tangents(t)
         lu, piv, info = dgbtrf(self._banded_w(self.mass_blocks(tm), K, C, D, hg), 5, 5)
         if info != 0:
@@ -300,11 +301,19 @@ class CableModel:
         if not math.isfinite(r_new.sum() + v_new.sum()):
             raise CableDivergence("non-finite cable state")
         if want_error:
-            # embedded first-order solution y + h k1 (linearly implicit Euler): error ~ h (k1 + k2)/2,
-            # measured as the axial force it would put on a segment (N)
-            er = np.sqrt(np.einsum("ij,ij->i", a1 + a2, a1 + a2)).max()
-            ev = np.sqrt(np.einsum("ij,ij->i", b1 + b2, b1 + b2)).max()
-            return r_new, v_new, 0.5 * h * ((self.ea / self.l0) * er + (self.ba / self.l0) * ev)
+            # embedded first-order solution y + h k1 (linearly implicit Euler): the state error is
+            # ~ h (k1 + k2)/2; measured as the force error it makes in each segment (N): axial
+            # stretch times EA/l0, stretch rate times BA/l0, and the turn of the segment times
+            # its tension; the largest over the segments
+            er, ev = np.zeros((nf + 2, 3)), np.zeros((nf + 2, 3))
+            er[1:-1], ev[1:-1] = a1 + a2, b1 + b2
+            dr, dv = er[1:] - er[:-1], ev[1:] - ev[:-1]
+            axial = np.einsum("ij,ij->i", dr, t)
+            turn = dr - axial[:, None] * t
+            tension = np.abs(f_seg_tension)
+            force = (np.abs(axial) * (self.ea / self.l0) + np.abs(np.einsum("ij,ij->i", dv, t)) * (self.ba / self.l0)
+                     + np.sqrt(np.einsum("ij,ij->i", turn, turn)) * tension / self.l0)
+            return r_new, v_new, 0.5 * h * force.max()
         return r_new, v_new
 
     @staticmethod

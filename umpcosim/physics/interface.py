@@ -131,7 +131,7 @@ CABLE = [
     P("ca_tangential", "1", "Tangential added-mass coefficient", 0.0, minimum=0.0, maximum=10.0),
     *vec3("anchor", "parameter", "m", "Anchor position, inertial", (0.25, -33.5, 0.0), minimum=-1e6, maximum=1e6),
     P("max_internal_step", "s", "Largest internal integration step (linearly implicit Rosenbrock ROS2)", 0.05, minimum=0.0, maximum=10.0, positive=True),
-    P("tolerance", "N", "Local error allowed per internal step, as an axial segment force; sets the internal step", 2.0, minimum=0.0, maximum=1e9, positive=True),
+    P("tolerance", "N", "Local error allowed per internal step, as a segment force; sets the internal step", 5.0, minimum=0.0, maximum=1e9, positive=True),
     *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", (0.25, -13.5, 0.0)),
     *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial"),
     *vec3("fairlead_acceleration", "input", "m/s2", "Fairlead acceleration, inertial; within a step the fairlead follows position + velocity*tau + acceleration*tau^2/2"),

@@ -219,13 +219,16 @@ class PlatformModel:
         out[6:] = self.m_inv @ tau
         return out
 
-    def step(self, state: np.ndarray, loads_inertial: np.ndarray, h: float) -> np.ndarray:
-        """Advance the state by h (s) with the loads held constant (classical RK4)."""
+    def step(self, state: np.ndarray, loads_inertial: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """Advance the state by h (s) with the loads held constant (classical RK4).
+
+        Returns the new state and the last stage's derivative k4 (at the end of the step, to
+        O(h^4) in the state), from which the end-of-step acceleration is taken."""
         k1 = self.derivative(state, loads_inertial)
         k2 = self.derivative(state + 0.5 * h * k1, loads_inertial)
         k3 = self.derivative(state + 0.5 * h * k2, loads_inertial)
         k4 = self.derivative(state + h * k3, loads_inertial)
-        return state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), k4
 
     def outputs(self, state: np.ndarray) -> dict:
         """Every output of Platform.fmu (interface.PLATFORM) from a state."""
@@ -234,10 +237,9 @@ class PlatformModel:
         out.update(self.kinematics(state))
         return out
 
-    def fairlead_acceleration(self, state: np.ndarray, loads_inertial: np.ndarray) -> np.ndarray:
-        """Inertial acceleration of the fairlead (m/s2) in state under the given loads:
+    def fairlead_acceleration(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Inertial acceleration of the fairlead (m/s2) in state with state derivative d:
         d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
-        d = self.derivative(state, loads_inertial)
         R = rotation_matrix(*state[3:6])
         v, w = state[6:9], state[9:12]
         rel = v + cross(w, self.r_fairlead)

@@ -39,6 +39,7 @@ class ComponentSlave(Fmi2Slave):
     """Base class of the three FMU slaves; subclasses set `variables` and the four hooks."""
 
     variables: list[Var] = []
+    step_output_keys: tuple = ()   # vector outputs that step_outputs() gives from the state alone
     author = "umpcosim"
     license = "MIT"
     version = "0.1.0"
@@ -63,6 +64,11 @@ class ComponentSlave(Fmi2Slave):
         self._vr_name = {vr: var.name for vr, var in self.vars.items()}
         self._real_vrs = {vr for vr, var in self.vars.items() if isinstance(var, Real)}
         self._expanded: dict = {}
+        # outputs that are functions of the state alone, written at the end of each step: reading
+        # only those needs no recomputation of the others
+        self._step_names = {n for v in self.variables for n in [v.name]
+                            if v.causality == "output" and n.rpartition(".")[0] in self.step_output_keys}
+        self._step_vrs = {vr for vr, var in self.vars.items() if var.name in self._step_names}
 
     def _register(self, v: Var):
         causality = getattr(Fmi2Causality, v.causality)
@@ -75,7 +81,8 @@ class ComponentSlave(Fmi2Slave):
 
     # -- FMI plumbing -------------------------------------------------------------------------
     def _get(self, name):
-        if self._stale and self._decl[name].causality == "output":
+        if self._stale and self._decl[name].causality == "output" and not (
+                name in self._step_names and not self._initialising):
             self._refresh()
         return self.values[name]
 
@@ -87,7 +94,7 @@ class ComponentSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         """Fast path of pythonfmu's get_real (one dict lookup per value); never raises for a Real."""
-        if self._stale:
+        if self._stale and not (self._step_vrs.issuperset(vrs) and not self._initialising):
             self._refresh()
         names, values = self._vr_name, self.values
         return [float(values[names[vr]]) if vr in self._real_vrs else math.nan for vr in vrs]
@@ -189,6 +196,8 @@ class ComponentSlave(Fmi2Slave):
             return False
         try:
             self._state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
+            if self.step_output_keys:
+                self._write_outputs(self.step_outputs(self._model, self._state))
         except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:
             self.log(f"{self.instance_name}: step from t = {current_time:g} s by {step_size:g} s failed: {e}",
                      Fmi2Status.discard)
@@ -232,6 +241,10 @@ class ComponentSlave(Fmi2Slave):
 
     def advance(self, model, state, inputs: dict, t: float, h: float):
         raise NotImplementedError
+
+    def step_outputs(self, model, state) -> dict:
+        """The outputs named in step_output_keys, from the state alone (also returned by outputs())."""
+        return {}
 
     def outputs(self, model, state, inputs: dict, fresh_inputs: bool) -> dict:
         raise NotImplementedError
