@@ -1,0 +1,25 @@
+"""The validation scripts run (on a short horizon) and write what docs/VALIDATION.md shows."""
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "validation" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_paper_figures_script_on_a_short_horizon(tmp_path):
+    runs = _load("paper_figures").main(["--stop-time", "2", "--out", str(tmp_path)])
+    assert len(runs) == 6
+    for f in ("figure6_trajectories_N.png", "figure7_cable_N.png", "figure8_trajectories_U.png",
+              "figure9_cable_U.png"):
+        assert (tmp_path / f).stat().st_size > 10_000
+    table = (tmp_path / "paper_table.md").read_text().splitlines()
+    assert len(table) == 2 + 6 and table[2].startswith("| paper_n1000_u0514 | ")

@@ -1,0 +1,81 @@
+"""Co-simulation error against the single-process reference, for several macro steps and both
+coupling algorithms.
+
+    python validation/coupling_error.py [--case NAME] [--set I.V=X ...] [--stop-time 600]
+        [--steps 0.2,0.1,0.05,0.025] [--algorithms gauss-seidel,jacobi] [--out runs/coupling_error]
+
+The reference (umpcosim.reference: the same kernels as one ODE, Radau at rtol 1e-8) is computed
+once and cached in OUT/reference.npz. Prints, and writes to OUT/coupling_error.md, the largest
+difference over the whole run in X, Y, Z and roll, and the observed order between steps.
+"""
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from umpcosim import ssp
+from umpcosim.reference import CoupledSystem, integrate
+from umpcosim.runner import SSP_DIR, overrides, run_case
+
+COLUMNS = ["platform.x", "platform.y", "platform.z", "platform.roll"]
+
+
+def reference(case, sets, stop, out: Path):
+    cache = out / "reference.npz"
+    key = json.dumps({"case": case, "sets": sets, "stop": stop})
+    if cache.exists():
+        data = np.load(cache, allow_pickle=False)
+        if str(data["key"]) == key:
+            return data["time"], {c: data[c.replace(".", "_")] for c in COLUMNS}
+    system = ssp.read_ssd(SSP_DIR)
+    params = {n: dict(c.parameters) for n, c in system.components.items()}
+    for inst, values in overrides(system, case, sets).items():
+        params[inst].update(values)
+    r = integrate(CoupledSystem(params), stop, 0.05, rtol=1e-8, atol=1e-9, keep=COLUMNS)
+    cols = {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
+    np.savez(cache, key=key, time=r["time"], **{c.replace(".", "_"): v for c, v in cols.items()})
+    return r["time"], cols
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--case", default="paper_n1000_u0514")
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--stop-time", type=float, default=600.0)
+    ap.add_argument("--steps", default="0.2,0.1,0.05,0.025")
+    ap.add_argument("--algorithms", default="gauss-seidel,jacobi")
+    ap.add_argument("--out", type=Path, default=Path("runs/coupling_error"))
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    t_ref, ref = reference(args.case, args.set, args.stop_time, args.out)
+    steps = [float(s) for s in args.steps.split(",")]
+    rows = []
+    for alg in args.algorithms.split(","):
+        errors = {}
+        for h in steps:
+            folder = args.out / f"{alg}_{h:g}"
+            run_case(args.case, args.set, args.stop_time, h, alg, folder, plots=False, progress=False)
+            header = (folder / "results.csv").read_text().splitlines()[0].split(",")
+            data = np.loadtxt(folder / "results.csv", delimiter=",", skiprows=1)
+            idx = np.searchsorted(t_ref, data[:, 0] - 1e-9)        # the reference grid holds every row's time
+            errors[h] = {c: float(np.abs(data[:, header.index(c)] - ref[c][idx]).max()) for c in COLUMNS}
+            rows.append((alg, h, errors[h]))
+        for h0, h1 in zip(steps, steps[1:]):
+            e0, e1 = errors[h0]["platform.x"], errors[h1]["platform.x"]
+            errors[h1]["order_x"] = float(np.log(e0 / e1) / np.log(h0 / h1)) if e1 > 0 else float("nan")
+    lines = [f"case {args.case} {' '.join(args.set)}, {args.stop_time:g} s; largest |co-simulation - reference|",
+             "", "| algorithm | step (s) | X (cm) | Y (cm) | Z (cm) | roll (deg) | order in X |",
+             "|---|---|---|---|---|---|---|"]
+    for alg, h, e in rows:
+        order = e.get("order_x")
+        lines.append(f"| {alg} | {h:g} | {100 * e['platform.x']:.3f} | {100 * e['platform.y']:.3f} | "
+                     f"{100 * e['platform.z']:.3f} | {np.degrees(e['platform.roll']):.4f} | "
+                     f"{'' if order is None else f'{order:.2f}'} |")
+    text = "\n".join(lines)
+    (args.out / "coupling_error.md").write_text(text + "\n")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
