@@ -30,6 +30,7 @@ def _physics():
 physics = _physics()
 import numpy as np  # noqa: E402
 from pythonfmu import DefaultExperiment  # noqa: E402
+from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 _cable = physics.load("cable")
 _interface = physics.load("interface")
@@ -40,23 +41,30 @@ class Cable(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Cable"]
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
     variables = _interface.CABLE
-    step_output_keys = ("fairlead_force_mean",)
+    step_output_keys = ("fairlead_force_mean", "fairlead_force_next")
 
     def build(self, params):
+        self._params_cache = params
         return _cable.CableModel.from_parameters(params)
 
     def initial_state(self, model, inputs):
         top, top_v = inputs["fairlead"].copy(), inputs["fairlead_velocity"].copy()
         r = model.straight_line(top)
         v = np.zeros_like(r)
-        return {"r": r, "v": v, "top": top, "top_v": top_v, "dt": None,
-                "force_mean": model.fairlead_force(top, top_v, r, v)[0]}
+        force = model.fairlead_force(top, top_v, r, v)[0]
+        return {"r": r, "v": v, "top": top, "top_v": top_v, "dt": None, "force_mean": force,
+                "force_next": force, "over_breaking_load": False}
 
     def advance(self, model, state, inputs, t, h):
         fl, fv, fa = inputs["fairlead"], inputs["fairlead_velocity"], inputs["fairlead_acceleration"]
-        r, v, mean, dt = model.advance(fl, fv, state["r"], state["v"], h, fa, state["dt"])
+        r, v, mean, dt, end = model.advance(fl, fv, state["r"], state["v"], h, fa, state["dt"])
+        tension = float(np.sqrt(mean @ mean))
+        over = tension > self._params_cache["breaking_load"]
+        if over and not state.get("over_breaking_load", False):
+            self.log(f"{self.instance_name}: top tension {tension:.6g} N exceeds breaking_load = "
+                     f"{self._params_cache['breaking_load']:g} N at t = {t + h:g} s", Fmi2Status.warning)
         return {"r": r, "v": v, "top": fl + h * fv + 0.5 * h * h * fa, "top_v": fv + h * fa, "dt": dt,
-                "force_mean": mean}
+                "force_mean": mean, "force_next": 2.0 * end - mean, "over_breaking_load": over}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         # after a step and before new inputs, the top node is where the step left it
@@ -69,4 +77,4 @@ class Cable(_slave.ComponentSlave):
         return out
 
     def step_outputs(self, model, state):
-        return {"fairlead_force_mean": state["force_mean"]}
+        return {"fairlead_force_mean": state["force_mean"], "fairlead_force_next": state["force_next"]}

@@ -37,14 +37,15 @@ class Rotor(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Rotor"]
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
     variables = _interface.ROTOR
-    step_output_keys = ("force_mean", "moment_mean")
+    step_output_keys = ("force_mean", "moment_mean", "force_next", "moment_next")
 
     def build(self, params):
         return _rotor.RotorModel.from_parameters(params, self.resources)
 
     def initial_state(self, model, inputs):
         now = model.outputs(0.0, inputs["shaft_axis"], inputs["hub_velocity"])
-        return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"]}
+        return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"],
+                "force_next": now["force"], "moment_next": now["moment"]}
 
     def advance(self, model, state, inputs, t, h):
         axis, hub_v = inputs["shaft_axis"], inputs["hub_velocity"]
@@ -52,8 +53,11 @@ class Rotor(_slave.ComponentSlave):
         start = model.outputs(state["travel"], axis, hub_v)
         travel = state["travel"] + u * h
         end = model.outputs(travel, axis, hub_v)
+        after = model.outputs(travel + u * h, axis, hub_v)
         return {"travel": travel, "force_mean": 0.5 * (start["force"] + end["force"]),
-                "moment_mean": 0.5 * (start["moment"] + end["moment"])}
+                "moment_mean": 0.5 * (start["moment"] + end["moment"]),
+                "force_next": 0.5 * (end["force"] + after["force"]),
+                "moment_next": 0.5 * (end["moment"] + after["moment"])}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
@@ -61,4 +65,4 @@ class Rotor(_slave.ComponentSlave):
         return out
 
     def step_outputs(self, model, state):
-        return {"force_mean": state["force_mean"], "moment_mean": state["moment_mean"]}
+        return {k: state[k] for k in self.step_output_keys}

@@ -97,7 +97,7 @@ def catenary_line(m, top, t_end=200.0, h=0.05):
     r = m.straight_line(top)
     v = np.zeros_like(r)
     for _ in range(int(round(t_end / h))):
-        r, v, _, _ = m.advance(top, np.zeros(3), r, v, h)
+        r, v, _, _, _ = m.advance(top, np.zeros(3), r, v, h)
     return r, v
 
 
@@ -125,7 +125,7 @@ def _surge_run(m, n_steps=1600, accel=True):
         top = top0 + [0.6 * np.sin(0.5 * t), 0, 0]
         vt = np.array([0.3 * np.cos(0.5 * t), 0, 0])
         at = np.array([-0.15 * np.sin(0.5 * t), 0, 0]) if accel else None
-        r, v, mean, dt = m.advance(top, vt, r, v, 0.05, at, dt)
+        r, v, mean, dt, _ = m.advance(top, vt, r, v, 0.05, at, dt)
         t1 = t + 0.05
         ends.append(m.fairlead_force(top0 + [0.6 * np.sin(0.5 * t1), 0, 0],
                                      np.array([0.3 * np.cos(0.5 * t1), 0, 0]), r, v)[0])
@@ -156,7 +156,7 @@ def test_adaptive_steps_stay_within_tolerance_and_max_step():
     m = model(tolerance=1.0)
     top = np.array([0.25, -13.0, 0.0])             # 0.5 m above the unstretched length: a snap
     r, v, dt = m.straight_line(np.array([0.25, -13.5, 0.0])), np.zeros((m.n - 1, 3)), None
-    r, v, _, dt = m.advance(top, np.zeros(3), r, v, 0.05, None, dt)
+    r, v, _, dt, _ = m.advance(top, np.zeros(3), r, v, 0.05, None, dt)
     assert 0 < dt <= m.max_step
 
 

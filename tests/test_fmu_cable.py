@@ -57,3 +57,34 @@ def test_current_bows_the_line_downstream(built):
         assert mid[0] > 0.05                 # drag pushes the middle of the line downstream
         assert force[0] > 0.0                # and the line pulls the fairlead downstream
         assert f.get("top_node_mass") == pytest.approx(0.5 * 1.0 * (1.2 + 1025 * np.pi * 0.008**2 / 4), rel=1e-9)
+
+
+def test_slack_line_lies_on_the_seabed(built):
+    """Fairlead lowered to 3.5 m above the anchor: the 20 m line piles up on the seabed (at the
+    anchor's depth, 33.5 m). It settles without diverging, no node sinks more than 1 cm into the
+    seabed, and the fairlead carries about the weight of the suspended 3.5 m (11.27 N/m)."""
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise({"current_speed": 0.0, **ANCHOR}, inputs={"fairlead.x": 3.0, "fairlead.y": -13.5})
+        t = settle(f, 5.0)
+        f.set("fairlead_velocity.y", -0.5)              # lowered at 0.5 m/s for 33 s
+        for k in range(660):
+            f.set("fairlead.y", -13.5 - 0.5 * 0.05 * k)
+            f.fmu.doStep(t, 0.05)
+            t += 0.05
+        f.set("fairlead_velocity.y", 0.0)
+        f.set("fairlead.y", -30.0)
+        settle(f, 100.0, h=0.05, t0=t)
+        ys = [f.get(f"shape[{k}].y") for k in range(21)]
+        force = f.get_vector("fairlead_force")
+    assert min(ys) > -33.5 - 0.01
+    assert -force[1] == pytest.approx(3.5 * 11.27, rel=0.35)
+
+
+def test_breaking_load_warning_is_logged(built):
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise({"current_speed": 0.0, "breaking_load": 500.0, **ANCHOR},
+                     inputs={"fairlead.x": 0.0, "fairlead.y": -13.0})
+        settle(f, 5.0)
+        warnings = [m for m in f.messages if m.startswith("[warning]")]
+    assert warnings and "breaking_load" in warnings[0] and "exceeds" in warnings[0]
+    assert len(warnings) < 20                      # once per crossing, not every step

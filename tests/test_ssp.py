@@ -23,7 +23,7 @@ def test_read_ssd_gives_components_connections_bindings_and_experiment():
     assert system.components["cable"].parameters["segments"] == 20
     assert len(system.connections) == 24
     units = {c.start: system.components[c.start[0]].connectors[c.start[1]][2] for c in system.connections}
-    assert units[("cable", "fairlead_force_mean.x")] == "N"
+    assert units[("cable", "fairlead_force_next.x")] == "N"
 
 
 def test_every_case_names_only_known_parameters():
@@ -47,8 +47,8 @@ def _edited(tmp_path, old, new):
 
 
 def test_unknown_connector_is_an_error_naming_it(tmp_path):
-    folder = _edited(tmp_path, 'startConnector="fairlead_force_mean.x"', 'startConnector="fairlead_farce_mean.x"')
-    with pytest.raises(ssp.SSPError, match="fairlead_farce_mean.x"):
+    folder = _edited(tmp_path, 'startConnector="fairlead_force_next.x"', 'startConnector="fairlead_farce_next.x"')
+    with pytest.raises(ssp.SSPError, match="fairlead_farce_next.x"):
         ssp.read_ssd(folder)
 
 

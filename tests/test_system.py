@@ -70,29 +70,36 @@ def reference_10s():
     return {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
 
 
-def test_gauss_seidel_tracks_the_single_process_reference(tmp_path, reference_10s):
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_cosimulation_tracks_the_single_process_reference(tmp_path, reference_10s, algorithm):
     """The first 10 s hold the violent start (the unstretched cable snaps taut: top tension
-    0 to 1.9 kN). Measured: 0.3 mm in X, 1.6 mm in Y (docs/VALIDATION.md); bound 5 mm."""
-    run_case(stop_time=10.0, out=tmp_path, plots=False, progress=False)
+    0 to 1.9 kN). Measured: under 1 mm in X, 2 mm in Y (docs/VALIDATION.md); bound 5 mm.
+    Gauss-Seidel gives the platform the sources' exact means over its step, Jacobi their
+    predictions of it (`*_next`)."""
+    run_case(stop_time=10.0, algorithm=algorithm, out=tmp_path, plots=False, progress=False)
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
     data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
     for name in ("platform.x", "platform.y", "platform.z"):
         err = np.abs(data[:, header.index(name)] - reference_10s[name]).max()
         assert err < 0.005, (name, err)
     roll_err = np.degrees(np.abs(data[:, header.index("platform.roll")] - reference_10s["platform.roll"]).max())
-    assert roll_err < 0.02
+    # Jacobi's rotor moment for a step is predicted along the shaft axis of the step's start;
+    # measured 0.047 deg in these 10 s against 0.015 deg for Gauss-Seidel
+    assert roll_err < (0.02 if algorithm == "gauss-seidel" else 0.06)
 
 
-def test_jacobi_converges_to_the_reference(tmp_path, reference_10s):
-    """Jacobi gives the platform the loads' means over the previous step, a lag of one step:
-    first order. Halving the step must bring it closer to the reference."""
-    err = {}
-    for h in (0.05, 0.025):
-        s = run_case(stop_time=10.0, step=h, algorithm="jacobi", out=tmp_path / str(h), plots=False,
-                     progress=False)
-        err[h] = max(abs(s["final"][k] - reference_10s[k][-1]) for k in ("platform.x", "platform.y"))
-    assert err[0.05] < 0.05
-    assert err[0.025] < 0.8 * err[0.05]
+def test_gauss_seidel_uses_the_exact_step_means_jacobi_the_predictions():
+    from umpcosim.master import Simulation, load_system
+    from umpcosim.runner import SSP_DIR, ensure_built
+    system = load_system(SSP_DIR, fmu_dir=ensure_built())
+    sim = Simulation(system)
+    position = {"cable": 0, "rotor": 1, "platform": 2}
+    conn = next(c for c in system.connections if c.end == ("platform", "cable_force.x"))
+    assert conn.start == ("cable", "fairlead_force_next.x")
+    sim.algorithm = "gauss-seidel"
+    assert sim._route(conn, position).start == ("cable", "fairlead_force_mean.x")
+    sim.algorithm = "jacobi"
+    assert sim._route(conn, position).start == ("cable", "fairlead_force_next.x")
 
 
 def test_current_speed_without_instance_reaches_all_three_fmus(tmp_path):
@@ -121,3 +128,12 @@ def test_failure_mid_run_keeps_the_results_so_far(tmp_path, capsys):
     lines = (out / "results.csv").read_text().splitlines()
     t_fail = float(err.split("cable at t = ")[1].split(" s")[0])
     assert len(lines) > 10 and math.isclose(float(lines[-1].split(",")[0]), t_fail)
+
+
+def test_anchor_moved_up_leaves_a_slack_line_that_the_platform_pulls_taut(tmp_path):
+    """Anchor 8.5 m below the platform (seabed there too): the 20 m line starts slack, folded on
+    the seabed; the platform rises until it is taut again, without divergence."""
+    s = run_case(stop_time=40.0, sets=["cable.anchor.y=-22", "cable.seabed_depth=22"], out=tmp_path,
+                 plots=False, progress=False)
+    assert s["final"]["platform.y"] > -22.0 + 15.0
+    assert s["final"]["cable.top_tension"] > 0.0

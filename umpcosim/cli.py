@@ -62,6 +62,11 @@ def main(argv=None) -> int:
     run.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s (default: every step)")
     run.add_argument("--out", default=None, help="output folder (default runs/CASE)")
     run.add_argument("--no-plots", action="store_true", help="skip trajectory.png and cable_shape.png")
+    run.add_argument("--checkpoint-every", type=float, default=None, metavar="S",
+                     help="save the FMU states and the master's position every S s of simulated time "
+                          "(DIR/checkpoint.pkl), so that --resume can continue a killed run")
+    run.add_argument("--resume", default=None, metavar="DIR",
+                     help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
                          "integrated at tight tolerance; same outputs as run")
     ref.add_argument("--case", default=DEFAULT_CASE, help="named case (as for run)")
@@ -111,8 +116,14 @@ def main(argv=None) -> int:
             return 0
         if args.command == "sweep":
             return _sweep(args)
+        if args.resume:
+            from .runner import resume
+            summary = resume(args.resume, plots=not args.no_plots)
+            print(_fmt_summary(summary))
+            return 0
         from .runner import run_case
-        summary = run_case(case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
+        summary = run_case(checkpoint_every=args.checkpoint_every,
+                           case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
                            plots=not args.no_plots)
         print(_fmt_summary(summary))

@@ -21,6 +21,8 @@ make the trajectory depend on the output interval.
 from __future__ import annotations
 
 import math
+import os
+import pickle
 import sys
 import time
 import zipfile
@@ -34,6 +36,10 @@ from .fmu import FMICallException, FmuInstance
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # parameters of one component that must equal an output of another before initialisation ends
 PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
+# A connection from `<name>_next` (a source's prediction of its mean over the coming step, for
+# importers that step every FMU from the same instant) is served, in Gauss-Seidel when the source
+# steps before the destination, from `<name>_mean`: the source's exact mean over that very step.
+MEAN_FOR_NEXT = ("_next", "_mean")
 
 
 class SimulationError(RuntimeError):
@@ -114,12 +120,18 @@ class Simulation:
     def run(self, stop_time: float | None = None, step_size: float | None = None,
             algorithm: str = "gauss-seidel", results_csv: str | Path | None = None,
             output_interval: float | None = None, progress: bool | None = None,
-            keep: list[str] | None = None) -> dict:
+            keep: list[str] | None = None, checkpoint: str | Path | None = None,
+            checkpoint_every: float | None = None, resume: str | Path | None = None) -> dict:
         """Run and return {'time': array, 'columns': names, 'data': kept columns, 'last': last row}.
 
         Every output of every FMU goes to results_csv as it is computed (flushed at least once
         a second, so a crash keeps what was done). `keep` names the columns held in memory for
         the whole run (default: the platform pose and the top tension); the last row is kept whole.
+
+        With checkpoint and checkpoint_every (s of simulated time), the serialised state of every
+        FMU, the master's coupling values, its position and the length of results_csv are saved
+        (atomically) at that interval; `resume` (a checkpoint file of the same run) continues from
+        it, and the run ends exactly as an uninterrupted one would.
         """
         if algorithm not in ALGORITHMS:
             raise SimulationError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
@@ -142,12 +154,31 @@ class Simulation:
         row = np.empty(len(columns))
         out = None
         rows = 0
+        k_start = 0
+        settings = {"t0": t0, "stop": stop, "h": h, "every": every, "algorithm": algorithm, "columns": columns,
+                    "keep": keep, "parameters": self.parameters}
+        save_every = (max(1, int(round(checkpoint_every / h))) if checkpoint is not None and checkpoint_every
+                      else None)
+        self.algorithm = algorithm
         try:
             self._connect()
             self._initialise(t0, stop)
+            if resume is not None:
+                saved = load_checkpoint(resume)
+                if saved["settings"] != settings:
+                    raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
+                self._restore(saved)
+                k_start, rows = saved["k"], saved["rows"]
+                kept[:rows] = saved["kept"]
+                row[:] = saved["row"]
             if results_csv is not None:
-                out = open(results_csv, "w", buffering=1 << 20)
-                out.write(",".join(["time"] + columns) + "\n")
+                if resume is not None:
+                    out = open(results_csv, "r+", buffering=1 << 20)
+                    out.truncate(saved["csv_bytes"])
+                    out.seek(saved["csv_bytes"])
+                else:
+                    out = open(results_csv, "w", buffering=1 << 20)
+                    out.write(",".join(["time"] + columns) + "\n")
             fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"
 
             def record(t_row):
@@ -158,11 +189,18 @@ class Simulation:
                     out.write(fmt % (t_row, *row))
                 rows += 1
 
-            record(t0)
+            if resume is None:
+                record(t0)
             loop_start = last_flush = time.perf_counter()
-            bar = _progress(n_steps, progress)
+            bar = _progress(n_steps - k_start, progress)
             step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
-            for k in range(n_steps):
+            for k in range(k_start, n_steps):
+                if save_every and k > k_start and k % save_every == 0 and k % every == 0:
+                    if out is not None:
+                        out.flush()
+                    save_checkpoint(checkpoint, {"settings": settings, "k": k, "rows": rows, "kept": kept[:rows],
+                                                 "row": row.copy(), "csv_bytes": out.tell() if out else 0,
+                                                 **self._snapshot()})
                 step(t0 + k * h, h)
                 if (k + 1) % every == 0:
                     if algorithm == "gauss-seidel":
@@ -184,6 +222,24 @@ class Simulation:
                 out.close()
             self._free()
 
+    # -- checkpoints ---------------------------------------------------------------------------
+    def _snapshot(self) -> dict:
+        """Serialised FMU states and the coupling values, enough to continue the run exactly."""
+        states = {}
+        for u in self.order:
+            state = u.fmu.getFMUstate()
+            states[u.name] = bytes(u.fmu.serializeFMUstate(state))
+            u.fmu.freeFMUstate(state)
+        return {"fmu_states": states, "values": dict(self.values)}
+
+    def _restore(self, saved: dict):
+        for u in self.order:
+            state = u.fmu.deSerializeFMUstate(saved["fmu_states"][u.name])
+            u.fmu.setFMUstate(state)
+            u.fmu.freeFMUstate(state)
+        self.values.clear()
+        self.values.update(saved["values"])
+
     # -- pieces of a run -----------------------------------------------------------------------
     def _connect(self):
         """Instantiate every FMU and prepare the value routing of the SSD's connections."""
@@ -192,14 +248,27 @@ class Simulation:
         self.values: dict[tuple[str, str], float] = {}
         self.timings = {u.name: 0.0 for u in self.order}
         self._src, self._in_io, self._cpl_io, self._rec_io = {}, {}, {}, {}
+        position = {u.name: i for i, u in enumerate(self.order)}
         for u in self.order:
             u.instantiate()
-            incoming = [c for c in conns if c.end[0] == u.name]
+            incoming = [self._route(c, position) for c in conns if c.end[0] == u.name]
             self._src[u.name] = [(c.start, c.factor, c.offset) for c in incoming]
             self._in_io[u.name] = u.real_io([c.end[1] for c in incoming])
-            coupling = sorted({c.start[1] for c in conns if c.start[0] == u.name}, key=u.outputs.index)
+            coupling = sorted({self._route(c, position).start[1] for c in conns if c.start[0] == u.name},
+                              key=u.outputs.index)
             self._cpl_io[u.name] = u.real_io(coupling)
             self._rec_io[u.name] = u.real_io(u.outputs)
+
+    def _route(self, c: ssp.Connection, position: dict) -> ssp.Connection:
+        """The connection as this run's algorithm uses it (MEAN_FOR_NEXT)."""
+        (src, name), (dst, _) = c.start, c.end
+        nxt, mean = MEAN_FOR_NEXT
+        base, _, axis = name.rpartition(".")
+        if (self.algorithm == "gauss-seidel" and base.endswith(nxt) and position[src] < position[dst]):
+            alt = f"{base[:-len(nxt)]}{mean}.{axis}"
+            if alt in self.units[src].variables:
+                return ssp.Connection((src, alt), c.end, c.factor, c.offset)
+        return c
 
     def _read_coupling(self, u: FmuInstance):
         c = time.perf_counter()
@@ -297,6 +366,25 @@ class Simulation:
             self._read_coupling(u)
         for u in self.order:
             self._set_inputs(u)
+
+
+def save_checkpoint(path: str | Path, data: dict):
+    """Write a checkpoint atomically (a killed run leaves the previous one intact)."""
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return pickle.load(fh)
+    except (OSError, pickle.UnpicklingError, EOFError) as e:
+        raise SimulationError(f"{path}: cannot read checkpoint: {e}") from None
 
 
 def _progress(total: int, enabled: bool | None):

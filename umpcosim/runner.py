@@ -130,16 +130,42 @@ def write_run(out: Path, case: str, result: dict, parameters: dict[str, dict], w
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
-             system_path: str | Path | None = None) -> dict:
-    """Run a named case with overrides; write results.csv, summary.json and the plots into out."""
+             system_path: str | Path | None = None, checkpoint_every: float | None = None) -> dict:
+    """Run a named case with overrides; write results.csv, summary.json and the plots into out.
+
+    With checkpoint_every (s), out/checkpoint.pkl is kept up to date and out/run.json records
+    the run's settings, so that resume(out) can continue a killed run."""
     fmu_dir = ensure_built()
     out = Path(out or ROOT / "runs" / case)
     out.mkdir(parents=True, exist_ok=True)
-    system = load_system(system_path or SSP_DIR, fmu_dir=fmu_dir)
-    sim = Simulation(system, overrides(system, case, sets))
+    settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
+                "algorithm": algorithm, "output_interval": output_interval,
+                "system_path": str(system_path) if system_path else None, "checkpoint_every": checkpoint_every}
+    if checkpoint_every:
+        (out / "run.json").write_text(json.dumps(settings, indent=2))
+    return _run(out, settings, fmu_dir, plots, progress, resume=None)
+
+
+def resume(out: str | Path, plots: bool = True, progress: bool | None = None) -> dict:
+    """Continue a run killed after its last checkpoint (`umpcosim run --resume DIR`)."""
+    out = Path(out)
+    try:
+        settings = json.loads((out / "run.json").read_text())
+    except (OSError, ValueError) as e:
+        raise SimulationError(f"{out}: not a checkpointed run folder (run.json: {e})") from None
+    if not (out / "checkpoint.pkl").exists():
+        raise SimulationError(f"{out}: no checkpoint.pkl to resume from")
+    return _run(out, settings, ensure_built(), plots, progress, resume=out / "checkpoint.pkl")
+
+
+def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> dict:
+    system = load_system(st["system_path"] or SSP_DIR, fmu_dir=fmu_dir)
+    sim = Simulation(system, overrides(system, st["case"], st["sets"]))
     wall = time.perf_counter()
-    result = sim.run(stop_time=stop_time, step_size=step, algorithm=algorithm,
-                     results_csv=out / "results.csv", output_interval=output_interval, progress=progress)
+    result = sim.run(stop_time=st["stop_time"], step_size=st["step"], algorithm=st["algorithm"],
+                     results_csv=out / "results.csv", output_interval=st["output_interval"], progress=progress,
+                     checkpoint=out / "checkpoint.pkl" if st["checkpoint_every"] else None,
+                     checkpoint_every=st["checkpoint_every"], resume=resume)
     wall = time.perf_counter() - wall
-    return write_run(out, case, result, sim.parameters, wall, step or system.step_size or ssp.STEP_SIZE,
-                     algorithm, plots)
+    return write_run(out, st["case"], result, sim.parameters, wall, st["step"] or system.step_size or ssp.STEP_SIZE,
+                     st["algorithm"], plots)

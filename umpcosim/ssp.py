@@ -34,16 +34,17 @@ def _vec(src, dst):
     return [(f"{src}.{a}", f"{dst}.{a}") for a in "xyz"]
 
 
-# The platform takes the loads' means over the step the force sources have just taken: with
-# the sources stepped first (Gauss-Seidel) that is the impulse each puts on the platform over
-# the platform's own step (see docs/VALIDATION.md, coupling).
+# The platform takes the loads' means over its coming step as the force sources predict them
+# (`*_next`), which is right for an importer that steps all FMUs from the same instant (Jacobi,
+# libcosim). Our Gauss-Seidel master steps the sources first and gives the platform their exact
+# means over that very step (`*_mean`) instead (master.MEAN_FOR_NEXT; docs/VALIDATION.md).
 CONNECTIONS = [
     *[("platform", s, "cable", d) for s, d in _vec("fairlead", "fairlead")],
     *[("platform", s, "cable", d) for s, d in _vec("fairlead_velocity", "fairlead_velocity")],
     *[("platform", s, "cable", d) for s, d in _vec("fairlead_acceleration", "fairlead_acceleration")],
-    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force_mean", "cable_force")],
-    *[("rotor", s, "platform", d) for s, d in _vec("force_mean", "rotor_force")],
-    *[("rotor", s, "platform", d) for s, d in _vec("moment_mean", "rotor_moment")],
+    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force_next", "cable_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("force_next", "rotor_force")],
+    *[("rotor", s, "platform", d) for s, d in _vec("moment_next", "rotor_moment")],
     *[("platform", s, "rotor", d) for s, d in _vec("shaft_axis", "shaft_axis")],
     *[("platform", s, "rotor", d) for s, d in _vec("hub_velocity", "hub_velocity")],
 ]

@@ -26,6 +26,8 @@ import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
+SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
+SEABED_DAMPING = 3.0e5     # Pa.s/m (MoorDyn's default cBot)
 EPS_MAX = 1.0      # strain beyond which the state is called divergent
 
 
@@ -53,6 +55,7 @@ class CableModel:
     anchor: np.ndarray
     max_step: float
     tolerance: float
+    seabed_depth: float
 
     @classmethod
     def from_parameters(cls, p: dict) -> "CableModel":
@@ -67,7 +70,7 @@ class CableModel:
                    rho=p["water_density"], g=p["gravity"], current=np.array([p["current_speed"], 0.0, 0.0]),
                    cd_n=p["cd_normal"], cd_t=p["cd_tangential"], ca_n=p["ca_normal"], ca_t=p["ca_tangential"],
                    anchor=np.array([p[f"anchor.{a}"] for a in "xyz"], dtype=float),
-                   max_step=p["max_internal_step"], tolerance=p["tolerance"])
+                   max_step=p["max_internal_step"], tolerance=p["tolerance"], seabed_depth=p["seabed_depth"])
 
     @property
     def area(self) -> float:
@@ -150,12 +153,35 @@ class CableModel:
         f = np.zeros_like(r)
         f[:-1] += ft + share
         f[1:] += -ft + share
+        # seabed contact (MoorDyn's): a vertical spring-damper on the free nodes below the seabed
+        depth = -self.seabed_depth - r[1:-1, 1]
+        if depth.max() > 0.0:
+            touching = depth > 0.0
+            f[1:-1, 1] += np.where(touching, self._kb * depth - self._cb * v[1:-1, 1], 0.0)
         return f, (tension, t, ft, share, jac)
+
+    def contact(self, r: np.ndarray) -> np.ndarray:
+        """Seabed contact stiffness -dF_y/dy (N/m) of each free node (0 where not touching)."""
+        return np.where(-self.seabed_depth - r[:, 1] > 0.0, self._kb, 0.0)
+
+    @cached_property
+    def _kb(self) -> float:
+        """Seabed stiffness per node (N/m): MoorDyn's kBot 3e6 Pa/m on d * l0."""
+        return SEABED_STIFFNESS * self.diameter * self.l0
+
+    @cached_property
+    def _cb(self) -> float:
+        """Seabed damping per node (N.s/m): MoorDyn's cBot 3e5 Pa.s/m on d * l0."""
+        return SEABED_DAMPING * self.diameter * self.l0
 
     def node_tangents(self, t: np.ndarray) -> np.ndarray:
         """Unit mean tangents (n-1, 3) of the free nodes from the segment tangents t (n, 3)."""
         tm = t[:-1] + t[1:]
-        return tm / np.sqrt(np.einsum("ij,ij->i", tm, tm))[:, None]
+        norm = np.sqrt(np.einsum("ij,ij->i", tm, tm))
+        folded = norm < 1e-6                      # the line folds back on itself at this node
+        if folded.any():
+            tm[folded], norm[folded] = t[1:][folded], 1.0
+        return tm / norm[:, None]
 
     @cached_property
     def mass_coefficients(self) -> tuple[float, float]:
@@ -232,7 +258,7 @@ class CableModel:
         f, (_, t, *_rest) = self.node_forces(rr, vv)
         return self.mass_solve(self.node_tangents(t), f[1:-1])
 
-    def _banded_w(self, M, K, C, D, hg):
+    def _banded_w(self, M, K, C, D, hg, kb=None):
         """Banded storage (LAPACK gbtrf, 5 sub- and 5 super-diagonals) of
         M - hg*dF/dv - hg^2*dF/dr over the free nodes, from the segment blocks K, C, D.
 
@@ -242,6 +268,8 @@ class CableModel:
         a = (hg * hg) * K + hg * C
         g = a - hg * D
         diag = M + g[:-1] + g[1:]
+        if kb is not None:                       # seabed contact: vertical stiffness and damping
+            diag[:, 1, 1] += (hg * hg + hg * self._cb / self._kb) * kb
         off = -(a[1:-1] + hg * D[1:-1])
         rows, cols = self.band_index
         ab = np.zeros((16, 3 * (self.n - 1)))   # LAPACK gbtrf layout: 5 extra rows for the fill-in
@@ -278,12 +306,16 @@ class CableModel:
         rr, vv = self._full(r_top0, v_top, r, v)
         f, (f_seg_tension, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
         tm = self.node_tangents(t)
-        lu, piv, info = dgbtrf(self._banded_w(self.mass_blocks(tm), K, C, D, hg), 5, 5)
+        kb = self.contact(r)
+        kb = kb if kb.any() else None
+        lu, piv, info = dgbtrf(self._banded_w(self.mass_blocks(tm), K, C, D, hg, kb), 5, 5)
         if info != 0:
             raise CableDivergence("singular implicit-step matrix")
 
         def solve(p_r, mq, top_dr):
             kp = self._k_times(K, p_r, top_dr)   # node 1 follows the moving top node through segment 0
+            if kb is not None:
+                kp[:, 1] -= kb * p_r[:, 1]
             b, _ = dgbtrs(lu, 5, 5, (mq + hg * kp).reshape(-1), piv)
             b = b.reshape(nf, 3)
             return p_r + hg * b, b
@@ -331,7 +363,7 @@ class CableModel:
         axial force on a segment, stays below `tolerance` (N); no step is longer than max_step
         and the last one ends exactly at h. dt is the step to try first (the last accepted one).
         Returns (r, v, mean fairlead force over the step (N, inertial, trapezoidal rule over the
-        internal steps), the step to try next time).
+        internal steps), the step to try next time, the fairlead force at the end of the step).
         """
         a_top = np.zeros(3) if a_top is None else np.asarray(a_top, dtype=float)
         dt = min(self.max_step, h) if dt is None else min(dt, self.max_step)
@@ -358,7 +390,7 @@ class CableModel:
         strain = np.sqrt(np.einsum("ij,ij->i", d, d).max()) / self.l0 - 1.0
         if strain > EPS_MAX:
             raise CableDivergence(f"cable strain {strain:.3g} exceeds {EPS_MAX:g}")
-        return r, v, impulse / h, min(dt, self.max_step)
+        return r, v, impulse / h, min(dt, self.max_step), f_prev
 
     def shape(self, r_top, r, stations: int) -> np.ndarray:
         """Line positions (stations, 3) at evenly spaced unstretched arc length, fairlead to anchor (m)."""

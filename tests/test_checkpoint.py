@@ -1,0 +1,48 @@
+"""Checkpoint and resume: a resumed run ends with results identical to an uninterrupted one."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from umpcosim.cli import main
+
+pytestmark = pytest.mark.fmu
+
+
+def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "30", "--checkpoint-every", "7", "--out", str(out), "--no-plots"]) == 0
+    full = (out / "results.csv").read_bytes()
+    summary = json.loads((out / "summary.json").read_text())
+    # pretend the run died after its last checkpoint (t = 28 s): resume rewinds and redoes the rest
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 0
+    assert (out / "results.csv").read_bytes() == full
+    assert json.loads((out / "summary.json").read_text())["final"] == summary["final"]
+
+
+def test_a_killed_run_resumes_to_the_same_results(tmp_path):
+    ref = tmp_path / "ref"
+    assert main(["run", "--stop-time", "200", "--out", str(ref), "--no-plots"]) == 0
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "umpcosim.cli", "run", "--stop-time", "200", "--checkpoint-every", "20",
+           "--out", str(out), "--no-plots"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out / "checkpoint.pkl").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.3)
+    if proc.poll() is None:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert (out / "checkpoint.pkl").exists()
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 0
+    assert (out / "results.csv").read_bytes() == (ref / "results.csv").read_bytes()
+
+
+def test_resume_refuses_a_folder_without_checkpoint(tmp_path, capsys):
+    assert main(["run", "--resume", str(tmp_path), "--no-plots"]) == 2
+    assert "run.json" in capsys.readouterr().err
