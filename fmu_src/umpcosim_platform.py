@@ -11,7 +11,10 @@ from pathlib import Path
 
 
 def _physics():
-    """The kernels packed in this FMU, under a module name no other FMU shares."""
+    """The kernels packed in this FMU, under a module name no other FMU shares.
+
+    Each slave script carries this loader (the three copies are the same on purpose): FMUs in one
+    interpreter share sys.modules, so a loader in a shared module would be one copy for all."""
     packed = Path(__file__).resolve().parent / "umpcosim_physics"
     if not packed.is_dir():  # running from the source tree
         import umpcosim.physics as physics

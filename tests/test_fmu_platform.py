@@ -12,13 +12,7 @@ P = interface.parameters(interface.PLATFORM)
 def run(path, params, t_end, h=0.05, names=("roll",)):
     with FmuInstance(path, "platform") as f:
         f.initialise(params, stop_time=t_end)
-        n = int(round(t_end / h))
-        out = np.empty((n + 1, len(names)))
-        out[0] = [f.get(k) for k in names]
-        for k in range(n):
-            f.fmu.doStep(k * h, h)
-            out[k + 1] = [f.get(x) for x in names]
-    return np.arange(n + 1) * h, out
+        return f.record(names, int(round(t_end / h)), h)
 
 
 def zero_crossing_period(t, x):

@@ -10,13 +10,7 @@ pytestmark = pytest.mark.fmu
 def series(path, params, t_end, h=0.01, names=("thrust", "torque", "power", "moment.x")):
     with FmuInstance(path, "rotor") as f:
         f.initialise(params)
-        n = int(round(t_end / h))
-        out = np.empty((n + 1, len(names)))
-        out[0] = [f.get(k) for k in names]
-        for k in range(n):
-            f.fmu.doStep(k * h, h)
-            out[k + 1] = [f.get(x) for x in names]
-    return np.arange(n + 1) * h, out
+        return f.record(names, int(round(t_end / h)), h)
 
 
 def test_mean_ripple_and_period(built):

@@ -51,13 +51,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
                                  "with a current turbine (three FMUs, one SSP, an fmpy master).")
     sub = ap.add_subparsers(dest="command", required=True)
+    def case_options(p, step_help="macro step in s (default: the SSD's, 0.05)"):
+        p.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}; "
+                       f"one of {', '.join(case_names())})")
+        p.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
+                       help="override a parameter; a bare name (current_speed=0.386) sets it on every FMU that has it")
+        p.add_argument("--stop-time", type=float, default=None, help="end time in s (default: the SSD's, 600)")
+        p.add_argument("--step", type=float, default=None, help=step_help)
+
     run = sub.add_parser("run", help="run a case and write results.csv, summary.json and plots")
-    run.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}; "
-                     f"one of {', '.join(case_names())})")
-    run.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
-                     help="override a parameter; a bare name (current_speed=0.386) sets it on every FMU that has it")
-    run.add_argument("--stop-time", type=float, default=None, help="end time in s (default: the SSD's, 600)")
-    run.add_argument("--step", type=float, default=None, help="macro step in s (default: the SSD's, 0.05)")
+    case_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel", help="coupling (default gauss-seidel)")
     run.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s (default: every step)")
     run.add_argument("--out", default=None, help="output folder (default runs/CASE)")
@@ -69,10 +72,7 @@ def main(argv=None) -> int:
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
                          "integrated at tight tolerance; same outputs as run")
-    ref.add_argument("--case", default=DEFAULT_CASE, help="named case (as for run)")
-    ref.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE", help="as for run")
-    ref.add_argument("--stop-time", type=float, default=None, help="end time in s (default 600)")
-    ref.add_argument("--step", type=float, default=None, help="output interval in s (default 0.05)")
+    case_options(ref, step_help="output interval in s (default 0.05)")
     ref.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
     ref.add_argument("--out", default=None, help="output folder (default runs/CASE_reference)")
     ref.add_argument("--no-plots", action="store_true")

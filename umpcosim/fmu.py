@@ -133,6 +133,16 @@ class FmuInstance:
         for a, x in zip("xyz", value):
             self.set(f"{base}.{a}", x)
 
+    def record(self, names, n_steps: int, h: float, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Step n_steps times by h from t0; return the times and the named outputs at t0 and
+        after every step ((n_steps + 1,), (n_steps + 1, len(names)))."""
+        out = np.empty((n_steps + 1, len(names)))
+        out[0] = [self.get(k) for k in names]
+        for k in range(n_steps):
+            self.fmu.doStep(t0 + k * h, h)
+            out[k + 1] = [self.get(x) for x in names]
+        return t0 + np.arange(n_steps + 1) * h, out
+
     def problem(self) -> str | None:
         """The last message that is not OK, as "[status] text", or None."""
         bad = [m for m in self.messages if not m.startswith("[ok]")]

@@ -58,8 +58,10 @@ def main():
             run_case(args.case, args.set, args.stop_time, h, alg, folder, plots=False, progress=False)
             header = (folder / "results.csv").read_text().splitlines()[0].split(",")
             data = np.loadtxt(folder / "results.csv", delimiter=",", skiprows=1)
-            idx = np.searchsorted(t_ref, data[:, 0] - 1e-9)        # the reference grid holds every row's time
-            errors[h] = {c: float(np.abs(data[:, header.index(c)] - ref[c][idx]).max()) for c in COLUMNS}
+            idx = np.clip(np.searchsorted(t_ref, data[:, 0] - 1e-9), 0, len(t_ref) - 1)
+            on_grid = np.isclose(t_ref[idx], data[:, 0], rtol=0, atol=1e-9)   # rows at the reference's times
+            errors[h] = {c: float(np.abs(data[on_grid, header.index(c)] - ref[c][idx[on_grid]]).max())
+                         for c in COLUMNS}
             rows.append((alg, h, errors[h]))
         for h0, h1 in zip(steps, steps[1:]):
             e0, e1 = errors[h0]["platform.x"], errors[h1]["platform.x"]
