@@ -82,3 +82,37 @@ def test_ssd_and_every_ssv_validate_against_the_ssp_schemas():
     assert len(files) >= 9
     for f in files:
         validate_tree(etree.parse(str(f)).getroot(), "SystemStructureParameterValues.xsd")
+
+
+def test_type_mismatch_and_wrong_direction_are_errors(tmp_path):
+    folder = _edited(tmp_path, '<ssd:Connector name="cable_force.x" kind="input">\n            <ssc:Real unit="N" />',
+                     '<ssd:Connector name="cable_force.x" kind="input">\n            <ssc:Integer />')
+    with pytest.raises(ssp.SSPError, match="type mismatch"):
+        ssp.read_ssd(folder)
+    folder = _edited(tmp_path / "b", 'startElement="cable" startConnector="fairlead_force_next.x" endElement="platform" '
+                     'endConnector="cable_force.x"', 'startElement="platform" startConnector="cable_force.x" '
+                     'endElement="cable" endConnector="fairlead_force_next.x"')
+    with pytest.raises(ssp.SSPError, match="from an output"):
+        ssp.read_ssd(folder)
+
+
+def test_linear_transformation_is_applied_by_the_master(tmp_path):
+    """A LinearTransformation on a connection scales what the destination gets: doubling the
+    rotor force is the same as doubling the mean thrust (no ripple)."""
+    import numpy as np
+    from umpcosim.master import Simulation, load_system
+    from umpcosim.runner import ensure_built
+    fmu_dir = ensure_built()
+    folder = tmp_path / "ssp"
+    shutil.copytree(SSP_DIR, folder)
+    ssd = folder / "SystemStructure.ssd"
+    text = ssd.read_text()
+    old = '<ssd:Connection startElement="rotor" startConnector="force_next.x" endElement="platform" endConnector="rotor_force.x" />'
+    assert old in text
+    ssd.write_text(text.replace(old, old[:-3] + '><ssc:LinearTransformation factor="2.0" offset="0.0" /></ssd:Connection>'))
+    flat = {"rotor": {"thrust_ripple": 0.0}}
+    scaled = Simulation(load_system(folder, fmu_dir=fmu_dir), flat).run(stop_time=5.0, progress=False)
+    doubled = Simulation(load_system(SSP_DIR, fmu_dir=fmu_dir),
+                         {"rotor": {"thrust_ripple": 0.0, "mean_thrust": 362.0}}).run(stop_time=5.0, progress=False)
+    assert scaled["data"][-1, 0] == pytest.approx(doubled["data"][-1, 0], abs=1e-9)
+    assert np.abs(scaled["data"][-1, 0]) > 0.1

@@ -283,7 +283,13 @@ def read_ssd(path: str | Path) -> System:
                 raise SSPError(f"{_where(path, c)}: unknown component {comp_name!r}")
             if comps[comp_name].connectors and conn not in comps[comp_name].connectors:
                 raise SSPError(f"{_where(path, c)}: component {comp_name!r} has no connector {conn!r}")
-        ua, ub = comps[a].connectors.get(ac, ("", "", ""))[2], comps[b].connectors.get(bc, ("", "", ""))[2]
+        (ka, ta, ua), (kb, tb, ub) = (comps[a].connectors.get(ac, ("", "", "")),
+                                      comps[b].connectors.get(bc, ("", "", "")))
+        if ta and tb and ta != tb:
+            raise SSPError(f"{_where(path, c)}: type mismatch, {a}.{ac} is {ta} but {b}.{bc} is {tb}")
+        if ka in ("input", "parameter") or kb == "output":
+            raise SSPError(f"{_where(path, c)}: a connection runs from an output ({a}.{ac} is {ka}) "
+                           f"to an input ({b}.{bc} is {kb})")
         if ua and ub and ua != ub:
             raise SSPError(f"{_where(path, c)}: unit mismatch, {a}.{ac} is in {ua} but {b}.{bc} in {ub}")
         conn = Connection((a, ac), (b, bc))
