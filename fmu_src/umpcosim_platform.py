@@ -53,16 +53,17 @@ class Platform(_slave.ComponentSlave):
 
     def initial_state(self, model, inputs):
         x = model.initial.copy()
-        return {"x": x, "rate": model.derivative(x, self._loads(inputs))}
+        return {"x": x, "acc": model.fairlead_acceleration(x, model.derivative(x, self._loads(inputs)))}
 
     def advance(self, model, state, inputs, t, h):
         x, rate = model.step(state["x"], self._loads(inputs), h)
-        if not np.all(np.isfinite(x)):
+        # the fairlead acceleration under the loads held over this step: an output without feedthrough
+        acc = model.fairlead_acceleration(x, rate)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(acc))):
             raise ArithmeticError("non-finite platform state")
-        return {"x": x, "rate": rate}
+        return {"x": x, "acc": acc}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["x"])
-        # under the loads held over the last step (at t0: the initial inputs), so no feedthrough
-        out["fairlead_acceleration"] = model.fairlead_acceleration(state["x"], state["rate"])
+        out["fairlead_acceleration"] = state["acc"]
         return out

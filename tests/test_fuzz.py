@@ -58,7 +58,7 @@ pytestmark = pytest.mark.fmu
 
 MODELS = ("Platform", "Cable", "Rotor")
 # examples per FMU (the cable's steps cost more); UMPCOSIM_FUZZ_EXAMPLES overrides all three
-EXAMPLES = {"Platform": 400, "Cable": 120, "Rotor": 400}
+EXAMPLES = {"Platform": 400, "Cable": 300, "Rotor": 400}
 if os.environ.get("UMPCOSIM_FUZZ_EXAMPLES"):
     EXAMPLES = dict.fromkeys(MODELS, int(os.environ["UMPCOSIM_FUZZ_EXAMPLES"]))
 CALL_TIMEOUT = 10.0       # s: one FMI call that takes longer is a hang

@@ -137,3 +137,16 @@ def test_anchor_moved_up_leaves_a_slack_line_that_the_platform_pulls_taut(tmp_pa
                  plots=False, progress=False)
     assert s["final"]["platform.y"] > -22.0 + 15.0
     assert s["final"]["cable.top_tension"] > 0.0
+
+
+def test_memory_of_a_run_does_not_grow_with_its_length(tmp_path, monkeypatch):
+    """The in-memory trajectory is capped (every n-th row) while the summary still uses the last
+    100 s at full resolution: the same summary as with no cap."""
+    from umpcosim import master
+    full = run_case(stop_time=120.0, out=tmp_path / "full", plots=False, progress=False)
+    monkeypatch.setattr(master, "MAX_KEPT", 300)
+    capped = run_case(stop_time=120.0, out=tmp_path / "capped", plots=True, progress=False)
+    assert capped["final"] == full["final"]
+    assert capped["mean_last_100s"] == full["mean_last_100s"]
+    assert capped["amplitude_last_100s"] == full["amplitude_last_100s"]
+    assert (tmp_path / "capped" / "results.csv").read_bytes() == (tmp_path / "full" / "results.csv").read_bytes()

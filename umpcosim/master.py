@@ -40,6 +40,8 @@ PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
 # importers that step every FMU from the same instant) is served, in Gauss-Seidel when the source
 # steps before the destination, from `<name>_mean`: the source's exact mean over that very step.
 MEAN_FOR_NEXT = ("_next", "_mean")
+MAX_KEPT = 200_000    # rows of the in-memory trajectory (a longer run keeps every n-th row)
+WINDOW = 100.0        # s kept at full resolution at the end, for the summary
 
 
 class SimulationError(RuntimeError):
@@ -125,8 +127,10 @@ class Simulation:
         """Run and return {'time': array, 'columns': names, 'data': kept columns, 'last': last row}.
 
         Every output of every FMU goes to results_csv as it is computed (flushed at least once
-        a second, so a crash keeps what was done). `keep` names the columns held in memory for
-        the whole run (default: the platform pose and the top tension); the last row is kept whole.
+        a second, so a crash keeps what was done). `keep` names the columns held in memory
+        (default: the platform pose and the top tension), at most MAX_KEPT rows of them (a longer
+        run keeps every n-th row) plus the last WINDOW s at full resolution ('window_time',
+        'window_data'); the last row is kept whole.
 
         With checkpoint and checkpoint_every (s of simulated time), the serialised state of every
         FMU, the master's coupling values, its position and the length of results_csv are saved
@@ -149,8 +153,13 @@ class Simulation:
         keep = [c for c in keep if c in columns]
         keep_idx = [columns.index(c) for c in keep]
         n_rows = n_steps // every + 1
-        kept = np.full((n_rows, len(keep)), np.nan)
-        times = t0 + np.arange(n_rows) * every * h
+        # memory independent of the run's length: a trajectory of at most MAX_KEPT rows (every
+        # stride-th row) and the last WINDOW seconds at full resolution (for the summary)
+        stride = max(1, -(-n_rows // MAX_KEPT))
+        kept = np.full((-(-n_rows // stride), len(keep)), np.nan)
+        times = t0 + np.arange(kept.shape[0]) * stride * every * h
+        n_win = min(n_rows, math.ceil(WINDOW / (every * h)) + 1)
+        win, win_t = np.full((n_win, len(keep)), np.nan), np.full(n_win, np.nan)
         row = np.empty(len(columns))
         out = None
         rows = 0
@@ -169,7 +178,8 @@ class Simulation:
                     raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
                 self._restore(saved)
                 k_start, rows = saved["k"], saved["rows"]
-                kept[:rows] = saved["kept"]
+                kept[:len(saved["kept"])] = saved["kept"]
+                win[:], win_t[:] = saved["window"]
                 row[:] = saved["row"]
             if results_csv is not None:
                 if resume is not None:
@@ -184,7 +194,9 @@ class Simulation:
             def record(t_row):
                 nonlocal rows
                 self._read_all(row)
-                kept[rows] = row[keep_idx]
+                if rows % stride == 0:
+                    kept[rows // stride] = row[keep_idx]
+                win[rows % n_win], win_t[rows % n_win] = row[keep_idx], t_row
                 if out is not None:
                     out.write(fmt % (t_row, *row))
                 rows += 1
@@ -198,7 +210,8 @@ class Simulation:
                 if save_every and k > k_start and k % save_every == 0 and k % every == 0:
                     if out is not None:
                         out.flush()
-                    save_checkpoint(checkpoint, {"settings": settings, "k": k, "rows": rows, "kept": kept[:rows],
+                    save_checkpoint(checkpoint, {"settings": settings, "k": k, "rows": rows,
+                                                 "kept": kept[:-(-rows // stride)], "window": (win, win_t),
                                                  "row": row.copy(), "csv_bytes": out.tell() if out else 0,
                                                  **self._snapshot()})
                 step(t0 + k * h, h)
@@ -215,7 +228,9 @@ class Simulation:
             self.loop_time = time.perf_counter() - loop_start
             if bar is not None:
                 bar.close()
-            return {"time": times[:rows], "columns": keep, "data": kept[:rows],
+            n_kept, order = -(-rows // stride), np.argsort(win_t[:min(rows, n_win)])
+            return {"time": times[:n_kept], "columns": keep, "data": kept[:n_kept],
+                    "window_time": win_t[order], "window_data": win[order],
                     "last": dict(zip(columns, row.tolist())), "all_columns": columns}
         finally:
             if out is not None:

@@ -86,8 +86,9 @@ def ensure_built(quiet: bool = True) -> Path:
 
 
 def summarise(result: dict, window: float = 100.0) -> dict:
-    t = result["time"]
-    data = result["data"]
+    """Final value, mean and half peak-to-peak over the last `window` s of the kept columns."""
+    t = result.get("window_time", result["time"])
+    data = result.get("window_data", result["data"])
     mask = t >= t[-1] - window - 1e-9
     final, mean, amp = {}, {}, {}
     for j, name in enumerate(result["columns"]):

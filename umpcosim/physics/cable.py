@@ -29,6 +29,7 @@ GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
 SEABED_DAMPING = 3.0e5     # Pa.s/m (MoorDyn's default cBot)
 EPS_MAX = 1.0      # strain beyond which the state is called divergent
+MAX_INTERNAL_STEPS = 20000   # internal steps of one advance beyond which the step is refused
 
 
 class CableDivergence(RuntimeError):
@@ -371,7 +372,11 @@ class CableModel:
         f_prev = self.fairlead_force(top, vtop, r, v)[0]
         impulse = np.zeros(3)
         tiny = h * 1e-6
+        floor, count = min(h / 256, self.max_step), 0
         while tau < h - tiny:
+            count += 1
+            if count > MAX_INTERNAL_STEPS:
+                raise RuntimeError(f"a step of {h:g} s needs more than {MAX_INTERNAL_STEPS} internal steps")
             step = min(dt, h - tau)
             if h - tau - step < 0.1 * step:           # do not leave a sliver for the last step
                 step = h - tau
@@ -386,6 +391,7 @@ class CableModel:
             impulse += 0.5 * step * (f_prev + f_now)
             f_prev = f_now
             dt = step * min(4.0, max(0.2, 0.9 * math.sqrt(self.tolerance / max(err, 1e-300))))
+            dt = min(self.max_step, max(floor, dt))  # no step longer than max_step, none shorter than h/256
         d = np.diff(self._full(top, vtop, r, v)[0], axis=0)
         strain = np.sqrt(np.einsum("ij,ij->i", d, d).max()) / self.l0 - 1.0
         if strain > EPS_MAX:

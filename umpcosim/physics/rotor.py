@@ -82,7 +82,8 @@ class RotorModel:
 
     def loads(self, travel: float, inflow: float) -> tuple[float, float]:
         """Thrust (N) and torque (N.m) after the water has travelled `travel` (m) past the rotor."""
-        scale = (inflow / self.u_ref) ** 2
+        ratio = inflow / self.u_ref
+        scale = ratio * ratio               # inf rather than OverflowError (float ** raises)
         tau = travel / self.u_ref           # time at the reference speed (s)
         if self.table is not None:
             t0, t1 = self.table[0, 0], self.table[-1, 0]
@@ -98,7 +99,7 @@ class RotorModel:
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         u = self.inflow(shaft_axis, hub_velocity)
         thrust, torque = self.loads(travel, u)
-        norm = math.sqrt(shaft_axis[0] ** 2 + shaft_axis[1] ** 2 + shaft_axis[2] ** 2)
+        norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])   # no overflow for huge inputs
         axis = shaft_axis / max(norm, 1e-12)
         return {
             "force": np.array([thrust, 0.0, 0.0]),

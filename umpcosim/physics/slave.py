@@ -136,7 +136,7 @@ class ComponentSlave(Fmi2Slave):
             try:
                 self._model_params = self._params()
                 self._model = self.build(self._model_params)
-            except ValueError as e:
+            except (ValueError, OSError) as e:   # OSError: e.g. a force_table name too long for the OS
                 msg = str(e)
         if msg is not None:
             self._model = None
@@ -155,6 +155,9 @@ class ComponentSlave(Fmi2Slave):
             if self._model is None or self._state is None:
                 return
             self._write_outputs(self.outputs(self._model, self._state, self._vector_inputs(), self._fresh_inputs))
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:  # extreme inputs, not a bug
+            self.log(f"{self.instance_name}: outputs cannot be computed from the current inputs: {e}",
+                     Fmi2Status.warning)
         except Exception as e:  # a bug: report it, never let it escape into the importer
             self._fail(f"internal error while computing outputs: {e!r}\n{traceback.format_exc()}")
 
@@ -189,6 +192,12 @@ class ComponentSlave(Fmi2Slave):
         if self._model is None:
             self._fail("doStep called before a successful initialisation")
             return False
+        if not (math.isfinite(step_size) and step_size >= 0.0):
+            self.log(f"{self.instance_name}: step size {step_size!r} at t = {current_time:g} s is not a finite "
+                     f"number >= 0; step refused", Fmi2Status.discard)
+            return False
+        if step_size == 0.0:       # nothing to integrate; the state and the outputs stay as they are
+            return True
         bad = [n for n in self._inputs if not math.isfinite(self.values[n])]
         if bad:
             self.log(f"{self.instance_name}: input {bad[0]} = {self.values[bad[0]]!r} at t = {current_time:g} s "
