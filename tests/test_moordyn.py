@@ -61,7 +61,7 @@ def md_to_ours(f) -> np.ndarray:
     return np.array([f[0], f[2], -f[1]])
 
 
-# Our integrator's local-error tolerance for these comparisons. The default (5 N, chosen for the
+# Our integrator's local-error tolerance for these comparisons. The default (8 N, chosen for the
 # speed of the coupled run, whose line tension is ~1 kN) is coarse for the slack line here, whose
 # tension oscillates by only 5-9 N: there the amplitudes differ from MoorDyn's by up to 4 %.
 OUR_TOLERANCE = 1.0

@@ -78,11 +78,10 @@ def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd
 
 def _powers(yj: np.ndarray) -> np.ndarray:
     """(n, 3) columns 1, y, y^2 (cached per strip array)."""
-    key = (yj.size, float(yj[0]), float(yj[-1]))
-    cached = _POWERS.get(key)
-    if cached is None:
-        cached = _POWERS[key] = np.column_stack((np.ones_like(yj), yj, yj * yj))
-    return cached
+    cached = _POWERS.get(id(yj))
+    if cached is None or cached[0] is not yj:
+        cached = _POWERS[id(yj)] = (yj, np.column_stack((np.ones_like(yj), yj, yj * yj)))
+    return cached[1]
 
 
 _POWERS: dict = {}

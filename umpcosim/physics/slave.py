@@ -59,6 +59,7 @@ class ComponentSlave(Fmi2Slave):
         self._initialising = True
         self._stale = True
         self._fresh_inputs = True
+        self._inputs_cache = None
         for v in self.variables:
             self._register(v)
         self._vr_name = {vr: var.name for vr, var in self.vars.items()}
@@ -91,6 +92,7 @@ class ComponentSlave(Fmi2Slave):
         self._stale = True
         if self._decl[name].causality == "input":
             self._fresh_inputs = True
+            self._inputs_cache = None
 
     def get_real(self, vrs):
         """Fast path of pythonfmu's get_real (one dict lookup per value); never raises for a Real."""
@@ -107,16 +109,20 @@ class ComponentSlave(Fmi2Slave):
                 self.values[name] = float(value)
                 if decl[name].causality == "input":
                     self._fresh_inputs = True
+                    self._inputs_cache = None
         self._stale = True
 
     def _params(self) -> dict:
         return {v.name: self.values[v.name] for v in self.variables if v.causality == "parameter"}
 
     def _vector_inputs(self) -> dict:
-        """Inputs as arrays: `a.x, a.y, a.z` -> inputs['a'] (3,)."""
-        values = self.values
-        rows = np.array([values[n] for n in self._inputs], dtype=float).reshape(-1, 3)
-        return dict(zip(self._input_vectors, rows))
+        """Inputs as arrays: `a.x, a.y, a.z` -> inputs['a'] (3,), rebuilt only after an input changed.
+        The hooks must not modify them."""
+        if self._inputs_cache is None:
+            values = self.values
+            rows = np.array([values[n] for n in self._inputs], dtype=float).reshape(-1, 3)
+            self._inputs_cache = dict(zip(self._input_vectors, rows))
+        return self._inputs_cache
 
     def _check_parameters(self) -> str | None:
         for v in self.variables:
@@ -225,6 +231,7 @@ class ComponentSlave(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         self.values = dict(state["values"])
+        self._inputs_cache = None
         self._state = copy.deepcopy(state["state"])
         self._error = state["error"]
         self._initialising = state["initialising"]
