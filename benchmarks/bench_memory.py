@@ -9,7 +9,7 @@ results.csv every --output-interval seconds (deleted at the end), and prints the
 memory (VmRSS from /proc/self/status) every --report-every simulated hours, with the wall time
 and the speed. At the end it prints the peak (VmHWM), the growth per simulated hour fitted
 over the reports after the first one, what that extrapolates to at 24 h, and the size of the
-array that Simulation.run allocates up front for the kept columns.
+array that Simulation.run allocates up front for the kept columns (at most master.MAX_KEPT rows).
 
 The 24 h default takes about 20 minutes of wall time at 0.05 s; a 2 h run
 (--stop-time 7200 --report-every 0.25) takes about 2 minutes and is enough to see a trend.
@@ -115,12 +115,13 @@ def main():
         print(f"  growth after the first report: {later[-1, 2] - later[0, 2]:+.1f} MB over {span / 3600:.2f} h "
               f"= {slope:+.2f} MB per simulated hour (least squares)")
         rows_24h = int(round(86400.0 / h)) // every + 1
-        kept_24h = rows_24h * len(result["columns"]) * 8 / 2 ** 20
-        print(f"  the kept array of a 24 h run at this output interval: {kept_24h:.1f} MB "
-              f"(at every step, {h:g} s: {(int(round(86400.0 / h)) + 1) * len(result['columns']) * 8 / 2**20:.1f} MB)")
-        print(f"  extrapolated VmRSS of a 24 h run: {later[-1, 2] + slope * (86400.0 - later[-1, 0]) / 3600.0 + kept_24h - kept_mb:.1f} MB"
-              " (last sample + fitted growth + the larger kept array)")
-
+        from umpcosim.master import MAX_KEPT
+        cap = min(rows_24h, MAX_KEPT)        # the in-memory trajectory is capped (every n-th row beyond)
+        kept_24h = cap * len(result["columns"]) * 8 / 2 ** 20
+        print(f"  the kept array of a 24 h run: {kept_24h:.1f} MB ({rows_24h} rows, capped at {MAX_KEPT})")
+        print(f"  extrapolated VmRSS of a 24 h run: "
+              f"{later[-1, 2] + slope * (86400.0 - later[-1, 0]) / 3600.0 + kept_24h - kept_mb:.1f} MB"
+              " (last sample + fitted growth + the difference in kept array)")
 
 if __name__ == "__main__":
     main()
