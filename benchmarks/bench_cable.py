@@ -79,7 +79,7 @@ def main():
 
     # --- cost per simulated second against the segment count
     t_seg = 60.0
-    print(f"\n  segments  ours (ms/sim s)  MoorDyn (ms/sim s, dtM)   mean tension ours / MoorDyn (N)")
+    print("\n  segments  ours (ms/sim s)  MoorDyn (ms/sim s, dtM)   mean tension ours / MoorDyn (N)")
     base = None
     for n in (10, 20, 40, 80):
         ts_n, fo, wo, *_ = T.run_ours(pos, t_seg, n=n)

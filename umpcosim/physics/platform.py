@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .frames import cross, rotation_entries, rotation_matrix, skew  # noqa: F401
+from .frames import cross, rotation_entries, rotation_matrix, skew
 
 N_STRIPS = 20
 STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "wy", "wz")
