@@ -116,3 +116,11 @@ def test_linear_transformation_is_applied_by_the_master(tmp_path):
                          {"rotor": {"thrust_ripple": 0.0, "mean_thrust": 362.0}}).run(stop_time=5.0, progress=False)
     assert scaled["data"][-1, 0] == pytest.approx(doubled["data"][-1, 0], abs=1e-9)
     assert np.abs(scaled["data"][-1, 0]) > 0.1
+
+
+def test_committed_fmu_documentation_is_up_to_date(build_fmu):
+    """docs/fmus/*.md is what `build_fmu.py --ssp-only` writes from the declarations and kernels."""
+    for model in ("Platform", "Cable", "Rotor"):
+        committed = SSP_DIR.parent / "docs" / "fmus" / f"{model}.md"
+        assert committed.read_text() == build_fmu.markdown_documentation(model), \
+            f"{committed} is stale: run python build_fmu.py --ssp-only"

@@ -9,12 +9,20 @@ Segment j joins nodes j and j+1, unstretched length l0 = L/n. On each segment:
               u = current - mean velocity of the two nodes, half to each end node
 
 Node i has mass mu*l0 (half of each neighbour segment) and added mass
-rho*A*(Ca_n (I - t t^T) + Ca_t t t^T)*l0 with t the mean tangent of its segments.
+rho*A*(Ca_n (I - t t^T) + Ca_t t t^T)*l0 with t the mean tangent of its segments. Free nodes
+below the seabed (Y < -seabed_depth) meet MoorDyn's contact law: an upward force
+kBot*d*l0*depth - cBot*d*l0*v_y (kBot = 3e6 Pa/m, cBot = 3e5 Pa.s/m).
 
 The free nodes 1..n-1 are integrated with the two-stage linearly implicit Rosenbrock method
 ROS2 (Verwer et al. 1999; L-stable, second order for any Jacobian approximation). Its W
 matrix is block-tridiagonal (3x3 blocks) and is solved as a banded system, so one step costs
-two force evaluations, one Jacobian and one banded LU, linear in the segment count.
+two force evaluations, one Jacobian and one banded LU, linear in the segment count. The
+internal step is chosen from ROS2's embedded first-order solution, its local error measured as
+a segment force (`tolerance`, N), never longer than `max_internal_step`. Within a step the top
+node follows position + velocity*tau + acceleration*tau^2/2 (the platform's fairlead), as part
+of the implicit step. Besides the force at the end of a step, the line gives its mean over the
+step (the impulse / h, trapezoidal over the internal steps) and a prediction of its mean over
+the next step (2*end - mean), for importers that step every FMU from the same instant.
 """
 from __future__ import annotations
 

@@ -11,6 +11,8 @@ Equation of motion (Fossen's relative-velocity form, body frame, about the CB):
 with V_r = V - [R^T u_c; 0], F_cur = -M_A [w x R^T u_c; 0] for a steady current u_c = (U, 0, 0),
 M_1* the top cable node carried as a point mass at the fairlead (eq. 14), F_m the strip
 (cross-flow) hull model of section 5.3 and F_G = [R^T (0, N, 0); r_g x R^T (0, -G, 0)].
+Integrated by classical RK4 with the loads held over the step; the fairlead acceleration at the
+end of the step (from RK4's last stage) is an output, for the cable to follow within its step.
 """
 from __future__ import annotations
 

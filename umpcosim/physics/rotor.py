@@ -7,7 +7,9 @@
 or, with a force table (time, thrust, torque at U0, one period), T and Q are the table
 interpolated linearly at tau = s(t)/U0 modulo its period and scaled by (U/U0)^2.
 The thrust acts along inertial +X at the hub (eq. 9), the torque about the shaft axis (eq. 10);
-power = Q * rotor speed, rotor speed = Omega0 U/U0.
+power = Q * rotor speed, rotor speed = Omega0 U/U0. Besides the loads at the end of a step the
+rotor gives their means over that step and over the next one (trapezoidal), for the platform to
+hold over its own step.
 """
 from __future__ import annotations
 
