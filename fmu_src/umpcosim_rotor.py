@@ -26,7 +26,6 @@ def _physics():
 
 
 physics = _physics()
-import numpy as np  # noqa: E402
 from pythonfmu import DefaultExperiment  # noqa: E402
 
 _rotor = physics.load("rotor")
@@ -51,13 +50,7 @@ class Rotor(_slave.ComponentSlave):
     def advance(self, model, state, inputs, t, h):
         axis, hub_v = inputs["shaft_axis"], inputs["hub_velocity"]
         u = model.inflow(axis, hub_v)
-        travel = state["travel"] + u * h
-        # thrust and torque at the start and end of this step and at the end of the next one
-        (t0, q0), (t1, q1), (t2, q2) = (model.loads(s, u) for s in (state["travel"], travel, travel + u * h))
-        unit = axis / max(float(np.sqrt(axis @ axis)), 1e-12)
-        return {"travel": travel,
-                "force_mean": np.array([0.5 * (t0 + t1), 0.0, 0.0]), "moment_mean": 0.5 * (q0 + q1) * unit,
-                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * unit}
+        return {"travel": state["travel"] + u * h, **model.step_means(state["travel"], u, h, axis)}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])

@@ -40,6 +40,8 @@ PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
 # importers that step every FMU from the same instant) is served, in Gauss-Seidel when the source
 # steps before the destination, from `<name>_mean`: the source's exact mean over that very step.
 MEAN_FOR_NEXT = ("_next", "_mean")
+POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
+SUMMARY_COLUMNS = POSE + ["cable.top_tension"]   # the columns a run keeps in memory by default
 MAX_KEPT = 200_000    # rows of the in-memory trajectory (a longer run keeps every n-th row)
 WINDOW = 100.0        # s kept at full resolution at the end, for the summary
 
@@ -149,7 +151,7 @@ class Simulation:
             raise SimulationError(f"stop time {stop:g} s is not a whole number of steps of {h:g} s after {t0:g} s")
         every = 1 if output_interval is None else max(1, int(round(output_interval / h)))
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
-        keep = keep or [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")] + ["cable.top_tension"]
+        keep = keep or SUMMARY_COLUMNS
         keep = [c for c in keep if c in columns]
         keep_idx = [columns.index(c) for c in keep]
         n_rows = n_steps // every + 1

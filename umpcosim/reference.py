@@ -19,6 +19,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from . import ssp
+from .master import SUMMARY_COLUMNS
 from .physics import interface
 from .physics.cable import CableModel
 from .physics.platform import PlatformModel
@@ -110,7 +111,7 @@ def integrate(system: CoupledSystem, stop_time: float, step: float, t0: float = 
     grid = t0 + np.arange(n_steps + 1) * step
     y = system.initial_state()
     columns = list(system.output_row(y))
-    keep = keep or [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")] + ["cable.top_tension"]
+    keep = keep or SUMMARY_COLUMNS
     kept = np.empty((len(grid), len(keep)))
     out = open(results_csv, "w") if results_csv else None
     fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"

@@ -14,8 +14,6 @@ ROOT = Path(__file__).resolve().parent.parent
 SSP_DIR = ROOT / "ssp"
 CASES_DIR = SSP_DIR / "cases"
 DEFAULT_CASE = "paper_n1000_u0514"
-POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
-SUMMARY_COLUMNS = POSE + ["cable.top_tension"]
 
 
 def case_names() -> list[str]:

@@ -46,7 +46,8 @@ import numpy as np
 
 from . import ssp
 from .master import SimulationError
-from .runner import DEFAULT_CASE, POSE, SUMMARY_COLUMNS, parse_value
+from .master import POSE, SUMMARY_COLUMNS
+from .runner import DEFAULT_CASE, parse_value
 
 STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitude_last_100s"))
 METRIC_COLUMNS = [f"{stat}.{col}" for stat, _ in STATS for col in SUMMARY_COLUMNS]

@@ -98,11 +98,25 @@ class RotorModel:
             torque = self.torque0 * (1.0 + self.torque_ripple * math.sin(phase + self.phase_q))
         return float(scale * thrust), float(scale * torque)
 
+    @staticmethod
+    def unit_axis(shaft_axis: np.ndarray) -> np.ndarray:
+        """The shaft axis normalised (no overflow for huge inputs)."""
+        norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])
+        return shaft_axis / max(norm, 1e-12)
+
+    def step_means(self, travel: float, inflow: float, h: float, shaft_axis: np.ndarray) -> dict:
+        """Force and moment means (trapezoidal) over the step of length h (s) that starts at
+        `travel` (m) and over the next step of the same length, at a constant inflow (m/s)."""
+        (t0, q0), (t1, q1), (t2, q2) = (self.loads(s, inflow) for s in
+                                        (travel, travel + inflow * h, travel + 2.0 * inflow * h))
+        axis = self.unit_axis(shaft_axis)
+        return {"force_mean": np.array([0.5 * (t0 + t1), 0.0, 0.0]), "moment_mean": 0.5 * (q0 + q1) * axis,
+                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * axis}
+
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         u = self.inflow(shaft_axis, hub_velocity)
         thrust, torque = self.loads(travel, u)
-        norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])   # no overflow for huge inputs
-        axis = shaft_axis / max(norm, 1e-12)
+        axis = self.unit_axis(shaft_axis)
         return {
             "force": np.array([thrust, 0.0, 0.0]),
             "moment": torque * axis,
