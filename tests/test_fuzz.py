@@ -33,7 +33,11 @@ script (it can be run by hand to reproduce):
     python tests/test_fuzz.py Cable build/fmu/Cable.fmu [--examples 400] [--shrink]
 
 Deterministic: derandomize=True and no example database, so CI runs the same examples each
-time. UMPCOSIM_FUZZ_EXAMPLES overrides the number of examples per FMU.
+time (for the pinned hypothesis version: another version draws other examples).
+UMPCOSIM_FUZZ_EXAMPLES overrides the number of examples per FMU; `--seed N` (by hand) draws
+other examples than CI does, to look for new failures:
+
+    python tests/test_fuzz.py Rotor build/fmu/Rotor.fmu --examples 3000 --seed 7 --shrink
 """
 from __future__ import annotations
 
@@ -314,11 +318,12 @@ class Runner:
             self.check_log()
 
 
-def fuzz(model: str, path: str, examples: int, shrink: bool = False) -> dict:
+def fuzz(model: str, path: str, examples: int, shrink: bool = False, seed: int | None = None) -> dict:
     """Run hypothesis on one FMU; raises on the first failing example."""
     import warnings
 
     from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import seed as hypothesis_seed
     warnings.simplefilter("ignore")           # overflow warnings of the kernels under extreme values
     faulthandler.enable()
     folder = Path(tempfile.mkdtemp(prefix=f"umpcosim_fuzz_{model}_"))
@@ -326,11 +331,14 @@ def fuzz(model: str, path: str, examples: int, shrink: bool = False) -> dict:
     runner = Runner(path, model, trace)
     phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])
 
-    @settings(max_examples=examples, deadline=None, derandomize=True, database=None, phases=phases,
+    @settings(max_examples=examples, deadline=None, derandomize=seed is None, database=None, phases=phases,
               suppress_health_check=list(HealthCheck), report_multiple_bugs=False, print_blob=False)
     @given(strategies(model, path, folder))
     def check(ex):
         runner.run(ex)
+
+    if seed is not None:
+        check = hypothesis_seed(seed)(check)
 
     check()
     return runner.counts
@@ -342,10 +350,11 @@ def _child_main(argv=None):
     ap.add_argument("fmu")
     ap.add_argument("--examples", type=int, default=None, help=f"default {EXAMPLES}")
     ap.add_argument("--shrink", action="store_true", help="shrink a failing example (slower)")
+    ap.add_argument("--seed", type=int, default=None, help="draw other examples than the deterministic CI run")
     args = ap.parse_args(argv)
     t = time.perf_counter()
     try:
-        counts = fuzz(args.model, args.fmu, args.examples or EXAMPLES[args.model], args.shrink)
+        counts = fuzz(args.model, args.fmu, args.examples or EXAMPLES[args.model], args.shrink, args.seed)
     except Exception:
         traceback.print_exc()
         print(f"FAILED after {time.perf_counter() - t:.1f} s", file=sys.stderr)

@@ -37,7 +37,8 @@ GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
 SEABED_DAMPING = 3.0e5     # Pa.s/m (MoorDyn's default cBot)
 EPS_MAX = 1.0      # strain beyond which the state is called divergent
-MAX_INTERNAL_STEPS = 20000   # internal steps of one advance beyond which the step is refused
+MAX_SEGMENT_STEPS = 400_000  # internal steps x segments of one advance beyond which it is refused
+                             # (20 000 internal steps for 20 segments: a few seconds at most)
 
 
 class CableDivergence(RuntimeError):
@@ -380,11 +381,15 @@ class CableModel:
         f_prev = self.fairlead_force(top, vtop, r, v)[0]
         impulse = np.zeros(3)
         tiny = h * 1e-6
-        floor, count = min(h / 256, self.max_step), 0
+        floor, count, limit = min(h / 256, self.max_step), 0, max(1, MAX_SEGMENT_STEPS // self.n)
+        if h / self.max_step > limit:               # refused at once rather than after `limit` steps
+            raise RuntimeError(f"a step of {h:g} s needs at least {math.ceil(h / self.max_step)} internal steps "
+                               f"of max_internal_step = {self.max_step:g} s; at most {limit} are allowed "
+                               f"with {self.n} segments (take shorter macro steps)")
         while tau < h - tiny:
             count += 1
-            if count > MAX_INTERNAL_STEPS:
-                raise RuntimeError(f"a step of {h:g} s needs more than {MAX_INTERNAL_STEPS} internal steps")
+            if count > limit:
+                raise RuntimeError(f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")
             step = min(dt, h - tau)
             if h - tau - step < 0.1 * step:           # do not leave a sliver for the last step
                 step = h - tau

@@ -35,6 +35,17 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
 
+def _first_non_finite(state: dict) -> str | None:
+    """Name of the first float or float array of a state that holds a NaN or an infinity."""
+    for key, value in state.items():
+        if isinstance(value, float):
+            if not math.isfinite(value):
+                return key
+        elif isinstance(value, np.ndarray) and value.dtype.kind == "f" and not np.isfinite(value).all():
+            return key
+    return None
+
+
 class ComponentSlave(Fmi2Slave):
     """Base class of the three FMU slaves; subclasses set `variables` and the four hooks."""
 
@@ -210,7 +221,11 @@ class ComponentSlave(Fmi2Slave):
                      f"is not finite; step refused", Fmi2Status.discard)
             return False
         try:
-            self._state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
+            state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
+            bad = _first_non_finite(state)
+            if bad is not None:
+                raise ArithmeticError(f"the state {bad} became non-finite")
+            self._state = state
             if self.step_output_keys:
                 self._write_outputs(self.step_outputs(self._model, self._state))
         except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:
