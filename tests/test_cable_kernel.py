@@ -175,3 +175,51 @@ def test_shape_stations_run_fairlead_to_anchor(segments):
     np.testing.assert_allclose(s[0], top)
     np.testing.assert_allclose(s[-1], m.anchor)
     np.testing.assert_allclose(s[10], 0.5 * (top + m.anchor), atol=1e-12)
+
+
+def _states(m):
+    """Free-node states that exercise each branch: taut and moving, slack, lying on the seabed."""
+    rng = np.random.default_rng(3)
+    taut = m.straight_line(np.array([0.25, -13.0, 0.0]))
+    slack = m.straight_line(np.array([0.25, -14.5, 0.0])) + rng.normal(scale=0.05, size=taut.shape)
+    seabed = taut.copy()
+    assert (seabed[:, 1] < -m.seabed_depth).sum() >= 1      # the nodes next to the anchor dig in
+    return [(taut, rng.normal(scale=0.2, size=taut.shape)), (slack, rng.normal(scale=0.2, size=taut.shape)),
+            (seabed, np.zeros_like(taut))]
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_compiled_step_equals_numpy_step(case):
+    """cable_ros2.step (compiled, block-tridiagonal elimination) and CableModel.step (NumPy,
+    banded LU) are the same ROS2 step: new state and error estimate agree to rounding."""
+    from umpcosim.physics import cable_ros2
+    m = model(seabed_depth=31.5)
+    r, v = _states(m)[case]
+    top, vt, at = np.array([0.25, -13.0, 0.0]), np.array([0.3, -0.1, 0.05]), np.array([0.5, 0.2, -0.1])
+    for h in (0.001, 0.02, 0.05):
+        rn, vn, err = m.step(top, vt, r, v, h, at, want_error=True)
+        r1, v1 = np.empty_like(r), np.empty_like(v)
+        status, err1 = cable_ros2.step(m.kernel_parameters, m.anchor, top, vt, at, r, v, h, r1, v1)
+        assert status == cable_ros2.OK
+        np.testing.assert_allclose(r1, rn, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v1, vn, rtol=0, atol=1e-9 * max(1.0, np.abs(vn).max()))
+        assert err1 == pytest.approx(err, rel=1e-9, abs=1e-9)
+
+
+def test_compiled_advance_equals_plain_python():
+    """Without numba the kernel runs as plain Python: the same numbers (checked on the
+    uncompiled advance loop over one snap-taut macro step with rejected internal steps)."""
+    from umpcosim.physics import cable_ros2
+    if not hasattr(cable_ros2.advance, "py_func"):
+        pytest.skip("numba is not installed: the kernel already runs as plain Python")
+    m = model(tolerance=1.0)
+    r = m.straight_line(np.array([0.25, -13.5, 0.0]))
+    args = (m.kernel_parameters, m.anchor, np.array([0.25, -13.0, 0.0]), np.zeros(3), np.zeros(3),
+            r, np.zeros_like(r), 0.05, 0.05, 20000)
+    f1, f2 = np.empty((2, 3)), np.empty((2, 3))
+    s1, r1, v1, dt1, l1 = cable_ros2.advance(*args, f1)
+    s2, r2, v2, dt2, l2 = cable_ros2.advance.py_func(*args, f2)
+    assert s1 == s2 == cable_ros2.OK and dt1 < 0.05     # the snap needed shorter internal steps
+    np.testing.assert_allclose(r1, r2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f1, f2, rtol=1e-12, atol=1e-9)
+    assert dt1 == pytest.approx(dt2, rel=1e-12) and l1 == pytest.approx(l2, rel=1e-14)

@@ -20,6 +20,15 @@ __all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS"]
 
 _EXTRACTED: dict[tuple, str] = {}
 _WORKDIR: list[Path] = []
+_LIVE: set = set()   # instances not freed yet (strong references: their C side lives on anyway)
+
+
+@atexit.register
+def _free_live_instances():
+    """Free every instance still alive before the interpreter shuts down: a pythonfmu instance
+    destroyed after Python's finalisation corrupts the heap ("corrupted double-linked list")."""
+    for instance in list(_LIVE):
+        instance.free()
 
 
 def extracted(path: Path) -> str:
@@ -68,6 +77,7 @@ class FmuInstance:
         # pythonfmu passes each message whole, so no printf formatting is needed.
         self._callbacks = callbacks  # must outlive the instance
         self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        _LIVE.add(self)
         return self
 
     def _log(self, env, instance, status, category, message):
@@ -97,6 +107,7 @@ class FmuInstance:
                 except Exception:
                     pass
             self.fmu = None
+        _LIVE.discard(self)
 
     def __enter__(self):
         if self.fmu is None:

@@ -15,8 +15,10 @@ kBot*d*l0*depth - cBot*d*l0*v_y (kBot = 3e6 Pa/m, cBot = 3e5 Pa.s/m).
 
 The free nodes 1..n-1 are integrated with the two-stage linearly implicit Rosenbrock method
 ROS2 (Verwer et al. 1999; L-stable, second order for any Jacobian approximation). Its W
-matrix is block-tridiagonal (3x3 blocks) and is solved as a banded system, so one step costs
-two force evaluations, one Jacobian and one banded LU, linear in the segment count. The
+matrix is block-tridiagonal (3x3 blocks), so one step costs two force evaluations, one
+Jacobian and one block elimination, linear in the segment count. The internal-step loop runs
+compiled by numba (cable_ros2.py; CableModel.step is the same step in NumPy, with a banded LU,
+and the tests hold the two equal). The
 internal step is chosen from ROS2's embedded first-order solution, its local error measured as
 a segment force (`tolerance`, N), never longer than `max_internal_step`. Within a step the top
 node follows position + velocity*tau + acceleration*tau^2/2 (the platform's fairlead), as part
@@ -32,6 +34,8 @@ from functools import cached_property
 
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
+
+from . import cable_ros2
 
 GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
@@ -366,6 +370,14 @@ class CableModel:
         kd = np.einsum("nij,nj->ni", K, full[1:] - full[:-1])   # per segment, on its upper node
         return kd[1:] - kd[:-1]
 
+    @cached_property
+    def kernel_parameters(self) -> np.ndarray:
+        """The constants of the compiled ROS2 loop (cable_ros2.P_* order)."""
+        alpha, beta = self.mass_coefficients
+        return np.array([self.ea / self.l0, self.ba / self.l0, self.l0, self._cn, self._ct,
+                         self.wet_weight * self.l0, *self._current_floats, alpha, beta, self._kb, self._cb,
+                         self.seabed_depth, self.tolerance, self.max_step], dtype=float)
+
     def advance(self, r_top0, v_top, r, v, h, a_top=None, dt=None):
         """Advance by h (s), the top node on the path r_top0 + v_top*tau + a_top*tau^2/2.
 
@@ -374,42 +386,30 @@ class CableModel:
         and the last one ends exactly at h. dt is the step to try first (the last accepted one).
         Returns (r, v, mean fairlead force over the step (N, inertial, trapezoidal rule over the
         internal steps), the step to try next time, the fairlead force at the end of the step).
+        The loop runs compiled (cable_ros2.advance); `step` is the same method in NumPy.
         """
         a_top = np.zeros(3) if a_top is None else np.asarray(a_top, dtype=float)
         dt = min(self.max_step, h) if dt is None else min(dt, self.max_step)
-        tau, top, vtop = 0.0, r_top0, v_top
-        f_prev = self.fairlead_force(top, vtop, r, v)[0]
-        impulse = np.zeros(3)
-        tiny = h * 1e-6
-        floor, count, limit = min(h / 256, self.max_step), 0, max(1, MAX_SEGMENT_STEPS // self.n)
+        limit = max(1, MAX_SEGMENT_STEPS // self.n)
         if h / self.max_step > limit:               # refused at once rather than after `limit` steps
             raise RuntimeError(f"a step of {h:g} s needs at least {math.ceil(h / self.max_step)} internal steps "
                                f"of max_internal_step = {self.max_step:g} s; at most {limit} are allowed "
                                f"with {self.n} segments (take shorter macro steps)")
-        while tau < h - tiny:
-            count += 1
-            if count > limit:
-                raise RuntimeError(f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")
-            step = min(dt, h - tau)
-            if h - tau - step < 0.1 * step:           # do not leave a sliver for the last step
-                step = h - tau
-            r1, v1, err = self.step(top, vtop, r, v, step, a_top, want_error=True)
-            if err > self.tolerance and step > h / 256:
-                dt = step * max(0.2, 0.9 * math.sqrt(self.tolerance / err))
-                continue
-            tau += step
-            r, v = r1, v1
-            top, vtop = r_top0 + tau * v_top + 0.5 * tau * tau * a_top, v_top + tau * a_top
-            f_now = self.fairlead_force(top, vtop, r, v)[0]
-            impulse += 0.5 * step * (f_prev + f_now)
-            f_prev = f_now
-            dt = step * min(4.0, max(0.2, 0.9 * math.sqrt(self.tolerance / max(err, 1e-300))))
-            dt = min(self.max_step, max(floor, dt))  # no step longer than max_step, none shorter than h/256
-        d = np.diff(self._full(top, vtop, r, v)[0], axis=0)
-        strain = np.sqrt(np.einsum("ij,ij->i", d, d).max()) / self.l0 - 1.0
+        forces = np.empty((2, 3))
+        status, r, v, dt, longest = cable_ros2.advance(
+            self.kernel_parameters, self.anchor, np.asarray(r_top0, dtype=float), np.asarray(v_top, dtype=float),
+            a_top, np.ascontiguousarray(r, dtype=float), np.ascontiguousarray(v, dtype=float), float(h), float(dt),
+            limit, forces)
+        if status != cable_ros2.OK:
+            raise {cable_ros2.COINCIDENT: CableDivergence("two cable nodes coincide"),
+                   cable_ros2.SINGULAR: CableDivergence("singular implicit-step matrix"),
+                   cable_ros2.NON_FINITE: CableDivergence("non-finite cable state"),
+                   cable_ros2.TOO_MANY_STEPS: RuntimeError(
+                       f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")}[status]
+        strain = longest / self.l0 - 1.0
         if strain > EPS_MAX:
             raise CableDivergence(f"cable strain {strain:.3g} exceeds {EPS_MAX:g}")
-        return r, v, impulse / h, min(dt, self.max_step), f_prev
+        return r, v, forces[0], dt, forces[1]
 
     def shape(self, r_top, r, stations: int) -> np.ndarray:
         """Line positions (stations, 3) at evenly spaced unstretched arc length, fairlead to anchor (m)."""

@@ -35,13 +35,14 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
 
-def _first_non_finite(state: dict) -> str | None:
-    """Name of the first float or float array of a state that holds a NaN or an infinity."""
+def _first_non_finite(state: dict, published: dict) -> str | None:
+    """Name of the first float of a state, or of the step outputs about to be published, that
+    is a NaN or an infinity. (The kernels check their own internal arrays.)"""
     for key, value in state.items():
-        if isinstance(value, float):
-            if not math.isfinite(value):
-                return key
-        elif isinstance(value, np.ndarray) and value.dtype.kind == "f" and not np.isfinite(value).all():
+        if isinstance(value, float) and not math.isfinite(value):
+            return key
+    for key, value in published.items():
+        if not math.isfinite(np.sum(value)) and not np.isfinite(value).all():
             return key
     return None
 
@@ -222,12 +223,12 @@ class ComponentSlave(Fmi2Slave):
             return False
         try:
             state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
-            bad = _first_non_finite(state)
+            published = self.step_outputs(self._model, state) if self.step_output_keys else {}
+            bad = _first_non_finite(state, published)
             if bad is not None:
-                raise ArithmeticError(f"the state {bad} became non-finite")
+                raise ArithmeticError(f"{bad} became non-finite")
             self._state = state
-            if self.step_output_keys:
-                self._write_outputs(self.step_outputs(self._model, self._state))
+            self._write_outputs(published)
         except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:
             self.log(f"{self.instance_name}: step from t = {current_time:g} s by {step_size:g} s failed: {e}",
                      Fmi2Status.discard)

@@ -1,0 +1,476 @@
+"""The cable's adaptive ROS2 integration, compiled with numba (the hot loop of Cable.fmu).
+
+The same method as CableModel.step (cable.py, the NumPy formulation, which the tests compare
+it with to rounding): two linearly implicit stages with W = M - gamma h dF/dv - (gamma h)^2
+dF/dr, here factored by block-tridiagonal (3x3) Gaussian elimination instead of a banded LU,
+and the whole internal-step loop of CableModel.advance (error control, impulse, end force) in
+one call, so that a macro step costs one Python call rather than about a hundred NumPy calls
+per internal step.
+
+Without numba the same functions run as plain Python (correct, about 100x slower).
+Status codes returned by `advance` (the caller raises): 0 ok, 1 two nodes coincide,
+2 singular implicit-step matrix, 3 non-finite state, 4 too many internal steps.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    def njit(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+
+def _cache_in_user_folder():
+    """Inside an FMU (this file beside a BUILD_ID), keep numba's compiled code in the user's cache
+    folder, ~/.cache/umpcosim/numba/BUILD_ID, instead of beside this file: importers unzip an
+    FMU into a new folder each time, and numba's own cache is per folder. The cache entries
+    are still checked against a hash of this file. Any failure leaves numba's default."""
+    build_id = Path(__file__).with_name("BUILD_ID")
+    if not build_id.is_file():
+        return
+    try:
+        from numba.core import caching
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "umpcosim" / "numba"
+        folder = str(root / build_id.read_text().strip())
+        here = os.path.realpath(os.path.dirname(__file__))
+
+        class PackedLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
+            def __init__(self, py_func, py_file):
+                self._py_file = py_file
+                self._lineno = py_func.__code__.co_firstlineno
+
+            def get_cache_path(self):
+                return folder
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if os.path.realpath(os.path.dirname(py_file)) != here:
+                    return None
+                return super().from_function(py_func, py_file)
+
+        if not any(c.__name__ == "PackedLocator" and getattr(c, "folder", None) == folder
+                   for c in impl._locator_classes):
+            PackedLocator.folder = folder
+            impl._locator_classes.insert(0, PackedLocator)
+    except Exception:  # noqa: BLE001 - an unknown numba version: its default cache applies
+        return
+
+
+_cache_in_user_folder()
+
+GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+OK, COINCIDENT, SINGULAR, NON_FINITE, TOO_MANY_STEPS = 0, 1, 2, 3, 4
+
+# p: the line's constants, packed in this order by CableModel.kernel_parameters
+# (ea/l0, ba/l0, l0, 1/2 rho d Cd_n, 1/2 rho pi d Cd_t, wet weight * l0, current x y z, alpha, beta,
+#  seabed stiffness per node, seabed damping per node, seabed depth, tolerance, max step)
+P_EA, P_BA, P_L0, P_CN, P_CT, P_WL, P_UX, P_UY, P_UZ, P_ALPHA, P_BETA, P_KB, P_CB, P_DEPTH, P_TOL, P_MAXDT = range(16)
+
+
+@njit(cache=True)
+def _segments(rr, vv, p, jac, t, tension, length, f, K, C, D):
+    """Segment loads of the full node arrays rr, vv (n+1, 3): tangents t, tension and length
+    per segment, net node forces f (n+1, 3) with seabed contact, and with jac the 3x3 blocks
+    K, C, D of segment_loads. Returns a status code."""
+    n = rr.shape[0] - 1
+    l0 = p[P_L0]
+    f[:, :] = 0.0
+    for j in range(n):
+        dx = rr[j + 1, 0] - rr[j, 0]
+        dy = rr[j + 1, 1] - rr[j, 1]
+        dz = rr[j + 1, 2] - rr[j, 2]
+        ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not ln > 1e-9 * l0:
+            return COINCIDENT
+        tx, ty, tz = dx / ln, dy / ln, dz / ln
+        rate = (tx * (vv[j + 1, 0] - vv[j, 0]) + ty * (vv[j + 1, 1] - vv[j, 1])
+                + tz * (vv[j + 1, 2] - vv[j, 2]))
+        ten = p[P_EA] * max(ln - l0, 0.0) + p[P_BA] * rate
+        ux = p[P_UX] - 0.5 * (vv[j + 1, 0] + vv[j, 0])
+        uy = p[P_UY] - 0.5 * (vv[j + 1, 1] + vv[j, 1])
+        uz = p[P_UZ] - 0.5 * (vv[j + 1, 2] + vv[j, 2])
+        ut = ux * tx + uy * ty + uz * tz
+        nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
+        un = math.sqrt(nx * nx + ny * ny + nz * nz)
+        cn = p[P_CN] * ln
+        ct = p[P_CT] * ln
+        kn = 0.5 * cn * un
+        kt = 0.5 * ct * abs(ut) * ut
+        sx = kn * nx + kt * tx
+        sy = kn * ny + kt * ty - 0.5 * p[P_WL]
+        sz = kn * nz + kt * tz
+        fx, fy, fz = ten * tx, ten * ty, ten * tz
+        f[j, 0] += fx + sx
+        f[j, 1] += fy + sy
+        f[j, 2] += fz + sz
+        f[j + 1, 0] += -fx + sx
+        f[j + 1, 1] += -fy + sy
+        f[j + 1, 2] += -fz + sz
+        t[j, 0], t[j, 1], t[j, 2] = tx, ty, tz
+        tension[j] = ten
+        length[j] = ln
+        if jac:
+            tt = (tx, ty, tz)
+            nn = (nx, ny, nz)
+            geo = ten / ln
+            inv = 1.0 / un if un > 1e-12 else 1.0
+            ax = 2.0 * ct * abs(ut)
+            for a in range(3):
+                for b in range(3):
+                    ttab = tt[a] * tt[b]
+                    eye = 1.0 if a == b else 0.0
+                    K[j, a, b] = p[P_EA] * ttab + geo * (eye - ttab)
+                    C[j, a, b] = p[P_BA] * ttab
+                    dn = cn * (un * (eye - ttab) + nn[a] * nn[b] * inv)
+                    D[j, a, b] = -0.25 * (dn + ax * ttab)
+    depth0 = p[P_DEPTH]
+    for i in range(1, n):
+        depth = -depth0 - rr[i, 1]
+        if depth > 0.0:
+            f[i, 1] += p[P_KB] * depth - p[P_CB] * vv[i, 1]
+    return OK
+
+
+@njit(cache=True)
+def _tangents(t, tm):
+    """Unit mean tangents tm (n-1, 3) of the free nodes (the next segment's where the line folds)."""
+    for i in range(tm.shape[0]):
+        x, y, z = t[i, 0] + t[i + 1, 0], t[i, 1] + t[i + 1, 1], t[i, 2] + t[i + 1, 2]
+        nrm = math.sqrt(x * x + y * y + z * z)
+        if nrm < 1e-6:
+            x, y, z, nrm = t[i + 1, 0], t[i + 1, 1], t[i + 1, 2], 1.0
+        tm[i, 0], tm[i, 1], tm[i, 2] = x / nrm, y / nrm, z / nrm
+
+
+@njit(cache=True)
+def _inv3(a, out):
+    """out = a^-1 for a 3x3 block; False if singular (or not finite)."""
+    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+    det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+    scale = abs(a[0, 0]) + abs(a[1, 1]) + abs(a[2, 2])
+    if not abs(det) > 1e-13 * scale * scale * scale:
+        return False
+    d = 1.0 / det
+    out[0, 0] = c00 * d
+    out[1, 0] = c01 * d
+    out[2, 0] = c02 * d
+    out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * d
+    out[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * d
+    out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * d
+    out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * d
+    out[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * d
+    out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * d
+    return True
+
+
+@njit(cache=True)
+def _factor(p, tm, K, C, D, kb, hg, dinv, up):
+    """Block LU of W (block-tridiagonal, free nodes): dinv[i] = inverse of the i-th pivot block,
+    up[i] = upper block (i, i+1). The lower block (i+1, i) is up[i] transposed (K, C, D symmetric)."""
+    nf = tm.shape[0]
+    alpha, beta = p[P_ALPHA], p[P_BETA]
+    h2 = hg * hg
+    blk = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    for i in range(nf):
+        for a in range(3):
+            for b in range(3):
+                # segments i (above free node i) and i+1 (below it)
+                g = (h2 * (K[i, a, b] + K[i + 1, a, b]) + hg * (C[i, a, b] + C[i + 1, a, b])
+                     - hg * (D[i, a, b] + D[i + 1, a, b]))
+                blk[a, b] = (alpha if a == b else 0.0) + beta * tm[i, a] * tm[i, b] + g
+                if i < nf - 1:
+                    up[i, a, b] = -(h2 * K[i + 1, a, b] + hg * C[i + 1, a, b] + hg * D[i + 1, a, b])
+        if kb[i] > 0.0:
+            blk[1, 1] += h2 * kb[i] + hg * p[P_CB]
+        if i > 0:   # blk -= L_i dinv[i-1] U_{i-1}, L_i = up[i-1]^T
+            for a in range(3):
+                for b in range(3):
+                    s = 0.0
+                    for c in range(3):
+                        s += dinv[i - 1, a, c] * up[i - 1, c, b]
+                    tmp[a, b] = s
+            for a in range(3):
+                for b in range(3):
+                    s = 0.0
+                    for c in range(3):
+                        s += up[i - 1, c, a] * tmp[c, b]
+                    blk[a, b] -= s
+        if not _inv3(blk, dinv[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _solve(dinv, up, rhs, out):
+    """out = W^-1 rhs with the factors of _factor (rhs is kept)."""
+    nf = rhs.shape[0]
+    y = np.empty((nf, 3))
+    for i in range(nf):
+        b0, b1, b2 = rhs[i, 0], rhs[i, 1], rhs[i, 2]
+        if i > 0:   # b -= L_i y_{i-1}, L_i = up[i-1]^T
+            for a in range(3):
+                s = up[i - 1, 0, a] * y[i - 1, 0] + up[i - 1, 1, a] * y[i - 1, 1] + up[i - 1, 2, a] * y[i - 1, 2]
+                if a == 0:
+                    b0 -= s
+                elif a == 1:
+                    b1 -= s
+                else:
+                    b2 -= s
+        for a in range(3):
+            y[i, a] = dinv[i, a, 0] * b0 + dinv[i, a, 1] * b1 + dinv[i, a, 2] * b2
+    for i in range(nf - 1, -1, -1):
+        if i < nf - 1:
+            # x_i = y_i - dinv_i U_i x_{i+1}
+            u0 = up[i, 0, 0] * out[i + 1, 0] + up[i, 0, 1] * out[i + 1, 1] + up[i, 0, 2] * out[i + 1, 2]
+            u1 = up[i, 1, 0] * out[i + 1, 0] + up[i, 1, 1] * out[i + 1, 1] + up[i, 1, 2] * out[i + 1, 2]
+            u2 = up[i, 2, 0] * out[i + 1, 0] + up[i, 2, 1] * out[i + 1, 1] + up[i, 2, 2] * out[i + 1, 2]
+            for a in range(3):
+                out[i, a] = y[i, a] - (dinv[i, a, 0] * u0 + dinv[i, a, 1] * u1 + dinv[i, a, 2] * u2)
+        else:
+            for a in range(3):
+                out[i, a] = y[i, a]
+
+
+@njit(cache=True)
+def _stage_rhs(K, kb, p_r, top_dr, mq, hg, rhs):
+    """rhs = mq + hg dF/dr p, the top node displaced by top_dr and the anchor fixed."""
+    nf = p_r.shape[0]
+    for i in range(nf):
+        for a in range(3):
+            s = 0.0
+            for b in range(3):
+                lo = top_dr[b] if i == 0 else p_r[i - 1, b]      # node above free node i
+                hi = p_r[i + 1, b] if i < nf - 1 else 0.0        # node below
+                s += K[i + 1, a, b] * (hi - p_r[i, b]) - K[i, a, b] * (p_r[i, b] - lo)
+            rhs[i, a] = mq[i, a] + hg * s
+        if kb[i] > 0.0:
+            rhs[i, 1] -= hg * kb[i] * p_r[i, 1]
+
+
+@njit(cache=True)
+def _fill(rr, vv, top, vtop, r, v):
+    n = rr.shape[0] - 1
+    for a in range(3):
+        rr[0, a] = top[a]
+        vv[0, a] = vtop[a]
+        vv[n, a] = 0.0
+    for i in range(n - 1):
+        for a in range(3):
+            rr[i + 1, a] = r[i, a]
+            vv[i + 1, a] = v[i, a]
+
+
+@njit(cache=True)
+def _mass_solve(p, tm, f, out):
+    """out = M^-1 f per free node, f the free-node rows of the full force array (n+1, 3)."""
+    alpha, beta = p[P_ALPHA], p[P_BETA]
+    c = beta / (alpha + beta)
+    for i in range(tm.shape[0]):
+        d = tm[i, 0] * f[i + 1, 0] + tm[i, 1] * f[i + 1, 1] + tm[i, 2] * f[i + 1, 2]
+        for a in range(3):
+            out[i, a] = (f[i + 1, a] - c * d * tm[i, a]) / alpha
+
+
+@njit(cache=True)
+def _end_force(rr, vv, p, out):
+    """Force of the line on the top node (segment 0's tension, its drag and wet-weight share)."""
+    l0 = p[P_L0]
+    dx, dy, dz = rr[1, 0] - rr[0, 0], rr[1, 1] - rr[0, 1], rr[1, 2] - rr[0, 2]
+    ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not ln > 1e-9 * l0:
+        return False
+    tx, ty, tz = dx / ln, dy / ln, dz / ln
+    rate = tx * (vv[1, 0] - vv[0, 0]) + ty * (vv[1, 1] - vv[0, 1]) + tz * (vv[1, 2] - vv[0, 2])
+    ten = p[P_EA] * max(ln - l0, 0.0) + p[P_BA] * rate
+    ux = p[P_UX] - 0.5 * (vv[1, 0] + vv[0, 0])
+    uy = p[P_UY] - 0.5 * (vv[1, 1] + vv[0, 1])
+    uz = p[P_UZ] - 0.5 * (vv[1, 2] + vv[0, 2])
+    ut = ux * tx + uy * ty + uz * tz
+    nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
+    kn = 0.5 * p[P_CN] * ln * math.sqrt(nx * nx + ny * ny + nz * nz)
+    kt = 0.5 * p[P_CT] * ln * abs(ut) * ut
+    out[0] = ten * tx + kn * nx + kt * tx
+    out[1] = ten * ty + kn * ny + kt * ty - 0.5 * p[P_WL]
+    out[2] = ten * tz + kn * nz + kt * tz
+    return True
+
+
+@njit(cache=True)
+def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new):
+    """One ROS2 step of length h (s) from free-node state r, v (n-1, 3) into r_new, v_new, the top
+    node on top0 + vtop tau + atop tau^2/2. Returns (status, error estimate as a segment force (N))."""
+    nf = r.shape[0]
+    n = nf + 1
+    hg = GAMMA * h
+    rr = np.empty((n + 1, 3))
+    vv = np.empty((n + 1, 3))
+    for a in range(3):
+        rr[n, a] = anchor[a]
+    _fill(rr, vv, top0, vtop, r, v)
+    t = np.empty((n, 3))
+    tension = np.empty(n)
+    length = np.empty(n)
+    f = np.empty((n + 1, 3))
+    K = np.empty((n, 3, 3))
+    C = np.empty((n, 3, 3))
+    D = np.empty((n, 3, 3))
+    status = _segments(rr, vv, p, True, t, tension, length, f, K, C, D)
+    if status != OK:
+        return status, 0.0
+    tm = np.empty((nf, 3))
+    _tangents(t, tm)
+    kb = np.zeros(nf)
+    for i in range(nf):
+        if -p[P_DEPTH] - r[i, 1] > 0.0:
+            kb[i] = p[P_KB]
+    dinv = np.empty((nf, 3, 3))
+    up = np.empty((max(nf - 1, 1), 3, 3))
+    if not _factor(p, tm, K, C, D, kb, hg, dinv, up):
+        return SINGULAR, 0.0
+    rhs = np.empty((nf, 3))
+    top_dr = np.empty(3)
+    # stage 1: f(y_n)
+    for a in range(3):
+        top_dr[a] = vtop[a] + hg * atop[a]
+    mq = np.empty((nf, 3))
+    for i in range(nf):
+        for a in range(3):
+            mq[i, a] = f[i + 1, a]
+    _stage_rhs(K, kb, v, top_dr, mq, hg, rhs)
+    b1 = np.empty((nf, 3))
+    _solve(dinv, up, rhs, b1)
+    a1 = v + hg * b1
+    # stage 2: f(y_n + h k1) - 2 k1
+    r2 = r + h * a1
+    v2 = v + h * b1
+    top2 = np.empty(3)
+    vtop2 = np.empty(3)
+    for a in range(3):
+        top2[a] = top0[a] + h * top_dr[a]
+        vtop2[a] = vtop[a] + h * atop[a]
+    _fill(rr, vv, top2, vtop2, r2, v2)
+    t2 = np.empty((n, 3))
+    f2 = np.empty((n + 1, 3))
+    status = _segments(rr, vv, p, False, t2, np.empty(n), np.empty(n), f2, K, C, D)
+    if status != OK:
+        return status, 0.0
+    tm2 = np.empty((nf, 3))
+    _tangents(t2, tm2)
+    acc2 = np.empty((nf, 3))
+    _mass_solve(p, tm2, f2, acc2)
+    alpha, beta = p[P_ALPHA], p[P_BETA]
+    for i in range(nf):    # M (acc2 - 2 b1), M with the tangents of the step start
+        x0, x1, x2 = acc2[i, 0] - 2.0 * b1[i, 0], acc2[i, 1] - 2.0 * b1[i, 1], acc2[i, 2] - 2.0 * b1[i, 2]
+        d = tm[i, 0] * x0 + tm[i, 1] * x1 + tm[i, 2] * x2
+        mq[i, 0] = alpha * x0 + beta * d * tm[i, 0]
+        mq[i, 1] = alpha * x1 + beta * d * tm[i, 1]
+        mq[i, 2] = alpha * x2 + beta * d * tm[i, 2]
+    for a in range(3):
+        top_dr[a] = -vtop[a] + (h - 3.0 * hg) * atop[a]
+    p2 = v2 - 2.0 * a1
+    _stage_rhs(K, kb, p2, top_dr, mq, hg, rhs)
+    b2 = np.empty((nf, 3))
+    _solve(dinv, up, rhs, b2)
+    a2 = p2 + hg * b2
+    finite = 0.0
+    for i in range(nf):
+        for a in range(3):
+            r_new[i, a] = r[i, a] + h * (1.5 * a1[i, a] + 0.5 * a2[i, a])
+            v_new[i, a] = v[i, a] + h * (1.5 * b1[i, a] + 0.5 * b2[i, a])
+            finite += r_new[i, a] + v_new[i, a]
+    if not math.isfinite(finite):
+        return NON_FINITE, 0.0
+    # error of the embedded first-order solution, as a force per segment (see CableModel.step)
+    err = 0.0
+    for j in range(n):
+        dr = np.zeros(3)
+        dv = np.zeros(3)
+        for a in range(3):
+            if j < nf:
+                dr[a] += a1[j, a] + a2[j, a]
+                dv[a] += b1[j, a] + b2[j, a]
+            if j > 0:
+                dr[a] -= a1[j - 1, a] + a2[j - 1, a]
+                dv[a] -= b1[j - 1, a] + b2[j - 1, a]
+        axial = dr[0] * t[j, 0] + dr[1] * t[j, 1] + dr[2] * t[j, 2]
+        rate = dv[0] * t[j, 0] + dv[1] * t[j, 1] + dv[2] * t[j, 2]
+        tx, ty, tz = dr[0] - axial * t[j, 0], dr[1] - axial * t[j, 1], dr[2] - axial * t[j, 2]
+        force = (abs(axial) * p[P_EA] + abs(rate) * p[P_BA]
+                 + math.sqrt(tx * tx + ty * ty + tz * tz) * abs(tension[j]) / p[P_L0])
+        err = max(err, force)
+    return OK, 0.5 * h * err
+
+
+@njit(cache=True)
+def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
+    """Advance by h (s) with adaptive internal steps (CableModel.advance). out_force[0] gets the
+    mean fairlead force over the step, out_force[1] the force at its end.
+    Returns (status, new r, new v, step to try next, largest segment length)."""
+    p_tol, maxdt = p[P_TOL], p[P_MAXDT]
+    n = r.shape[0] + 1
+    rr = np.empty((n + 1, 3))
+    vv = np.empty((n + 1, 3))
+    for a in range(3):
+        rr[n, a] = anchor[a]
+    top = top0.copy()
+    vt = vtop.copy()
+    _fill(rr, vv, top, vt, r, v)
+    f_prev = np.empty(3)
+    if not _end_force(rr, vv, p, f_prev):
+        return COINCIDENT, r, v, dt, 0.0
+    f_now = np.empty(3)
+    impulse = np.zeros(3)
+    r1 = np.empty_like(r)
+    v1 = np.empty_like(v)
+    r = r.copy()
+    v = v.copy()
+    tau, tiny = 0.0, h * 1e-6
+    floor = min(h / 256.0, maxdt)
+    count = 0
+    while tau < h - tiny:
+        count += 1
+        if count > limit:
+            return TOO_MANY_STEPS, r, v, dt, 0.0
+        stp = min(dt, h - tau)
+        if h - tau - stp < 0.1 * stp:           # do not leave a sliver for the last step
+            stp = h - tau
+        status, err = step(p, anchor, top, vt, atop, r, v, stp, r1, v1)
+        if status != OK:
+            return status, r, v, dt, 0.0
+        if err > p_tol and stp > h / 256.0:
+            dt = stp * max(0.2, 0.9 * math.sqrt(p_tol / err))
+            continue
+        tau += stp
+        r, r1 = r1, r
+        v, v1 = v1, v
+        for a in range(3):
+            top[a] = top0[a] + tau * vtop[a] + 0.5 * tau * tau * atop[a]
+            vt[a] = vtop[a] + tau * atop[a]
+        _fill(rr, vv, top, vt, r, v)
+        if not _end_force(rr, vv, p, f_now):
+            return COINCIDENT, r, v, dt, 0.0
+        for a in range(3):
+            impulse[a] += 0.5 * stp * (f_prev[a] + f_now[a])
+            f_prev[a] = f_now[a]
+        dt = stp * min(4.0, max(0.2, 0.9 * math.sqrt(p_tol / max(err, 1e-300))))
+        dt = min(maxdt, max(floor, dt))   # no step longer than max_step, none shorter than h/256
+    longest = 0.0
+    for j in range(n):
+        dx, dy, dz = rr[j + 1, 0] - rr[j, 0], rr[j + 1, 1] - rr[j, 1], rr[j + 1, 2] - rr[j, 2]
+        longest = max(longest, math.sqrt(dx * dx + dy * dy + dz * dz))
+    for a in range(3):
+        out_force[0, a] = impulse[a] / h
+        out_force[1, a] = f_prev[a]
+    return OK, r, v, min(dt, maxdt), longest
