@@ -45,6 +45,9 @@ MAX_SEGMENT_STEPS = 400_000  # internal steps x segments of one advance beyond w
                              # (20 000 internal steps for 20 segments: a few seconds at most)
 
 
+_ZERO3 = np.zeros(3)
+
+
 class CableDivergence(RuntimeError):
     """The line left the range where the model holds (non-finite state, absurd strain)."""
 
@@ -388,7 +391,7 @@ class CableModel:
         internal steps), the step to try next time, the fairlead force at the end of the step).
         The loop runs compiled (cable_ros2.advance); `step` is the same method in NumPy.
         """
-        a_top = np.zeros(3) if a_top is None else np.asarray(a_top, dtype=float)
+        a_top = _ZERO3 if a_top is None else a_top
         dt = min(self.max_step, h) if dt is None else min(dt, self.max_step)
         limit = max(1, MAX_SEGMENT_STEPS // self.n)
         if h / self.max_step > limit:               # refused at once rather than after `limit` steps
@@ -397,15 +400,10 @@ class CableModel:
                                f"with {self.n} segments (take shorter macro steps)")
         forces = np.empty((2, 3))
         status, r, v, dt, longest = cable_ros2.advance(
-            self.kernel_parameters, self.anchor, np.asarray(r_top0, dtype=float), np.asarray(v_top, dtype=float),
-            a_top, np.ascontiguousarray(r, dtype=float), np.ascontiguousarray(v, dtype=float), float(h), float(dt),
-            limit, forces)
+            self.kernel_parameters, self.anchor, r_top0, v_top, a_top, r, v, float(h), float(dt), limit, forces)
         if status != cable_ros2.OK:
-            raise {cable_ros2.COINCIDENT: CableDivergence("two cable nodes coincide"),
-                   cable_ros2.SINGULAR: CableDivergence("singular implicit-step matrix"),
-                   cable_ros2.NON_FINITE: CableDivergence("non-finite cable state"),
-                   cable_ros2.TOO_MANY_STEPS: RuntimeError(
-                       f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")}[status]
+            raise (RuntimeError(f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")
+                   if status == cable_ros2.TOO_MANY_STEPS else CableDivergence(cable_ros2.MESSAGES[status]))
         strain = longest / self.l0 - 1.0
         if strain > EPS_MAX:
             raise CableDivergence(f"cable strain {strain:.3g} exceeds {EPS_MAX:g}")

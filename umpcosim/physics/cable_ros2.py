@@ -69,6 +69,8 @@ _cache_in_user_folder()
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 OK, COINCIDENT, SINGULAR, NON_FINITE, TOO_MANY_STEPS = 0, 1, 2, 3, 4
+MESSAGES = {COINCIDENT: "two cable nodes coincide", SINGULAR: "singular implicit-step matrix",
+            NON_FINITE: "non-finite cable state"}
 
 # p: the line's constants, packed in this order by CableModel.kernel_parameters
 # (ea/l0, ba/l0, l0, 1/2 rho d Cd_n, 1/2 rho pi d Cd_t, wet weight * l0, current x y z, alpha, beta,
@@ -213,10 +215,9 @@ def _factor(p, tm, K, C, D, kb, hg, dinv, up):
 
 
 @njit(cache=True)
-def _solve(dinv, up, rhs, out):
-    """out = W^-1 rhs with the factors of _factor (rhs is kept)."""
+def _solve(dinv, up, rhs, out, y):
+    """out = W^-1 rhs with the factors of _factor (rhs is kept; y is scratch)."""
     nf = rhs.shape[0]
-    y = np.empty((nf, 3))
     for i in range(nf):
         b0, b1, b2 = rhs[i, 0], rhs[i, 1], rhs[i, 2]
         if i > 0:   # b -= L_i y_{i-1}, L_i = up[i-1]^T
@@ -308,67 +309,65 @@ def _end_force(rr, vv, p, out):
 
 
 @njit(cache=True)
+def workspace(n):
+    """Scratch arrays of one ROS2 step for n segments (allocated once per macro step)."""
+    nf = n - 1
+    return (np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty((n + 1, 3)),
+            np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n),
+            np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)),
+            np.empty((nf, 3, 3)), np.empty((max(nf - 1, 1), 3, 3)), np.empty(nf),
+            np.empty((14, nf, 3)), np.empty((3, 3)))
+
+
+@njit(cache=True)
 def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new):
     """One ROS2 step of length h (s) from free-node state r, v (n-1, 3) into r_new, v_new, the top
     node on top0 + vtop tau + atop tau^2/2. Returns (status, error estimate as a segment force (N))."""
+    return _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, workspace(r.shape[0] + 1))
+
+
+@njit(cache=True)
+def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws):
     nf = r.shape[0]
     n = nf + 1
     hg = GAMMA * h
-    rr = np.empty((n + 1, 3))
-    vv = np.empty((n + 1, 3))
+    rr, vv, f, f2, t, t2, tension, length, scratch, K, C, D, dinv, up, kb, w, v3 = ws
+    tm, tm2, rhs, mq, b1, a1, r2, v2, acc2, p2, b2, a2, y = (w[0], w[1], w[2], w[3], w[4], w[5], w[6],
+                                                             w[7], w[8], w[9], w[10], w[11], w[12])
+    top_dr, top2, vtop2 = v3[0], v3[1], v3[2]
     for a in range(3):
         rr[n, a] = anchor[a]
     _fill(rr, vv, top0, vtop, r, v)
-    t = np.empty((n, 3))
-    tension = np.empty(n)
-    length = np.empty(n)
-    f = np.empty((n + 1, 3))
-    K = np.empty((n, 3, 3))
-    C = np.empty((n, 3, 3))
-    D = np.empty((n, 3, 3))
     status = _segments(rr, vv, p, True, t, tension, length, f, K, C, D)
     if status != OK:
         return status, 0.0
-    tm = np.empty((nf, 3))
     _tangents(t, tm)
-    kb = np.zeros(nf)
     for i in range(nf):
-        if -p[P_DEPTH] - r[i, 1] > 0.0:
-            kb[i] = p[P_KB]
-    dinv = np.empty((nf, 3, 3))
-    up = np.empty((max(nf - 1, 1), 3, 3))
+        kb[i] = p[P_KB] if -p[P_DEPTH] - r[i, 1] > 0.0 else 0.0
     if not _factor(p, tm, K, C, D, kb, hg, dinv, up):
         return SINGULAR, 0.0
-    rhs = np.empty((nf, 3))
-    top_dr = np.empty(3)
     # stage 1: f(y_n)
     for a in range(3):
         top_dr[a] = vtop[a] + hg * atop[a]
-    mq = np.empty((nf, 3))
     for i in range(nf):
         for a in range(3):
             mq[i, a] = f[i + 1, a]
     _stage_rhs(K, kb, v, top_dr, mq, hg, rhs)
-    b1 = np.empty((nf, 3))
-    _solve(dinv, up, rhs, b1)
-    a1 = v + hg * b1
+    _solve(dinv, up, rhs, b1, y)
+    for i in range(nf):
+        for a in range(3):
+            a1[i, a] = v[i, a] + hg * b1[i, a]
+            r2[i, a] = r[i, a] + h * a1[i, a]
+            v2[i, a] = v[i, a] + h * b1[i, a]
     # stage 2: f(y_n + h k1) - 2 k1
-    r2 = r + h * a1
-    v2 = v + h * b1
-    top2 = np.empty(3)
-    vtop2 = np.empty(3)
     for a in range(3):
         top2[a] = top0[a] + h * top_dr[a]
         vtop2[a] = vtop[a] + h * atop[a]
     _fill(rr, vv, top2, vtop2, r2, v2)
-    t2 = np.empty((n, 3))
-    f2 = np.empty((n + 1, 3))
-    status = _segments(rr, vv, p, False, t2, np.empty(n), np.empty(n), f2, K, C, D)
+    status = _segments(rr, vv, p, False, t2, scratch, length, f2, K, C, D)
     if status != OK:
         return status, 0.0
-    tm2 = np.empty((nf, 3))
     _tangents(t2, tm2)
-    acc2 = np.empty((nf, 3))
     _mass_solve(p, tm2, f2, acc2)
     alpha, beta = p[P_ALPHA], p[P_BETA]
     for i in range(nf):    # M (acc2 - 2 b1), M with the tangents of the step start
@@ -379,11 +378,14 @@ def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new):
         mq[i, 2] = alpha * x2 + beta * d * tm[i, 2]
     for a in range(3):
         top_dr[a] = -vtop[a] + (h - 3.0 * hg) * atop[a]
-    p2 = v2 - 2.0 * a1
+    for i in range(nf):
+        for a in range(3):
+            p2[i, a] = v2[i, a] - 2.0 * a1[i, a]
     _stage_rhs(K, kb, p2, top_dr, mq, hg, rhs)
-    b2 = np.empty((nf, 3))
-    _solve(dinv, up, rhs, b2)
-    a2 = p2 + hg * b2
+    _solve(dinv, up, rhs, b2, y)
+    for i in range(nf):
+        for a in range(3):
+            a2[i, a] = p2[i, a] + hg * b2[i, a]
     finite = 0.0
     for i in range(nf):
         for a in range(3):
@@ -395,18 +397,20 @@ def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new):
     # error of the embedded first-order solution, as a force per segment (see CableModel.step)
     err = 0.0
     for j in range(n):
-        dr = np.zeros(3)
-        dv = np.zeros(3)
-        for a in range(3):
-            if j < nf:
-                dr[a] += a1[j, a] + a2[j, a]
-                dv[a] += b1[j, a] + b2[j, a]
-            if j > 0:
-                dr[a] -= a1[j - 1, a] + a2[j - 1, a]
-                dv[a] -= b1[j - 1, a] + b2[j - 1, a]
-        axial = dr[0] * t[j, 0] + dr[1] * t[j, 1] + dr[2] * t[j, 2]
-        rate = dv[0] * t[j, 0] + dv[1] * t[j, 1] + dv[2] * t[j, 2]
-        tx, ty, tz = dr[0] - axial * t[j, 0], dr[1] - axial * t[j, 1], dr[2] - axial * t[j, 2]
+        d0 = d1 = d2 = e0 = e1 = e2 = 0.0
+        if j < nf:
+            d0, d1, d2 = a1[j, 0] + a2[j, 0], a1[j, 1] + a2[j, 1], a1[j, 2] + a2[j, 2]
+            e0, e1, e2 = b1[j, 0] + b2[j, 0], b1[j, 1] + b2[j, 1], b1[j, 2] + b2[j, 2]
+        if j > 0:
+            d0 -= a1[j - 1, 0] + a2[j - 1, 0]
+            d1 -= a1[j - 1, 1] + a2[j - 1, 1]
+            d2 -= a1[j - 1, 2] + a2[j - 1, 2]
+            e0 -= b1[j - 1, 0] + b2[j - 1, 0]
+            e1 -= b1[j - 1, 1] + b2[j - 1, 1]
+            e2 -= b1[j - 1, 2] + b2[j - 1, 2]
+        axial = d0 * t[j, 0] + d1 * t[j, 1] + d2 * t[j, 2]
+        rate = e0 * t[j, 0] + e1 * t[j, 1] + e2 * t[j, 2]
+        tx, ty, tz = d0 - axial * t[j, 0], d1 - axial * t[j, 1], d2 - axial * t[j, 2]
         force = (abs(axial) * p[P_EA] + abs(rate) * p[P_BA]
                  + math.sqrt(tx * tx + ty * ty + tz * tz) * abs(tension[j]) / p[P_L0])
         err = max(err, force)
@@ -434,6 +438,7 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     impulse = np.zeros(3)
     r1 = np.empty_like(r)
     v1 = np.empty_like(v)
+    ws = workspace(n)
     r = r.copy()
     v = v.copy()
     tau, tiny = 0.0, h * 1e-6
@@ -446,7 +451,7 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
         stp = min(dt, h - tau)
         if h - tau - stp < 0.1 * stp:           # do not leave a sliver for the last step
             stp = h - tau
-        status, err = step(p, anchor, top, vt, atop, r, v, stp, r1, v1)
+        status, err = _step(p, anchor, top, vt, atop, r, v, stp, r1, v1, ws)
         if status != OK:
             return status, r, v, dt, 0.0
         if err > p_tol and stp > h / 256.0:
