@@ -217,9 +217,9 @@ def test_compiled_advance_equals_plain_python():
     args = (m.kernel_parameters, m.anchor, np.array([0.25, -13.0, 0.0]), np.zeros(3), np.zeros(3),
             r, np.zeros_like(r), 0.05, 0.05, 20000)
     f1, f2 = np.empty((2, 3)), np.empty((2, 3))
-    s1, r1, v1, dt1, l1 = cable_ros2.advance(*args, f1)
-    s2, r2, v2, dt2, l2 = cable_ros2.advance.py_func(*args, f2)
+    s1, r1, v1, dt1, l1, c1 = cable_ros2.advance(*args, f1)
+    s2, r2, v2, dt2, l2, c2 = cable_ros2.advance.py_func(*args, f2)
     assert s1 == s2 == cable_ros2.OK and dt1 < 0.05     # the snap needed shorter internal steps
     np.testing.assert_allclose(r1, r2, rtol=0, atol=1e-12)
     np.testing.assert_allclose(f1, f2, rtol=1e-12, atol=1e-9)
-    assert dt1 == pytest.approx(dt2, rel=1e-12) and l1 == pytest.approx(l2, rel=1e-14)
+    assert dt1 == pytest.approx(dt2, rel=1e-12) and l1 == pytest.approx(l2, rel=1e-14) and c1 == c2 > 1

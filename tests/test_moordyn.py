@@ -61,15 +61,16 @@ def md_to_ours(f) -> np.ndarray:
     return np.array([f[0], f[2], -f[1]])
 
 
-# Our integrator's local-error tolerance for these comparisons. The default (8 N, chosen for the
-# speed of the coupled run, whose line tension is ~1 kN) is coarse for the slack line here, whose
-# tension oscillates by only 5-9 N: there the amplitudes differ from MoorDyn's by up to 4 %.
-OUR_TOLERANCE = 1.0
+# Our integrator runs on the Cable FMU's defaults (interface.CABLE: tolerance 0.1 N, internal
+# steps of at most 0.05 s); OUR_TOLERANCE overrides the tolerance here (None: the default).
+OUR_TOLERANCE = None
 
 
 def cable_parameters(n: int = 20, **over) -> dict:
-    p = dict(interface.parameters(interface.CABLE), segments=n, current_speed=0.0, tolerance=OUR_TOLERANCE,
+    p = dict(interface.parameters(interface.CABLE), segments=n, current_speed=0.0,
              **{f"anchor.{a}": float(ANCHOR[i]) for i, a in enumerate("xyz")})
+    if OUR_TOLERANCE is not None:
+        p["tolerance"] = OUR_TOLERANCE
     p.update(over)
     return p
 
@@ -215,11 +216,7 @@ def test_static_equilibrium_force_vector_and_sign(case):
                                        ("slack", "surge"), ("slack", "heave")])
 def test_prescribed_motion_against_moordyn(case, kind):
     pos = prescribed(case, kind)
-    # On the nearly slack line the oscillation is small (5-9 N on 234 N) and a single 0.05 s ROS2
-    # step per macro step overestimates its amplitude by up to 4 %: there the internal step is
-    # capped at 0.025 s (the macro step stays 0.05 s). The taut line runs on the defaults.
-    over = {"max_internal_step": 0.025} if case == "slack" else {}
-    ts, f_ours, *_ = run_ours(pos, T_END, **over)
+    ts, f_ours, *_ = run_ours(pos, T_END)          # the FMU's defaults, on both lines
     _, f_md, *_ = run_moordyn(pos, T_END)
     t_ours, t_md = np.linalg.norm(f_ours, axis=1), np.linalg.norm(f_md, axis=1)
     mean_o, amp_o = statistics(ts, t_ours)
@@ -235,15 +232,19 @@ def test_prescribed_motion_against_moordyn(case, kind):
 
 def test_segment_convergence_and_linear_cost():
     """10, 20, 40, 80 segments at the 0.05 s macro step (taut case, surge): tension and shape
-    converge toward the 80-segment line, and the cost per simulated second grows no faster than
-    linearly with the segment count."""
+    converge toward the 80-segment line, and the work per simulated second grows no faster than
+    linearly with the segment count at a fixed internal step: one internal step costs O(n) by
+    construction (block-tridiagonal elimination), and the number of internal steps is set by the
+    tolerance, not by a stability limit. Counted, not timed (wall times are in
+    benchmarks/bench_cable.py)."""
     pos = prescribed("taut", "surge")
     t_end = 42.0
     res = {}
     for n in (10, 20, 40, 80):
-        ts, f, wall, m, r = run_ours(pos, t_end, n=n)
+        ts, f, _, m, r = run_ours(pos, t_end, n=n)
         mean, amp = statistics(ts, np.linalg.norm(f, axis=1))
-        res[n] = dict(mean=mean, amp=amp, shape=m.shape(pos(t_end), r, interface.N_SHAPE), cost=wall / t_end)
+        res[n] = dict(mean=mean, amp=amp, shape=m.shape(pos(t_end), r, interface.N_SHAPE),
+                      steps=m.stats["internal_steps"])
     ref = res[80]
     d_mean = [abs(res[n]["mean"] - ref["mean"]) for n in (10, 20, 40)]
     d_amp = [abs(res[n]["amp"] - ref["amp"]) for n in (10, 20, 40)]
@@ -251,6 +252,11 @@ def test_segment_convergence_and_linear_cost():
     assert d_mean[0] > d_mean[1] > d_mean[2] and d_shape[0] > d_shape[1] > d_shape[2], (d_mean, d_shape)
     assert d_mean[2] < 0.001 * ref["mean"] and d_amp[2] < 0.005 * ref["amp"], (d_mean, d_amp)
     assert d_shape[1] < 0.005 and d_shape[2] < 0.002, d_shape          # m
-    # cost: 8x the segments for at most 8x the time (fixed Python overhead keeps it below)
-    assert res[80]["cost"] <= 8.0 * res[10]["cost"], {n: res[n]["cost"] for n in res}
-    assert res[80]["cost"] <= 1.25 * 4.0 * res[20]["cost"], {n: res[n]["cost"] for n in res}
+    # internal steps: at the default tolerance (0.1 N) they grow as about n^0.4 (the finer line's
+    # faster axial modes are resolved: cost ~ n^1.4, below MoorDyn's n^2); at a tolerance of 8 N
+    # they stay one per macro step (cost ~ n)
+    steps = {n: res[n]["steps"] for n in res}
+    assert min(steps.values()) >= t_end / H, steps                # at least one per macro step
+    assert steps[80] <= np.sqrt(8.0) * steps[10], steps
+    coarse = {n: run_ours(pos, t_end, n=n, tolerance=8.0)[3].stats["internal_steps"] for n in (10, 80)}
+    assert coarse[80] <= 1.05 * coarse[10], coarse

@@ -374,6 +374,11 @@ class CableModel:
         return kd[1:] - kd[:-1]
 
     @cached_property
+    def stats(self) -> dict:
+        """Work counters of this model: internal_steps (ROS2 steps tried, rejected ones included)."""
+        return {"internal_steps": 0}
+
+    @cached_property
     def kernel_parameters(self) -> np.ndarray:
         """The constants of the compiled ROS2 loop (cable_ros2.P_* order)."""
         alpha, beta = self.mass_coefficients
@@ -399,8 +404,9 @@ class CableModel:
                                f"of max_internal_step = {self.max_step:g} s; at most {limit} are allowed "
                                f"with {self.n} segments (take shorter macro steps)")
         forces = np.empty((2, 3))
-        status, r, v, dt, longest = cable_ros2.advance(
+        status, r, v, dt, longest, count = cable_ros2.advance(
             self.kernel_parameters, self.anchor, r_top0, v_top, a_top, r, v, float(h), float(dt), limit, forces)
+        self.stats["internal_steps"] += count
         if status != cable_ros2.OK:
             raise (RuntimeError(f"a step of {h:g} s needs more than {limit} internal steps with {self.n} segments")
                    if status == cable_ros2.TOO_MANY_STEPS else CableDivergence(cable_ros2.MESSAGES[status]))

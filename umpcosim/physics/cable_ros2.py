@@ -421,7 +421,8 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws):
 def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     """Advance by h (s) with adaptive internal steps (CableModel.advance). out_force[0] gets the
     mean fairlead force over the step, out_force[1] the force at its end.
-    Returns (status, new r, new v, step to try next, largest segment length)."""
+    Returns (status, new r, new v, step to try next, largest segment length, internal steps taken
+    (rejected ones included))."""
     p_tol, maxdt = p[P_TOL], p[P_MAXDT]
     n = r.shape[0] + 1
     rr = np.empty((n + 1, 3))
@@ -433,7 +434,7 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     _fill(rr, vv, top, vt, r, v)
     f_prev = np.empty(3)
     if not _end_force(rr, vv, p, f_prev):
-        return COINCIDENT, r, v, dt, 0.0
+        return COINCIDENT, r, v, dt, 0.0, 0
     f_now = np.empty(3)
     impulse = np.zeros(3)
     r1 = np.empty_like(r)
@@ -447,13 +448,13 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     while tau < h - tiny:
         count += 1
         if count > limit:
-            return TOO_MANY_STEPS, r, v, dt, 0.0
+            return TOO_MANY_STEPS, r, v, dt, 0.0, count
         stp = min(dt, h - tau)
         if h - tau - stp < 0.1 * stp:           # do not leave a sliver for the last step
             stp = h - tau
         status, err = _step(p, anchor, top, vt, atop, r, v, stp, r1, v1, ws)
         if status != OK:
-            return status, r, v, dt, 0.0
+            return status, r, v, dt, 0.0, count
         if err > p_tol and stp > h / 256.0:
             dt = stp * max(0.2, 0.9 * math.sqrt(p_tol / err))
             continue
@@ -465,7 +466,7 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
             vt[a] = vtop[a] + tau * atop[a]
         _fill(rr, vv, top, vt, r, v)
         if not _end_force(rr, vv, p, f_now):
-            return COINCIDENT, r, v, dt, 0.0
+            return COINCIDENT, r, v, dt, 0.0, count
         for a in range(3):
             impulse[a] += 0.5 * stp * (f_prev[a] + f_now[a])
             f_prev[a] = f_now[a]
@@ -478,4 +479,4 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     for a in range(3):
         out_force[0, a] = impulse[a] / h
         out_force[1, a] = f_prev[a]
-    return OK, r, v, min(dt, maxdt), longest
+    return OK, r, v, min(dt, maxdt), longest, count
