@@ -6,11 +6,14 @@ The line, the motion, MoorDyn's input file and the frame map are those of tests/
 (loaded from there). Both codes run side by side in this one process, 600 s simulated at the
 0.05 s macro step. "Error" is each code's own time-discretisation error: the RMS difference of
 the fairlead tension from the same code with a much finer internal step (ours: max_internal_step
-0.002 s; MoorDyn: RK4 at dtM = 0.0002 s) over the last 2/3 of a 60 s run, in % of the tension's
-oscillation amplitude. The ratio is MoorDyn's wall time / ours (> 1: ours is faster), once at the
-MoorDyn setting of the tests (RK2, dtM = 0.001 s) and once at the largest dtM whose error is no
-larger than ours ("equal accuracy"). Then the cost per simulated second for 10/20/40/80 segments
-(MoorDyn: RK2 at the dtM of equal accuracy scaled by 20/n, keeping its CFL number). Not run by pytest.
+0.002 s at 0.001 N; MoorDyn: RK4 at dtM = 0.0002 s) over the last 2/3 of a 60 s run, in % of the
+tension's oscillation amplitude. Ours runs at the Cable FMU's default tolerance, at 1 N and at
+the largest tolerance at least as accurate as MoorDyn at its largest stable dtM ("equal
+accuracy"); MoorDyn at the tests' setting (RK2, dtM = 0.001 s) and at its largest stable dtM.
+The ratio is MoorDyn's wall time / ours (> 1: ours is faster). Then the cost per simulated
+second for 10/20/40/80 segments (ours at the default tolerance, with its internal steps per
+macro step; MoorDyn: RK2 at its largest stable dtM scaled by 20/n, keeping its CFL number).
+Not run by pytest.
 """
 from __future__ import annotations
 
@@ -21,11 +24,17 @@ from pathlib import Path
 
 import numpy as np
 
+from umpcosim.physics import interface
+
 ROOT = Path(__file__).resolve().parent.parent
 spec = importlib.util.spec_from_file_location("umpcosim_test_moordyn", ROOT / "tests" / "test_moordyn.py")
 T = importlib.util.module_from_spec(spec)
 sys.modules[spec.name] = T
 spec.loader.exec_module(T)
+
+
+DEFAULT = interface.parameters(interface.CABLE)["tolerance"]   # the Cable FMU's default (N)
+TOLERANCES = (8.0, 1.0, 0.5, 0.3, 0.2, 0.1)
 
 
 def tension(f):
@@ -47,11 +56,13 @@ def main():
 
     # --- accuracy of each code's time stepping (60 s runs)
     t_acc = 60.0
-    ts, f_ref_o, *_ = T.run_ours(pos, t_acc, max_internal_step=0.002)
+    ts, f_ref_o, *_ = T.run_ours(pos, t_acc, max_internal_step=0.002, tolerance=1e-3)
     _, f_ref_m, *_ = T.run_moordyn(pos, t_acc, dtm=0.0002, scheme="RK4")
     amp = 0.5 * np.ptp(tension(f_ref_m)[ts > t_acc / 3])
-    _, f_o, *_ = T.run_ours(pos, t_acc)
-    err_ours = error_pct(ts, tension(f_o), tension(f_ref_o), amp)
+    our_err = {}
+    for tol in TOLERANCES:
+        _, f_o, *_ = T.run_ours(pos, t_acc, tolerance=tol)
+        our_err[tol] = error_pct(ts, tension(f_o), tension(f_ref_o), amp)
     md_err = {}
     for dtm in (0.001, 0.002, 0.004, 0.008, 0.010):
         try:
@@ -61,33 +72,41 @@ def main():
             md_err[dtm] = e if np.isfinite(e) else np.inf
         except Exception:          # MoorDyn reports a NaN/unstable step as an error
             md_err[dtm] = np.inf
-    equal = max([d for d, e in md_err.items() if e <= max(err_ours, md_err[0.001])], default=0.001)
+    fastest = max(d for d, e in md_err.items() if np.isfinite(e))          # MoorDyn's largest stable dtM
+    # our largest tolerance that is at least as accurate as MoorDyn at its largest stable step
+    equal = max([tol for tol, e in our_err.items() if e <= md_err[fastest]], default=min(TOLERANCES))
     model_gap = error_pct(ts, tension(f_ref_o), tension(f_ref_m), amp)
 
     # --- the 600 s runs, side by side
-    _, f1, wall_ours, *_ = T.run_ours(pos, args.t_end)
-    _, f2, wall_md, t_init, _ = T.run_moordyn(pos, args.t_end)
-    _, f3, wall_md_eq, t_init_eq, _ = T.run_moordyn(pos, args.t_end, dtm=equal)
+    walls = {tol: T.run_ours(pos, args.t_end, tolerance=tol)[2] for tol in sorted({DEFAULT, 1.0, equal})}
+    _, _, wall_md, t_init, _ = T.run_moordyn(pos, args.t_end)
+    _, _, wall_md_fast, _, _ = T.run_moordyn(pos, args.t_end, dtm=fastest)
     print(f"Cable alone, {args.case} line, {args.kind} oscillation, {args.t_end:g} s simulated, macro step {T.H} s")
     print(f"  tension amplitude {amp:.2f} N; ours vs MoorDyn (both fine-stepped): RMS {model_gap:.2f} % of it")
-    print(f"  {'code':<34} {'wall (s)':>9} {'x real time':>12} {'time-step error':>16} {'MoorDyn/ours':>13}")
-    print(f"  {'ours (ROS2, 0.05 s macro step)':<34} {wall_ours:9.2f} {args.t_end / wall_ours:12.0f} {err_ours:15.3f}% {'1':>13}")
-    print(f"  {'MoorDyn RK2 dtM=0.001 (tests)':<34} {wall_md:9.2f} {args.t_end / wall_md:12.0f} {md_err[0.001]:15.3f}% {wall_md / wall_ours:13.2f}")
-    print(f"  {f'MoorDyn RK2 dtM={equal:g} (equal acc.)':<34} {wall_md_eq:9.2f} {args.t_end / wall_md_eq:12.0f} {md_err[equal]:15.3f}% {wall_md_eq / wall_ours:13.2f}")
+    print(f"  {'code':<40} {'wall (s)':>9} {'x real time':>12} {'time-step error':>16} {'MoorDyn/ours':>13}")
+    rows = [(f"ours, tolerance {tol:g} N" + (" (default)" if tol == DEFAULT else "")
+             + (" (equal acc.)" if tol == equal else ""), walls[tol], our_err[tol]) for tol in sorted(walls)]
+    rows += [("MoorDyn RK2 dtM=0.001 (tests)", wall_md, md_err[0.001]),
+             (f"MoorDyn RK2 dtM={fastest:g} (largest stable)", wall_md_fast, md_err[fastest])]
+    for name, wall, err in rows:
+        print(f"  {name:<40} {wall:9.2f} {args.t_end / wall:12.0f} {err:15.3f}% "
+              f"{(wall_md_fast / wall) if name.startswith('ours') else wall / walls[equal]:13.2f}")
+    print(f"  (MoorDyn/ours: MoorDyn at dtM={fastest:g} over the row for ours; over ours at {equal:g} N for MoorDyn's rows)")
     print(f"  MoorDyn Init (static solve) {t_init:.3f} s; RK2 errors by dtM: "
           + ", ".join(f"{d:g}: {e:.3f}%" for d, e in md_err.items()))
+    print("  our errors by tolerance: " + ", ".join(f"{t:g} N: {e:.3f}%" for t, e in our_err.items()))
 
     # --- cost per simulated second against the segment count
     t_seg = 60.0
-    print("\n  segments  ours (ms/sim s)  MoorDyn (ms/sim s, dtM)   mean tension ours / MoorDyn (N)")
-    base = None
+    print(f"\n  segments  ours at {DEFAULT:g} N (ms/sim s, internal steps/macro step)  MoorDyn (ms/sim s, dtM)"
+          "   mean tension ours / MoorDyn (N)")
     for n in (10, 20, 40, 80):
-        ts_n, fo, wo, *_ = T.run_ours(pos, t_seg, n=n)
-        dtm_n = equal * 20.0 / n
+        ts_n, fo, wo, m, _ = T.run_ours(pos, t_seg, n=n, tolerance=DEFAULT)
+        dtm_n = fastest * 20.0 / n
         _, fm, wm, *_ = T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)
         sel = ts_n > t_seg / 3
-        base = base or wo / t_seg
-        print(f"  {n:8d}  {1e3 * wo / t_seg:15.2f}  {1e3 * wm / t_seg:12.2f} ({dtm_n:.4g})   "
+        per = m.stats["internal_steps"] / round(t_seg / T.H)
+        print(f"  {n:8d}  {1e3 * wo / t_seg:15.2f} ({per:4.1f})  {1e3 * wm / t_seg:34.2f} ({dtm_n:.4g})   "
               f"{tension(fo)[sel].mean():8.2f} / {tension(fm)[sel].mean():8.2f}")
 
 

@@ -168,8 +168,9 @@ class PlatformModel:
                    spin_damping=p["spin_damping"], m_body=m_body, m_added=m_added,
                    m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]))
 
-    def derivative(self, state: np.ndarray, loads_inertial: np.ndarray) -> np.ndarray:
-        """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment].
+    def derivative(self, state: np.ndarray, loads_inertial: np.ndarray, rotor_moment_body=None) -> np.ndarray:
+        """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment];
+        with rotor_moment_body (body frame, 3 floats) given, that replaces R^T rotor_moment.
 
         Written on Python floats (3-vectors as tuples) because it runs four times per step:
         NumPy's per-call overhead on 3-vectors would dominate. The terms, in the body frame:
@@ -187,7 +188,7 @@ class PlatformModel:
         L = loads_inertial.tolist()
         fc = _mtv(r, L[0:3])
         fr = _mtv(r, L[3:6])
-        mr = _mtv(r, L[6:9])
+        mr = _mtv(r, L[6:9]) if rotor_moment_body is None else rotor_moment_body
         vr = (v[0] - cb[0], v[1] - cb[1], v[2] - cb[2])
         a = (self.m_body @ state[6:12]).tolist()
         ma = self.m_added_diag
@@ -221,14 +222,19 @@ class PlatformModel:
         return out
 
     def step(self, state: np.ndarray, loads_inertial: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """Advance the state by h (s) with the loads held constant (classical RK4).
+        """Advance the state by h (s) with the loads held constant (classical RK4): the cable and
+        rotor forces in the inertial frame, the rotor moment in the body frame (it is the shaft
+        torque, about the body-fixed shaft: held in the inertial frame, its direction would lag
+        the body's spin by half a step, which in the paper's start-up, spinning +-117 deg, was the
+        largest coupling error of all).
 
         Returns the new state and the last stage's derivative k4 (at the end of the step, to
         O(h^4) in the state), from which the end-of-step acceleration is taken."""
-        k1 = self.derivative(state, loads_inertial)
-        k2 = self.derivative(state + 0.5 * h * k1, loads_inertial)
-        k3 = self.derivative(state + 0.5 * h * k2, loads_inertial)
-        k4 = self.derivative(state + h * k3, loads_inertial)
+        mb = _mtv(rotation_entries(*state[3:6].tolist()), loads_inertial[6:9].tolist())
+        k1 = self.derivative(state, loads_inertial, mb)
+        k2 = self.derivative(state + 0.5 * h * k1, loads_inertial, mb)
+        k3 = self.derivative(state + 0.5 * h * k2, loads_inertial, mb)
+        k4 = self.derivative(state + h * k3, loads_inertial, mb)
         return state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), k4
 
     def outputs(self, state: np.ndarray) -> dict:
