@@ -1,7 +1,8 @@
 """Rotor.fmu: periodic rotor thrust and torque (kernel: umpcosim/physics/rotor.py).
 
-Inputs are the shaft axis and the hub velocity (inertial); outputs the force and moment on
-the platform at the hub (inertial), thrust, torque, power and inflow speed. The state is the
+Inputs are the shaft axis, the hub velocity and the platform's angular velocity (inertial; the
+last turns the shaft axis over the coming step for the predicted moment); outputs the force and
+moment on the platform at the hub (inertial), thrust, torque, power and inflow speed. The state is the
 distance the water has travelled past the rotor, which sets the ripple phase.
 """
 import importlib.util
@@ -53,7 +54,8 @@ class Rotor(_slave.ComponentSlave):
         travel = state["travel"] + u * h
         # the loads and the power at the end of the step must be numbers (checked with the state)
         end = model.outputs(travel, axis, hub_v)
-        return {"travel": travel, "end_power": end["power"], **model.step_means(state["travel"], u, h, axis)}
+        return {"travel": travel, "end_power": end["power"],
+                **model.step_means(state["travel"], u, h, axis, inputs["angular_velocity"])}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])

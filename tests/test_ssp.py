@@ -21,7 +21,7 @@ def test_read_ssd_gives_components_connections_bindings_and_experiment():
     assert system.step_size == 0.05 and system.stop_time == 600.0
     assert system.components["platform"].parameters["net_buoyancy"] == 1000.0
     assert system.components["cable"].parameters["segments"] == 20
-    assert len(system.connections) == 24
+    assert len(system.connections) == 27
     units = {c.start: system.components[c.start[0]].connectors[c.start[1]][2] for c in system.connections}
     assert units[("cable", "fairlead_force_next.x")] == "N"
 

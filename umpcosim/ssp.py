@@ -47,6 +47,7 @@ CONNECTIONS = [
     *[("rotor", s, "platform", d) for s, d in _vec("moment_next", "rotor_moment")],
     *[("platform", s, "rotor", d) for s, d in _vec("shaft_axis", "shaft_axis")],
     *[("platform", s, "rotor", d) for s, d in _vec("hub_velocity", "hub_velocity")],
+    *[("platform", s, "rotor", d) for s, d in _vec("angular_velocity_inertial", "angular_velocity")],
 ]
 
 

@@ -113,6 +113,7 @@ PLATFORM = [
     *vec3("shaft_axis", "output", "1", "Rotor shaft direction (body x), unit vector, inertial"),
     *vec3("fairlead_acceleration", "output", "m/s2",
           "Fairlead acceleration, inertial, at the end of the last step under the loads held during it"),
+    *vec3("angular_velocity_inertial", "output", "rad/s", "Angular velocity, inertial"),
 ]
 
 N_SHAPE = 21  # stations of the published cable shape, fairlead (0) to anchor (20)
@@ -161,6 +162,8 @@ ROTOR = [
     Var("relative_inflow", "parameter", "", "Use the current minus the hub velocity as inflow (the paper ignores it)", False, type="Boolean"),
     *vec3("shaft_axis", "input", "1", "Rotor shaft direction, unit vector, inertial", (1.0, 0.0, 0.0)),
     *vec3("hub_velocity", "input", "m/s", "Hub velocity, inertial"),
+    *vec3("angular_velocity", "input", "rad/s", "Platform angular velocity, inertial: turns the shaft axis "
+          "over the coming step for the predicted moment (moment_next)"),
     *vec3("force", "output", "N", "Rotor force on the platform, inertial"),
     *vec3("moment", "output", "N.m", "Rotor moment on the platform about the hub, inertial"),
     *vec3("force_mean", "output", "N", "Mean of force over the last step (trapezoidal); at t0 the initial force"),

@@ -263,4 +263,5 @@ class PlatformModel:
             "hub": pos + R @ self.r_rotor,
             "hub_velocity": R @ (v + cross(w, self.r_rotor)),
             "shaft_axis": R[:, 0].copy(),
+            "angular_velocity_inertial": R @ w,
         }

@@ -48,6 +48,17 @@ def read_force_table(path: str | Path) -> np.ndarray:
     return table
 
 
+def _rotated(axis: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
+    """axis turned by the constant angular velocity omega (rad/s) for h (s)."""
+    rate = math.sqrt(omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2)
+    angle = rate * h
+    if not angle > 1e-12:                  # no rotation (or a NaN rate: the caller checks the result)
+        return axis if angle == angle else axis * math.nan
+    k = omega / rate
+    c, s = math.cos(angle), math.sin(angle)
+    return axis * c + np.cross(k, axis) * s + k * (float(k @ axis) * (1.0 - c))
+
+
 @dataclass(frozen=True)
 class RotorModel:
     u_ref: float
@@ -104,14 +115,21 @@ class RotorModel:
         norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])
         return shaft_axis / max(norm, 1e-12)
 
-    def step_means(self, travel: float, inflow: float, h: float, shaft_axis: np.ndarray) -> dict:
+    def step_means(self, travel: float, inflow: float, h: float, shaft_axis: np.ndarray,
+                   angular_velocity: np.ndarray | None = None) -> dict:
         """Force and moment means (trapezoidal) over the step of length h (s) that starts at
-        `travel` (m) and over the next step of the same length, at a constant inflow (m/s)."""
+        `travel` (m) and over the next step of the same length, at a constant inflow (m/s).
+
+        The moment over this step is about the shaft axis at its start (the platform holds it in
+        its body frame, so it turns with the shaft). The next step starts one step later, when
+        the shaft has turned: its moment is about the axis turned by the platform's angular
+        velocity (rad/s, inertial) over h, held constant (Rodrigues' rotation)."""
         (t0, q0), (t1, q1), (t2, q2) = (self.loads(s, inflow) for s in
                                         (travel, travel + inflow * h, travel + 2.0 * inflow * h))
         axis = self.unit_axis(shaft_axis)
+        ahead = axis if angular_velocity is None else _rotated(axis, angular_velocity, h)
         return {"force_mean": np.array([0.5 * (t0 + t1), 0.0, 0.0]), "moment_mean": 0.5 * (q0 + q1) * axis,
-                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * axis}
+                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * ahead}
 
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         u = self.inflow(shaft_axis, hub_velocity)
