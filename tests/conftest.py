@@ -26,3 +26,18 @@ def built(tmp_path_factory, build_fmu):
     """{'Platform': path, 'Cable': path, 'Rotor': path, 'ssp': path} in a session temp folder."""
     out = tmp_path_factory.mktemp("build")
     return build_fmu.build(out, quiet=True)
+
+
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """After the last report: end the process past pythonfmu's exit-time destructors, which can
+    abort it after every test has passed (umpcosim.fmu.exit_process; README, Limits)."""
+    if "status" in _EXIT:
+        from umpcosim.fmu import exit_process
+        exit_process(_EXIT["status"])

@@ -60,32 +60,38 @@ def test_platform_drifts_downstream_in_the_first_half_minute(short_run):
 
 
 @pytest.fixture(scope="module")
-def reference_10s():
+def reference_30s():
     from umpcosim import ssp
     from umpcosim.reference import CoupledSystem, integrate
     from umpcosim.runner import SSP_DIR
     system = ssp.read_ssd(SSP_DIR)
     coupled = CoupledSystem({n: dict(c.parameters) for n, c in system.components.items()})
-    r = integrate(coupled, 10.0, 0.05, rtol=1e-8, atol=1e-9)
+    r = integrate(coupled, 30.0, 0.05, rtol=1e-8, atol=1e-9)
     return {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
 
 
+# largest |co-simulation - reference| allowed over the first 30 s: (X, Y, Z in m, roll in deg);
+# measured 0.03 / 0.15 / 0.03 cm and 0.012 deg (Gauss-Seidel), 0.37 / 0.65 / 0.55 cm and
+# 0.26 deg (Jacobi) (docs/VALIDATION.md section 3)
+BOUNDS = {"gauss-seidel": (0.005, 0.02), "jacobi": (0.015, 0.5)}
+
+
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_cosimulation_tracks_the_single_process_reference(tmp_path, reference_10s, algorithm):
-    """The first 10 s hold the violent start (the unstretched cable snaps taut: top tension
-    0 to 1.9 kN). Measured: under 1 mm in X, 2 mm in Y (docs/VALIDATION.md); bound 5 mm.
-    Gauss-Seidel gives the platform the sources' exact means over its step, Jacobi their
-    predictions of it (`*_next`)."""
-    run_case(stop_time=10.0, algorithm=algorithm, out=tmp_path, plots=False, progress=False)
+def test_cosimulation_tracks_the_single_process_reference(tmp_path, reference_30s, algorithm):
+    """The first 30 s hold the violent start: the unstretched cable snaps taut (top tension 0 to
+    1.9 kN) and the platform spins about its long axis to -117 deg and back, which is where the
+    coupling errs most (the rotor moment must turn with the body within a step). Gauss-Seidel
+    gives the platform the sources' exact means over its step, Jacobi their predictions (`*_next`)."""
+    run_case(stop_time=30.0, algorithm=algorithm, out=tmp_path, plots=False, progress=False)
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
     data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    position, roll = BOUNDS[algorithm]
+    assert np.degrees(np.abs(data[:, header.index("platform.yaw")]).max()) > 90.0   # the spin happened
     for name in ("platform.x", "platform.y", "platform.z"):
-        err = np.abs(data[:, header.index(name)] - reference_10s[name]).max()
-        assert err < 0.005, (name, err)
-    roll_err = np.degrees(np.abs(data[:, header.index("platform.roll")] - reference_10s["platform.roll"]).max())
-    # Jacobi's rotor moment for a step is predicted along the shaft axis of the step's start;
-    # measured 0.047 deg in these 10 s against 0.015 deg for Gauss-Seidel
-    assert roll_err < (0.02 if algorithm == "gauss-seidel" else 0.06)
+        err = np.abs(data[:, header.index(name)] - reference_30s[name]).max()
+        assert err < position, (name, err)
+    roll_err = np.degrees(np.abs(data[:, header.index("platform.roll")] - reference_30s["platform.roll"]).max())
+    assert roll_err < roll, roll_err
 
 
 def test_gauss_seidel_uses_the_exact_step_means_jacobi_the_predictions():

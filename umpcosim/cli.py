@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 from .master import ALGORITHMS, SimulationError
 from .ssp import SSPError
@@ -18,7 +19,7 @@ def _fmt_summary(s: dict) -> str:
         f"  last 100 s: roll mean {m['platform.roll'] * deg:.3f} deg, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {m['platform.yaw'] * deg:.3f} deg; pitch mean {m['platform.pitch'] * deg:.3f} deg",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
-        f"  written to {s['out']}/ (results.csv, summary.json, trajectory.png, cable_shape.png)",
+        f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
 
 
@@ -133,5 +134,12 @@ def main(argv=None) -> int:
         return 2
 
 
+def entry() -> None:
+    """The `umpcosim` console script: main(), then exit_process (see umpcosim.fmu.exit_process)."""
+    from .fmu import exit_process
+    code = main()
+    exit_process(code if isinstance(code, int) else 0)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

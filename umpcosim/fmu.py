@@ -3,7 +3,9 @@ logger, get/set by name, free. Used by the master, the tests and the benchmarks.
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -21,6 +23,24 @@ __all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS"]
 _EXTRACTED: dict[tuple, str] = {}
 _WORKDIR: list[Path] = []
 _LIVE: set = set()   # instances not freed yet (strong references: their C side lives on anyway)
+
+
+def exit_process(code: int) -> None:
+    """End the process with `code`, skipping the C library's exit-time destructors if a pythonfmu
+    FMU was loaded here: pythonfmu's shared library keeps interpreter state in a static object
+    whose destructor can run after (or during) Python's own shutdown and corrupt the heap
+    ("corrupted double-linked list", SIGABRT after all work is done; upstream NTNU-IHB/PythonFMU
+    issue 228; seen here about once in twenty processes). Python's exit handlers still run
+    first (live FMU instances are freed, temporary folders removed, files flushed)."""
+    if not _EXTRACTED:
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
 
 
 @atexit.register
