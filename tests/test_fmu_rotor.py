@@ -45,3 +45,19 @@ def test_csv_table_reproduced_exactly_at_its_sample_points(built, tmp_path):
     t, x = series(built["Rotor"], {"force_table": str(path), "current_speed": 0.514}, 4.0, h=0.25)
     expected = np.concatenate([table[:-1, 1:], table[:-1, 1:], table[:1, 1:]])
     np.testing.assert_allclose(x[:, :2], expected, rtol=1e-12)
+
+
+def test_predicted_moment_turns_with_the_platform():
+    """moment_next is about the shaft axis one step ahead: the axis turned by the platform's
+    angular velocity over the step (Rodrigues), the same magnitude; moment_mean stays about the
+    axis at the step's start."""
+    from umpcosim.physics import interface
+    from umpcosim.physics.rotor import RotorModel
+    m = RotorModel.from_parameters(interface.parameters(interface.ROTOR))
+    axis, omega, h = np.array([1.0, 0.0, 0.0]), np.array([0.0, 3.0, 0.0]), 0.05    # spin about Y
+    still = m.step_means(12.0, 0.514, h, axis)
+    turned = m.step_means(12.0, 0.514, h, axis, omega)
+    np.testing.assert_allclose(turned["moment_mean"], still["moment_mean"], rtol=0, atol=1e-12)
+    q = np.linalg.norm(still["moment_next"])
+    expected = q * np.array([np.cos(3.0 * h), 0.0, -np.sin(3.0 * h)])   # e_x turned about +Y by 0.15 rad
+    np.testing.assert_allclose(turned["moment_next"], expected, rtol=0, atol=1e-9 * q)

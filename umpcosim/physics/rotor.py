@@ -54,9 +54,13 @@ def _rotated(axis: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
     angle = rate * h
     if not angle > 1e-12:                  # no rotation (or a NaN rate: the caller checks the result)
         return axis if angle == angle else axis * math.nan
-    k = omega / rate
+    kx, ky, kz = omega[0] / rate, omega[1] / rate, omega[2] / rate
+    ax, ay, az = axis[0], axis[1], axis[2]
     c, s = math.cos(angle), math.sin(angle)
-    return axis * c + np.cross(k, axis) * s + k * (float(k @ axis) * (1.0 - c))
+    d = (kx * ax + ky * ay + kz * az) * (1.0 - c)
+    return np.array([ax * c + (ky * az - kz * ay) * s + kx * d,
+                     ay * c + (kz * ax - kx * az) * s + ky * d,
+                     az * c + (kx * ay - ky * ax) * s + kz * d])
 
 
 @dataclass(frozen=True)
