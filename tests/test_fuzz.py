@@ -318,6 +318,15 @@ class Runner:
             self.check_log()
 
 
+def _warm_up(path: str, model: str) -> None:
+    """One untimed instance and step before the timed calls: the Cable FMU compiles its loop with
+    numba on first use when its cache is cold (about 10 s, which CALL_TIMEOUT would call a hang)."""
+    from umpcosim.fmu import FmuInstance
+    with FmuInstance(path, model.lower()) as f:
+        f.initialise()
+        f.fmu.doStep(0.0, 0.05)
+
+
 def fuzz(model: str, path: str, examples: int, shrink: bool = False, seed: int | None = None) -> dict:
     """Run hypothesis on one FMU; raises on the first failing example."""
     import warnings
@@ -330,6 +339,7 @@ def fuzz(model: str, path: str, examples: int, shrink: bool = False, seed: int |
     trace = Path(os.environ.get("UMPCOSIM_FUZZ_TRACE", folder / "trace.txt"))
     runner = Runner(path, model, trace)
     phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])
+    _warm_up(path, model)
 
     @settings(max_examples=examples, deadline=None, derandomize=seed is None, database=None, phases=phases,
               suppress_health_check=list(HealthCheck), report_multiple_bugs=False, print_blob=False)
