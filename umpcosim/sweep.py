@@ -257,13 +257,18 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
 
 
 def _run_dask(todo: list[dict], finished, workers, scheduler, client):
+    import dask
     from distributed import Client, LocalCluster, as_completed
     cluster = own = None
     try:
         if client is None:
             if scheduler is None:
                 n = min(workers or os.cpu_count() or 1, len(todo))
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+                # no statistical profiler in our own workers: it samples the running case's stack
+                # every 10 ms (a case took about 10 % longer with it in one A/B run here)
+                with dask.config.set({"distributed.worker.profile.enabled": False}):
+                    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
                 own = Client(cluster)
             else:
                 own = Client(scheduler)
