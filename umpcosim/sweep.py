@@ -256,6 +256,20 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     return table
 
 
+# Our own LocalCluster's workers wake their event loop less often. A case runs in a worker
+# thread and calls the FMUs through ctypes, which hands the GIL over on every call; with Dask's
+# defaults (a 20-ms event-loop tick, the system monitor every 0.5 s, the memory monitor every
+# 0.1 s, the statistical profiler every 10 ms) a 200-s case took 2.1-2.3 s in a worker against
+# 1.74 s in-process; with these settings 1.78 s (no single one of them was enough).
+# The memory monitor then checks the worker's memory limit every 10 s: a case needs < 100 MB.
+QUIET_WORKERS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "2s",
+    "distributed.admin.system-monitor.interval": "10s",
+    "distributed.worker.memory.monitor-interval": "10s",
+}
+
+
 def _run_dask(todo: list[dict], finished, workers, scheduler, client):
     import dask
     from distributed import Client, LocalCluster, as_completed
@@ -264,9 +278,7 @@ def _run_dask(todo: list[dict], finished, workers, scheduler, client):
         if client is None:
             if scheduler is None:
                 n = min(workers or os.cpu_count() or 1, len(todo))
-                # no statistical profiler in our own workers: it samples the running case's stack
-                # every 10 ms (a case took about 10 % longer with it in one A/B run here)
-                with dask.config.set({"distributed.worker.profile.enabled": False}):
+                with dask.config.set(QUIET_WORKERS):
                     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            dashboard_address=None)
                 own = Client(cluster)
