@@ -129,3 +129,20 @@ def test_cli_sweep(tmp_path, capsys):
     assert main(["sweep", "--grid", "cable.mass_per_length=0,1.2", "--stop-time", "1", "--workers", "0",
                  "--no-case-plots", "--out", str(out)]) == 1
     assert "1 failed" in capsys.readouterr().out
+
+
+def test_plot_envelope_keeps_every_peak_in_order():
+    """Long runs are drawn through their envelope: no more than about MAX_POINTS points, the
+    extremes of every bucket kept, time still increasing; short runs untouched."""
+    import numpy as np
+
+    from umpcosim.plots import envelope
+    t = np.arange(300_001) * 0.05
+    y = np.sin(2 * np.pi * 0.262 * t) + 1e-3 * np.cos(7 * t)
+    tt, yy = envelope(t, y, 4000)
+    assert len(tt) <= 4000 + 151 and np.all(np.diff(tt) > 0)      # 2000 buckets of 151, a tail
+    assert yy.max() == y.max() and yy.min() == y.min()
+    i = np.searchsorted(t, tt)
+    assert np.array_equal(y[i], yy)                      # every kept point is a point of the line
+    ts, ys = t[:100], y[:100]
+    assert envelope(ts, ys, 4000)[0] is ts

@@ -17,12 +17,32 @@ PANELS = [("platform.x", "X (m)", 1.0), ("platform.y", "Y (m)", 1.0), ("platform
           ("platform.pitch", "pitch (deg)", 180 / np.pi)]
 
 
+MAX_POINTS = 4000   # per drawn line: a figure is about 1000 pixels wide
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """At most about max_points of (t, y) that draw the same line: in each of max_points/2 equal
+    buckets, the smallest and the largest value in their order (no peak is lost, no aliasing)."""
+    n = len(t)
+    if n <= max_points:
+        return t, y
+    size = -(-n // (max_points // 2))                 # points per bucket, rounded up
+    m = n // size * size
+    buckets = y[:m].reshape(-1, size)
+    lo, hi = buckets.argmin(axis=1), buckets.argmax(axis=1)
+    base = np.arange(buckets.shape[0]) * size
+    idx = np.sort(np.concatenate((base + lo, base + hi, np.arange(m, n))))
+    return t[idx], y[idx]
+
+
 def plot_trajectory(runs, path: str | Path):
-    """runs: [(label, time (k,), data (k, m), column names (m,))]."""
+    """runs: [(label, time (k,), data (k, m), column names (m,))]; long runs are drawn through
+    their envelope (`envelope`)."""
     fig, axes = plt.subplots(3, 2, figsize=(10, 8), sharex=True)
     for (name, label, scale), ax in zip(PANELS, axes.T.reshape(-1)):
         for run_label, t, data, columns in runs:
-            ax.plot(t, data[:, columns.index(name)] * scale, lw=0.8, label=run_label)
+            tt, yy = envelope(t, data[:, columns.index(name)] * scale)
+            ax.plot(tt, yy, lw=0.8, label=run_label)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
