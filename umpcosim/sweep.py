@@ -240,20 +240,32 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
             if row["status"] != "ok":
                 bar.write(f"case {row['case']} failed: {row['error']}")
 
+    result = {}
+
+    def conclude(dask_client=None):
+        """The table, then the comparison plots (on the cluster's workers when there is one)."""
+        table = result["table"] = [rows[s["name"]] for s in specs]
+        write_table(table, grid, out / "sweep.csv")
+        if plots:
+            parts = [(plot_overlays, table, specs, out), (plot_parameters, table, grid, specs, out)]
+            if dask_client is None:
+                for f, *a in parts:
+                    f(*a)
+            else:
+                dask_client.gather([dask_client.submit(f, *a, pure=False) for f, *a in parts])
+
     try:
         if todo and client is None and scheduler is None and workers == 0:
             for spec in todo:
                 finished(run_one(spec))
         elif todo:
-            _run_dask(todo, finished, workers, scheduler, client)
+            _run_dask(todo, finished, workers, scheduler, client, conclude)
     finally:
         if bar is not None:
             bar.close()
-    table = [rows[s["name"]] for s in specs]
-    write_table(table, grid, out / "sweep.csv")
-    if plots:
-        plot_sweep(table, grid, specs, out)
-    return table
+    if "table" not in result:
+        conclude()
+    return result["table"]
 
 
 # Our own LocalCluster's workers wake their event loop less often. A case runs in a worker
@@ -270,7 +282,7 @@ QUIET_WORKERS = {
 }
 
 
-def _run_dask(todo: list[dict], finished, workers, scheduler, client):
+def _run_dask(todo: list[dict], finished, workers, scheduler, client, conclude):
     import dask
     from distributed import Client, LocalCluster, as_completed
     cluster = own = None
@@ -297,6 +309,7 @@ def _run_dask(todo: list[dict], finished, workers, scheduler, client):
                 (Path(spec["out"]) / CASE_FILE).write_text(json.dumps(
                     {"status": "error", "settings": _settings(spec), "row": row, "error": row["error"]}, indent=2))
             finished(row)
+        conclude(client)
     finally:
         if own is not None:
             own.close()
@@ -358,21 +371,32 @@ def _axis_values(values: list):
 
 def plot_sweep(rows: list[dict], grid, specs: list[dict], out: Path) -> list[Path]:
     """trajectories.png, cable_shapes.png and offset_roll_vs_<name>.png from the finished cases."""
-    import matplotlib.pyplot as plt
+    return plot_overlays(rows, specs, out) + plot_parameters(rows, grid, specs, out)
 
+
+def plot_overlays(rows: list[dict], specs: list[dict], out: Path) -> list[Path]:
+    """trajectories.png and cable_shapes.png: the finished cases overlaid."""
     from .plots import plot_cable_shape, plot_trajectory
-    ok = [(s, r) for s, r in zip(specs, rows) if r["status"] == "ok"]
-    written = []
+    ok = [s for s, r in zip(specs, rows) if r["status"] == "ok"]
     if not ok:
-        return written
+        return []
     runs, shapes = [], []
-    for spec, _ in ok:
+    for spec in ok:
         t, data, columns, last = read_series(spec["out"])
         runs.append((label(spec["values"]), t, data, columns))
         shapes.append((label(spec["values"]), last))
     plot_trajectory(runs, out / "trajectories.png")
     plot_cable_shape(shapes, out / "cable_shapes.png")
-    written += [out / "trajectories.png", out / "cable_shapes.png"]
+    return [out / "trajectories.png", out / "cable_shapes.png"]
+
+
+def plot_parameters(rows: list[dict], grid, specs: list[dict], out: Path) -> list[Path]:
+    """offset_roll_vs_<name>.png: final X offset and mean roll against each swept parameter."""
+    from .plots import plt        # pyplot with the non-interactive backend plots.py selects
+    ok = [(s, r) for s, r in zip(specs, rows) if r["status"] == "ok"]
+    written = []
+    if not ok:
+        return written
     names = [n for n, _ in grid]
     for name in names:
         others = [n for n in names if n != name]
@@ -407,4 +431,4 @@ def plot_sweep(rows: list[dict], grid, specs: list[dict], out: Path) -> list[Pat
 
 
 __all__ = ["parse_grid", "expand", "case_name", "validate", "run_one", "run_sweep", "write_table", "read_table",
-           "read_series", "plot_sweep", "METRIC_COLUMNS", "POSE"]
+           "read_series", "plot_sweep", "plot_overlays", "plot_parameters", "METRIC_COLUMNS", "POSE"]
