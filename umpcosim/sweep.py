@@ -136,12 +136,44 @@ def _row(spec: dict, status: str, summary: dict | None = None, error: str = "", 
     return row
 
 
+_WORKER_EXIT_REGISTERED = []
+
+
+def _exit_past_destructors_in_worker():
+    """In a Dask worker process, end the process (once the worker has shut down and Python runs
+    its exit handlers) past pythonfmu's exit-time destructors, which can abort it
+    ("corrupted double-linked list"; umpcosim.fmu.exit_process). Registered last, so it runs
+    first among the exit handlers: every FMU instance is freed after each case already."""
+    if _WORKER_EXIT_REGISTERED:
+        return
+    try:
+        from distributed import get_worker
+        get_worker()
+    except (ImportError, ValueError):
+        return                                  # not in a Dask worker: leave this process alone
+    import atexit
+
+    def _exit():
+        from . import fmu
+        fmu._free_live_instances()
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(0)
+
+    atexit.register(_exit)
+    _WORKER_EXIT_REGISTERED.append(True)
+
+
 def run_one(spec: dict) -> dict:
     """Run one case and return its table row; never raises. spec: name, out (the case folder),
     case, sets (base overrides and the swept values as name=value), values, stop_time, step,
     algorithm, output_interval, plots. Writes case.json (and error.txt on an unexpected error)."""
     from . import fmu
     from .runner import run_case
+    _exit_past_destructors_in_worker()
     out = Path(spec["out"])
     out.mkdir(parents=True, exist_ok=True)
     (out / CASE_FILE).unlink(missing_ok=True)
