@@ -51,11 +51,9 @@ class Rotor(_slave.ComponentSlave):
     def advance(self, model, state, inputs, t, h):
         axis, hub_v = inputs["shaft_axis"], inputs["hub_velocity"]
         u = model.inflow(axis, hub_v)
-        travel = state["travel"] + u * h
-        # the loads and the power at the end of the step must be numbers (checked with the state)
-        end = model.outputs(travel, axis, hub_v)
-        return {"travel": travel, "end_power": end["power"],
-                **model.step_means(state["travel"], u, h, axis, inputs["angular_velocity"])}
+        means = model.step_means(state["travel"], u, h, axis, inputs["angular_velocity"])
+        # the power at the end of the step must be a number too (the state's floats are checked)
+        return {"travel": state["travel"] + u * h, "end_power": model.power(means["torque_end"], u), **means}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])

@@ -35,6 +35,14 @@ def exit_process(code: int) -> None:
     if not _EXTRACTED:
         sys.exit(code)
     atexit._run_exitfuncs()
+    end_now(code)
+
+
+def end_now(code: int) -> None:
+    """Free every live FMU instance, flush stdout and stderr and end the process at once
+    (os._exit: no further exit handlers, no C destructors). For exit_process and for an exit
+    handler of its own (a Dask worker's, umpcosim.sweep)."""
+    _free_live_instances()
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -143,7 +143,7 @@ def _exit_past_destructors_in_worker():
     """In a Dask worker process, end the process (once the worker has shut down and Python runs
     its exit handlers) past pythonfmu's exit-time destructors, which can abort it
     ("corrupted double-linked list"; umpcosim.fmu.exit_process). Registered last, so it runs
-    first among the exit handlers: every FMU instance is freed after each case already."""
+    first among the exit handlers; end_now frees any FMU instance still alive itself."""
     if _WORKER_EXIT_REGISTERED:
         return
     try:
@@ -153,17 +153,8 @@ def _exit_past_destructors_in_worker():
         return                                  # not in a Dask worker: leave this process alone
     import atexit
 
-    def _exit():
-        from . import fmu
-        fmu._free_live_instances()
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(0)
-
-    atexit.register(_exit)
+    from .fmu import end_now
+    atexit.register(end_now, 0)
     _WORKER_EXIT_REGISTERED.append(True)
 
 

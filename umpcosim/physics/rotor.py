@@ -127,13 +127,19 @@ class RotorModel:
         The moment over this step is about the shaft axis at its start (the platform holds it in
         its body frame, so it turns with the shaft). The next step starts one step later, when
         the shaft has turned: its moment is about the axis turned by the platform's angular
-        velocity (rad/s, inertial) over h, held constant (Rodrigues' rotation)."""
+        velocity (rad/s, inertial) over h, held constant (Rodrigues' rotation). torque_end is the
+        torque at the end of this step."""
         (t0, q0), (t1, q1), (t2, q2) = (self.loads(s, inflow) for s in
                                         (travel, travel + inflow * h, travel + 2.0 * inflow * h))
         axis = self.unit_axis(shaft_axis)
         ahead = axis if angular_velocity is None else _rotated(axis, angular_velocity, h)
         return {"force_mean": np.array([0.5 * (t0 + t1), 0.0, 0.0]), "moment_mean": 0.5 * (q0 + q1) * axis,
-                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * ahead}
+                "force_next": np.array([0.5 * (t1 + t2), 0.0, 0.0]), "moment_next": 0.5 * (q1 + q2) * ahead,
+                "torque_end": q1}
+
+    def power(self, torque: float, inflow: float) -> float:
+        """Shaft power (W): torque times the rotor speed at this inflow."""
+        return torque * self.speed0 * inflow / self.u_ref
 
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         u = self.inflow(shaft_axis, hub_velocity)
@@ -143,6 +149,6 @@ class RotorModel:
             "force": np.array([thrust, 0.0, 0.0]),
             "moment": torque * axis,
             "thrust": thrust, "torque": torque,
-            "power": torque * self.speed0 * u / self.u_ref,
+            "power": self.power(torque, u),
             "inflow_speed": u,
         }
