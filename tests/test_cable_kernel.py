@@ -191,18 +191,20 @@ def _states(m):
 @pytest.mark.parametrize("case", range(3))
 def test_compiled_step_equals_numpy_step(case):
     """cable_ros2.step (compiled, block-tridiagonal elimination) and CableModel.step (NumPy,
-    banded LU) are the same ROS2 step: new state and error estimate agree to rounding."""
+    banded LU) are the same ROS2 step: new state, top-node impulse and error estimate agree to
+    rounding."""
     from umpcosim.physics import cable_ros2
     m = model(seabed_depth=31.5)
     r, v = _states(m)[case]
     top, vt, at = np.array([0.25, -13.0, 0.0]), np.array([0.3, -0.1, 0.05]), np.array([0.5, 0.2, -0.1])
     for h in (0.001, 0.02, 0.05):
-        rn, vn, err = m.step(top, vt, r, v, h, at, want_error=True)
-        r1, v1 = np.empty_like(r), np.empty_like(v)
-        status, err1 = cable_ros2.step(m.kernel_parameters, m.anchor, top, vt, at, r, v, h, r1, v1)
+        rn, vn, imp, err = m.step(top, vt, r, v, h, at, want_error=True)
+        r1, v1, imp1 = np.empty_like(r), np.empty_like(v), np.empty(3)
+        status, err1 = cable_ros2.step(m.kernel_parameters, m.anchor, top, vt, at, r, v, h, r1, v1, imp1)
         assert status == cable_ros2.OK
         np.testing.assert_allclose(r1, rn, rtol=0, atol=1e-12)
         np.testing.assert_allclose(v1, vn, rtol=0, atol=1e-9 * max(1.0, np.abs(vn).max()))
+        np.testing.assert_allclose(imp1, imp, rtol=1e-9, atol=1e-9 * h * max(1.0, np.abs(imp).max() / h))
         assert err1 == pytest.approx(err, rel=1e-9, abs=1e-9)
 
 

@@ -20,10 +20,11 @@ Jacobian and one block elimination, linear in the segment count. The internal-st
 compiled by numba (cable_ros2.py; CableModel.step is the same step in NumPy, with a banded LU,
 and the tests hold the two equal). The
 internal step is chosen from ROS2's embedded first-order solution, its local error measured as
-a segment force (`tolerance`, N), never longer than `max_internal_step`. Within a step the top
+a force on the line (`tolerance`, N: a node's position error times the line's axial stiffness
+EA/L plus its velocity error times BA/L), never longer than `max_internal_step`. Within a step the top
 node follows position + velocity*tau + acceleration*tau^2/2 (the platform's fairlead), as part
 of the implicit step. Besides the force at the end of a step, the line gives its mean over the
-step (the impulse / h, trapezoidal over the internal steps) and a prediction of its mean over
+step (the impulse / h, the impulse integrated by ROS2 as one more state) and a prediction of its mean over
 the next step (2*end - mean), for importers that step every FMU from the same instant.
 """
 from __future__ import annotations
@@ -311,17 +312,23 @@ class CableModel:
         """One ROS2 step of length h (s) with the top node on the path
         r_top0 + v_top*tau + a_top*tau^2/2 (a_top = 0 if None).
 
-        r, v: free-node positions (m) and velocities (m/s), (n-1, 3). Returns the new (r, v).
+        r, v: free-node positions (m) and velocities (m/s), (n-1, 3). Returns the new (r, v) and
+        the impulse of the force on the top node over the step (N s), and with want_error the
+        error estimate (N) after them.
         With y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
             a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
         plus the top node's own stage increments through segment 0 (the top node is a state with
         d(r_top)/dt = v_top, d(v_top)/dt = a_top, integrated exactly); M frozen at the step start.
+        The impulse I is one more state, I' = F_top(y), integrated by the same two stages:
+            k_i = F_top(stage i) [- 2 k_1 for i = 2] + gamma h dF_top/dy (stage increments i),
+        so a stiff transient of segment 0 that ROS2 damps out adds nothing to it, as in the exact
+        solution (the trapezoidal rule over the internal step would add h/2 of its initial value).
         """
         nf = self.n - 1
         hg = GAMMA * h
         a_top = np.zeros(3) if a_top is None else a_top
         rr, vv = self._full(r_top0, v_top, r, v)
-        f, (f_seg_tension, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
+        f, (_, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
         tm = self.node_tangents(t)
         kb = self.contact(r)
         kb = kb if kb.any() else None
@@ -349,21 +356,23 @@ class CableModel:
         v_new = v + h * (1.5 * b1 + 0.5 * b2)
         if not math.isfinite(r_new.sum() + v_new.sum()):
             raise CableDivergence("non-finite cable state")
+        def top_rate(stage_force, a, b, dr_top, dv_top):     # F_top + gamma h dF_top/dy k
+            return stage_force + hg * (K[0] @ (a[0] - dr_top) + C[0] @ (b[0] - dv_top) + D[0] @ (b[0] + dv_top))
+
+        i1 = top_rate(f[0], a1, b1, top1, a_top)
+        i2 = top_rate(f2[0] - 2.0 * i1, a2, b2, top2, -a_top)
+        impulse = h * (1.5 * i1 + 0.5 * i2)
         if want_error:
             # embedded first-order solution y + h k1 (linearly implicit Euler): the state error is
-            # ~ h (k1 + k2)/2; measured as the force error it makes in each segment (N): axial
-            # stretch times EA/l0, stretch rate times BA/l0, and the turn of the segment times
-            # its tension; the largest over the segments
-            er, ev = np.zeros((nf + 2, 3)), np.zeros((nf + 2, 3))
-            er[1:-1], ev[1:-1] = a1 + a2, b1 + b2
-            dr, dv = er[1:] - er[:-1], ev[1:] - ev[:-1]
-            axial = np.einsum("ij,ij->i", dr, t)
-            turn = dr - axial[:, None] * t
-            tension = np.abs(f_seg_tension)
-            force = (np.abs(axial) * (self.ea / self.l0) + np.abs(np.einsum("ij,ij->i", dv, t)) * (self.ba / self.l0)
-                     + np.sqrt(np.einsum("ij,ij->i", turn, turn)) * tension / self.l0)
-            return r_new, v_new, 0.5 * h * force.max()
-        return r_new, v_new
+            # ~ h (k1 + k2)/2; measured as a force on the line (N): each free node's position error
+            # times the line's axial stiffness EA/L plus its velocity error times BA/L, L = n l0;
+            # the largest over the nodes. (Not per segment: a segment's stiffness EA/l0 grows with
+            # n, and so would the steps; the fairlead force error at a fixed step does not.)
+            er, ev = a1 + a2, b1 + b2
+            force = (np.linalg.norm(er, axis=1) * (self.ea / self.l0)
+                     + np.linalg.norm(ev, axis=1) * (self.ba / self.l0)) / self.n
+            return r_new, v_new, impulse, 0.5 * h * force.max()
+        return r_new, v_new, impulse
 
     @staticmethod
     def _k_times(K, p, p_top):
@@ -389,11 +398,13 @@ class CableModel:
     def advance(self, r_top0, v_top, r, v, h, a_top=None, dt=None):
         """Advance by h (s), the top node on the path r_top0 + v_top*tau + a_top*tau^2/2.
 
-        Internal steps are chosen by the ROS2 error estimate so that the local error, as an
-        axial force on a segment, stays below `tolerance` (N); no step is longer than max_step
+        Internal steps are chosen by the ROS2 error estimate so that the local error, as a
+        force on the line (position error times EA/L, velocity error times BA/L), stays below
+        `tolerance` (N); no step is longer than max_step
         and the last one ends exactly at h. dt is the step to try first (the last accepted one).
-        Returns (r, v, mean fairlead force over the step (N, inertial, trapezoidal rule over the
-        internal steps), the step to try next time, the fairlead force at the end of the step).
+        Returns (r, v, mean fairlead force over the step (N, inertial: the impulse integrated by
+        ROS2 with the state, see `step`), the step to try next time, the fairlead force at the
+        end of the step).
         The loop runs compiled (cable_ros2.advance); `step` is the same method in NumPy.
         """
         a_top = _ZERO3 if a_top is None else a_top

@@ -320,14 +320,15 @@ def workspace(n):
 
 
 @njit(cache=True)
-def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new):
+def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, impulse):
     """One ROS2 step of length h (s) from free-node state r, v (n-1, 3) into r_new, v_new, the top
-    node on top0 + vtop tau + atop tau^2/2. Returns (status, error estimate as a segment force (N))."""
-    return _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, workspace(r.shape[0] + 1))
+    node on top0 + vtop tau + atop tau^2/2; impulse (3,) gets the top-node force's impulse over
+    the step (N s). Returns (status, error estimate as a force on the line (N))."""
+    return _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, workspace(r.shape[0] + 1), impulse)
 
 
 @njit(cache=True)
-def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws):
+def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws, impulse):
     nf = r.shape[0]
     n = nf + 1
     hg = GAMMA * h
@@ -394,27 +395,27 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws):
             finite += r_new[i, a] + v_new[i, a]
     if not math.isfinite(finite):
         return NON_FINITE, 0.0
-    # error of the embedded first-order solution, as a force per segment (see CableModel.step)
+    # the top-node force's impulse, integrated by the same ROS2 step as one more state
+    # (I' = F(y), dF/dy from segment 0's blocks; see CableModel.step)
+    for a in range(3):
+        g1 = 0.0
+        g2 = 0.0
+        for b in range(3):
+            g1 += (K[0, a, b] * (a1[0, b] - vtop[b] - hg * atop[b]) + C[0, a, b] * (b1[0, b] - atop[b])
+                   + D[0, a, b] * (b1[0, b] + atop[b]))
+            g2 += (K[0, a, b] * (a2[0, b] + vtop[b] - (h - 3.0 * hg) * atop[b]) + C[0, a, b] * (b2[0, b] + atop[b])
+                   + D[0, a, b] * (b2[0, b] - atop[b]))
+        k1 = f[0, a] + hg * g1
+        k2 = f2[0, a] - 2.0 * k1 + hg * g2
+        impulse[a] = h * (1.5 * k1 + 0.5 * k2)
+    # error of the embedded first-order solution, as a force on the line (see CableModel.step)
     err = 0.0
-    for j in range(n):
-        d0 = d1 = d2 = e0 = e1 = e2 = 0.0
-        if j < nf:
-            d0, d1, d2 = a1[j, 0] + a2[j, 0], a1[j, 1] + a2[j, 1], a1[j, 2] + a2[j, 2]
-            e0, e1, e2 = b1[j, 0] + b2[j, 0], b1[j, 1] + b2[j, 1], b1[j, 2] + b2[j, 2]
-        if j > 0:
-            d0 -= a1[j - 1, 0] + a2[j - 1, 0]
-            d1 -= a1[j - 1, 1] + a2[j - 1, 1]
-            d2 -= a1[j - 1, 2] + a2[j - 1, 2]
-            e0 -= b1[j - 1, 0] + b2[j - 1, 0]
-            e1 -= b1[j - 1, 1] + b2[j - 1, 1]
-            e2 -= b1[j - 1, 2] + b2[j - 1, 2]
-        axial = d0 * t[j, 0] + d1 * t[j, 1] + d2 * t[j, 2]
-        rate = e0 * t[j, 0] + e1 * t[j, 1] + e2 * t[j, 2]
-        tx, ty, tz = d0 - axial * t[j, 0], d1 - axial * t[j, 1], d2 - axial * t[j, 2]
-        force = (abs(axial) * p[P_EA] + abs(rate) * p[P_BA]
-                 + math.sqrt(tx * tx + ty * ty + tz * tz) * abs(tension[j]) / p[P_L0])
-        err = max(err, force)
-    return OK, 0.5 * h * err
+    for i in range(nf):
+        d0, d1, d2 = a1[i, 0] + a2[i, 0], a1[i, 1] + a2[i, 1], a1[i, 2] + a2[i, 2]
+        e0, e1, e2 = b1[i, 0] + b2[i, 0], b1[i, 1] + b2[i, 1], b1[i, 2] + b2[i, 2]
+        err = max(err, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) * p[P_EA]
+                  + math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * p[P_BA])
+    return OK, 0.5 * h * err / n
 
 
 @njit(cache=True)
@@ -432,14 +433,14 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
     top = top0.copy()
     vt = vtop.copy()
     _fill(rr, vv, top, vt, r, v)
-    f_prev = np.empty(3)
-    if not _end_force(rr, vv, p, f_prev):
-        return COINCIDENT, r, v, dt, 0.0, 0
     f_now = np.empty(3)
+    if not _end_force(rr, vv, p, f_now):     # the start state must be a line
+        return COINCIDENT, r, v, dt, 0.0, 0
     impulse = np.zeros(3)
     r1 = np.empty_like(r)
     v1 = np.empty_like(v)
     ws = workspace(n)
+    d_imp = np.empty(3)
     r = r.copy()
     v = v.copy()
     tau, tiny = 0.0, h * 1e-6
@@ -452,7 +453,7 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
         stp = min(dt, h - tau)
         if h - tau - stp < 0.1 * stp:           # do not leave a sliver for the last step
             stp = h - tau
-        status, err = _step(p, anchor, top, vt, atop, r, v, stp, r1, v1, ws)
+        status, err = _step(p, anchor, top, vt, atop, r, v, stp, r1, v1, ws, d_imp)
         if status != OK:
             return status, r, v, dt, 0.0, count
         if err > p_tol and stp > h / 256.0:
@@ -464,19 +465,17 @@ def advance(p, anchor, top0, vtop, atop, r, v, h, dt, limit, out_force):
         for a in range(3):
             top[a] = top0[a] + tau * vtop[a] + 0.5 * tau * tau * atop[a]
             vt[a] = vtop[a] + tau * atop[a]
-        _fill(rr, vv, top, vt, r, v)
-        if not _end_force(rr, vv, p, f_now):
-            return COINCIDENT, r, v, dt, 0.0, count
-        for a in range(3):
-            impulse[a] += 0.5 * stp * (f_prev[a] + f_now[a])
-            f_prev[a] = f_now[a]
+            impulse[a] += d_imp[a]
         dt = stp * min(4.0, max(0.2, 0.9 * math.sqrt(p_tol / max(err, 1e-300))))
         dt = min(maxdt, max(floor, dt))   # no step longer than max_step, none shorter than h/256
+    _fill(rr, vv, top, vt, r, v)
+    if not _end_force(rr, vv, p, f_now):
+        return COINCIDENT, r, v, dt, 0.0, count
     longest = 0.0
     for j in range(n):
         dx, dy, dz = rr[j + 1, 0] - rr[j, 0], rr[j + 1, 1] - rr[j, 1], rr[j + 1, 2] - rr[j, 2]
         longest = max(longest, math.sqrt(dx * dx + dy * dy + dz * dz))
     for a in range(3):
         out_force[0, a] = impulse[a] / h
-        out_force[1, a] = f_prev[a]
+        out_force[1, a] = f_now[a]
     return OK, r, v, min(dt, maxdt), longest, count

@@ -134,7 +134,7 @@ CABLE = [
     P("seabed_depth", "m", "Depth of the seabed below the surface (Y = -depth); nodes below it meet MoorDyn's contact spring-damper", 33.5, minimum=0.0, maximum=1e5),
     P("breaking_load", "N", "A warning is logged when the top tension exceeds this (E*A read as strength: 19.6 kN)", 19604.0, minimum=0.0, maximum=1e12, positive=True),
     P("max_internal_step", "s", "Largest internal integration step (linearly implicit Rosenbrock ROS2)", 0.05, minimum=0.0, maximum=10.0, positive=True),
-    P("tolerance", "N", "Local error allowed per internal step, as a segment force; sets the internal step", 0.1, minimum=0.0, maximum=1e9, positive=True),
+    P("tolerance", "N", "Local error allowed per internal step, as a force on the line (node position error x EA/L + velocity error x BA/L); sets the internal step", 0.01, minimum=0.0, maximum=1e9, positive=True),
     *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", (0.25, -13.5, 0.0)),
     *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial"),
     *vec3("fairlead_acceleration", "input", "m/s2", "Fairlead acceleration, inertial; within a step the fairlead follows position + velocity*tau + acceleration*tau^2/2"),
