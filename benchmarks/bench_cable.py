@@ -6,13 +6,15 @@ The line, the motion, MoorDyn's input file and the frame map are those of tests/
 (loaded from there). Both codes run side by side in this one process, 600 s simulated at the
 0.05 s macro step. "Error" is each code's own time-discretisation error: the RMS difference of
 the fairlead tension from the same code with a much finer internal step (ours: max_internal_step
-0.002 s at 0.001 N; MoorDyn: RK4 at dtM = 0.0002 s) over the last 2/3 of a 60 s run, in % of the
+0.001 s at 0.0001 N; MoorDyn: RK4 at dtM = 0.0002 s) over the last 2/3 of a 60 s run, in % of the
 tension's oscillation amplitude. Ours runs at the Cable FMU's default tolerance, at 1 N and at
 the largest tolerance at least as accurate as MoorDyn at its largest stable dtM ("equal
 accuracy"); MoorDyn at the tests' setting (RK2, dtM = 0.001 s) and at its largest stable dtM.
 The ratio is MoorDyn's wall time / ours (> 1: ours is faster). Then the cost per simulated
-second for 10/20/40/80 segments (ours at the default tolerance, with its internal steps per
-macro step; MoorDyn: RK2 at its largest stable dtM scaled by 20/n, keeping its CFL number).
+second for 10-160 segments (after the first 20 s): ours at the default tolerance, with its internal steps per macro
+step, under the MoorDyn-style drive (velocity constant over each step, so it jumps at every
+step) and under the Cable FMU's drive in the co-simulation (position, velocity and acceleration
+at each step start); MoorDyn: RK2 at its largest stable dtM scaled by 20/n (its CFL number kept).
 Not run by pytest.
 """
 from __future__ import annotations
@@ -34,7 +36,7 @@ spec.loader.exec_module(T)
 
 
 DEFAULT = interface.parameters(interface.CABLE)["tolerance"]   # the Cable FMU's default (N)
-TOLERANCES = (8.0, 1.0, 0.5, 0.3, 0.2, 0.1)
+TOLERANCES = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.02, 0.01)
 
 
 def tension(f):
@@ -56,7 +58,7 @@ def main():
 
     # --- accuracy of each code's time stepping (60 s runs)
     t_acc = 60.0
-    ts, f_ref_o, *_ = T.run_ours(pos, t_acc, max_internal_step=0.002, tolerance=1e-3)
+    ts, f_ref_o, *_ = T.run_ours(pos, t_acc, max_internal_step=0.001, tolerance=1e-4)
     _, f_ref_m, *_ = T.run_moordyn(pos, t_acc, dtm=0.0002, scheme="RK4")
     amp = 0.5 * np.ptp(tension(f_ref_m)[ts > t_acc / 3])
     our_err = {}
@@ -98,17 +100,20 @@ def main():
 
     # --- cost per simulated second against the segment count
     t_seg = 60.0
-    print(f"\n  segments  ours at {DEFAULT:g} N (ms/sim s, internal steps/macro step)  MoorDyn (ms/sim s, dtM)"
-          "   mean tension ours / MoorDyn (N)")
-    for n in (10, 20, 40, 80):
-        ts_n, fo, wo, m, _ = T.run_ours(pos, t_seg, n=n, tolerance=DEFAULT)
+    print(f"\n  cost per simulated second (ms; ours after the first 20 s; best of 3), internal steps per"
+          f" macro step in brackets; ours at {DEFAULT:g} N")
+    print("  segments  ours, MoorDyn-style drive  ours, FMU drive (C1)  MoorDyn (dtM)     mean tension ours / MoorDyn (N)")
+    for n in (10, 20, 40, 80, 160):
+        # the best of three runs each: single runs on a shared machine vary by +-30 %
+        wo, per = min(T.run_counted(args.case, args.kind, t_seg, n, smooth=False, tolerance=DEFAULT) for _ in range(3))
+        ws, per_s = min(T.run_counted(args.case, args.kind, t_seg, n, smooth=True, tolerance=DEFAULT) for _ in range(3))
+        ts_n, fo, *_ = T.run_ours(pos, t_seg, n=n, tolerance=DEFAULT)
         dtm_n = fastest * 20.0 / n
-        _, fm, wm, *_ = T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)
+        _, fm, _, *_ = T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)
+        wm = min(T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)[2] for _ in range(3))
         sel = ts_n > t_seg / 3
-        per = m.stats["internal_steps"] / round(t_seg / T.H)
-        print(f"  {n:8d}  {1e3 * wo / t_seg:15.2f} ({per:4.1f})  {1e3 * wm / t_seg:34.2f} ({dtm_n:.4g})   "
-              f"{tension(fo)[sel].mean():8.2f} / {tension(fm)[sel].mean():8.2f}")
-
+        print(f"  {n:8d}  {wo:15.2f} ({per:4.1f})  {ws:13.2f} ({per_s:4.1f})  "
+              f"{1e3 * wm / t_seg:8.2f} ({dtm_n:.4g})   {tension(fo)[sel].mean():8.2f} / {tension(fm)[sel].mean():8.2f}")
 
 if __name__ == "__main__":
     main()

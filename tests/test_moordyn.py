@@ -26,7 +26,6 @@ tension difference within 3 % of MoorDyn's amplitude.
 from __future__ import annotations
 
 import contextlib
-import inspect
 import math
 import os
 import tempfile
@@ -138,12 +137,9 @@ def prescribed(case: str, kind: str | None):
     return lambda t: x0 + amp * math.sin(w * t) * e
 
 
-_ADAPTIVE = "dt" in inspect.signature(CableModel.advance).parameters
-
-
-def run_ours(pos, t_end: float, n: int = 20, model_class=CableModel, **over):
+def run_ours(pos, t_end: float, n: int = 20, **over):
     """Our kernel under the prescribed fairlead. Returns (times, forces (k, 3), wall s, model, r)."""
-    m = model_class.from_parameters(cable_parameters(n, **over))
+    m = CableModel.from_parameters(cable_parameters(n, **over))
     r = m.straight_line(pos(0.0))
     v = np.zeros_like(r)
     steps = int(round(t_end / H))
@@ -152,14 +148,36 @@ def run_ours(pos, t_end: float, n: int = 20, model_class=CableModel, **over):
     t0 = time.perf_counter()
     for k in range(steps):
         a, b = pos(k * H), pos((k + 1) * H)
-        vt = (b - a) / H
-        out = m.advance(a, vt, r, v, H, **({"dt": dt} if _ADAPTIVE else {}))
-        r, v = out[0], out[1]
-        if _ADAPTIVE and len(out) > 3:
-            dt = out[3]
-        forces[k] = m.fairlead_force(b, vt, r, v)[0]
+        r, v, _, dt, forces[k] = m.advance(a, (b - a) / H, r, v, H, None, dt)   # force at the step end
     wall = time.perf_counter() - t0
     return H * np.arange(1, steps + 1), forces, wall, m, r
+
+
+def run_counted(case: str, kind: str, t_end: float, n: int = 20, smooth: bool = True, skip: float = 20.0, **over):
+    """Ours under the prescribed fairlead, driven as the Cable FMU is in the co-simulation
+    (smooth: the fairlead's position, velocity and acceleration at each step start, a C1 path)
+    or as MoorDyn is (not smooth: the velocity (x(t+h) - x(t))/h held over each step, so it jumps
+    at every step). Counted after `skip` s, past the start from a straight line.
+    Returns (wall ms per simulated second, internal steps per macro step)."""
+    x0 = FAIRLEAD[case]
+    e, amp, period = MOTION[kind]
+    w = 2.0 * math.pi / period
+    pos = prescribed(case, kind)
+    m = CableModel.from_parameters(cable_parameters(n, **over))
+    r = m.straight_line(x0)
+    v, dt = np.zeros_like(r), None
+    steps, first = int(round(t_end / H)), int(round(skip / H))
+    t0 = c0 = 0
+    for k in range(steps):
+        if k == first:
+            t0, c0 = time.perf_counter(), m.stats["internal_steps"]
+        t = k * H
+        if smooth:
+            r, v, _, dt, _ = m.advance(pos(t), amp * w * math.cos(w * t) * e, r, v, H,
+                                       -amp * w * w * math.sin(w * t) * e, dt)
+        else:
+            r, v, _, dt, _ = m.advance(pos(t), (pos(t + H) - pos(t)) / H, r, v, H, None, dt)
+    return 1e3 * (time.perf_counter() - t0) / (t_end - skip), (m.stats["internal_steps"] - c0) / (steps - first)
 
 
 def run_moordyn(pos, t_end: float, n: int = 20, dtm: float = MD_DTM, scheme: str = MD_SCHEME):
@@ -233,10 +251,10 @@ def test_prescribed_motion_against_moordyn(case, kind):
 def test_segment_convergence_and_linear_cost():
     """10, 20, 40, 80 segments at the 0.05 s macro step (taut case, surge): tension and shape
     converge toward the 80-segment line, and the work per simulated second grows no faster than
-    linearly with the segment count at a fixed internal step: one internal step costs O(n) by
-    construction (block-tridiagonal elimination), and the number of internal steps is set by the
-    tolerance, not by a stability limit. Counted, not timed (wall times are in
-    benchmarks/bench_cable.py)."""
+    linearly with the segment count: one internal step costs O(n) by construction
+    (block-tridiagonal elimination), and the number of internal steps is set by the tolerance on
+    an error measured on the whole line (not per segment), not by a stability limit. Counted, not
+    timed (wall times are in benchmarks/bench_cable.py)."""
     pos = prescribed("taut", "surge")
     t_end = 42.0
     res = {}
@@ -252,11 +270,12 @@ def test_segment_convergence_and_linear_cost():
     assert d_mean[0] > d_mean[1] > d_mean[2] and d_shape[0] > d_shape[1] > d_shape[2], (d_mean, d_shape)
     assert d_mean[2] < 0.001 * ref["mean"] and d_amp[2] < 0.005 * ref["amp"], (d_mean, d_amp)
     assert d_shape[1] < 0.005 and d_shape[2] < 0.002, d_shape          # m
-    # internal steps: at the default tolerance (0.1 N) they grow as about n^0.4 (the finer line's
-    # faster axial modes are resolved: cost ~ n^1.4, below MoorDyn's n^2); at a tolerance of 8 N
-    # they stay one per macro step (cost ~ n)
-    steps = {n: res[n]["steps"] for n in res}
-    assert min(steps.values()) >= t_end / H, steps                # at least one per macro step
-    assert steps[80] <= np.sqrt(8.0) * steps[10], steps
-    coarse = {n: run_ours(pos, t_end, n=n, tolerance=8.0)[3].stats["internal_steps"] for n in (10, 80)}
-    assert coarse[80] <= 1.05 * coarse[10], coarse
+    # internal steps per macro step past the start: driven as in the co-simulation (position,
+    # velocity and acceleration of the fairlead) they do not grow with n (measured 11.0 at 10
+    # segments, 11.3 at 80, over 20-30 s); driven MoorDyn-style (the velocity jumps at every macro
+    # step) the finer line resolves the kicks and they grow slowly (11.3 -> 15.4)
+    fmu = {n: run_counted("taut", "surge", 30.0, n=n)[1] for n in (10, 80)}
+    kicked = {n: run_counted("taut", "surge", 30.0, n=n, smooth=False)[1] for n in (10, 80)}
+    assert min(fmu.values()) >= 1.0 and fmu[80] <= 1.1 * fmu[10], fmu
+    assert kicked[80] <= 1.6 * kicked[10], kicked
+    assert min(res[n]["steps"] for n in res) >= t_end / H, res     # at least one per macro step

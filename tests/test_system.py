@@ -71,9 +71,9 @@ def reference_30s():
 
 
 # largest |co-simulation - reference| allowed over the first 30 s: (X, Y, Z in m, roll in deg);
-# measured 0.03 / 0.15 / 0.03 cm and 0.012 deg (Gauss-Seidel), 0.37 / 0.65 / 0.55 cm and
+# measured 0.025 / 0.083 / 0.014 cm and 0.0066 deg (Gauss-Seidel), 0.35 / 0.63 / 0.58 cm and
 # 0.26 deg (Jacobi) (docs/VALIDATION.md section 3)
-BOUNDS = {"gauss-seidel": (0.005, 0.02), "jacobi": (0.015, 0.5)}
+BOUNDS = {"gauss-seidel": (0.003, 0.012), "jacobi": (0.015, 0.5)}
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
