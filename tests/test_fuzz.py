@@ -362,16 +362,20 @@ def _child_main(argv=None):
     ap.add_argument("--shrink", action="store_true", help="shrink a failing example (slower)")
     ap.add_argument("--seed", type=int, default=None, help="draw other examples than the deterministic CI run")
     args = ap.parse_args(argv)
+    from umpcosim.fmu import exit_process
     t = time.perf_counter()
     try:
         counts = fuzz(args.model, args.fmu, args.examples or EXAMPLES[args.model], args.shrink, args.seed)
     except Exception:
         traceback.print_exc()
         print(f"FAILED after {time.perf_counter() - t:.1f} s", file=sys.stderr)
-        sys.exit(1)
+        exit_process(1)
     print(f"{args.model}: {args.examples or EXAMPLES[args.model]} examples passed in {time.perf_counter() - t:.1f} s")
     steps = {st: n for (c, st), n in counts.items() if c == "doStep"}
     print(f"  doStep statuses: {dict(sorted(steps.items()))}; calls: {sum(counts.values())}")
+    # past pythonfmu's library destructor, which reads memory freed by the C++ exit handlers
+    # (umpcosim.fmu.exit_process); a crash while fuzzing is still a crash
+    exit_process(0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -27,11 +27,13 @@ _LIVE: set = set()   # instances not freed yet (strong references: their C side 
 
 def exit_process(code: int) -> None:
     """End the process with `code`, skipping the C library's exit-time destructors if a pythonfmu
-    FMU was loaded here: pythonfmu's shared library keeps interpreter state in a static object
-    whose destructor can run after (or during) Python's own shutdown and corrupt the heap
-    ("corrupted double-linked list", SIGABRT after all work is done; upstream NTNU-IHB/PythonFMU
-    issue 228; seen here about once in twenty processes). Python's exit handlers still run
-    first (live FMU instances are freed, temporary folders removed, files flushed)."""
+    FMU was loaded here: pythonfmu's shared library keeps interpreter state in a static
+    shared_ptr, and its library destructor (finalizePythonInterpreter) resets it after the C++
+    exit handlers have already destroyed it: a use-after-free that can corrupt the heap
+    ("corrupted double-linked list", SIGABRT after all work is done; valgrind shows the invalid
+    read in finalizePythonInterpreter, of a block freed in __run_exit_handlers; upstream
+    NTNU-IHB/PythonFMU issue 228). Python's exit handlers still run first (live FMU instances
+    are freed, temporary folders removed, files flushed)."""
     if not _EXTRACTED:
         sys.exit(code)
     atexit._run_exitfuncs()
