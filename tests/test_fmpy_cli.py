@@ -4,7 +4,9 @@ fmpy unloads an FMU's shared library after the run; a pythonfmu library unloaded
 interpreter lives on can corrupt the heap at exit ("corrupted double-linked list"; upstream:
 NTNU-IHB/PythonFMU issue 228). It was seen here about once in twenty runs. The command line is
 run with fmpy's library unloading switched off, the workaround fmpy's maintainer gives
-(CATIA-Systems/FMPy issue 147); our own master never unloads the libraries."""
+(CATIA-Systems/FMPy issue 147); our own master never unloads the libraries. Even loaded, the
+library's own destructor reads freed memory at process exit (valgrind; umpcosim.fmu.exit_process),
+so the command ends with os._exit once fmpy's main has returned and the output is written."""
 import subprocess
 import sys
 
@@ -17,7 +19,8 @@ pytestmark = pytest.mark.fmu
 def simulate(fmu, tmp_path):
     out = tmp_path / f"{fmu.stem}.csv"
     code = ("import sys, fmpy.fmi1; fmpy.fmi1._FMU.freeLibrary = lambda self: None; "
-            "from fmpy.cli import main; sys.argv[0] = 'fmpy'; main()")
+            "from fmpy.cli import main; sys.argv[0] = 'fmpy'; main(); "
+            "sys.stdout.flush(); sys.stderr.flush(); import os; os._exit(0)")
     proc = subprocess.run([sys.executable, "-c", code, "simulate", str(fmu), "--output-file", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
