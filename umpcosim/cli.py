@@ -16,7 +16,8 @@ def _fmt_summary(s: dict) -> str:
     return "\n".join([
         f"case {s['case']}: {s['stop_time']:g} s at {s['step_size']:g} s ({s['algorithm']}) in {s['wall_time_s']:.2f} s wall",
         f"  final X = {f['platform.x']:.3f} m, Y = {f['platform.y']:.3f} m, Z = {f['platform.z'] * 1e3:.2f} mm",
-        f"  last 100 s: roll mean {m['platform.roll'] * deg:.3f} deg, amplitude {a['platform.roll'] * deg:.3f} deg; "
+        f"  {'last 100 s' if s['stop_time'] > 100.0 else 'whole run'}: roll mean {m['platform.roll'] * deg:.3f} deg, "
+        f"amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {m['platform.yaw'] * deg:.3f} deg; pitch mean {m['platform.pitch'] * deg:.3f} deg",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
