@@ -109,11 +109,12 @@ def main():
         ws, per_s = min(T.run_counted(args.case, args.kind, t_seg, n, smooth=True, tolerance=DEFAULT) for _ in range(3))
         ts_n, fo, *_ = T.run_ours(pos, t_seg, n=n, tolerance=DEFAULT)
         dtm_n = fastest * 20.0 / n
-        _, fm, _, *_ = T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)
-        wm = min(T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n)[2] for _ in range(3))
+        md_runs = [T.run_moordyn(pos, t_seg, n=n, dtm=dtm_n) for _ in range(3)]
+        fm, wm = md_runs[0][1], min(run[2] for run in md_runs)
         sel = ts_n > t_seg / 3
         print(f"  {n:8d}  {wo:15.2f} ({per:4.1f})  {ws:13.2f} ({per_s:4.1f})  "
               f"{1e3 * wm / t_seg:8.2f} ({dtm_n:.4g})   {tension(fo)[sel].mean():8.2f} / {tension(fm)[sel].mean():8.2f}")
+
 
 if __name__ == "__main__":
     main()

@@ -356,6 +356,7 @@ class CableModel:
         v_new = v + h * (1.5 * b1 + 0.5 * b2)
         if not math.isfinite(r_new.sum() + v_new.sum()):
             raise CableDivergence("non-finite cable state")
+
         def top_rate(stage_force, a, b, dr_top, dv_top):     # F_top + gamma h dF_top/dy k
             return stage_force + hg * (K[0] @ (a[0] - dr_top) + C[0] @ (b[0] - dv_top) + D[0] @ (b[0] + dv_top))
 

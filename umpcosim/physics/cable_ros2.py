@@ -313,7 +313,7 @@ def workspace(n):
     """Scratch arrays of one ROS2 step for n segments (allocated once per macro step)."""
     nf = n - 1
     return (np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty((n + 1, 3)),
-            np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n),
+            np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n),
             np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)),
             np.empty((nf, 3, 3)), np.empty((max(nf - 1, 1), 3, 3)), np.empty(nf),
             np.empty((14, nf, 3)), np.empty((3, 3)))
@@ -332,7 +332,7 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws, impulse):
     nf = r.shape[0]
     n = nf + 1
     hg = GAMMA * h
-    rr, vv, f, f2, t, t2, tension, length, scratch, K, C, D, dinv, up, kb, w, v3 = ws
+    rr, vv, f, f2, t, t2, tension, length, K, C, D, dinv, up, kb, w, v3 = ws
     tm, tm2, rhs, mq, b1, a1, r2, v2, acc2, p2, b2, a2, y = (w[0], w[1], w[2], w[3], w[4], w[5], w[6],
                                                              w[7], w[8], w[9], w[10], w[11], w[12])
     top_dr, top2, vtop2 = v3[0], v3[1], v3[2]
@@ -365,7 +365,7 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws, impulse):
         top2[a] = top0[a] + h * top_dr[a]
         vtop2[a] = vtop[a] + h * atop[a]
     _fill(rr, vv, top2, vtop2, r2, v2)
-    status = _segments(rr, vv, p, False, t2, scratch, length, f2, K, C, D)
+    status = _segments(rr, vv, p, False, t2, tension, length, f2, K, C, D)
     if status != OK:
         return status, 0.0
     _tangents(t2, tm2)
