@@ -79,8 +79,8 @@ class ComponentSlave(Fmi2Slave):
         self._expanded: dict = {}
         # outputs that are functions of the state alone, written at the end of each step: reading
         # only those needs no recomputation of the others
-        self._step_names = {n for v in self.variables for n in [v.name]
-                            if v.causality == "output" and n.rpartition(".")[0] in self.step_output_keys}
+        self._step_names = {v.name for v in self.variables
+                            if v.causality == "output" and v.name.rpartition(".")[0] in self.step_output_keys}
         self._step_vrs = {vr for vr, var in self.vars.items() if var.name in self._step_names}
 
     def _register(self, v: Var):
