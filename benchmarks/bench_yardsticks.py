@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from umpcosim import ssp
+from umpcosim.recording import TimeGrid
 from umpcosim.reference import CoupledSystem, integrate
 from umpcosim.runner import SSP_DIR, run_case
 
@@ -42,7 +43,7 @@ def main():
         t_cosim = time.perf_counter() - t
     system = ssp.read_ssd(SSP_DIR)
     t = time.perf_counter()
-    integrate(CoupledSystem({n: dict(c.parameters) for n, c in system.components.items()}), stop, 0.05,
+    integrate(CoupledSystem({n: dict(c.parameters) for n, c in system.components.items()}), TimeGrid.make(0.0, stop, 0.05),
               rtol=1e-8, atol=1e-9)
     t_ref = time.perf_counter() - t
     pos = T.prescribed("taut", "surge")

@@ -1,5 +1,4 @@
 """Shared fixtures: the FMUs are built once per test session into a temporary folder."""
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -9,16 +8,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def _build_module():
-    spec = importlib.util.spec_from_file_location("umpcosim_build_fmu_tests", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="session")
 def build_fmu():
-    return _build_module()
+    """The build code (umpcosim/build.py; `python build_fmu.py` is its command-line wrapper)."""
+    from umpcosim import build
+    return build
 
 
 @pytest.fixture(scope="session")

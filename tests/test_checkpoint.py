@@ -19,6 +19,8 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path):
     full = (out / "results.csv").read_bytes()
     summary = json.loads((out / "summary.json").read_text())
     # pretend the run died after its last checkpoint (t = 28 s): resume rewinds and redoes the rest
+    record = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps(dict(record, status="running")))
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
     assert (out / "results.csv").read_bytes() == full
     assert json.loads((out / "summary.json").read_text())["final"] == summary["final"]
@@ -46,3 +48,27 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
 def test_resume_refuses_a_folder_without_checkpoint(tmp_path, capsys):
     assert main(["run", "--resume", str(tmp_path), "--no-plots"]) == 2
     assert "run.json" in capsys.readouterr().err
+
+
+def test_resume_refuses_a_finished_run_and_a_run_without_checkpoints(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "1", "--out", str(out), "--no-plots"]) == 0
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+    assert "has finished" in capsys.readouterr().err
+    record = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps(dict(record, status="running")))
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+
+
+def test_a_new_run_in_a_checkpointed_folder_cannot_resume_the_old_checkpoint(tmp_path, capsys):
+    """The old run's checkpoint goes with its other files (--overwrite), so --resume cannot
+    swap the old run back in under the new run's name."""
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "10", "--checkpoint-every", "2", "--out", str(out), "--no-plots"]) == 0
+    assert main(["run", "--stop-time", "3", "--out", str(out), "--no-plots"]) == 2      # refused: another run's files
+    assert "--overwrite" in capsys.readouterr().err
+    assert main(["run", "--stop-time", "3", "--out", str(out), "--no-plots", "--overwrite"]) == 0
+    assert not (out / "checkpoint.pkl").exists()
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 2

@@ -93,14 +93,15 @@ def test_rerun_skips_the_cases_already_done(sweep4):
 
 @pytest.mark.fmu
 def test_a_failing_case_does_not_stop_the_others(tmp_path):
-    grid = parse_grid(["cable.mass_per_length=0,1.2,1.5"])    # 0 is outside the allowed range
+    # a modulus of 1 MPa is within the declared range, but the line over-stretches at 0.8 s
+    grid = parse_grid(["cable.youngs_modulus=1e6,3.9e8,5e8"])
     rows = run_sweep(grid, out=tmp_path, stop_time=2.0, workers=2, progress=False, case_plots=False)
-    status = {r["cable.mass_per_length"]: r for r in rows}
-    bad = status[0]
+    status = {r["cable.youngs_modulus"]: r for r in rows}
+    bad = status[1e6]
     assert bad["status"] == "error"
-    assert "cable" in bad["error"] and "mass_per_length" in bad["error"] and "allowed range" in bad["error"]
+    assert "cable at t = 0.8 s" in bad["error"] and "strain" in bad["error"]
     assert math.isnan(bad["final.platform.x"])
-    for good in (status[1.2], status[1.5]):
+    for good in (status[3.9e8], status[5e8]):
         assert good["status"] == "ok" and good["error"] == ""
         assert (tmp_path / good["folder"] / "summary.json").exists()
     table = read_table(tmp_path / "sweep.csv")
@@ -126,9 +127,24 @@ def test_cli_sweep(tmp_path, capsys):
     assert len(read_table(out / "sweep.csv")) == 2
     assert main(["sweep", "--grid", "platform.nett_buoyancy=1,2", "--workers", "0", "--out", str(out)]) == 2
     assert "net_buoyancy" in capsys.readouterr().err
-    assert main(["sweep", "--grid", "cable.mass_per_length=0,1.2", "--stop-time", "1", "--workers", "0",
+    assert main(["sweep", "--grid", "cable.youngs_modulus=1e6,3.9e8", "--stop-time", "1", "--workers", "0",
                  "--no-case-plots", "--out", str(out)]) == 1
     assert "1 failed" in capsys.readouterr().out
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("grid, words", [
+    ("platform.net_buoyancy=1000,abc", ["net_buoyancy", "'abc'", "not a number"]),
+    ("cable.mass_per_length=1.2,0", ["mass_per_length", "0.0", "allowed range (0, 10000] kg/m"]),
+    ("cable.segments=10,2.5", ["segments", "'2.5'", "whole number"]),
+    ("rotor.relative_inflow=no,maybe", ["relative_inflow", "'maybe'", "Boolean"]),
+])
+def test_sweep_checks_every_value_before_anything_runs(tmp_path, capsys, grid, words):
+    out = tmp_path / "s"
+    assert main(["sweep", "--grid", grid, "--stop-time", "1", "--workers", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+    assert not out.exists()
 
 
 def test_plot_envelope_keeps_every_peak_in_order():

@@ -62,11 +62,12 @@ def test_platform_drifts_downstream_in_the_first_half_minute(short_run):
 @pytest.fixture(scope="module")
 def reference_30s():
     from umpcosim import ssp
+    from umpcosim.recording import TimeGrid
     from umpcosim.reference import CoupledSystem, integrate
     from umpcosim.runner import SSP_DIR
     system = ssp.read_ssd(SSP_DIR)
     coupled = CoupledSystem({n: dict(c.parameters) for n, c in system.components.items()})
-    r = integrate(coupled, 30.0, 0.05, rtol=1e-8, atol=1e-9)
+    r = integrate(coupled, TimeGrid.make(0.0, 30.0, 0.05), rtol=1e-8, atol=1e-9)
     return {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
 
 
@@ -128,12 +129,19 @@ def test_cli_run_and_errors(tmp_path, capsys):
 
 def test_failure_mid_run_keeps_the_results_so_far(tmp_path, capsys):
     out = tmp_path / "div"
-    assert main(["run", "--set", "rotor.mean_thrust=30000", "--stop-time", "100", "--out", str(out)]) == 2
+    assert main(["run", "--set", "rotor.mean_thrust=30000", "--stop-time", "100", "--out", str(out)]) == 1
     err = capsys.readouterr().err
-    assert "cable at t = " in err and "strain" in err
+    assert "cable at t = " in err and "strain" in err and len(err.strip().splitlines()) == 1
     lines = (out / "results.csv").read_text().splitlines()
     t_fail = float(err.split("cable at t = ")[1].split(" s")[0])
     assert len(lines) > 10 and math.isclose(float(lines[-1].split(",")[0]), t_fail)
+    assert f"results up to t = {t_fail:g} s in {out}" in err
+    # the summary says that the run failed, where and why; its statistics cover what was computed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["stopped_at"] == t_fail and "strain" in summary["error"]
+    x_csv = float(lines[-1].split(",")[lines[0].split(",").index("platform.x")])     # written with 12 digits
+    assert math.isclose(summary["final"]["platform.x"], x_csv, rel_tol=1e-11)
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
 
 
 def test_anchor_moved_up_leaves_a_slack_line_that_the_platform_pulls_taut(tmp_path):
@@ -148,9 +156,9 @@ def test_anchor_moved_up_leaves_a_slack_line_that_the_platform_pulls_taut(tmp_pa
 def test_memory_of_a_run_does_not_grow_with_its_length(tmp_path, monkeypatch):
     """The in-memory trajectory is capped (every n-th row) while the summary still uses the last
     100 s at full resolution: the same summary as with no cap."""
-    from umpcosim import master
+    from umpcosim import recording
     full = run_case(stop_time=120.0, out=tmp_path / "full", plots=False, progress=False)
-    monkeypatch.setattr(master, "MAX_KEPT", 300)
+    monkeypatch.setattr(recording, "MAX_KEPT", 300)
     capped = run_case(stop_time=120.0, out=tmp_path / "capped", plots=True, progress=False)
     assert capped["final"] == full["final"]
     assert capped["mean_last_100s"] == full["mean_last_100s"]

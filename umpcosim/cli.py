@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -11,14 +12,15 @@ from .ssp import SSPError
 
 
 def _fmt_summary(s: dict) -> str:
+    from .runner import _angle_text
     f, m, a = s["final"], s["mean_last_100s"], s["amplitude_last_100s"]
     deg = 180 / math.pi
+    window = "last 100 s" if s.get("summary_window_s", 100.0) >= 100.0 - 1e-9 else "whole run"
     return "\n".join([
         f"case {s['case']}: {s['stop_time']:g} s at {s['step_size']:g} s ({s['algorithm']}) in {s['wall_time_s']:.2f} s wall",
         f"  final X = {f['platform.x']:.3f} m, Y = {f['platform.y']:.3f} m, Z = {f['platform.z'] * 1e3:.2f} mm",
-        f"  {'last 100 s' if s['stop_time'] > 100.0 else 'whole run'}: roll mean {m['platform.roll'] * deg:.3f} deg, "
-        f"amplitude {a['platform.roll'] * deg:.3f} deg; "
-        f"yaw mean {m['platform.yaw'] * deg:.3f} deg; pitch mean {m['platform.pitch'] * deg:.3f} deg",
+        f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
+        f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
@@ -26,8 +28,6 @@ def _fmt_summary(s: dict) -> str:
 
 def _sweep(args) -> int:
     from .sweep import parse_grid, run_sweep
-    if args.workers is not None and args.workers < 0:
-        raise SimulationError("--workers must be 0 (serial, in this process) or more")
     rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
                      step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
                      workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
@@ -47,37 +47,98 @@ def _sweep(args) -> int:
     return 1 if failed else 0
 
 
-def main(argv=None) -> int:
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line (and exit status 2)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _seconds(text: str) -> float:
+    """argparse type of the time options: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive, finite number of seconds")
+    return value
+
+
+def _tolerance(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and 0 < value < 1):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number between 0 and 1 (exclusive)")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 (serial, in this process) or more")
+    return value
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+        return version("umpcosim")
+    except Exception:  # noqa: BLE001 - running from a checkout that is not installed
+        from .physics.slave import ComponentSlave
+        return ComponentSlave.version
+
+
+def parser() -> argparse.ArgumentParser:
     from .runner import DEFAULT_CASE, case_names
 
-    ap = argparse.ArgumentParser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
-                                 "with a current turbine (three FMUs, one SSP, an fmpy master).")
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = _Parser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
+                 "with a current turbine (three FMUs, one SSP, an fmpy master).",
+                 epilog="exit status: 0 done; 1 the run could not finish (physics, a full disk; the results so far "
+                        "are kept); 2 a usage error (nothing was run); 130 interrupted (Ctrl-C)")
+    ap.add_argument("--version", action="version", version=f"umpcosim {_version()}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="{run,reference,sweep,build}",
+                            parser_class=_Parser)
+
     def case_options(p, step_help="macro step in s (default: the SSD's, 0.05)"):
         p.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}; "
                        f"one of {', '.join(case_names())})")
         p.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
-                       help="override a parameter; a bare name (current_speed=0.386) sets it on every FMU that has it")
-        p.add_argument("--stop-time", type=float, default=None, help="end time in s (default: the SSD's, 600)")
-        p.add_argument("--step", type=float, default=None, help=step_help)
+                       help="override a parameter; a bare name (current_speed=0.386) sets it on every FMU that has "
+                            "it; the value is read as the variable's type (Boolean: true/false, yes/no, on/off, 1/0)")
+        p.add_argument("--stop-time", type=_seconds, default=None, metavar="S",
+                       help="end time in s (default: the SSD's, 600)")
+        p.add_argument("--step", type=_seconds, default=None, metavar="H", help=step_help)
+
+    def out_options(p, default):
+        p.add_argument("--out", default=None, metavar="DIR", help=f"output folder (default {default} under the "
+                       "current folder); it must not hold another run's files")
+        p.add_argument("--overwrite", action="store_true",
+                       help="replace the files of an earlier run in --out (other files are left alone)")
+        p.add_argument("--no-plots", action="store_true", help="skip trajectory.png and cable_shape.png")
 
     run = sub.add_parser("run", help="run a case and write results.csv, summary.json and plots")
     case_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel", help="coupling (default gauss-seidel)")
-    run.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s (default: every step)")
-    run.add_argument("--out", default=None, help="output folder (default runs/CASE)")
-    run.add_argument("--no-plots", action="store_true", help="skip trajectory.png and cable_shape.png")
-    run.add_argument("--checkpoint-every", type=float, default=None, metavar="S",
-                     help="save the FMU states and the master's position every S s of simulated time "
-                          "(DIR/checkpoint.pkl), so that --resume can continue a killed run")
+    run.add_argument("--output-interval", type=_seconds, default=None, metavar="S",
+                     help="a row in results.csv every S s, a whole number of steps (default: every step); "
+                          "the stop time is always the last row")
+    out_options(run, "runs/CASE")
+    run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
+                     help="save the FMU states and the master's position every S s of simulated time, a whole "
+                          "number of output intervals (DIR/checkpoint.pkl), so that --resume can continue a killed run")
     run.add_argument("--resume", default=None, metavar="DIR",
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
                          "integrated at tight tolerance; same outputs as run")
     case_options(ref, step_help="output interval in s (default 0.05)")
-    ref.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
-    ref.add_argument("--out", default=None, help="output folder (default runs/CASE_reference)")
-    ref.add_argument("--no-plots", action="store_true")
+    ref.add_argument("--rtol", type=_tolerance, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
+    out_options(ref, "runs/CASE_reference")
     sw = sub.add_parser("sweep", help="run the Cartesian grid of parameter values over a case, on a Dask cluster")
     sw.add_argument("--grid", action="append", default=[], required=True, metavar="INSTANCE.VARIABLE=V1,V2,...",
                     help="swept values of one parameter; repeatable (the grid is their Cartesian product); "
@@ -85,61 +146,150 @@ def main(argv=None) -> int:
     sw.add_argument("--case", default=DEFAULT_CASE, help=f"base case in ssp/cases (default {DEFAULT_CASE})")
     sw.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                     help="a fixed override for every case; repeatable")
-    sw.add_argument("--stop-time", type=float, default=None, help="end time in s (default: the SSD's, 600)")
-    sw.add_argument("--step", type=float, default=None, help="macro step in s (default: the SSD's, 0.05)")
+    sw.add_argument("--stop-time", type=_seconds, default=None, metavar="S", help="end time in s (default: the SSD's, 600)")
+    sw.add_argument("--step", type=_seconds, default=None, metavar="H", help="macro step in s (default: the SSD's, 0.05)")
     sw.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel", help="coupling (default gauss-seidel)")
-    sw.add_argument("--output-interval", type=float, default=None, help="rows in results.csv every S s")
+    sw.add_argument("--output-interval", type=_seconds, default=None, metavar="S",
+                    help="rows in results.csv every S s (a whole number of steps)")
     where = sw.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None,
+    where.add_argument("--workers", type=_count, default=None,
                        help="worker processes of a local Dask cluster (default: one per core; 0: run here, serially)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    sw.add_argument("--out", required=True, help="sweep folder: sweep.csv, comparison plots, one folder per case")
+    sw.add_argument("--out", required=True, metavar="DIR",
+                    help="sweep folder: sweep.csv, comparison plots, one folder per case")
     sw.add_argument("--no-case-plots", action="store_true", help="skip each case's own trajectory/cable plots")
     sw.add_argument("--rerun", action="store_true", help="run every case, even those already done in --out")
-    build = sub.add_parser("build", help="build the FMUs and the SSP (same as python build_fmu.py)")
-    build.add_argument("--out", default=None)
-    args = ap.parse_args(argv)
+    build = sub.add_parser("build", help="build the FMUs and the SSP (python build_fmu.py in a checkout)")
+    build.add_argument("--out", default=None, metavar="DIR",
+                       help="folder for fmu/*.fmu and UMPSystem.ssp (default: the user cache, "
+                            "$UMPCOSIM_CACHE_DIR or ~/.cache/umpcosim)")
+    build.add_argument("--ssp-only", action="store_true",
+                       help="only regenerate ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md "
+                            "from the declarations (in a checkout)")
+    return ap
 
+
+def _say(text: str, err: bool = False) -> None:
+    """print, and keep going if the reader has gone (`umpcosim run | head -1`)."""
+    stream = sys.stderr if err else sys.stdout
+    try:
+        print(text, file=stream, flush=True)
+    except BrokenPipeError:
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
+        except (OSError, ValueError):
+            pass
+    except (OSError, ValueError):
+        pass
+
+
+def _build(args) -> int:
+    from .build import BuildError, build, cached_build_dir, regenerate_sources
+    try:
+        if args.ssp_only:
+            for p in regenerate_sources():
+                _say(f"wrote {p}")
+            return 0
+        out = Path(args.out) if args.out else cached_build_dir()
+        if out.exists() and not out.is_dir():
+            raise SimulationError(f"--out {out}: is a file, not a folder")
+        for p in build(out, quiet=True).values():
+            _say(f"built {p}")
+    except BuildError as e:
+        raise SimulationError(str(e)) from None
+    except OSError as e:
+        raise SimulationError(f"--out {args.out or cached_build_dir()}: cannot build there "
+                              f"({e.strerror or e})") from None
+    return 0
+
+
+def _failure_text(e: SimulationError) -> str:
+    """One line: what went wrong, and where the results so far are."""
+    if e.exit_status == 130:
+        where = f"; results so far in {e.out}/" if e.out is not None else ""
+        return f"umpcosim: {e}{where}"
+    upto = ""
+    if e.out is not None and e.result is not None and e.time is not None:
+        upto = f"; results up to t = {e.time:g} s in {e.out}/"
+    return f"umpcosim: error: {e}{upto}"
+
+
+def main(argv=None) -> int:
+    """The command line; returns the exit status (see `umpcosim --help`) and never raises for
+    a user's input: every error is one line on stderr."""
+    args = parser().parse_args(argv)
     try:
         if args.command == "build":
-            from .runner import ROOT
-            import importlib.util
-            spec = importlib.util.spec_from_file_location("umpcosim_build_fmu", ROOT / "build_fmu.py")
-            mod = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(mod)
-            mod.build(args.out or ROOT / "build")
-            return 0
+            return _build(args)
         if args.command == "reference":
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
-                                    plots=not args.no_plots, rtol=args.rtol)
-            print(_fmt_summary(summary))
+                                    plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite)
+            _say(_fmt_summary(summary))
             return 0
         if args.command == "sweep":
             return _sweep(args)
         if args.resume:
             from .runner import resume
             summary = resume(args.resume, plots=not args.no_plots)
-            print(_fmt_summary(summary))
+            _say(_fmt_summary(summary))
             return 0
         from .runner import run_case
         summary = run_case(checkpoint_every=args.checkpoint_every,
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
-                           plots=not args.no_plots)
-        print(_fmt_summary(summary))
+                           plots=not args.no_plots, overwrite=args.overwrite)
+        _say(_fmt_summary(summary))
         return 0
-    except (SimulationError, SSPError) as e:
-        print(f"umpcosim: error: {e}", file=sys.stderr)
+    except SimulationError as e:
+        _say(_failure_text(e), err=True)
+        return e.exit_status
+    except SSPError as e:
+        _say(f"umpcosim: error: {e}", err=True)
         return 2
 
 
-def entry() -> None:
-    """The `umpcosim` console script: main(), then exit_process (see umpcosim.fmu.exit_process)."""
+def _internal_error(e: BaseException) -> int:
+    """An unexpected exception: one line, and the traceback in a file to report."""
+    import tempfile
+    import traceback
+    text = "".join(traceback.format_exception(type(e), e, e.__traceback__))
+    where = None
+    for folder in (None, tempfile.gettempdir()):
+        try:
+            from .paths import cache_dir
+            base = Path(folder) if folder else cache_dir()
+            base.mkdir(parents=True, exist_ok=True)
+            where = base / "last_error.txt"
+            where.write_text(text)
+            break
+        except OSError:
+            where = None
+    detail = f"; the traceback is in {where}" if where else ""
+    _say(f"umpcosim: internal error: {type(e).__name__}: {e}{detail} (please report it)", err=True)
+    return 1
+
+
+def entry(argv=None) -> None:
+    """The `umpcosim` console script: main() with Ctrl-C between steps (umpcosim.interrupt),
+    then exit_process (see umpcosim.fmu.exit_process). No traceback reaches the terminal."""
+    from . import interrupt
     from .fmu import exit_process
-    code = main()
-    exit_process(code if isinstance(code, int) else 0)
+    interrupt.install()
+    try:
+        code = main(argv)
+    except KeyboardInterrupt:
+        _say("umpcosim: interrupted", err=True)
+        code = 130
+    except SystemExit as e:              # argparse: --help, --version, usage errors
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+    except MemoryError:
+        _say("umpcosim: error: out of memory", err=True)
+        code = 1
+    except Exception as e:  # noqa: BLE001 - a bug: one line, the traceback in a file
+        code = _internal_error(e)
+    exit_process(code)
 
 
 if __name__ == "__main__":

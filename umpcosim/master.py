@@ -20,7 +20,6 @@ make the trajectory depend on the output interval.
 """
 from __future__ import annotations
 
-import math
 import os
 import pickle
 import sys
@@ -30,8 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ssp
+from . import interrupt, ssp
+from .errors import Interrupted, OutputError, SimulationError, StepFailure
 from .fmu import FMICallException, FmuInstance
+from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid, positive_seconds, whole_steps
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # parameters of one component that must equal an output of another before initialisation ends
@@ -42,12 +43,8 @@ PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
 MEAN_FOR_NEXT = ("_next", "_mean")
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
 SUMMARY_COLUMNS = POSE + ["cable.top_tension"]   # the columns a run keeps in memory by default
-MAX_KEPT = 200_000    # rows of the in-memory trajectory (a longer run keeps every n-th row)
-WINDOW = 100.0        # s kept at full resolution at the end, for the summary
-
-
-class SimulationError(RuntimeError):
-    """A run that cannot go on; the message names the instance, the time and the FMU's words."""
+__all__ = ["ALGORITHMS", "Simulation", "SimulationError", "StepFailure", "OutputError", "Interrupted", "MAX_KEPT",
+           "WINDOW", "load_system", "save_checkpoint", "load_checkpoint"]
 
 
 def load_system(path: str | Path, fmu_dir: str | Path | None = None, workdir: str | None = None) -> ssp.System:
@@ -116,128 +113,105 @@ class Simulation:
         for unit in self.units.values():
             unit.free()
 
-    def _fail(self, unit: FmuInstance, t: float, e: Exception):
+    def _fail(self, unit: FmuInstance, t: float, e: Exception, during_step: bool = True):
         detail = unit.problem_text() or str(e)
-        raise SimulationError(f"{unit.name} at t = {t:g} s: {detail}") from None
+        raise (StepFailure if during_step else SimulationError)(f"{unit.name} at t = {t:g} s: {detail}") from None
 
     # -- the run -------------------------------------------------------------------------------
+    def time_grid(self, stop_time: float | None = None, step_size: float | None = None,
+                  output_interval: float | None = None) -> TimeGrid:
+        """The run's grid from the options and the SSD's DefaultExperiment (GridError if wrong)."""
+        return TimeGrid.make(self.system.start_time, self.system.stop_time if stop_time is None else stop_time,
+                             step_size if step_size is not None else self.system.step_size or ssp.STEP_SIZE,
+                             output_interval)
+
     def run(self, stop_time: float | None = None, step_size: float | None = None,
             algorithm: str = "gauss-seidel", results_csv: str | Path | None = None,
             output_interval: float | None = None, progress: bool | None = None,
             keep: list[str] | None = None, checkpoint: str | Path | None = None,
             checkpoint_every: float | None = None, resume: str | Path | None = None) -> dict:
-        """Run and return {'time': array, 'columns': names, 'data': kept columns, 'last': last row}.
+        """Run and return the recorder's result (umpcosim.recording.Recorder.result): 'time',
+        'columns' and 'data' of the kept columns, 'window_time' and 'window_data' (the last
+        WINDOW s at full resolution), 'last' (the last row, every column).
 
-        Every output of every FMU goes to results_csv as it is computed (flushed at least once
-        a second, so a crash keeps what was done). `keep` names the columns held in memory
-        (default: the platform pose and the top tension), at most MAX_KEPT rows of them (a longer
-        run keeps every n-th row) plus the last WINDOW s at full resolution ('window_time',
-        'window_data'); the last row is kept whole.
+        Rows are recorded every output_interval (a whole number of steps; default every step)
+        and always at the stop time. Every output of every FMU goes to results_csv as it is
+        computed (whole rows, at least once a second, so a crash keeps what was done). `keep`
+        names the columns held in memory (default: the platform pose and the top tension).
 
-        With checkpoint and checkpoint_every (s of simulated time), the serialised state of every
-        FMU, the master's coupling values, its position and the length of results_csv are saved
-        (atomically) at that interval; `resume` (a checkpoint file of the same run) continues from
-        it, and the run ends exactly as an uninterrupted one would.
+        With checkpoint and checkpoint_every (s of simulated time, a whole number of output
+        intervals), the serialised state of every FMU, the master's coupling values, its
+        position and the length of results_csv are saved (atomically) at that interval; `resume`
+        (a checkpoint file of the same run) continues from it, and the run ends exactly as an
+        uninterrupted one would.
+
+        A run that cannot finish raises StepFailure (an FMU refused a step), OutputError
+        (results_csv could not be written) or Interrupted (SIGINT, between two steps), each
+        carrying what was recorded until then in `.result`; a run refused before its first step
+        raises SimulationError.
         """
         if algorithm not in ALGORITHMS:
             raise SimulationError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
-        t0 = self.system.start_time
-        stop = self.system.stop_time if stop_time is None else float(stop_time)
-        h = step_size or self.system.step_size or ssp.STEP_SIZE
-        if not (h > 0 and math.isfinite(h)):
-            raise SimulationError(f"step size {h!r} must be positive")
-        n_steps = int(round((stop - t0) / h))
-        if n_steps < 1 or not math.isclose(t0 + n_steps * h, stop, rel_tol=0, abs_tol=1e-9 * max(1.0, abs(stop))):
-            raise SimulationError(f"stop time {stop:g} s is not a whole number of steps of {h:g} s after {t0:g} s")
-        every = 1 if output_interval is None else max(1, int(round(output_interval / h)))
+        grid = self.time_grid(stop_time, step_size, output_interval)
+        save_every = None
+        if checkpoint is not None and checkpoint_every is not None:
+            interval = positive_seconds("checkpoint interval", checkpoint_every)
+            save_every = grid.every * whole_steps("checkpoint interval", interval, grid.h * grid.every)
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
-        keep = keep or SUMMARY_COLUMNS
-        keep = [c for c in keep if c in columns]
-        keep_idx = [columns.index(c) for c in keep]
-        n_rows = n_steps // every + 1
-        # memory independent of the run's length: a trajectory of at most MAX_KEPT rows (every
-        # stride-th row) and the last WINDOW seconds at full resolution (for the summary)
-        stride = max(1, -(-n_rows // MAX_KEPT))
-        kept = np.full((-(-n_rows // stride), len(keep)), np.nan)
-        times = t0 + np.arange(kept.shape[0]) * stride * every * h
-        n_win = min(n_rows, math.ceil(WINDOW / (every * h)) + 1)
-        win, win_t = np.full((n_win, len(keep)), np.nan), np.full(n_win, np.nan)
-        row = np.empty(len(columns))
-        out = None
-        rows = 0
-        k_start = 0
-        settings = {"t0": t0, "stop": stop, "h": h, "every": every, "algorithm": algorithm, "columns": columns,
-                    "keep": keep, "parameters": self.parameters}
-        save_every = (max(1, int(round(checkpoint_every / h))) if checkpoint is not None and checkpoint_every
-                      else None)
+        rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv)
+        settings = {"t0": grid.t0, "stop": grid.stop, "h": grid.h, "every": grid.every, "algorithm": algorithm,
+                    "columns": columns, "keep": rec.keep, "parameters": self.parameters}
         self.algorithm = algorithm
-        try:
-            self._connect()
-            self._initialise(t0, stop)
-            if resume is not None:
-                saved = load_checkpoint(resume)
-                if saved["settings"] != settings:
-                    raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
-                self._restore(saved)
-                k_start, rows = saved["k"], saved["rows"]
-                kept[:len(saved["kept"])] = saved["kept"]
-                win[:], win_t[:] = saved["window"]
-                row[:] = saved["row"]
-            if results_csv is not None:
+        row = np.empty(len(columns))
+        k = 0
+        bar = None
+        with interrupt.deferred():
+            try:
+                self._connect()
+                self._initialise(grid.t0, grid.stop)
+                k_start = 0
                 if resume is not None:
-                    out = open(results_csv, "r+", buffering=1 << 20)
-                    out.truncate(saved["csv_bytes"])
-                    out.seek(saved["csv_bytes"])
-                else:
-                    out = open(results_csv, "w", buffering=1 << 20)
-                    out.write(",".join(["time"] + columns) + "\n")
-            fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"
-
-            def record(t_row):
-                nonlocal rows
-                self._read_all(row)
-                if rows % stride == 0:
-                    kept[rows // stride] = row[keep_idx]
-                win[rows % n_win], win_t[rows % n_win] = row[keep_idx], t_row
-                if out is not None:
-                    out.write(fmt % (t_row, *row))
-                rows += 1
-
-            if resume is None:
-                record(t0)
-            loop_start = last_flush = time.perf_counter()
-            bar = _progress(n_steps - k_start, progress)
-            step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
-            for k in range(k_start, n_steps):
-                if save_every and k > k_start and k % save_every == 0 and k % every == 0:
-                    if out is not None:
-                        out.flush()
-                    save_checkpoint(checkpoint, {"settings": settings, "k": k, "rows": rows,
-                                                 "kept": kept[:-(-rows // stride)], "window": (win, win_t),
-                                                 "row": row.copy(), "csv_bytes": out.tell() if out else 0,
-                                                 **self._snapshot()})
-                step(t0 + k * h, h)
-                if (k + 1) % every == 0:
-                    if algorithm == "gauss-seidel":
-                        self._refresh_feedthrough()
-                    record(t0 + (k + 1) * h)
-                    now = time.perf_counter()
-                    if out is not None and now - last_flush > 1.0:
-                        out.flush()
-                        last_flush = now
+                    saved = load_checkpoint(resume)
+                    if saved["settings"] != settings:
+                        raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
+                    self._restore(saved)
+                    rec.restore(saved)
+                    k_start = saved["k"]
+                rec.open(saved["csv_bytes"] if resume is not None else None)
+                if resume is None:
+                    rec.add(grid.t0, self._read_all(row))
+                loop_start = time.perf_counter()
+                bar = _progress(grid.n_steps - k_start, progress)
+                step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
+                for k in range(k_start, grid.n_steps):
+                    if interrupt.requested():
+                        raise Interrupted(f"interrupted at t = {grid.time(k):g} s")
+                    if save_every and k > k_start and k % save_every == 0:
+                        rec.flush()
+                        save_checkpoint(checkpoint, {"settings": settings, "k": k, **rec.state(),
+                                                     **self._snapshot()})
+                    step(grid.time(k), grid.h)
+                    if grid.is_row(k + 1):
+                        if algorithm == "gauss-seidel":
+                            self._refresh_feedthrough()
+                        rec.add(grid.time(k + 1), self._read_all(row))
+                    if bar is not None:
+                        bar.update(1)
+                self.loop_time = time.perf_counter() - loop_start
+                rec.close()
+                return rec.result()
+            except SimulationError as e:
+                try:
+                    rec.close()
+                except SimulationError:
+                    pass
+                e.result = rec.result() if rec.rows else None
+                e.time = rec.last_time if rec.rows else grid.t0
+                raise
+            finally:
                 if bar is not None:
-                    bar.update(1)
-            self.loop_time = time.perf_counter() - loop_start
-            if bar is not None:
-                bar.close()
-            n_kept, order = -(-rows // stride), np.argsort(win_t[:min(rows, n_win)])
-            return {"time": times[:n_kept], "columns": keep, "data": kept[:n_kept],
-                    "window_time": win_t[order], "window_data": win[order],
-                    "last": dict(zip(columns, row.tolist())), "all_columns": columns}
-        finally:
-            if out is not None:
-                out.close()
-            self._free()
+                    bar.close()
+                self._free()
 
     # -- checkpoints ---------------------------------------------------------------------------
     def _snapshot(self) -> dict:
@@ -310,7 +284,7 @@ class Simulation:
             self._fail(u, t, e)
         self.timings[u.name] += time.perf_counter() - c
 
-    def _read_all(self, row: np.ndarray):
+    def _read_all(self, row: np.ndarray) -> np.ndarray:
         i = 0
         for u in self.order:
             c = time.perf_counter()
@@ -318,6 +292,7 @@ class Simulation:
             self.timings[u.name] += time.perf_counter() - c
             row[i:i + len(vals)] = vals
             i += len(vals)
+        return row
 
     def _settle_feedthrough(self):
         """Make every input and output consistent at the current communication point: outputs
@@ -361,7 +336,7 @@ class Simulation:
             try:
                 u.fmu.exitInitializationMode()
             except FMICallException as e:
-                self._fail(u, t0, e)
+                self._fail(u, t0, e, during_step=False)
         for u in self.order:  # an FMU that refused its parameters logs it at initialisation
             if any(m.startswith(("[error]", "[fatal]")) for m in u.messages):
                 raise SimulationError(f"{u.name} at t = {t0:g} s: {u.problem_text()}")

@@ -11,6 +11,7 @@ evaluations. The run is integrated in chunks and written as it goes.
 """
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -18,8 +19,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
-from . import ssp
-from .master import SUMMARY_COLUMNS
+from . import interrupt, ssp
+from .errors import Interrupted, OutputError, SimulationError, StepFailure
+from .master import SUMMARY_COLUMNS, _progress
+from .recording import Recorder, TimeGrid
 from .physics import interface
 from .physics.cable import CableModel
 from .physics.platform import PlatformModel
@@ -103,71 +106,92 @@ class CoupledSystem:
         return row
 
 
-def integrate(system: CoupledSystem, stop_time: float, step: float, t0: float = 0.0, rtol: float = 1e-8,
-              atol: float = 1e-9, method: str = "Radau", results_csv: Path | None = None, chunk: float = 10.0,
-              keep: list[str] | None = None) -> dict:
-    """Integrate to stop_time, output every `step` on the grid t0 + k*step; same result dict as the master."""
-    n_steps = int(round((stop_time - t0) / step))
-    grid = t0 + np.arange(n_steps + 1) * step
+def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: float = 1e-9,
+              method: str = "Radau", results_csv: Path | None = None, chunk: float = 10.0,
+              keep: list[str] | None = None, progress: bool | None = None) -> dict:
+    """Integrate over the grid (a row at every step of it); the same result dict as the master.
+
+    SIGINT stops the integration between two chunks (Interrupted); a failed integration raises
+    StepFailure; both carry the rows computed so far in `.result`."""
     y = system.initial_state()
-    columns = list(system.output_row(y))
-    keep = keep or SUMMARY_COLUMNS
-    kept = np.empty((len(grid), len(keep)))
-    out = open(results_csv, "w") if results_csv else None
-    fmt = ",".join(["%.12g"] * (len(columns) + 1)) + "\n"
+    row = system.output_row(y)
+    columns = list(row)
+    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv)
     sparsity = system.sparsity()
-    try:
-        if out:
-            out.write(",".join(["time"] + columns) + "\n")
-        per_chunk = max(1, int(round(chunk / step)))
-        row = system.output_row(y)
-        k = 0
-        while True:
-            values = [row[c] for c in columns]
-            kept[k] = [row[c] for c in keep]
-            if out:
-                out.write(fmt % (grid[k], *values))
-            if k == n_steps:
-                break
-            k_end = min(n_steps, k + per_chunk)
-            sol = solve_ivp(system.rhs, (grid[k], grid[k_end]), y, method=method, t_eval=grid[k:k_end + 1],
-                            rtol=rtol, atol=atol, jac_sparsity=sparsity)
-            if not sol.success or not np.all(np.isfinite(sol.y)):
-                raise RuntimeError(f"reference integration failed at t = {grid[k]:g} s: {sol.message}")
-            for j in range(1, sol.y.shape[1] - 1):
-                row = system.output_row(sol.y[:, j])
-                kept[k + j] = [row[c] for c in keep]
-                if out:
-                    out.write(fmt % (grid[k + j], *[row[c] for c in columns]))
-            y = sol.y[:, -1]
-            k = k_end
-            row = system.output_row(y)
-            if out:
-                out.flush()
-    finally:
-        if out:
-            out.close()
-    return {"time": grid, "columns": keep, "data": kept, "last": row, "all_columns": columns}
+    per_chunk = max(1, int(round(chunk / grid.h)))
+    times = grid.t0 + np.arange(grid.n_steps + 1) * grid.h
+    bar = _progress(grid.n_steps, progress)
+    with interrupt.deferred():
+        try:
+            rec.open()
+            rec.add(times[0], np.array([row[c] for c in columns]))
+            k = 0
+            while k < grid.n_steps:
+                if interrupt.requested():
+                    raise Interrupted(f"interrupted at t = {times[k]:g} s")
+                k_end = min(grid.n_steps, k + per_chunk)
+                sol = solve_ivp(system.rhs, (times[k], times[k_end]), y, method=method, t_eval=times[k:k_end + 1],
+                                rtol=rtol, atol=atol, jac_sparsity=sparsity)
+                if not sol.success or not np.all(np.isfinite(sol.y)):
+                    raise StepFailure(f"reference integration failed between t = {times[k]:g} and "
+                                      f"{times[k_end]:g} s: {sol.message}")
+                for j in range(1, sol.y.shape[1]):
+                    row = system.output_row(sol.y[:, j])
+                    rec.add(times[k + j], np.array([row[c] for c in columns]))
+                y = sol.y[:, -1]
+                if bar is not None:
+                    bar.update(k_end - k)
+                k = k_end
+            rec.close()
+            return rec.result()
+        except SimulationError as e:
+            try:
+                rec.close()
+            except SimulationError:
+                pass
+            e.result, e.time = rec.result(), rec.last_time
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
 
 
 def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
                   step: float | None = None, out: str | Path | None = None, plots: bool = True,
-                  rtol: float = 1e-8, atol: float = 1e-9) -> dict:
-    """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots."""
-    from .runner import ROOT, SSP_DIR, overrides, write_run
-    system_desc = ssp.read_ssd(SSP_DIR)
+                  rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None) -> dict:
+    """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
+    (default folder runs/CASE_reference under the current folder). The same checks as
+    `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run."""
+    from .runner import plan, prepare_out, units_of, write_run
+    if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
+        raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
+    system_desc, overrides, grid = plan(case, sets, stop_time, step)
     params = {name: dict(comp.parameters) for name, comp in system_desc.components.items()}
-    for inst, values in overrides(system_desc, case, sets).items():
+    for inst, values in overrides.items():
         params[inst].update(values)
-    coupled = CoupledSystem(params)
-    stop = system_desc.stop_time if stop_time is None else float(stop_time)
-    h = step or system_desc.step_size or ssp.STEP_SIZE
-    out = Path(out or ROOT / "runs" / f"{case}_reference")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        coupled = CoupledSystem(params)
+        coupled.initial_state()
+    except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
+        raise SimulationError(str(e)) from None
+    out = prepare_out(out if out is not None else Path("runs") / f"{case}_reference", overwrite)
+    algorithm = f"reference (Radau, rtol {rtol:g})"
     wall = time.perf_counter()
-    result = integrate(coupled, stop, h, system_desc.start_time, rtol=rtol, atol=atol,
-                       results_csv=out / "results.csv")
+    try:
+        result = integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv", progress=progress)
+    except SimulationError as e:
+        if e.result is not None:
+            status = "interrupted" if e.exit_status == 130 else "failed"
+            e.out = out
+            try:
+                write_run(out, case, e.result, coupled.p, time.perf_counter() - wall, grid.h, algorithm,
+                          plots and e.exit_status != 1, units_of(system_desc), status, str(e), grid.stop, e.time)
+            except OSError:
+                pass
+        raise
     wall = time.perf_counter() - wall
-    return write_run(out, case, result, coupled.p, wall, h, f"reference (Radau, rtol {rtol:g})", plots)
-
-
+    try:
+        return write_run(out, case, result, coupled.p, wall, grid.h, algorithm, plots, units_of(system_desc))
+    except OSError as e:
+        raise OutputError(f"cannot write the summary or the plots into {out}: {e.strerror or e} "
+                          "(results.csv is complete)") from None

@@ -1,26 +1,43 @@
-"""Cases, parameter overrides and one complete run with its files (results, summary, plots)."""
+"""Cases, parameter overrides and one complete run with its files (results, summary, plots).
+
+Values given as text (`--set`, `--grid`) are parsed by the type the variable is declared with
+and checked against its declared range before anything runs (`distribute`): a Boolean takes
+true/false/1/0/yes/no/on/off in any case, an Integer a whole number, a Real a finite number.
+An output folder holds the files of one run only (`prepare_out`).
+"""
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from . import ssp
-from .master import Simulation, SimulationError, load_system
+from . import paths, ssp
+from .errors import SimulationError
+from .master import Simulation, load_system
+from .physics import interface
 
-ROOT = Path(__file__).resolve().parent.parent
-SSP_DIR = ROOT / "ssp"
-CASES_DIR = SSP_DIR / "cases"
+SSP_DIR = paths.SSP_DIR
+CASES_DIR = paths.CASES_DIR
 DEFAULT_CASE = "paper_n1000_u0514"
+CHECKPOINT_FILE = "checkpoint.pkl"
+# the files a run writes into its folder: a folder that holds any of them holds a run
+RUN_FILES = ("results.csv", "summary.json", "trajectory.png", "cable_shape.png", "run.json", CHECKPOINT_FILE,
+             CHECKPOINT_FILE + ".tmp")
+ANGLES = ("platform.roll", "platform.yaw", "platform.pitch")
 
 
 def case_names() -> list[str]:
     return sorted(p.stem for p in CASES_DIR.glob("*.ssv"))
 
 
+_BOOLEAN = {"true": True, "1": True, "yes": True, "on": True, "false": False, "0": False, "no": False, "off": False}
+
+
 def parse_value(text: str):
+    """A value whose type is not known (a table cell): bool, int, float or the text itself."""
     low = text.strip().lower()
     if low in ("true", "false"):
         return low == "true"
@@ -32,59 +49,143 @@ def parse_value(text: str):
     return text
 
 
-def parse_sets(items: list[str]) -> dict[str, object]:
-    """`instance.variable=value` strings to a dict; a name without an instance applies to all."""
+def typed_value(kind: str, value, what: str):
+    """value (text from the command line, or a Python value) as the FMI type `kind`; a
+    SimulationError naming `what` if it is not one."""
+    if kind == "String":
+        return value if isinstance(value, str) else str(value)
+    text = value.strip() if isinstance(value, str) else None
+    if kind == "Boolean":
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if text is not None and text.lower() in _BOOLEAN:
+            return _BOOLEAN[text.lower()]
+        if isinstance(value, (int, np.integer)) and value in (0, 1):
+            return bool(value)
+        raise SimulationError(f"{what}: {value!r} is not a Boolean (true/false, yes/no, on/off or 1/0)")
+    try:
+        number = float(text if text is not None else value)
+    except (TypeError, ValueError):
+        number = None
+    if isinstance(value, bool) or number is None or (text is not None and text == ""):
+        raise SimulationError(f"{what}: {value!r} is not a number (an {kind} is expected)"
+                              if kind == "Integer" else f"{what}: {value!r} is not a number")
+    if kind == "Integer":
+        if not math.isfinite(number) or number != int(number):
+            raise SimulationError(f"{what}: {value!r} is not a whole number (an Integer is expected)")
+        return int(number)
+    if not math.isfinite(number):
+        raise SimulationError(f"{what}: {value!r} is not a finite number")
+    return number
+
+
+def declarations(comp: ssp.Component) -> dict[str, interface.Var]:
+    """The declared variables of a component whose FMU is one of ours (by its file name)."""
+    return interface.by_name(interface.COMPONENTS.get(Path(comp.source).stem, []))
+
+
+def check_value(system: ssp.System, inst: str, name: str, value, origin: str):
+    """The value typed as the SSD declares the parameter, checked against the declared range."""
+    comp = system.components[inst]
+    kind = comp.connectors.get(name, ("", "Real"))[1] or "Real"
+    what = f"{origin} {inst}.{name}"
+    typed = typed_value(kind, value, what)
+    decl = declarations(comp).get(name)
+    problem = decl.check(typed) if decl is not None else None
+    if problem:
+        raise SimulationError(f"{origin} {inst}.{name}: {problem.removeprefix('parameter ')}")
+    return typed
+
+
+def parse_sets(items: list[str], option: str = "--set") -> dict[str, str]:
+    """`instance.variable=value` strings to {name: value text}; a name without an instance applies to all."""
     out = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
-            raise SimulationError(f"--set {item!r}: expected instance.variable=value")
-        out[name.strip()] = parse_value(value.strip())
+            raise SimulationError(f"{option} {item!r}: expected instance.variable=value")
+        out[name.strip()] = value.strip()
     return out
 
 
 def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict[str, dict]:
-    """{name: value} -> {instance: {variable: value}}; unknown names are errors listing the valid ones."""
+    """{name: value} -> {instance: {variable: typed value}}; unknown names are errors listing the
+    valid ones, values are typed and range-checked by the declarations (check_value)."""
     out: dict[str, dict] = {}
     for name, value in flat.items():
         head, _, rest = name.partition(".")
         if head in system.components and rest:
-            out.setdefault(head, {})[rest] = value
-            continue
-        targets = [c for c, comp in system.components.items()
-                   if comp.connectors.get(name, ("",))[0] == "parameter"]
+            targets = [head]
+            if system.components[head].connectors.get(rest, ("",))[0] != "parameter":
+                valid = sorted(n for n, (kind, *_r) in system.components[head].connectors.items()
+                               if kind == "parameter")
+                raise SimulationError(f"{origin}: {head} has no parameter {rest!r}; its parameters are: "
+                                      f"{', '.join(valid)}")
+            name = rest
+        else:
+            targets = [c for c, comp in system.components.items()
+                       if comp.connectors.get(name, ("",))[0] == "parameter"]
         if not targets:
             valid = sorted({f"{c}.{n}" for c, comp in system.components.items()
                             for n, (kind, *_r) in comp.connectors.items() if kind == "parameter"})
             raise SimulationError(f"{origin}: unknown parameter {name!r}; valid names are "
                                   f"{', '.join(valid)} (or a bare name shared by several FMUs)")
         for c in targets:
-            out.setdefault(c, {})[name] = value
+            out.setdefault(c, {})[name] = check_value(system, c, name, value, origin)
     return out
 
 
 def case_parameters(case: str) -> dict[str, object]:
     path = CASES_DIR / f"{case}.ssv"
-    if not path.exists():
+    if not path.is_file():
         raise SimulationError(f"unknown case {case!r}; cases are: {', '.join(case_names())}")
     return ssp.read_ssv(path)
 
 
 def ensure_built(quiet: bool = True) -> Path:
-    """Build the FMUs if they are missing or older than their sources; return the FMU folder."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("umpcosim_build_fmu", ROOT / "build_fmu.py")
-    build_fmu = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(build_fmu)
-    if build_fmu.is_stale(ROOT / "build"):
-        if not quiet:
-            print("building the FMUs (python build_fmu.py) ...")
-        build_fmu.build(ROOT / "build", quiet=True)
-    return ROOT / "build" / "fmu"
+    """Build the FMUs into the user cache if they are missing or older than their sources;
+    return the FMU folder (umpcosim.build.ensure_built)."""
+    from .build import BuildError, ensure_built as build_if_stale
+    try:
+        return build_if_stale(quiet=quiet)
+    except BuildError as e:
+        raise SimulationError(str(e)) from None
+
+
+def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
+    """The output folder, made and checked writable; refused if it is a file or holds another
+    run's files (RUN_FILES), unless overwrite, which removes those files first."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SimulationError(f"{option} {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SimulationError(f"{option} {out}: cannot create the folder ({e.strerror or e})") from None
+    ours = [f for f in RUN_FILES if (out / f).exists()]
+    if ours and not overwrite:
+        raise SimulationError(f"{option} {out} holds the files of another run ({', '.join(ours)}); "
+                              "pass --overwrite to replace them, or choose another folder")
+    try:
+        for f in ours:
+            (out / f).unlink()
+        probe = out / ".umpcosim_write_test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise SimulationError(f"{option} {out}: cannot write there ({e.strerror or e})") from None
+    return out
+
+
+def units_of(system: ssp.System) -> dict[str, str]:
+    """instance.variable -> unit of every output of the system (from the SSD's connectors)."""
+    return {f"{c}.{n}": unit for c, comp in system.components.items()
+            for n, (kind, _t, unit) in comp.connectors.items() if kind == "output"}
 
 
 def summarise(result: dict, window: float = 100.0) -> dict:
-    """Final value, mean and half peak-to-peak over the last `window` s of the kept columns."""
+    """Final value, mean and half peak-to-peak over the last `window` s of the kept columns
+    (the whole run when it is shorter; `summary_window_s` says which)."""
     t = result.get("window_time", result["time"])
     data = result.get("window_data", result["data"])
     mask = t >= t[-1] - window - 1e-9
@@ -94,31 +195,70 @@ def summarise(result: dict, window: float = 100.0) -> dict:
         final[name] = float(col[-1])
         mean[name] = float(np.mean(col[mask]))
         amp[name] = float(0.5 * (np.max(col[mask]) - np.min(col[mask])))
-    return {"final": final, "mean_last_100s": mean, "amplitude_last_100s": amp}
+    return {"final": final, "mean_last_100s": mean, "amplitude_last_100s": amp,
+            "summary_window_s": float(t[-1] - t[mask][0])}
 
 
 def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str, dict]:
-    """{instance: {variable: value}} of a named case plus --set items, names checked."""
+    """{instance: {variable: typed value}} of a named case plus --set items (which win), names
+    and values checked."""
     params = distribute(system, case_parameters(case), f"case {case}")
     for inst, values in distribute(system, parse_sets(sets), "--set").items():
         params.setdefault(inst, {}).update(values)
     return params
 
 
-def write_run(out: Path, case: str, result: dict, parameters: dict[str, dict], wall: float, step: float,
-              algorithm: str, plots: bool = True) -> dict:
-    """summary.json (and the plots) of a finished run; returns the summary."""
-    summary = {
-        "case": case,
-        "stop_time": float(result["time"][-1]),
+OPTION_NAMES = ("--stop-time", "--step", "--output-interval")
+
+
+def plan(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
+         step: float | None = None, output_interval: float | None = None, checkpoint_every: float | None = None,
+         system_path: str | Path | None = None):
+    """The checks every command makes before anything runs: the system description, the case,
+    the names and values of the overrides, and the time grid. Returns (system, overrides, grid);
+    raises SimulationError with one line naming what is wrong."""
+    from .recording import TimeGrid, positive_seconds, whole_steps
+    system = ssp.read_ssd(system_path or SSP_DIR)
+    params = overrides(system, case, sets)
+    grid = TimeGrid.make(system.start_time, system.stop_time if stop_time is None else stop_time,
+                         step if step is not None else system.step_size or ssp.STEP_SIZE, output_interval, OPTION_NAMES)
+    if checkpoint_every is not None:
+        whole_steps("--checkpoint-every", positive_seconds("--checkpoint-every", checkpoint_every),
+                    grid.h * grid.every)
+    return system, params, grid
+
+
+def _angle_text(rad: float) -> str:
+    """An angle in degrees within (-180, 180], with the whole turns said apart."""
+    deg = math.degrees(rad)
+    turns = round(deg / 360.0)
+    rest = deg - 360.0 * turns
+    return f"{rest:.3f} deg" + (f" (+{turns} turns)" if turns > 0 else f" ({turns} turns)" if turns else "")
+
+
+def write_run(out: Path, case: str, result: dict | None, parameters: dict[str, dict], wall: float, step: float,
+              algorithm: str, plots: bool = True, units: dict[str, str] | None = None, status: str = "ok",
+              error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None) -> dict:
+    """summary.json (and the plots) of a run; returns the summary. A run that did not finish
+    (status "failed" or "interrupted") says so, with the error and the time it stopped at; its
+    statistics and plots cover what it computed."""
+    summary = {"case": case, "status": status}
+    if error:
+        summary["error"] = error
+    if stopped_at is not None:
+        summary["stopped_at"] = float(stopped_at)
+    summary.update({
+        "stop_time": float(stop_time if stop_time is not None else result["time"][-1]),
         "step_size": float(step),
         "algorithm": algorithm,
         "wall_time_s": wall,
-        **summarise(result),
-        "parameters": {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())},
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    if plots:
+    })
+    if result is not None and len(result["time"]):
+        summary.update(summarise(result))
+        summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
+    summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if plots and result is not None and len(result["time"]) > 1:
         from .plots import plot_cable_shape, plot_trajectory
         plot_trajectory([(case, result["time"], result["data"], result["columns"])], out / "trajectory.png")
         plot_cable_shape([(case, result["last"])], out / "cable_shape.png")
@@ -129,42 +269,79 @@ def write_run(out: Path, case: str, result: dict, parameters: dict[str, dict], w
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
-             system_path: str | Path | None = None, checkpoint_every: float | None = None) -> dict:
-    """Run a named case with overrides; write results.csv, summary.json and the plots into out.
+             system_path: str | Path | None = None, checkpoint_every: float | None = None,
+             overwrite: bool = False) -> dict:
+    """Run a named case with overrides; write results.csv, summary.json and the plots into out
+    (default runs/CASE under the current folder).
 
-    With checkpoint_every (s), out/checkpoint.pkl is kept up to date and out/run.json records
-    the run's settings, so that resume(out) can continue a killed run."""
-    fmu_dir = ensure_built()
-    out = Path(out or ROOT / "runs" / case)
-    out.mkdir(parents=True, exist_ok=True)
+    Everything is checked before the FMUs are built or run (`plan`); out must be empty of
+    another run's files unless overwrite. out/run.json records the run's settings and status,
+    and with checkpoint_every (s) out/checkpoint.pkl is kept up to date, so that resume(out)
+    can continue a killed run. A run that fails or is interrupted still writes summary.json
+    (status, error, the time it stopped at) before its error is raised again."""
+    plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
+    out = prepare_out(out if out is not None else Path("runs") / case, overwrite)
     settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
                 "algorithm": algorithm, "output_interval": output_interval,
-                "system_path": str(system_path) if system_path else None, "checkpoint_every": checkpoint_every}
-    if checkpoint_every:
-        (out / "run.json").write_text(json.dumps(settings, indent=2))
-    return _run(out, settings, fmu_dir, plots, progress, resume=None)
+                "system_path": str(Path(system_path).resolve()) if system_path else None,
+                "checkpoint_every": checkpoint_every}
+    return _run(out, settings, ensure_built(), plots, progress, resume=None)
 
 
 def resume(out: str | Path, plots: bool = True, progress: bool | None = None) -> dict:
     """Continue a run killed after its last checkpoint (`umpcosim run --resume DIR`)."""
     out = Path(out)
     try:
-        settings = json.loads((out / "run.json").read_text())
-    except (OSError, ValueError) as e:
-        raise SimulationError(f"{out}: not a checkpointed run folder (run.json: {e})") from None
-    if not (out / "checkpoint.pkl").exists():
-        raise SimulationError(f"{out}: no checkpoint.pkl to resume from")
-    return _run(out, settings, ensure_built(), plots, progress, resume=out / "checkpoint.pkl")
+        record = json.loads((out / "run.json").read_text())
+        settings = record["settings"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise SimulationError(f"--resume {out}: not a checkpointed run folder (run.json: {e})") from None
+    if record.get("status") not in ("running", "interrupted", "failed"):
+        raise SimulationError(f"--resume {out}: that run has finished (status {record.get('status')!r}); "
+                              "nothing to resume")
+    if not (out / CHECKPOINT_FILE).exists():
+        raise SimulationError(f"--resume {out}: no {CHECKPOINT_FILE} to resume from (the run was started "
+                              "without --checkpoint-every, or ended before its first checkpoint)")
+    return _run(out, settings, ensure_built(), plots, progress, resume=out / CHECKPOINT_FILE)
+
+
+def _write_record(out: Path, settings: dict, status: str, **extra):
+    (out / "run.json").write_text(json.dumps({"status": status, "settings": settings, **extra}, indent=2) + "\n")
 
 
 def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> dict:
+    from .errors import OutputError
     system = load_system(st["system_path"] or SSP_DIR, fmu_dir=fmu_dir)
     sim = Simulation(system, overrides(system, st["case"], st["sets"]))
+    step = st["step"] or system.step_size or ssp.STEP_SIZE
+    stop = st["stop_time"] if st["stop_time"] is not None else system.stop_time
+    _write_record(out, st, "running")
     wall = time.perf_counter()
-    result = sim.run(stop_time=st["stop_time"], step_size=st["step"], algorithm=st["algorithm"],
-                     results_csv=out / "results.csv", output_interval=st["output_interval"], progress=progress,
-                     checkpoint=out / "checkpoint.pkl" if st["checkpoint_every"] else None,
-                     checkpoint_every=st["checkpoint_every"], resume=resume)
+    try:
+        result = sim.run(stop_time=st["stop_time"], step_size=st["step"], algorithm=st["algorithm"],
+                         results_csv=out / "results.csv", output_interval=st["output_interval"], progress=progress,
+                         checkpoint=out / CHECKPOINT_FILE if st["checkpoint_every"] else None,
+                         checkpoint_every=st["checkpoint_every"], resume=resume)
+    except SimulationError as e:
+        if e.result is None and type(e) is SimulationError:
+            for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
+                (out / name).unlink(missing_ok=True)
+            raise
+        status = "interrupted" if e.exit_status == 130 else "failed"
+        e.out = out
+        try:
+            _write_record(out, st, status, error=str(e), stopped_at=e.time)
+            write_run(out, st["case"], e.result, sim.parameters, time.perf_counter() - wall, step, st["algorithm"],
+                      plots and not isinstance(e, OutputError), units_of(system), status, str(e), stop, e.time)
+        except OSError:
+            pass                                    # a full disk: the error below says what matters
+        raise
     wall = time.perf_counter() - wall
-    return write_run(out, st["case"], result, sim.parameters, wall, st["step"] or system.step_size or ssp.STEP_SIZE,
-                     st["algorithm"], plots)
+    try:
+        summary = write_run(out, st["case"], result, sim.parameters, wall, step, st["algorithm"], plots,
+                            units_of(system))
+        _write_record(out, st, "ok")
+    except OSError as e:
+        raise OutputError(f"cannot write the summary or the plots into {out}: {e.strerror or e} "
+                          "(results.csv is complete)") from None
+    return summary

@@ -104,16 +104,16 @@ def label(values: dict[str, str]) -> str:
     return ", ".join(f"{n.split('.', 1)[-1]}={v}" for n, v in values.items())
 
 
-def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None) -> None:
-    """Refuse unknown cases and parameter names before anything runs (SimulationError)."""
-    from .master import Simulation, load_system
-    from .runner import SSP_DIR, case_parameters, distribute, ensure_built, parse_sets
-    system = load_system(SSP_DIR, fmu_dir=ensure_built())
-    params = distribute(system, case_parameters(case), f"case {case}")
-    for origin, flat in (("--set", parse_sets(sets)), ("--grid", {n: parse_value(v[0]) for n, v in grid})):
-        for inst, values in distribute(system, flat, origin).items():
-            params.setdefault(inst, {}).update(values)
-    Simulation(system, params)   # checks every name against the FMUs' model descriptions
+def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
+             step: float | None = None, output_interval: float | None = None) -> None:
+    """Refuse, before anything runs, what `umpcosim run` would refuse in any case of the grid:
+    the base case, the names and every value of --set and --grid (typed and range-checked by the
+    declarations) and the time options (runner.plan). SimulationError with one line."""
+    from .runner import distribute, plan
+    system, _params, _grid = plan(case, sets, stop_time, step, output_interval)
+    for name, texts in grid:
+        for text in texts:
+            distribute(system, {name: text}, "--grid")
 
 
 # -- one case (runs on a worker) ---------------------------------------------------------------
@@ -173,7 +173,7 @@ def run_one(spec: dict) -> dict:
     try:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
                            algorithm=spec["algorithm"], out=out, output_interval=spec["output_interval"],
-                           plots=spec["plots"], progress=False)
+                           plots=spec["plots"], progress=False, overwrite=True)
     except (SimulationError, ssp.SSPError) as e:
         error = str(e)
     except Exception as e:  # noqa: BLE001 - a case must not stop the sweep
@@ -234,10 +234,10 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     the cases run (workers / scheduler / client) and what is written.
     """
     from .runner import ensure_built
+    validate(grid, case, sets, stop_time, step, output_interval)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ensure_built()                      # once, here: the workers then find the FMUs up to date
-    validate(grid, case, sets)
     specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots)
     rows: dict[str, dict] = {}
     todo = []

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from umpcosim import ssp
+from umpcosim.recording import TimeGrid
 from umpcosim.reference import CoupledSystem, integrate
 from umpcosim.runner import SSP_DIR, overrides, run_case
 
@@ -32,7 +33,7 @@ def reference(case, sets, stop, out: Path):
     params = {n: dict(c.parameters) for n, c in system.components.items()}
     for inst, values in overrides(system, case, sets).items():
         params[inst].update(values)
-    r = integrate(CoupledSystem(params), stop, 0.05, rtol=1e-8, atol=1e-9, keep=COLUMNS)
+    r = integrate(CoupledSystem(params), TimeGrid.make(0.0, stop, 0.05), rtol=1e-8, atol=1e-9, keep=COLUMNS)
     cols = {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
     np.savez(cache, key=key, time=r["time"], **{c.replace(".", "_"): v for c, v in cols.items()})
     return r["time"], cols

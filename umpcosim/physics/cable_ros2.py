@@ -30,7 +30,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
 def _cache_in_user_folder():
     """Inside an FMU (this file beside a BUILD_ID), keep numba's compiled code in the user's cache
-    folder, ~/.cache/umpcosim/numba/BUILD_ID, instead of beside this file: importers unzip an
+    folder, ~/.cache/umpcosim/numba/BUILD_ID ($UMPCOSIM_CACHE_DIR/numba/BUILD_ID if that is set), instead of beside this file: importers unzip an
     FMU into a new folder each time, and numba's own cache is per folder. The cache entries
     are still checked against a hash of this file. Any failure leaves numba's default."""
     build_id = Path(__file__).with_name("BUILD_ID")
@@ -39,7 +39,8 @@ def _cache_in_user_folder():
     try:
         from numba.core import caching
         impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "umpcosim" / "numba"
+        root = (Path(os.environ["UMPCOSIM_CACHE_DIR"]) if os.environ.get("UMPCOSIM_CACHE_DIR") else
+                Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "umpcosim") / "numba"
         folder = str(root / build_id.read_text().strip())
         here = os.path.realpath(os.path.dirname(__file__))
 

@@ -46,7 +46,8 @@ class Var:
             ok = v > self.minimum
         if ok:
             return None
-        return f"parameter {self.name} = {value!r} is outside the allowed range {self.range_text()} {self.unit}".rstrip()
+        unit = "" if self.unit in ("", "1") else f" {self.unit}"
+        return f"parameter {self.name} = {value!r} is outside the allowed range {self.range_text()}{unit}"
 
 
 AXES = ("x", "y", "z")

@@ -1,0 +1,253 @@
+"""Build the three FMUs and the SSP archive (`python build_fmu.py` in a checkout, `umpcosim build`).
+
+    python build_fmu.py [--out build] [--ssp-only]
+
+writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu and OUT/UMPSystem.ssp (SystemStructure.ssd
+at its root, resources/*.fmu, resources/parameters/*.ssv). Each FMU packs the physics kernels
+(umpcosim/physics) under a module name unique to that FMU and build, so FMUs loaded into one
+Python interpreter never share, or fight over, a copy.
+
+pythonfmu writes no units and an incomplete ModelStructure; this script completes the model
+description from the one declaration of each variable (umpcosim/physics/interface.py):
+UnitDefinitions and a unit on every Real, descriptions, Outputs and InitialUnknowns with
+their dependencies, and a documentation/ folder with the equations and the variable table.
+"""
+from __future__ import annotations
+
+import hashlib
+import html
+import os
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from . import paths, ssp
+from .physics import interface
+
+PHYSICS = paths.PACKAGE / "physics"
+SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
+KERNEL = {"Platform": "platform", "Cable": "cable", "Rotor": "rotor"}
+# outputs that depend directly on inputs (no dependency = a function of the state alone)
+FEEDTHROUGH = {"Platform": False, "Cable": True, "Rotor": True}
+
+
+def sources_digest() -> str:
+    """Hash of everything an FMU is made of; a change anywhere means a rebuild."""
+    h = hashlib.sha256()
+    files = sorted(PHYSICS.glob("*.py")) + [paths.FMU_SRC_DIR / s for s in SCRIPTS.values()] + [Path(__file__)]
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    import pythonfmu
+    h.update(pythonfmu.__version__.encode())
+    return h.hexdigest()[:16]
+
+
+def is_stale(out: Path) -> bool:
+    stamp = Path(out) / "fmu" / "BUILD_ID"
+    fmus = [Path(out) / "fmu" / f"{m}.fmu" for m in SCRIPTS]
+    ssp_file = Path(out) / "UMPSystem.ssp"
+    return not (stamp.exists() and stamp.read_text().strip() == sources_digest()
+                and all(f.exists() for f in fmus) and ssp_file.exists())
+
+
+def _unit_definitions(units: set[str]) -> ET.Element:
+    el = ET.Element("UnitDefinitions")
+    for name in sorted(units):
+        u = ET.SubElement(el, "Unit", name=name)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in interface.UNITS[name].items()})
+    return el
+
+
+def complete_model_description(xml_bytes: bytes, model: str) -> bytes:
+    """Add units, model structure and experiment to what pythonfmu wrote."""
+    root = ET.fromstring(xml_bytes)
+    decl = interface.by_name(interface.COMPONENTS[model])
+    variables = root.find("ModelVariables")
+    index, units = {}, set()
+    for i, sv in enumerate(variables, start=1):
+        var = decl[sv.get("name")]
+        index[var.name] = i
+        sv.set("description", var.description)
+        typed = sv[0]
+        if var.type == "Real" and var.unit:
+            typed.set("unit", var.unit)
+            units.add(var.unit)
+        if var.causality == "parameter":
+            sv.set("initial", "exact")
+    # element order of fmiModelDescription: CoSimulation, UnitDefinitions, ..., LogCategories, DefaultExperiment
+    pos = list(root).index(root.find("CoSimulation")) + 1
+    root.insert(pos, _unit_definitions(units))
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    inputs = " ".join(str(index[v.name]) for v in interface.COMPONENTS[model] if v.causality == "input")
+    outputs = [v for v in interface.COMPONENTS[model] if v.causality == "output"]
+    deps = inputs if FEEDTHROUGH[model] else ""
+    out_el = ET.SubElement(structure, "Outputs")
+    init_el = ET.SubElement(structure, "InitialUnknowns")
+    for v in outputs:
+        ET.SubElement(out_el, "Unknown", index=str(index[v.name]), dependencies=deps)
+        ET.SubElement(init_el, "Unknown", index=str(index[v.name]))
+    ET.indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="UTF-8", xml_declaration=False)
+
+
+def documentation(model: str, folder: Path) -> Path:
+    """documentation/index.html: the kernel's equations (its docstring) and the variable table."""
+    import importlib
+    kernel = importlib.import_module(f"umpcosim.physics.{KERNEL[model]}")
+    rows = "\n".join(
+        f"<tr><td><code>{html.escape(v.name)}</code></td><td>{v.causality}</td><td>{v.type}</td>"
+        f"<td>{html.escape(v.unit)}</td><td>{html.escape(str(v.start))}</td>"
+        f"<td>{html.escape(v.range_text()) if v.causality == 'parameter' and v.type in ('Real', 'Integer') else ''}</td>"
+        f"<td>{html.escape(v.description)}</td></tr>"
+        for v in interface.COMPONENTS[model])
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{model}.fmu</title></head><body>
+<h1>{model}.fmu</h1>
+<p>{html.escape(interface.DESCRIPTIONS[model])}</p>
+<h2>Equations</h2>
+<pre>{html.escape(kernel.__doc__ or '')}</pre>
+<h2>Variables</h2>
+<table border="1" cellspacing="0" cellpadding="3">
+<tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>default</th><th>allowed</th><th>description</th></tr>
+{rows}
+</table>
+<p>FMI statuses: a parameter outside its allowed range is logged at error severity at
+initialisation and every step is then refused with fmi2Discard; a non-finite input or a
+step the physics cannot take is logged and refused with fmi2Discard.</p>
+</body></html>
+"""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "index.html").write_text(page)
+    return folder
+
+
+def markdown_documentation(model: str) -> str:
+    """docs/fmus/<Model>.md: the same content as the FMU's documentation/index.html, for the repository."""
+    import importlib
+    kernel = importlib.import_module(f"umpcosim.physics.{KERNEL[model]}")
+    lines = [f"# {model}.fmu", "", interface.DESCRIPTIONS[model], "",
+             "Generated by `python build_fmu.py --ssp-only` from `umpcosim/physics/interface.py` and the "
+             f"kernel `umpcosim/physics/{KERNEL[model]}.py`; the FMU carries the same page as "
+             "`documentation/index.html`.", "", "## Equations", "", "```", (kernel.__doc__ or "").strip(), "```", "",
+             "## Variables", "", "| name | causality | type | unit | default | allowed | description |",
+             "|---|---|---|---|---|---|---|"]
+    for v in interface.COMPONENTS[model]:
+        allowed = v.range_text() if v.causality == "parameter" and v.type in ("Real", "Integer") else ""
+        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit} | {v.start} | {allowed} | "
+                     f"{v.description.replace('|', '/')} |")
+    lines += ["", "FMI statuses: a parameter outside its allowed range is logged at error severity at "
+              "initialisation and every step is then refused with fmi2Discard; a non-finite input or step size, "
+              "or a step the physics cannot take, is logged and refused with fmi2Discard.", ""]
+    return "\n".join(lines)
+
+
+def write_markdown_docs(folder: Path) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for model in SCRIPTS:
+        path = folder / f"{model}.md"
+        path.write_text(markdown_documentation(model))
+        paths.append(path)
+    return paths
+
+
+def build_fmu(model: str, dest: Path, build_id: str) -> Path:
+    from pythonfmu import FmuBuilder
+    with tempfile.TemporaryDirectory(prefix="umpcosim_build_") as tmp:
+        tmp = Path(tmp)
+        packed = tmp / "umpcosim_physics"
+        packed.mkdir()
+        for f in PHYSICS.glob("*.py"):
+            shutil.copy2(f, packed / f.name)
+        (packed / "BUILD_ID").write_text(f"{model}_{build_id}\n")
+        doc = documentation(model, tmp / "documentation")
+        fmu = FmuBuilder.build_FMU(paths.FMU_SRC_DIR / SCRIPTS[model], dest=dest, project_files=[packed],
+                                   documentation_folder=doc, canGetAndSetFMUstate=True,
+                                   canSerializeFMUstate=True, needsExecutionTool=True)
+        sys.modules.pop(Path(SCRIPTS[model]).stem, None)
+        rewritten = tmp / "rewritten.fmu"
+        with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(rewritten, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = complete_model_description(data, model)
+                zout.writestr(item, data)
+        shutil.move(rewritten, fmu)
+    return Path(fmu)
+
+
+def build_ssp(out: Path, fmus: dict[str, Path]) -> Path:
+    src = paths.SSP_DIR
+    target = out / "UMPSystem.ssp"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(src / "SystemStructure.ssd", "SystemStructure.ssd")
+        for model, fmu in fmus.items():
+            z.write(fmu, f"resources/{model}.fmu")
+        for ssv in sorted((src / "parameters").glob("*.ssv")):
+            z.write(ssv, f"resources/parameters/{ssv.name}")
+    return target
+
+
+def build(out: Path, quiet: bool = False) -> dict[str, Path]:
+    """Build everything into out/; returns the paths written.
+
+    Files are made in a private folder and renamed into place, so a process reading out/ while
+    another rebuilds it sees either the old or the new file, never a half-written one."""
+    out = Path(out)
+    build_id = sources_digest()
+    (out / "fmu").mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".building_", dir=out) as staging:
+        staging = Path(staging)
+        (staging / "fmu").mkdir()
+        made = {model: build_fmu(model, staging / "fmu", build_id) for model in SCRIPTS}
+        made["ssp"] = build_ssp(staging, {m: made[m] for m in SCRIPTS})
+        (staging / "fmu" / "BUILD_ID").write_text(build_id + "\n")
+        result = {}
+        for key, path in made.items():
+            target = out / path.relative_to(staging)
+            os.replace(path, target)
+            result[key] = target
+            if not quiet:
+                print(f"built {target}")
+        os.replace(staging / "fmu" / "BUILD_ID", out / "fmu" / "BUILD_ID")
+    return result
+
+
+def cached_build_dir() -> Path:
+    """The folder in the user cache that holds the build of these very sources."""
+    return paths.cache_dir() / "fmu" / sources_digest()
+
+
+def ensure_built(out: Path | None = None, quiet: bool = True) -> Path:
+    """Build the FMUs into out (default: cached_build_dir()) if they are missing or older than
+    their sources; return the folder of the FMUs (out/fmu)."""
+    out = Path(out) if out is not None else cached_build_dir()
+    if is_stale(out):
+        if not quiet:
+            print(f"building the FMUs into {out} ...", flush=True)
+        try:
+            build(out, quiet=True)
+        except OSError as e:
+            where = out if out != cached_build_dir() else f"{out} (the FMU cache; set UMPCOSIM_CACHE_DIR to move it)"
+            raise BuildError(f"cannot build the FMUs into {where}: {e.strerror or e}") from None
+    return out / "fmu"
+
+
+class BuildError(RuntimeError):
+    """The FMUs could not be written (a read-only or full cache folder)."""
+
+
+def regenerate_sources() -> list[Path]:
+    """`--ssp-only`: ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md of the
+    checkout, written again from the declarations (a test checks they are up to date)."""
+    root = paths.checkout()
+    if root is None:
+        raise BuildError("--ssp-only rewrites the sources of a checkout, and this umpcosim is installed "
+                         f"({paths.PACKAGE}); run it in a clone of the repository")
+    return ssp.write_ssp_sources(root / "ssp") + write_markdown_docs(root / "docs" / "fmus")

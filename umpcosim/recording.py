@@ -1,0 +1,221 @@
+"""The time grid of a run and the recorder of its rows (results.csv and what is kept in memory).
+
+A run steps on the integer grid t_k = t0 + k*h, k = 0..n_steps, and records a row every
+`every` steps and always the last one, so the final state is in every result whatever the
+output interval. The recorder writes results.csv in blocks of whole rows: a write that fails
+(a full disk) is undone by truncating the file to the end of the last whole block, so the file
+always ends on a whole row, and the error names the file, the cause and the last time in it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import OutputError, SimulationError
+
+MAX_KEPT = 200_000    # rows of the in-memory trajectory (a longer run keeps every n-th row)
+WINDOW = 100.0        # s kept at full resolution at the end, for the summary
+FLUSH_SECONDS = 1.0   # results.csv is written at least this often (wall time)
+FLUSH_BYTES = 1 << 20
+
+
+class GridError(SimulationError):
+    """A time option that cannot make a grid; the message names the option and the value."""
+
+
+def positive_seconds(name: str, value) -> float:
+    """value as a positive finite number of seconds, or GridError naming `name`."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise GridError(f"{name} {value!r} is not a number of seconds") from None
+    if not (math.isfinite(v) and v > 0):
+        raise GridError(f"{name} {value!r} must be a positive, finite number of seconds")
+    return v
+
+
+def whole_steps(name: str, interval: float, h: float) -> int:
+    """interval / h when it is a whole number (to 1e-9 relative), else GridError."""
+    m = round(interval / h)
+    if m < 1 or not math.isclose(m * h, interval, rel_tol=1e-9, abs_tol=0.0):
+        below, above = max(1, math.floor(interval / h)), max(1, math.ceil(interval / h))
+        options = sorted({below * h, above * h})
+        raise GridError(f"{name} {interval:g} s is not a whole number of steps of {h:g} s "
+                        f"(the nearest are {' and '.join(f'{o:g} s' for o in options)})")
+    return int(m)
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    """t_k = t0 + k*h for k = 0..n_steps; rows at every `every`-th step and at the last."""
+
+    t0: float
+    h: float
+    n_steps: int
+    every: int = 1
+
+    @classmethod
+    def make(cls, t0: float, stop: float, h: float, output_interval: float | None = None,
+             names: tuple[str, str, str] = ("stop time", "step", "output interval")) -> "TimeGrid":
+        """Check the options and build the grid; GridError names the option that is wrong."""
+        stop_name, step_name, interval_name = names
+        h = positive_seconds(step_name, h)
+        try:
+            stop = float(stop)
+        except (TypeError, ValueError):
+            raise GridError(f"{stop_name} {stop!r} is not a number of seconds") from None
+        if not math.isfinite(stop) or stop <= t0:
+            raise GridError(f"{stop_name} {stop!r} must be a finite time after the start time {t0:g} s")
+        n_steps = whole_steps(stop_name + f" (after the start {t0:g} s)" if t0 else stop_name, stop - t0, h)
+        every = 1
+        if output_interval is not None:
+            every = whole_steps(interval_name, positive_seconds(interval_name, output_interval), h)
+        return cls(t0, h, n_steps, every)
+
+    @property
+    def stop(self) -> float:
+        return self.time(self.n_steps)
+
+    def time(self, k: int) -> float:
+        return self.t0 + k * self.h
+
+    def is_row(self, k: int) -> bool:
+        return k % self.every == 0 or k == self.n_steps
+
+    @property
+    def n_rows(self) -> int:
+        return self.n_steps // self.every + 1 + (self.n_steps % self.every != 0)
+
+    def row_steps(self) -> np.ndarray:
+        ks = np.arange(0, self.n_steps + 1, self.every)
+        return ks if ks[-1] == self.n_steps else np.append(ks, self.n_steps)
+
+
+class Recorder:
+    """Rows of a run: every column to results.csv (blocks of whole rows), and in memory the kept
+    columns (at most MAX_KEPT rows: every stride-th row), the last WINDOW s of them at full
+    resolution and the last row whole.
+
+    state()/restore() give and take what a checkpoint needs to continue exactly."""
+
+    def __init__(self, grid: TimeGrid, columns: list[str], keep: list[str], csv_path: str | Path | None = None):
+        self.grid, self.columns = grid, list(columns)
+        self.keep = [c for c in keep if c in self.columns]
+        self.keep_idx = [self.columns.index(c) for c in self.keep]
+        self.stride = max(1, -(-grid.n_rows // MAX_KEPT))
+        self.kept = np.full((-(-grid.n_rows // self.stride), len(self.keep)), np.nan)
+        self.kept_t = np.full(self.kept.shape[0], np.nan)
+        self.n_win = min(grid.n_rows, math.ceil(WINDOW / (grid.every * grid.h)) + 1)
+        self.win = np.full((self.n_win, len(self.keep)), np.nan)
+        self.win_t = np.full(self.n_win, np.nan)
+        self.row = np.full(len(self.columns), np.nan)
+        self.rows = 0
+        self.last_time = math.nan      # time of the last row recorded
+        self.csv_path = Path(csv_path) if csv_path is not None else None
+        self._fh = None
+        self._pending: list[str] = []
+        self._pending_bytes = 0
+        self._good_bytes = 0           # length of results.csv up to its last whole written block
+        self._good_time = math.nan     # time of the last row in it
+        self._last_flush = time.perf_counter()
+        self._fmt = ",".join(["%.12g"] * (len(self.columns) + 1)) + "\n"
+
+    # -- the file ------------------------------------------------------------------------------
+    def open(self, resume_bytes: int | None = None):
+        if self.csv_path is None:
+            return
+        try:
+            if resume_bytes is None:
+                self._fh = open(self.csv_path, "wb", buffering=0)
+                self._write(("time," + ",".join(self.columns) + "\n").encode())
+            else:
+                self._fh = open(self.csv_path, "r+b", buffering=0)
+                self._fh.truncate(resume_bytes)
+                self._fh.seek(resume_bytes)
+                self._good_bytes = resume_bytes
+        except OSError as e:
+            raise OutputError(f"cannot write {self.csv_path}: {e.strerror or e}") from None
+
+    def _write(self, data: bytes):
+        try:
+            view = memoryview(data)
+            while view:
+                n = self._fh.write(view)
+                view = view[n:]
+        except OSError as e:
+            try:
+                self._fh.truncate(self._good_bytes)
+            except OSError:
+                pass
+            upto = (f"it holds the rows up to t = {self._good_time:g} s" if math.isfinite(self._good_time)
+                    else "it holds no rows")
+            raise OutputError(f"cannot write {self.csv_path}: {e.strerror or e} ({upto})") from None
+        self._good_bytes += len(data)
+
+    def flush(self):
+        if self._fh is not None and self._pending:
+            data = "".join(self._pending).encode()
+            self._pending.clear()
+            self._pending_bytes = 0
+            self._write(data)
+            self._good_time = self.last_time
+        self._last_flush = time.perf_counter()
+
+    def tell(self) -> int:
+        """Bytes of results.csv once everything recorded so far is written (after flush())."""
+        return self._good_bytes
+
+    def close(self):
+        if self._fh is not None:
+            try:
+                self.flush()
+            finally:
+                self._fh.close()
+                self._fh = None
+
+    # -- rows ----------------------------------------------------------------------------------
+    def add(self, t: float, row: np.ndarray):
+        """Record one row (all columns, in order) at time t."""
+        self.row[:] = row
+        keep = row[self.keep_idx]
+        if self.rows % self.stride == 0:
+            self.kept[self.rows // self.stride] = keep
+            self.kept_t[self.rows // self.stride] = t
+        self.win[self.rows % self.n_win], self.win_t[self.rows % self.n_win] = keep, t
+        self.rows += 1
+        self.last_time = t
+        if self._fh is not None:
+            line = self._fmt % (t, *row)
+            self._pending.append(line)
+            self._pending_bytes += len(line)
+            if self._pending_bytes > FLUSH_BYTES or time.perf_counter() - self._last_flush > FLUSH_SECONDS:
+                self.flush()
+
+    def result(self) -> dict:
+        """{'time', 'columns' (kept), 'data', 'window_time', 'window_data', 'last' (row as a dict),
+        'all_columns'}; of the rows recorded so far (a failed run's result ends where it failed)."""
+        n_kept = -(-self.rows // self.stride)
+        n = min(self.rows, self.n_win)
+        order = np.argsort(self.win_t[:n])
+        return {"time": self.kept_t[:n_kept].copy(), "columns": self.keep, "data": self.kept[:n_kept].copy(),
+                "window_time": self.win_t[order], "window_data": self.win[order],
+                "last": dict(zip(self.columns, self.row.tolist())), "all_columns": self.columns,
+                "rows": self.rows}
+
+    def state(self) -> dict:
+        return {"rows": self.rows, "kept": self.kept[:-(-self.rows // self.stride)].copy(),
+                "kept_t": self.kept_t[:-(-self.rows // self.stride)].copy(),
+                "window": (self.win.copy(), self.win_t.copy()), "row": self.row.copy(),
+                "last_time": self.last_time, "csv_bytes": self.tell()}
+
+    def restore(self, saved: dict):
+        self.rows = saved["rows"]
+        self.kept[:len(saved["kept"])] = saved["kept"]
+        self.kept_t[:len(saved["kept_t"])] = saved["kept_t"]
+        self.win[:], self.win_t[:] = saved["window"]
+        self.row[:] = saved["row"]
+        self.last_time = self._good_time = saved["last_time"]
