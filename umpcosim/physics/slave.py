@@ -13,7 +13,11 @@ becomes Fatal and may take the importing process down, so nothing here lets one 
   * a parameter outside its range is logged at fmi2Error severity at exitInitializationMode,
     with the variable, its value and the allowed range; every later doStep returns Discard;
   * a NaN or infinite input, or a step the physics cannot take (divergence), is logged and
-    doStep returns Discard, leaving the state as it was before the step.
+    doStep returns Discard, leaving the state as it was before the step;
+  * serialised FMU states are data only (datafile: a JSON header and raw arrays, tagged with
+    the model and build); bytes that are not a state of this FMU deserialise to a refused state
+    (OK status: an exception would be Fatal), and setFMUstate with it logs why at fmi2Error
+    severity, after which every doStep is refused until a valid state is set.
 Outputs with direct feedthrough are recomputed lazily whenever an input has changed, so an
 importer that sets inputs and reads outputs without stepping (initialisation, libcosim) sees
 consistent values.
@@ -22,13 +26,14 @@ from __future__ import annotations
 
 import copy
 import math
-import pickle
 import traceback
+from pathlib import Path
 
 import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
+from . import datafile
 from .interface import Var, flat_names
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
@@ -45,6 +50,74 @@ def _first_non_finite(state: dict, published: dict) -> str | None:
         if not math.isfinite(np.sum(value)) and not np.isfinite(value).all():
             return key
     return None
+
+
+# -- serialised FMU states ------------------------------------------------------------------------
+STATE_MAGIC = b"UMPSTATE"
+STATE_VERSION = 1
+_STATE_KEYS = {"values", "state", "error", "initialising", "fresh_inputs"}
+_TYPE_OK = {"Real": lambda x: isinstance(x, float), "Integer": lambda x: type(x) is int,
+            "Boolean": lambda x: type(x) is bool, "String": lambda x: type(x) is str}
+
+
+def _read_build_id() -> str | None:
+    """The BUILD_ID an FMU packs with these kernels ("Cable_<digest>"); None in the source tree."""
+    try:
+        return (Path(__file__).resolve().parent / "BUILD_ID").read_text().strip()
+    except OSError:
+        return None
+
+
+BUILD_ID = _read_build_id()
+
+
+class _RefusedState:
+    """What deserialising gives for bytes that are not a state of this FMU. pythonfmu 0.7 returns
+    OK or, for a Python exception, Fatal, after which it has released the instance's Python
+    objects; so deserialising succeeds and setFMUstate with this logs the reason (fmi2Error)."""
+    __slots__ = ("reason",)
+
+    def __init__(self, reason: str):
+        self.reason = reason
+
+
+class _RestoredState(dict):
+    """A state read from bytes: checked against the model when it is set (_check_restored_state)."""
+
+
+def _is_scalar(x) -> bool:
+    return x is None or isinstance(x, (bool, int, float, str, np.generic))
+
+
+def _mismatch(saved, template, where: str) -> str | None:
+    """Why a restored model state does not fit the model's own state `template` (None if it
+    does): its arrays with their shapes and dtypes, its tables and sequences with their entries;
+    entries the template lacks may only be scalars (a state after a step can hold more)."""
+    if isinstance(template, np.ndarray):
+        if type(saved) is not np.ndarray or saved.shape != template.shape or saved.dtype != template.dtype:
+            got = f"{saved.dtype} {saved.shape}" if isinstance(saved, np.ndarray) else type(saved).__name__
+            return f"{where} is {got}, not {template.dtype} {template.shape}"
+        return None
+    if isinstance(template, dict):
+        if not isinstance(saved, dict):
+            return f"{where} is not a table"
+        for key, value in template.items():
+            if key not in saved:
+                return f"{where} has no {key!r}"
+            problem = _mismatch(saved[key], value, f"{where}[{key!r}]")
+            if problem is not None:
+                return problem
+        extra = [k for k, x in saved.items() if k not in template and not _is_scalar(x)]
+        return f"{where}[{extra[0]!r}] is not a number" if extra else None
+    if isinstance(template, (list, tuple)):
+        if type(saved) is not type(template) or len(saved) != len(template):
+            return f"{where} is not a {type(template).__name__} of {len(template)}"
+        for i, (a, b) in enumerate(zip(saved, template)):
+            problem = _mismatch(a, b, f"{where}[{i}]")
+            if problem is not None:
+                return problem
+        return None
+    return None if _is_scalar(saved) else f"{where} is a {type(saved).__name__}, not a number"
 
 
 class ComponentSlave(Fmi2Slave):
@@ -246,6 +319,9 @@ class ComponentSlave(Fmi2Slave):
                 "initialising": self._initialising, "fresh_inputs": self._fresh_inputs}
 
     def _set_fmu_state(self, state):
+        if isinstance(state, _RefusedState):
+            self._fail(f"FMU state refused: {state.reason}")
+            return
         self.values = dict(state["values"])
         self._inputs_cache = None
         self._state = copy.deepcopy(state["state"])
@@ -255,14 +331,75 @@ class ComponentSlave(Fmi2Slave):
         if not self._initialising and (self._model is None or self._model_params != self._params()):
             self._build()      # the saved parameters differ from those the model was built from
         self._stale = True
+        if isinstance(state, _RestoredState):
+            self._check_restored_state()
 
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+    def _check_restored_state(self):
+        """A state read from bytes must hold the arrays of the model's own states, with their
+        shapes and dtypes (the compiled kernels index them by the model's sizes, unchecked);
+        otherwise it is dropped and the instance refuses to step."""
+        if self._state is None:
+            return
+        if self._initialising and (self._model is None or self._model_params != self._params()):
+            self._build()
+        if self._model is None:
+            return             # _build has logged why; every step is refused
+        try:
+            inputs = {k: np.where(np.isfinite(x), x, 0.0) for k, x in self._vector_inputs().items()}
+            problem = _mismatch(self._state, self.initial_state(self._model, inputs), "the state")
+        except Exception as e:
+            problem = f"it cannot be checked against the model ({e!r})"
+        if problem is not None:
+            self._state = None
+            self._fail(f"FMU state refused: {problem}")
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes):
-        return pickle.loads(state)
+    @classmethod
+    def _fmu_state_to_bytes(cls, state) -> bytes:
+        """The state as a datafile container (STATE_MAGIC, STATE_VERSION; meta: model and build)."""
+        meta = {"model": cls.__name__, "build": BUILD_ID}
+        if not isinstance(state, _RefusedState):
+            try:
+                return datafile.dumps(STATE_MAGIC, STATE_VERSION, meta, state)
+            except Exception as e:   # a value the format cannot hold (a bug): refused when read back
+                state = _RefusedState(f"the state could not be serialised ({e!r})")
+        return datafile.dumps(STATE_MAGIC, STATE_VERSION, {**meta, "refused": state.reason}, None)
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes):
+        """The state in `data`, or a _RefusedState saying why not; never raises, never runs code."""
+        try:
+            meta, state = datafile.loads(data, STATE_MAGIC, STATE_VERSION, "an umpcosim FMU state")
+            problem = cls._foreign_state(meta, state)
+        except datafile.FormatError as e:
+            problem = str(e)
+        except Exception as e:   # a bug: report it rather than let pythonfmu turn it into Fatal
+            problem = f"unreadable ({e!r})"
+        return _RefusedState(problem) if problem is not None else _RestoredState(state)
+
+    @classmethod
+    def _foreign_state(cls, meta: dict, state) -> str | None:
+        """Why a decoded state is not one of this FMU (None if it is one)."""
+        if meta.get("model") != cls.__name__:
+            return f"it is a state of {str(meta.get('model'))[:40]!r}, this FMU is {cls.__name__!r}"
+        if meta.get("build") != BUILD_ID:
+            return f"it is a state of build {str(meta.get('build'))[:60]!r}, this FMU is build {BUILD_ID!r}"
+        if "refused" in meta:
+            return str(meta["refused"])[:500]
+        if not (isinstance(state, dict) and set(state) == _STATE_KEYS):
+            return "malformed: not the entries of an FMU state"
+        values = state["values"]
+        if not (isinstance(values, dict) and len(values) == len(cls.variables)):
+            return "malformed: not the variables of this FMU"
+        for v in cls.variables:
+            if v.name not in values or not _TYPE_OK[v.type](values[v.name]):
+                return f"malformed: variable {v.name!r} missing or not a {v.type}"
+        if not (state["error"] is None or type(state["error"]) is str) or not all(
+                type(state[k]) is bool for k in ("initialising", "fresh_inputs")):
+            return "malformed: the status entries"
+        inner = state["state"]
+        if not (inner is None or isinstance(inner, dict) and all(type(k) is str for k in inner)):
+            return "malformed: the model state is not a table"
+        return None
 
     # -- hooks ---------------------------------------------------------------------------------
     def build(self, params: dict):
