@@ -32,13 +32,13 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
            "--out", str(out), "--no-plots"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
-    while not (out / "checkpoint.pkl").exists() and time.time() < deadline and proc.poll() is None:
+    while not (out / "checkpoint.ump").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
     time.sleep(0.3)
     if proc.poll() is None:
         os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert (out / "checkpoint.pkl").exists()
+    assert (out / "checkpoint.ump").exists()
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
     assert (out / "results.csv").read_bytes() == (ref / "results.csv").read_bytes()
 

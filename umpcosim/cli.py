@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     run.add_argument("--no-plots", action="store_true", help="skip trajectory.png and cable_shape.png")
     run.add_argument("--checkpoint-every", type=float, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time "
-                          "(DIR/checkpoint.pkl), so that --resume can continue a killed run")
+                          "(DIR/checkpoint.ump), so that --resume can continue a killed run")
     run.add_argument("--resume", default=None, metavar="DIR",
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-import pickle
 import sys
 import time
 import zipfile
@@ -32,6 +31,7 @@ import numpy as np
 
 from . import ssp
 from .fmu import FMICallException, FmuInstance
+from .physics import datafile
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # parameters of one component that must equal an output of another before initialisation ends
@@ -178,11 +178,14 @@ class Simulation:
                 saved = load_checkpoint(resume)
                 if saved["settings"] != settings:
                     raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
-                self._restore(saved)
+                self._restore(saved, resume)
                 k_start, rows = saved["k"], saved["rows"]
-                kept[:len(saved["kept"])] = saved["kept"]
-                win[:], win_t[:] = saved["window"]
-                row[:] = saved["row"]
+                try:
+                    kept[:len(saved["kept"])] = saved["kept"]
+                    win[:], win_t[:] = saved["window"]
+                    row[:] = saved["row"]
+                except ValueError as e:
+                    raise SimulationError(f"{resume}: malformed checkpoint: {e}") from None
             if results_csv is not None:
                 if resume is not None:
                     out = open(results_csv, "r+", buffering=1 << 20)
@@ -249,11 +252,23 @@ class Simulation:
             u.fmu.freeFMUstate(state)
         return {"fmu_states": states, "values": dict(self.values)}
 
-    def _restore(self, saved: dict):
+    def _restore(self, saved: dict, source):
+        """Give every FMU its saved state; an FMU that refuses it (another build, a foreign or
+        altered state: it logs why at error severity) stops the run with its words."""
         for u in self.order:
-            state = u.fmu.deSerializeFMUstate(saved["fmu_states"][u.name])
-            u.fmu.setFMUstate(state)
-            u.fmu.freeFMUstate(state)
+            if u.name not in saved["fmu_states"]:
+                raise SimulationError(f"{source}: the checkpoint holds no state of {u.name}")
+            seen = len(u.messages)
+            try:
+                state = u.fmu.deSerializeFMUstate(saved["fmu_states"][u.name])
+                try:
+                    u.fmu.setFMUstate(state)
+                finally:
+                    u.fmu.freeFMUstate(state)
+            except FMICallException as e:
+                raise SimulationError(f"{source}: {u.name}: {u.problem_text() or e}") from None
+            if any(m.startswith(("[error]", "[fatal]")) for m in u.messages[min(seen, len(u.messages)):]):
+                raise SimulationError(f"{source}: {u.name}: {u.problem_text()}")
         self.values.clear()
         self.values.update(saved["values"])
 
@@ -385,23 +400,75 @@ class Simulation:
             self._set_inputs(u)
 
 
+CHECKPOINT_MAGIC = b"UMPCKPT\0"
+CHECKPOINT_VERSION = 1
+_CHECKPOINT_TYPES = {"settings": dict, "k": int, "rows": int, "kept": np.ndarray, "window": tuple,
+                     "row": np.ndarray, "csv_bytes": int, "fmu_states": dict, "values": dict}
+
+
 def save_checkpoint(path: str | Path, data: dict):
-    """Write a checkpoint atomically (a killed run leaves the previous one intact)."""
+    """Write a checkpoint atomically (a killed run leaves the previous one intact).
+
+    The file is data only, never a pickle: an umpcosim.physics.datafile container (magic
+    CHECKPOINT_MAGIC, format CHECKPOINT_VERSION, a JSON header with the structure and the
+    settings, raw little-endian arrays, the FMU states as bytes, a SHA-256 checksum) of the
+    checkpoint dict of Simulation.run; the coupling values {(instance, variable): value} are
+    stored as {"keys": [[instance, variable], ...], "floats": float64 array}."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
+    values = data["values"]
+    data = {**data, "values": {"keys": [list(k) for k in values],
+                               "floats": np.array(list(values.values()), dtype=np.float64)}}
+    blob = datafile.dumps(CHECKPOINT_MAGIC, CHECKPOINT_VERSION, {"written_by": "umpcosim"}, data)
     with open(tmp, "wb") as fh:
-        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        fh.write(blob)
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
 
 
 def load_checkpoint(path: str | Path) -> dict:
+    """The checkpoint dict saved by save_checkpoint. Reading runs no code; a file that is not a
+    checkpoint of this format (foreign, truncated, altered, another version) raises
+    SimulationError with one line naming the file and what is wrong."""
     try:
         with open(path, "rb") as fh:
-            return pickle.load(fh)
-    except (OSError, pickle.UnpicklingError, EOFError) as e:
-        raise SimulationError(f"{path}: cannot read checkpoint: {e}") from None
+            data = fh.read()
+    except OSError as e:
+        raise SimulationError(f"{path}: cannot read checkpoint: {e.strerror or e}") from None
+    try:
+        _, saved = datafile.loads(data, CHECKPOINT_MAGIC, CHECKPOINT_VERSION, "an umpcosim checkpoint")
+    except datafile.FormatError as e:
+        raise SimulationError(f"{path}: {e}") from None
+    problem = _checkpoint_problem(saved)
+    if problem:
+        raise SimulationError(f"{path}: malformed checkpoint: {problem}")
+    values = saved["values"]
+    saved["values"] = dict(zip((tuple(k) for k in values["keys"]), values["floats"]))
+    return saved
+
+
+def _checkpoint_problem(saved) -> str | None:
+    """What is wrong with the content of a decoded checkpoint (None if nothing)."""
+    if not isinstance(saved, dict) or set(saved) != set(_CHECKPOINT_TYPES):
+        return "not the entries of a checkpoint"
+    for key, kind in _CHECKPOINT_TYPES.items():
+        if type(saved[key]) is not kind:
+            return f"{key} is a {type(saved[key]).__name__}, not a {kind.__name__}"
+    if min(saved["k"], saved["rows"], saved["csv_bytes"]) < 0:
+        return "a negative position"
+    window = saved["window"]
+    if not (len(window) == 2 and all(type(a) is np.ndarray for a in window)):
+        return "window is not two arrays"
+    if not all(type(k) is str and type(b) is bytes for k, b in saved["fmu_states"].items()):
+        return "fmu_states is not a table of bytes by instance"
+    values = saved["values"]
+    if not (set(values) == {"keys", "floats"} and type(values["keys"]) is list
+            and all(type(k) is list and len(k) == 2 and all(type(x) is str for x in k) for k in values["keys"])
+            and type(values["floats"]) is np.ndarray and values["floats"].dtype == np.float64
+            and values["floats"].shape == (len(values["keys"]),)):
+        return "values is not [instance, variable] keys and as many float64 values"
+    return None
 
 
 def _progress(total: int, enabled: bool | None):

@@ -132,7 +132,7 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
              system_path: str | Path | None = None, checkpoint_every: float | None = None) -> dict:
     """Run a named case with overrides; write results.csv, summary.json and the plots into out.
 
-    With checkpoint_every (s), out/checkpoint.pkl is kept up to date and out/run.json records
+    With checkpoint_every (s), out/checkpoint.ump is kept up to date and out/run.json records
     the run's settings, so that resume(out) can continue a killed run."""
     fmu_dir = ensure_built()
     out = Path(out or ROOT / "runs" / case)
@@ -152,9 +152,9 @@ def resume(out: str | Path, plots: bool = True, progress: bool | None = None) ->
         settings = json.loads((out / "run.json").read_text())
     except (OSError, ValueError) as e:
         raise SimulationError(f"{out}: not a checkpointed run folder (run.json: {e})") from None
-    if not (out / "checkpoint.pkl").exists():
-        raise SimulationError(f"{out}: no checkpoint.pkl to resume from")
-    return _run(out, settings, ensure_built(), plots, progress, resume=out / "checkpoint.pkl")
+    if not (out / "checkpoint.ump").exists():
+        raise SimulationError(f"{out}: no checkpoint.ump to resume from")
+    return _run(out, settings, ensure_built(), plots, progress, resume=out / "checkpoint.ump")
 
 
 def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> dict:
@@ -163,7 +163,7 @@ def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> d
     wall = time.perf_counter()
     result = sim.run(stop_time=st["stop_time"], step_size=st["step"], algorithm=st["algorithm"],
                      results_csv=out / "results.csv", output_interval=st["output_interval"], progress=progress,
-                     checkpoint=out / "checkpoint.pkl" if st["checkpoint_every"] else None,
+                     checkpoint=out / "checkpoint.ump" if st["checkpoint_every"] else None,
                      checkpoint_every=st["checkpoint_every"], resume=resume)
     wall = time.perf_counter() - wall
     return write_run(out, st["case"], result, sim.parameters, wall, st["step"] or system.step_size or ssp.STEP_SIZE,
