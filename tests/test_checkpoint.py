@@ -34,13 +34,13 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
            "--out", str(out), "--no-plots"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
-    while not (out / "checkpoint.pkl").exists() and time.time() < deadline and proc.poll() is None:
+    while not (out / "checkpoint.ump").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
     time.sleep(0.3)
     if proc.poll() is None:
         os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert (out / "checkpoint.pkl").exists()
+    assert (out / "checkpoint.ump").exists()
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
     assert (out / "results.csv").read_bytes() == (ref / "results.csv").read_bytes()
 
@@ -70,5 +70,5 @@ def test_a_new_run_in_a_checkpointed_folder_cannot_resume_the_old_checkpoint(tmp
     assert main(["run", "--stop-time", "3", "--out", str(out), "--no-plots"]) == 2      # refused: another run's files
     assert "--overwrite" in capsys.readouterr().err
     assert main(["run", "--stop-time", "3", "--out", str(out), "--no-plots", "--overwrite"]) == 0
-    assert not (out / "checkpoint.pkl").exists()
+    assert not (out / "checkpoint.ump").exists()
     assert main(["run", "--resume", str(out), "--no-plots"]) == 2

@@ -131,7 +131,7 @@ def parser() -> argparse.ArgumentParser:
     out_options(run, "runs/CASE")
     run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time, a whole "
-                          "number of output intervals (DIR/checkpoint.pkl), so that --resume can continue a killed run")
+                          "number of output intervals (DIR/checkpoint.ump), so that --resume can continue a killed run")
     run.add_argument("--resume", default=None, metavar="DIR",
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "

@@ -22,7 +22,7 @@ from .physics import interface
 SSP_DIR = paths.SSP_DIR
 CASES_DIR = paths.CASES_DIR
 DEFAULT_CASE = "paper_n1000_u0514"
-CHECKPOINT_FILE = "checkpoint.pkl"
+CHECKPOINT_FILE = "checkpoint.ump"
 # the files a run writes into its folder: a folder that holds any of them holds a run
 RUN_FILES = ("results.csv", "summary.json", "trajectory.png", "cable_shape.png", "run.json", CHECKPOINT_FILE,
              CHECKPOINT_FILE + ".tmp")
@@ -276,7 +276,7 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
 
     Everything is checked before the FMUs are built or run (`plan`); out must be empty of
     another run's files unless overwrite. out/run.json records the run's settings and status,
-    and with checkpoint_every (s) out/checkpoint.pkl is kept up to date, so that resume(out)
+    and with checkpoint_every (s) out/checkpoint.ump is kept up to date, so that resume(out)
     can continue a killed run. A run that fails or is interrupted still writes summary.json
     (status, error, the time it stopped at) before its error is raised again."""
     plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
