@@ -227,8 +227,11 @@ def cached_build_dir() -> Path:
 def ensure_built(out: Path | None = None, quiet: bool = True) -> Path:
     """Build the FMUs into out (default: cached_build_dir()) if they are missing or older than
     their sources; return the folder of the FMUs (out/fmu)."""
+    cached = out is None
     out = Path(out) if out is not None else cached_build_dir()
     if is_stale(out):
+        if cached:
+            _prune_cache(out.parent)
         if not quiet:
             print(f"building the FMUs into {out} ...", flush=True)
         try:
@@ -237,6 +240,20 @@ def ensure_built(out: Path | None = None, quiet: bool = True) -> Path:
             where = out if out != cached_build_dir() else f"{out} (the FMU cache; set UMPCOSIM_CACHE_DIR to move it)"
             raise BuildError(f"cannot build the FMUs into {where}: {e.strerror or e}") from None
     return out / "fmu"
+
+
+KEEP_BUILDS = 6   # builds of other source versions kept in the cache (the newest)
+
+
+def _prune_cache(folder: Path) -> None:
+    """Remove all but the KEEP_BUILDS newest builds of other versions from the FMU cache."""
+    try:
+        builds = sorted((p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")),
+                        key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in builds[KEEP_BUILDS:]:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 class BuildError(RuntimeError):

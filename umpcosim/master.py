@@ -256,7 +256,11 @@ class Simulation:
         self._src, self._in_io, self._cpl_io, self._rec_io = {}, {}, {}, {}
         position = {u.name: i for i, u in enumerate(self.order)}
         for u in self.order:
-            u.instantiate()
+            try:
+                u.instantiate()
+            except OSError as e:      # unpacking the FMU (a full or read-only temporary folder)
+                raise OutputError(f"cannot unpack {u.path.name} into the temporary folder "
+                                  f"({e.strerror or e}); set TMPDIR to a folder with space") from None
             incoming = [self._route(c, position) for c in conns if c.end[0] == u.name]
             self._src[u.name] = [(c.start, c.factor, c.offset) for c in incoming]
             self._in_io[u.name] = u.real_io([c.end[1] for c in incoming])

@@ -1,0 +1,358 @@
+"""The command line at its edges: typed values, the time grid, output folders, exit statuses.
+
+What must hold for every command and every input: exit status 0, or one line on stderr and
+status 2 (usage: nothing was run), 1 (the run could not finish; results so far kept) or 130
+(Ctrl-C); never a traceback, never a death by signal.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from umpcosim.cli import main, parser
+from umpcosim.runner import SSP_DIR, distribute, typed_value
+from umpcosim.errors import SimulationError
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parent.parent
+
+
+# -- values parsed by their declared type ----------------------------------------------------
+@pytest.mark.parametrize("text, value", [
+    ("true", True), ("TRUE", True), ("Yes", True), ("on", True), ("1", True),
+    ("false", False), ("No", False), ("OFF", False), ("0", False), (" no ", False)])
+def test_boolean_words(text, value):
+    assert typed_value("Boolean", text, "x") is value
+
+
+@pytest.mark.parametrize("kind, text", [
+    ("Boolean", "maybe"), ("Boolean", ""), ("Boolean", "2"), ("Boolean", "yess"),
+    ("Integer", "2.5"), ("Integer", "abc"), ("Integer", ""), ("Integer", "inf"), ("Integer", "nan"),
+    ("Real", "abc"), ("Real", ""), ("Real", "nan"), ("Real", "inf"), ("Real", "-inf"), ("Real", "1e400"),
+    ("Real", "1,5")])
+def test_values_that_are_not_of_the_declared_type_are_refused(kind, text):
+    with pytest.raises(SimulationError, match="x: "):
+        typed_value(kind, text, "x")
+
+
+def test_integers_and_reals():
+    assert typed_value("Integer", "20", "x") == 20 and type(typed_value("Integer", "20", "x")) is int
+    assert typed_value("Integer", "2e1", "x") == 20
+    assert typed_value("Real", "-0", "x") == 0.0 and math.copysign(1, typed_value("Real", "-0", "x")) < 0
+    assert typed_value("Real", "1e-300", "x") == 1e-300
+    assert typed_value("String", "a,b", "x") == "a,b"
+
+
+def test_distribute_types_and_checks_by_the_declarations():
+    from umpcosim import ssp
+    system = ssp.read_ssd(SSP_DIR)
+    got = distribute(system, {"rotor.relative_inflow": "no", "cable.segments": "10", "current_speed": "0.3"}, "--set")
+    assert got["rotor"]["relative_inflow"] is False and type(got["cable"]["segments"]) is int
+    assert all(got[i]["current_speed"] == 0.3 for i in ("platform", "cable", "rotor"))
+    with pytest.raises(SimulationError, match=r"segments = 1 is outside the allowed range \[2, 1000\]$"):
+        distribute(system, {"cable.segments": "1"}, "--set")
+    with pytest.raises(SimulationError, match="cable has no parameter 'fairlead.x'"):
+        distribute(system, {"cable.fairlead.x": "1"}, "--set")      # an input, not a parameter
+
+
+def test_summary_records_the_typed_values_the_fmus_received(tmp_path):
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(out), "--set", "rotor.relative_inflow=no",
+                 "--set", "cable.segments=10", "--set", "platform.net_buoyancy=1000"]) == 0
+    p = json.loads((out / "summary.json").read_text())["parameters"]
+    assert p["rotor.relative_inflow"] is False and p["cable.segments"] == 10 and type(p["cable.segments"]) is int
+    assert p["platform.net_buoyancy"] == 1000.0
+
+
+def test_set_overrides_a_value_the_case_sets(tmp_path):
+    """--set wins over the named case's own value of the same parameter."""
+    out = tmp_path / "r"
+    assert main(["run", "--case", "paper_n1200_u0514", "--set", "platform.net_buoyancy=1300", "--stop-time", "0.1",
+                 "--no-plots", "--out", str(out)]) == 0
+    assert json.loads((out / "summary.json").read_text())["parameters"]["platform.net_buoyancy"] == 1300.0
+
+
+# -- the time grid ---------------------------------------------------------------------------
+def _times(out):
+    return [float(line.split(",", 1)[0]) for line in (out / "results.csv").read_text().splitlines()[1:]]
+
+
+@pytest.mark.parametrize("stop, interval, expected", [
+    ("30", "7", [0, 7, 14, 21, 28, 30]),
+    ("5", "100", [0, 5]),
+    ("1", "0.25", [0, 0.25, 0.5, 0.75, 1]),
+])
+def test_the_last_row_is_the_stop_time(tmp_path, stop, interval, expected):
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", stop, "--output-interval", interval, "--no-plots", "--out", str(out)]) == 0
+    assert _times(out) == pytest.approx(expected, abs=1e-9)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop_time"] == float(stop)
+    last = (out / "results.csv").read_text().splitlines()[-1].split(",")
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert math.isclose(summary["final"]["platform.x"], float(last[header.index("platform.x")]), rel_tol=1e-11)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--output-interval", "0.07", "--stop-time", "1"], ["--output-interval 0.07 s", "0.05 s and 0.1 s"]),
+    (["--step", "0.07", "--stop-time", "1"], ["--stop-time 1 s", "0.07 s", "0.98 s and 1.05 s"]),
+    (["--checkpoint-every", "0.3", "--output-interval", "0.2", "--stop-time", "1"], ["--checkpoint-every 0.3 s"]),
+    (["--step", "0"], ["--step", "'0'", "positive"]),
+    (["--step", "-0"], ["--step", "'-0'"]),
+    (["--stop-time", "nan"], ["--stop-time", "'nan'"]),
+    (["--stop-time", "inf"], ["--stop-time", "'inf'"]),
+    (["--stop-time", "1e400"], ["--stop-time", "'1e400'"]),
+    (["--output-interval", "0"], ["--output-interval", "'0'"]),
+    (["--output-interval", "-1"], ["--output-interval", "'-1'"]),
+    (["--checkpoint-every", "-1"], ["--checkpoint-every", "'-1'"]),
+    (["--stop-time", "abc"], ["--stop-time", "'abc'"]),
+])
+def test_time_options_refused_in_one_line(tmp_path, capsys, args, words):
+    out = tmp_path / "r"
+    code = _exit_status(lambda: main(["run", *args, "--no-plots", "--out", str(out)]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and all(w in err for w in words), err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def _exit_status(call):
+    try:
+        return call()
+    except SystemExit as e:
+        return e.code
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", "cable.length=-3"], ["cable.length", "-3.0", "(0, 100000] m"]),
+    (["--set", "rotor.force_table=/nope.csv", "--stop-time", "1"], ["force_table", "/nope.csv"]),
+    (["--rtol", "-1"], ["--rtol", "'-1'"]),
+    (["--rtol", "nan"], ["--rtol", "'nan'"]),
+    (["--stop-time", "0"], ["--stop-time", "'0'"]),
+    (["--step", "0.07", "--stop-time", "1"], ["0.98 s and 1.05 s"]),
+])
+def test_reference_checks_like_run(tmp_path, capsys, args, words):
+    out = tmp_path / "ref"
+    t = time.perf_counter()
+    code = _exit_status(lambda: main(["reference", *args, "--no-plots", "--out", str(out)]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and all(w in err for w in words), err
+    assert time.perf_counter() - t < 10.0        # refused before it integrates (it used to run 6 s first)
+
+
+# -- output folders --------------------------------------------------------------------------
+def test_default_output_is_under_the_current_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--stop-time", "0.1", "--no-plots"]) == 0
+    assert (tmp_path / "runs" / "paper_n1000_u0514" / "results.csv").is_file()
+    assert not (ROOT / "runs" / "paper_n1000_u0514" / "run.json").exists() or \
+        (ROOT / "runs" / "paper_n1000_u0514" / "run.json").stat().st_mtime < time.time() - 5
+
+
+def test_a_folder_holds_one_run(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "2", "--out", str(out)]) == 0
+    assert (out / "trajectory.png").exists()
+    capsys.readouterr()
+    # another run into the same folder is refused, and nothing of the first is lost
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert main(["run", "--stop-time", "1", "--set", "cable.youngs_modulus=1e6", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--overwrite" in err and "results.csv" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # with --overwrite the old run's files go first: a failed run leaves no plots of the old one
+    (out / "notes.txt").write_text("mine")
+    assert main(["run", "--stop-time", "2", "--set", "cable.youngs_modulus=1e6", "--no-plots", "--out", str(out),
+                 "--overwrite"]) == 1
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "results.csv", "run.json", "summary.json"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["stopped_at"] == pytest.approx(0.8)
+    assert _times(out)[-1] == pytest.approx(0.8) and (out / "notes.txt").read_text() == "mine"
+
+
+def test_a_run_refused_at_initialisation_leaves_the_folder_as_it_was(tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    # within the declared ranges, refused by the FMU at initialisation (the mass would be <= 0)
+    assert main(["run", "--set", "platform.net_buoyancy=20000", "--stop-time", "1", "--out", str(out)]) == 2
+    assert "net_buoyancy" in capsys.readouterr().err
+    assert list(out.iterdir()) == []
+
+
+def test_out_that_is_a_file_or_cannot_be_written(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["run", "--stop-time", "1", "--out", str(f)]) == 2
+    assert "is a file" in capsys.readouterr().err
+    assert main(["run", "--stop-time", "1", "--out", str(f / "sub")]) == 2
+    assert "cannot create" in capsys.readouterr().err
+    ro = _read_only_folder(tmp_path)
+    assert main(["run", "--stop-time", "1", "--out", str(ro)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "cannot" in err and str(ro) in err and len(err.splitlines()) == 1
+
+
+def _read_only_folder(tmp_path) -> Path:
+    """A folder this process cannot write into: a chmod 555 one, or (as root, whom permission
+    bits do not stop) a folder of the kernel's sysfs."""
+    if os.geteuid() != 0:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        return ro
+    return Path("/sys/kernel")
+
+
+# -- the whole surface, drawn by hypothesis ---------------------------------------------------
+def test_every_option_has_a_description():
+    ap = parser()
+    sub = next(a for a in ap._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            if action.option_strings and action.dest != "help":
+                assert action.help, f"umpcosim {name} {action.option_strings[0]} has no help text"
+
+
+def test_version(capsys):
+    assert _exit_status(lambda: main(["--version"])) == 0
+    assert capsys.readouterr().out.startswith("umpcosim ")
+
+
+NASTY = ["", " ", "nan", "NaN", "inf", "-inf", "-0", "0", "-1", "1e400", "1e-400", "abc", "ü", "💥", "1,2", "=",
+         "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1"]
+
+
+def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory):
+    """Argument lists built from nasty values (empty, NaN, inf, -0, 1e400, unicode, paths that are
+    files, read-only folders): every call ends with a known status, no exception escapes main(),
+    and an error is one line. (In this process: a death by signal is the subprocess tests' part.)"""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    base = tmp_path_factory.mktemp("nasty")
+    a_file = base / "a_file"
+    a_file.write_text("x")
+    outs = st.sampled_from([str(a_file), str(a_file / "below"), str(_read_only_folder(base)), "", "ü/💥"])
+    value = st.sampled_from(NASTY)
+    names = st.sampled_from(["platform.net_buoyancy", "cable.segments", "rotor.relative_inflow", "current_speed",
+                             "rotor.force_table", "cable.anchor.y", "nope", "platform.", ".x", "cable.fairlead.x"])
+    sets = st.lists(st.tuples(names, value).map(lambda nv: f"{nv[0]}={nv[1]}") | value, max_size=2)
+    timed = st.sampled_from(["--stop-time", "--step", "--output-interval", "--checkpoint-every", "--rtol"])
+    options = st.lists(st.tuples(timed, value), max_size=2)
+    command = st.sampled_from(["run", "reference", "sweep", "build"])
+
+    @settings(max_examples=60, deadline=None, derandomize=True, database=None,
+              suppress_health_check=list(HealthCheck))
+    @given(command, sets, options, outs, st.booleans())
+    def check(cmd, set_items, opts, out, grid_bad):
+        argv = [cmd]
+        if cmd == "sweep":
+            argv += ["--grid", "platform.net_buoyancy=1000,abc" if grid_bad else "nope=1,2", "--workers", "0"]
+        if cmd != "build":
+            for item in set_items:
+                argv += ["--set", item]
+            for opt, v in opts:
+                argv += [opt, v]
+        argv += ["--out", out]
+        import contextlib
+        import io
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = _exit_status(lambda: main(argv))
+        text = err.getvalue().strip()
+        assert code in (0, 1, 2), (argv, code, text)
+        assert "Traceback" not in text, (argv, text)
+        if code:
+            assert len(text.splitlines()) == 1, (argv, text)
+
+    check()
+
+
+# -- what only a separate process shows --------------------------------------------------------
+def _cli(*args, **kw):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.Popen([sys.executable, "-m", "umpcosim.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, **kw)
+
+
+def _wait_for_rows(csv: Path, rows: int, proc, timeout=120.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        if csv.exists() and csv.stat().st_size > rows * 200:
+            return
+        time.sleep(0.05)
+
+
+def _whole_rows(csv: Path) -> list[list[str]]:
+    text = csv.read_text()
+    assert text.endswith("\n"), "results.csv does not end on a whole row"
+    lines = text.splitlines()
+    width = len(lines[0].split(","))
+    assert all(len(line.split(",")) == width for line in lines[1:])
+    return [line.split(",") for line in lines[1:]]
+
+
+@pytest.mark.parametrize("whole_group", [False, True])
+def test_ctrl_c_stops_cleanly_between_steps(tmp_path, whole_group):
+    """SIGINT (to the process, or to its whole group as a terminal sends it) during a run:
+    exit 130, one line naming the time and the folder, results.csv whole up to that row, and a
+    summary that says it was interrupted."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "r"
+    proc = _cli("run", "--stop-time", "600", "--no-plots", "--out", str(out), start_new_session=True)
+    _wait_for_rows(out / "results.csv", 200, proc)
+    if whole_group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("umpcosim: interrupted at t = ") and str(out) in lines[0], err
+    t_stop = float(lines[0].split("t = ")[1].split(" s")[0])
+    rows = _whole_rows(out / "results.csv")
+    assert float(rows[-1][0]) == pytest.approx(t_stop) and t_stop < 600
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(t_stop)
+
+
+def test_a_closed_pipe_is_not_an_error(tmp_path):
+    """`umpcosim run | head -1`: the summary has nowhere to go; no BrokenPipeError, the run's
+    files are complete."""
+    out = tmp_path / "r"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    cmd = f"{sys.executable} -m umpcosim.cli run --stop-time 1 --no-plots --out {out} | head -c 10 >/dev/null"
+    res = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], capture_output=True, text=True, env=env, timeout=120)
+    assert "Traceback" not in res.stderr and "BrokenPipe" not in res.stderr, res.stderr
+    assert res.returncode == 0, res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
+    """results.csv cannot grow past a file-size limit (as on a full disk: the write fails): exit
+    1, one line naming the file and the cause, and the file ends on a whole row."""
+    import resource
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "r"
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)          # a failed write, not a killed process
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))   # FMU binaries fit, not 60 s of rows
+
+    proc = _cli("run", "--stop-time", "60", "--no-plots", "--out", str(out), preexec_fn=limit)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "results.csv" in lines[0] and "File too large" in lines[0], err
+    rows = _whole_rows(out / "results.csv")
+    assert 0 < len(rows) and float(rows[-1][0]) < 60
+    assert f"rows up to t = {float(rows[-1][0]):g} s" in lines[0]
