@@ -162,3 +162,15 @@ def test_plot_envelope_keeps_every_peak_in_order():
     assert np.array_equal(y[i], yy)                      # every kept point is a point of the line
     ts, ys = t[:100], y[:100]
     assert envelope(ts, ys, 4000)[0] is ts
+
+
+def test_cable_shape_is_drawn_to_scale(tmp_path, monkeypatch):
+    """cable_shape.png: one metre is as long along X as along Y."""
+    from umpcosim import plots
+    figures = []
+    monkeypatch.setattr(plots.plt, "close", figures.append)
+    last = {f"cable.shape[{k}].{a}": v for k in range(plots.N_SHAPE)
+            for a, v in zip("xyz", (0.2 * k, -13.5 - k, 0.0))}
+    plots.plot_cable_shape([("a", last)], tmp_path / "shape.png")
+    (ax,) = figures[0].axes
+    assert ax.get_aspect() == 1.0

@@ -66,6 +66,7 @@ def plot_cable_shape(runs, path: str | Path):
     for label, last in runs:
         s = shape_of(last)
         ax.plot(s[:, 0], s[:, 1], "-o", ms=2.5, lw=1, label=label)
+    ax.set_aspect("equal", adjustable="datalim")     # drawn to scale: a metre is a metre both ways
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
     ax.set_title("Cable shape at the final time")
