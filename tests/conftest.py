@@ -37,7 +37,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 def pytest_unconfigure(config):
     """After the last report: end the process past pythonfmu's exit-time destructors, which can
-    abort it after every test has passed (umpcosim.fmu.exit_process; README, Limits)."""
+    abort it after every test has passed (umpcosim.fmu.exit_process; docs/hosts.md, "Ending the process")."""
     if "status" in _EXIT:
         from umpcosim.fmu import exit_process
         exit_process(_EXIT["status"])

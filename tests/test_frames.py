@@ -1,4 +1,4 @@
-"""Kinematics (PHYSICS.md section 1): R is a rotation and C2 maps body rates to Euler rates."""
+"""Kinematics (docs/physics.md section 1): R is a rotation and C2 maps body rates to Euler rates."""
 import numpy as np
 import pytest
 

@@ -16,7 +16,7 @@ What must hold for every example:
 * the slave's own catch-all ("internal error while ..." in the log) never fires: it marks a
   bug in the adapter or a kernel that was turned into an error status instead of a crash;
 * a doStep that returns OK with finite inputs and a finite positive step size leaves finite
-  outputs (a step the physics cannot take must be refused with discard, README "FMI statuses");
+  outputs (a step the physics cannot take must be refused with discard, docs/errors.md, "FMI statuses");
 * no call hangs (each must return within CALL_TIMEOUT seconds) and the process never crashes.
 
 The sequences stay within FMI 2.0: parameters are set before exitInitializationMode only;

@@ -1,6 +1,6 @@
 """The lumped-mass cable kernel against MoorDyn v2 (the `moordyn` package, a test dependency).
 
-The same line in both codes (PHYSICS.md section 7, Table 1): L = 20 m, d = 8 mm, 1.2 kg/m,
+The same line in both codes (docs/physics.md section 7, the paper's Table 1): L = 20 m, d = 8 mm, 1.2 kg/m,
 EA = 390 MPa * pi d^2/4 = 19 604 N, Cd_n 1.2, Cd_t 0.01, Ca_n 1.0, Ca_t 0, BA = -0.8 (0.8 of
 critical per segment in MoorDyn's convention), 20 segments, water 1025 kg/m3, g 9.81, no current,
 seabed at 200 m (never touched). Anchor fixed at (0, -33.5, 0); the fairlead is prescribed, moving
@@ -81,7 +81,7 @@ def moordyn_input(path: str, fairlead, n: int = 20, dtm: float = MD_DTM, scheme:
     ea = p["youngs_modulus"] * math.pi * d * d / 4.0
     a, f = ours_to_md(ANCHOR), ours_to_md(fairlead)
     text = f"""--------------------- MoorDyn Input File ------------------------------------
-umpcosim cable (PHYSICS.md section 7) against MoorDyn
+umpcosim cable (docs/physics.md section 7) against MoorDyn
 ---------------------- LINE TYPES ----------------------------------------------------------------------
 TypeName   Diam    Mass/m     EA     BA/-zeta    EI       Cd     Ca     CdAx    CaAx
 (name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2)  (-)    (-)    (-)     (-)

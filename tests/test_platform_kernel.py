@@ -1,4 +1,4 @@
-"""The platform kernel against an independent, plain matrix form of PHYSICS.md sections 2-5, 8.
+"""The platform kernel against an independent, plain matrix form of docs/physics.md sections 2-5 and 8.
 
 `PlatformModel.derivative` is written on floats for speed; here the same equation of motion
 is assembled from full 6x6 matrices, Fossen's m2c and a strip-by-strip loop, and compared.

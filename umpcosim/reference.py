@@ -31,7 +31,7 @@ def model_name(comp: ssp.Component) -> str:
 
 
 class CoupledSystem:
-    """The three kernels joined as the SSD joins the FMUs (DESIGN.md, Connections)."""
+    """The three kernels joined as the SSD joins the FMUs (docs/physics.md section 8.3)."""
 
     def __init__(self, parameters: dict[str, dict]):
         self.p = {inst: dict(interface.parameters(interface.COMPONENTS[m]), **parameters.get(inst, {}))

@@ -47,7 +47,7 @@ def main(argv=None):
     ap.add_argument("--stop-time", type=float, default=600.0)
     ap.add_argument("--out", type=Path, default=Path("runs/paper"))
     ap.add_argument("--set-name", default="paper", choices=("paper", "calibrated"),
-                    help="the estimates of PHYSICS.md (paper_*, plus physical_drag) or the calibrated cases")
+                    help="the estimates of docs/physics.md (paper_*, plus physical_drag) or the calibrated cases")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     prefix = args.set_name + "_"

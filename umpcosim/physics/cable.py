@@ -1,4 +1,4 @@
-"""The mooring cable: a lumped-mass line (PHYSICS.md section 7; Buckham et al. 2003, MoorDyn).
+"""The mooring cable: a lumped-mass line (docs/physics.md section 7; Buckham et al. 2003, MoorDyn).
 
 Nodes 0..n, node 0 at the fairlead (prescribed by the platform), node n at the anchor (fixed).
 Segment j joins nodes j and j+1, unstretched length l0 = L/n. On each segment:

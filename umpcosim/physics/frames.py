@@ -1,4 +1,4 @@
-"""Frames and kinematics (PHYSICS.md section 1).
+"""Frames and kinematics (docs/physics.md section 1).
 
 Inertial frame: X downstream (along the current), Y up, Z = X x Y, origin at the sea surface.
 Body frame: origin at the centre of buoyancy, y along the long axis, x toward the rotor side.

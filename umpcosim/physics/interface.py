@@ -2,8 +2,9 @@
 
 The FMU classes register their variables from these lists, `build_fmu.py` writes units,
 descriptions and the model structure from them, the SSD connectors and the documentation
-tables are generated from them, and parameter checks use their ranges. Names follow
-DESIGN.md ("FMU contract"); a dot is part of the FMI name (``cable_force.x``).
+tables are generated from them, and parameter checks use their ranges. The names are the FMU
+contract that the tests, the SSD and other tools rely on (each FMU's page in docs/fmus/ lists
+them); a dot is part of the FMI name (``cable_force.x``).
 """
 from __future__ import annotations
 

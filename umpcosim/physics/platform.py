@@ -1,4 +1,4 @@
-"""The platform: a 6-DOF Newton-Euler body about its centre of buoyancy (PHYSICS.md sections 2-5, 8).
+"""The platform: a 6-DOF Newton-Euler body about its centre of buoyancy (docs/physics.md sections 2-5, 8).
 
 State (12,): [X, Y, Z, roll, yaw, pitch, vx, vy, vz, wx, wy, wz]
     position of the CB (m, inertial), Euler angles (rad), body-frame linear velocity (m/s) and
@@ -10,7 +10,8 @@ Equation of motion (Fossen's relative-velocity form, body frame, about the CB):
 
 with V_r = V - [R^T u_c; 0], F_cur = -M_A [w x R^T u_c; 0] for a steady current u_c = (U, 0, 0),
 M_1* the top cable node carried as a point mass at the fairlead (eq. 14), F_m the strip
-(cross-flow) hull model of section 5.3 and F_G = [R^T (0, N, 0); r_g x R^T (0, -G, 0)].
+(cross-flow) hull model of docs/physics.md section 5.3 and
+F_G = [R^T (0, N, 0); r_g x R^T (0, -G, 0)].
 Integrated by classical RK4 with the loads held over the step; the fairlead acceleration at the
 end of the step (from RK4's last stage) is an output, for the cable to follow within its step.
 """
@@ -39,7 +40,7 @@ def point_mass_matrix(mass: float, r: np.ndarray) -> np.ndarray:
 
 
 def rigid_body_mass_matrix(mass: float, r_g: np.ndarray, inertia_cg: np.ndarray) -> np.ndarray:
-    """M_RB about the CB (section 2): mass (kg), CG r_g (m, body), inertia about the CG (kg.m2, 3x3)."""
+    """M_RB about the CB (docs/physics.md 2.2): mass (kg), CG r_g (m, body), inertia about the CG (kg.m2, 3x3)."""
     m = point_mass_matrix(mass, r_g)
     m[3:, 3:] += inertia_cg
     return m
@@ -53,7 +54,7 @@ def strip_positions(length: float, n_strips: int = N_STRIPS) -> np.ndarray:
 
 def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd_axial, spin_damping,
                         yj: np.ndarray | None = None) -> tuple:
-    """Hull force and moment about the CB, body frame (N, N.m), section 5.3; a 6-tuple of floats.
+    """Hull force and moment about the CB, body frame (N, N.m), docs/physics.md 5.3; a 6-tuple of floats.
 
     v, w: body linear (m/s) and angular (rad/s) velocity; current_body: the current in the body
     frame (m/s); yj: strip centres (m), default N_STRIPS equal strips. On strip j, at

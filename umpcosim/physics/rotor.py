@@ -1,4 +1,4 @@
-"""The rotor force source (PHYSICS.md section 6, eqs. 9-10).
+"""The rotor force source (docs/physics.md section 6, eqs. 9-10).
 
     T(t) = T0 (U/U0)^2 [1 + a_T sin(phase(t))]
     Q(t) = Q0 (U/U0)^2 [1 + a_Q sin(phase(t) + phase_Q)]
