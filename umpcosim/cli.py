@@ -191,6 +191,8 @@ def _build(args) -> int:
             for p in regenerate_sources():
                 _say(f"wrote {p}")
             return 0
+        if args.out is not None and not args.out.strip():
+            raise SimulationError(f"--out {args.out!r}: an empty folder name")
         out = Path(args.out) if args.out else cached_build_dir()
         if out.exists() and not out.is_dir():
             raise SimulationError(f"--out {out}: is a file, not a folder")
