@@ -47,6 +47,9 @@ class Cable(_slave.ComponentSlave):
         self._params_cache = params
         return _cable.CableModel.from_parameters(params)
 
+    def check_initial(self, model, inputs):
+        model.check_initial(inputs["fairlead"])
+
     def initial_state(self, model, inputs):
         top, top_v = inputs["fairlead"].copy(), inputs["fairlead_velocity"].copy()
         r = model.straight_line(top)

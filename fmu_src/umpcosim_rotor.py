@@ -43,6 +43,9 @@ class Rotor(_slave.ComponentSlave):
     def build(self, params):
         return _rotor.RotorModel.from_parameters(params, self.resources)
 
+    def check_initial(self, model, inputs):
+        model.unit_axis(inputs["shaft_axis"])
+
     def initial_state(self, model, inputs):
         now = model.outputs(0.0, inputs["shaft_axis"], inputs["hub_velocity"])
         return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"],

@@ -50,7 +50,7 @@ def test_released_from_rest_accelerates_up_at_net_buoyancy_over_mass(built):
 def test_constant_force_at_fairlead_gives_outputs_in_inertial_frame(built):
     """A steady cable pull straight down at the on-axis fairlead balances the net buoyancy."""
     with FmuInstance(built["Platform"], "platform") as f:
-        f.initialise({"current_speed": 0.0, "fairlead_location.x": 0.0, "rotor_location.x": 0.0},
+        f.initialise({"current_speed": 0.0, "fairlead_location.x": 0.0},
                      inputs={"cable_force.y": -1000.0})
         for k in range(100):
             f.fmu.doStep(k * 0.05, 0.05)

@@ -356,7 +356,9 @@ class Simulation:
                 u.fmu.exitInitializationMode()
             except FMICallException as e:
                 self._fail(u, t0, e, during_step=False)
-        for u in self.order:  # an FMU that refused its parameters logs it at initialisation
+        # an FMU that refused its parameters or initial inputs logs it at initialisation; units
+        # without direct feedthrough first: the others' initial inputs came from them
+        for u in sorted(self.order, key=lambda u: u.feedthrough):
             if any(m.startswith(("[error]", "[fatal]")) for m in u.messages):
                 raise SimulationError(f"{u.name} at t = {t0:g} s: {u.problem_text()}")
         self._settle_feedthrough()

@@ -26,6 +26,14 @@ node follows position + velocity*tau + acceleration*tau^2/2 (the platform's fair
 of the implicit step. Besides the force at the end of a step, the line gives its mean over the
 step (the impulse / h, the impulse integrated by ROS2 as one more state) and a prediction of its mean over
 the next step (2*end - mean), for importers that step every FMU from the same instant.
+
+The line is modelled submerged (buoyant and in the current everywhere) above a flat seabed:
+from_parameters refuses an anchor below the seabed (anchor.y < -seabed_depth) or above the
+sea surface (anchor.y > 0), and check_initial (the Cable FMU calls it at
+exitInitializationMode, with the fairlead the master has settled) a fairlead that is not
+finite, below the seabed or above the surface, that coincides with the anchor, or that is as
+far from it as the line reaches at the strain limit (length * (1 + EPS_MAX)) or farther, where
+every step would fail. A slack line (distance < length) is fine.
 """
 from __future__ import annotations
 
@@ -77,6 +85,15 @@ class CableModel:
 
     @classmethod
     def from_parameters(cls, p: dict) -> "CableModel":
+        """The model of a parameter set (interface.CABLE names); ValueError, naming the
+        parameters, for an anchor below the seabed or above the sea surface."""
+        anchor_y, depth = p["anchor.y"], p["seabed_depth"]
+        if anchor_y < -depth:
+            raise ValueError(f"anchor.y = {anchor_y:.10g} m is below the seabed (seabed_depth = {depth:.10g} m: "
+                             f"anchor.y must be >= {-depth:.10g} m)")
+        if anchor_y > 0.0:
+            raise ValueError(f"anchor.y = {anchor_y:.10g} m is above the sea surface (the line is modelled "
+                             f"submerged: anchor.y must be <= 0 m)")
         n = int(p["segments"])
         l0 = p["length"] / n
         area = 0.25 * np.pi * p["diameter"] ** 2
@@ -117,6 +134,37 @@ class CableModel:
     def top_node_mass(self) -> float:
         """Mass plus normal added mass of the top node (kg)."""
         return 0.5 * self.l0 * (self.mu + self.rho * self.area * self.ca_n)
+
+    def check_initial(self, fairlead: np.ndarray) -> None:
+        """Refuse (ValueError, naming the variables) an initial fairlead (m) from which the line
+        cannot start: not finite, below the seabed, above the sea surface, at the anchor, or
+        as far from the anchor as length * (1 + EPS_MAX) or farther, where the straight initial line,
+        and any other shape between the two ends, has a segment strained to EPS_MAX or beyond (the
+        step refuses strains beyond it)."""
+        f = [float(c) for c in fairlead]
+        for axis, c in zip("xyz", f):
+            if not math.isfinite(c):
+                raise ValueError(f"input fairlead.{axis} = {c!r} m at initialisation is not finite")
+        depth = self.seabed_depth
+        if f[1] < -depth:
+            raise ValueError(f"input fairlead.y = {f[1]:.10g} m at initialisation is below the seabed "
+                             f"(seabed_depth = {depth:.10g} m: fairlead.y must be >= {-depth:.10g} m)")
+        if f[1] > 0.0:
+            raise ValueError(f"input fairlead.y = {f[1]:.10g} m at initialisation is above the sea surface "
+                             f"(the line is modelled submerged: fairlead.y must be <= 0 m)")
+        a = self.anchor.tolist()
+        distance = math.hypot(f[0] - a[0], f[1] - a[1], f[2] - a[2])
+        length = self.n * self.l0
+        where = (f"the fairlead at ({f[0]:.10g}, {f[1]:.10g}, {f[2]:.10g}) m is {distance:.10g} m "
+                 f"from the anchor at ({a[0]:.10g}, {a[1]:.10g}, {a[2]:.10g}) m")
+        if distance <= 1e-9 * length:
+            raise ValueError(f"{where}: the two ends of the line coincide, and the initial straight line "
+                             f"has no direction (length = {length:.10g} m)")
+        reach = (1.0 + EPS_MAX) * length
+        if distance >= reach:                       # at the limit itself, any sag is too much
+            raise ValueError(f"{where}, out of the line's reach: length = {length:.10g} m stretched to "
+                             f"the strain limit {EPS_MAX:.10g} reaches {reach:.10g} m (the distance must be "
+                             f"less than {reach:.10g} m)")
 
     def straight_line(self, fairlead: np.ndarray) -> np.ndarray:
         """Free-node positions (n-1, 3) evenly spaced on the straight line fairlead-anchor (m)."""

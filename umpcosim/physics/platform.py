@@ -13,6 +13,15 @@ M_1* the top cable node carried as a point mass at the fairlead (eq. 14), F_m th
 (cross-flow) hull model of section 5.3 and F_G = [R^T (0, N, 0); r_g x R^T (0, -G, 0)].
 Integrated by classical RK4 with the loads held over the step; the fairlead acceleration at the
 end of the step (from RK4's last stage) is an output, for the cable to follow within its step.
+
+The hull is a cylinder of `length` and `diameter` about body y, the CB at mid-length. Besides
+the declared ranges, from_parameters refuses (PlatformError, a ValueError naming the
+parameters): a mass <= 0 (net_buoyancy too large); principal moments of inertia that no body
+has (one larger than the sum of the other two); a rotor hub inside the hull; a hull or rotor
+hub that starts above the sea surface (the buoyancy is that of the whole displaced volume, the
+rotor's loads those of a submerged rotor); a mass matrix that is not positive definite. A
+fairlead or CG inside or outside the hull is accepted (an attachment on the axis, a bridle or a
+strut; ballast below the hull).
 """
 from __future__ import annotations
 
@@ -30,6 +39,43 @@ STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "w
 
 class PlatformError(ValueError):
     """A parameter set that defines no physical platform."""
+
+
+def _check_layout(p: dict, r_rotor: np.ndarray) -> None:
+    """Refuse inertia, rotor position and initial pose that no submerged platform has (PlatformError)."""
+    moments = {k: p[f"inertia.{k}"] for k in ("xx", "yy", "zz")}
+    for k, value in moments.items():
+        a, b = (o for o in moments if o != k)
+        if value > (moments[a] + moments[b]) * (1.0 + 1e-12):
+            raise PlatformError(
+                f"inertia.{k} = {value:.10g} kg.m2 exceeds inertia.{a} + inertia.{b} = {moments[a]:.10g} + "
+                f"{moments[b]:.10g} kg.m2: no body has these principal moments of inertia about its CG "
+                f"(each must be <= the sum of the other two)")
+    length, radius = p["length"], 0.5 * p["diameter"]
+    off_axis = math.hypot(r_rotor[0], r_rotor[2])
+    if abs(r_rotor[1]) < 0.5 * length and off_axis < radius:
+        raise PlatformError(
+            f"rotor_location = ({r_rotor[0]:.10g}, {r_rotor[1]:.10g}, {r_rotor[2]:.10g}) m is inside the hull "
+            f"(length = {length:.10g} m, diameter = {p['diameter']:.10g} m about body y through the CB): its "
+            f"distance from the body y axis, {off_axis:.10g} m, must be >= {radius:.10g} m, or "
+            f"|rotor_location.y| >= {0.5 * length:.10g} m")
+    roll, pitch, y0 = p["initial.roll"], p["initial.pitch"], p["initial.y"]
+    r = rotation_entries(roll, p["initial.yaw"], pitch)
+    axis_y = r[4]                                   # Y component of the hull axis (body y)
+    top = 0.5 * length * abs(axis_y) + radius * math.sqrt(max(0.0, 1.0 - axis_y * axis_y))
+    pose = f"initial.roll = {roll:.10g} rad, initial.pitch = {pitch:.10g} rad"
+    if y0 + top > 0.0:
+        raise PlatformError(
+            f"initial.y = {y0:.10g} m puts the top of the hull at Y = {y0 + top:.10g} m, above the sea surface "
+            f"(Y = 0; the model's hull is submerged): with length = {length:.10g} m, diameter = "
+            f"{p['diameter']:.10g} m, {pose}, initial.y must be <= {-top:.10g} m")
+    hub = r[3] * r_rotor[0] + r[4] * r_rotor[1] + r[5] * r_rotor[2]
+    if y0 + hub > 0.0:
+        raise PlatformError(
+            f"initial.y = {y0:.10g} m puts the rotor hub at Y = {y0 + hub:.10g} m, above the sea surface "
+            f"(Y = 0; the rotor's loads are those of a submerged rotor): with rotor_location = "
+            f"({r_rotor[0]:.10g}, {r_rotor[1]:.10g}, {r_rotor[2]:.10g}) m, {pose}, initial.y must be "
+            f"<= {-hub:.10g} m")
 
 
 def point_mass_matrix(mass: float, r: np.ndarray) -> np.ndarray:
@@ -150,6 +196,7 @@ class PlatformModel:
                 f"water_density*gravity*displaced_volume = {rho * g * p['displaced_volume']:.6g} N")
         vec = lambda name: np.array([p[f"{name}.{a}"] for a in "xyz"], dtype=float)  # noqa: E731
         r_g, r_c = vec("cg"), vec("fairlead_location")
+        _check_layout(p, vec("rotor_location"))
         inertia = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
         m_body = rigid_body_mass_matrix(mass, r_g, inertia) + point_mass_matrix(p["top_node_mass"], r_c)
         l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))

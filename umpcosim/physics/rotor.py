@@ -10,6 +10,11 @@ The thrust acts along inertial +X at the hub (eq. 9), the torque about the shaft
 power = Q * rotor speed, rotor speed = Omega0 U/U0. Besides the loads at the end of a step the
 rotor gives their means over that step and over the next one (trapezoidal), for the platform to
 hold over its own step.
+
+The shaft_axis input (the platform's body x, a unit vector) is normalised; an axis whose length
+is not within AXIS_TOLERANCE (1 %) of 1 (zero, non-finite, or not a direction at all: a wrong
+connection) is refused, at initialisation as an error and in a step as a refused step, never
+turned into a moment in an arbitrary direction.
 """
 from __future__ import annotations
 
@@ -19,6 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+
+AXIS_TOLERANCE = 0.01   # largest accepted | |shaft_axis| - 1 |
 
 
 class RotorError(ValueError):
@@ -115,9 +123,13 @@ class RotorModel:
 
     @staticmethod
     def unit_axis(shaft_axis: np.ndarray) -> np.ndarray:
-        """The shaft axis normalised (no overflow for huge inputs)."""
+        """The shaft axis normalised; RotorError unless its length is within AXIS_TOLERANCE of 1."""
         norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])
-        return shaft_axis / max(norm, 1e-12)
+        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
+            x, y, z = (float(c) for c in shaft_axis)
+            raise RotorError(f"input shaft_axis = ({x:.10g}, {y:.10g}, {z:.10g}) has length {norm:.10g}; it must be a "
+                             f"unit vector (length within {AXIS_TOLERANCE:g} of 1)")
+        return shaft_axis / norm
 
     def step_means(self, travel: float, inflow: float, h: float, shaft_axis: np.ndarray,
                    angular_velocity: np.ndarray | None = None) -> dict:

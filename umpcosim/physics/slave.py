@@ -4,6 +4,8 @@ A component declares its variables once (interface.py) and supplies four hooks:
 
     build(params)            -> model        (raise ValueError with a message naming the variable)
     initial_state(model, inputs) -> state    (a dict of NumPy arrays and floats)
+    check_initial(model, inputs)             (optional: raise ValueError, naming the input, for
+                                              initial inputs the model cannot start from)
     advance(model, state, inputs, t, h) -> state
     outputs(model, state, inputs, fresh_inputs) -> dict name -> value (vectors as name -> array);
                              fresh_inputs is False between a step and the next setting of an input
@@ -12,6 +14,8 @@ FMI statuses (pythonfmu 0.7 can return only OK or Discard from Python; a Python 
 becomes Fatal and may take the importing process down, so nothing here lets one escape):
   * a parameter outside its range is logged at fmi2Error severity at exitInitializationMode,
     with the variable, its value and the allowed range; every later doStep returns Discard;
+    so is a ValueError of build() (parameters that contradict each other) and of check_initial()
+    (initial inputs refused; checked at exitInitializationMode only, when they are final);
   * a NaN or infinite input, or a step the physics cannot take (divergence), is logged and
     doStep returns Discard, leaving the state as it was before the step;
   * serialised FMU states are data only (datafile: a JSON header and raw arrays, tagged with
@@ -235,18 +239,27 @@ class ComponentSlave(Fmi2Slave):
             return False
         return True
 
-    def _refresh(self):
-        """Recompute the outputs from the state and the current inputs; never raises."""
+    def _initial_inputs_ok(self) -> bool:
+        try:
+            self.check_initial(self._model, self._vector_inputs())
+        except ValueError as e:
+            self._fail(str(e))
+            return False
+        return True
+
+    def _refresh(self, final: bool = False):
+        """Recompute the outputs from the state and the current inputs; never raises.
+        final: the refresh of exitInitializationMode, which also runs check_initial."""
         self._stale = False
         try:
             if self._initialising:
-                if not self._build():
+                if not self._build() or (final and not self._initial_inputs_ok()):
                     return
                 self._state = self.initial_state(self._model, self._vector_inputs())
             if self._model is None or self._state is None:
                 return
             self._write_outputs(self.outputs(self._model, self._state, self._vector_inputs(), self._fresh_inputs))
-        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:  # extreme inputs, not a bug
+        except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:  # extreme inputs, not a bug
             self.log(f"{self.instance_name}: outputs cannot be computed from the current inputs: {e}",
                      Fmi2Status.warning)
         except Exception as e:  # a bug: report it, never let it escape into the importer
@@ -273,14 +286,14 @@ class ComponentSlave(Fmi2Slave):
     def exit_initialization_mode(self):
         self._error = None
         self._initialising = True
-        self._refresh()
+        self._refresh(final=True)
         self._initialising = False
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._error is not None:
             self.log(f"{self._error} (step at t = {current_time:g} s refused)", Fmi2Status.error)
             return False
-        if self._model is None:
+        if self._model is None or self._state is None:
             self._fail("doStep called before a successful initialisation")
             return False
         if not (math.isfinite(step_size) and step_size >= 0.0):
@@ -407,6 +420,10 @@ class ComponentSlave(Fmi2Slave):
 
     def initial_state(self, model, inputs: dict):
         raise NotImplementedError
+
+    def check_initial(self, model, inputs: dict):
+        """Raise ValueError (naming the input, its value and what is valid) if the model cannot
+        start from these initial inputs; called at exitInitializationMode, before initial_state."""
 
     def advance(self, model, state, inputs: dict, t: float, h: float):
         raise NotImplementedError

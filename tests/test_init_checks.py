@@ -1,0 +1,350 @@
+"""Physical nonsense is refused at initialisation, by name (issue 10, item 8).
+
+Kernel level: from_parameters (parameters that contradict each other) and the checks of the
+initial inputs raise ValueError naming the variables, their values and what would be valid;
+legitimate neighbours of each refused case (a slack line, an anchor on the seabed, a rotor on a
+strut, a fairlead on the hull axis, ...) still build. FMU and master level: the refusal is an
+error at exitInitializationMode, and `umpcosim run` stops at t = 0 s, before any step.
+"""
+import dataclasses
+import math
+import re
+
+import numpy as np
+import pytest
+
+from umpcosim.physics import interface
+from umpcosim.physics.cable import EPS_MAX, CableDivergence, CableModel
+from umpcosim.physics.platform import PlatformError, PlatformModel
+from umpcosim.physics.rotor import AXIS_TOLERANCE, RotorError, RotorModel
+
+CABLE = interface.parameters(interface.CABLE)
+PLATFORM = interface.parameters(interface.PLATFORM)
+ROTOR = interface.parameters(interface.ROTOR)
+FAIRLEAD = np.array([0.25, -13.5, 0.0])            # the Cable's default fairlead input
+
+
+def cable(**over) -> CableModel:
+    return CableModel.from_parameters(dict(CABLE, **over))
+
+
+def platform(**over) -> PlatformModel:
+    return PlatformModel.from_parameters(dict(PLATFORM, **over))
+
+
+def first_step(m: CableModel, top: np.ndarray):
+    """One 0.05 s step from the straight line to top, the fairlead at rest."""
+    r = m.straight_line(top)
+    return m.advance(top, np.zeros(3), r, np.zeros_like(r), 0.05)
+
+
+# -- cable: parameters ------------------------------------------------------------------------
+def test_anchor_below_the_seabed_is_refused_by_name():
+    with pytest.raises(ValueError) as err:
+        cable(**{"anchor.y": -40.0})
+    msg = str(err.value)
+    assert "anchor.y = -40 m" in msg and "seabed_depth = 33.5 m" in msg and ">= -33.5 m" in msg
+    # the step it replaces: the nodes next to the anchor are thrown up by the seabed contact
+    m = dataclasses.replace(cable(), anchor=np.array([0.25, -40.0, 0.0]))
+    with pytest.raises(CableDivergence, match="strain"):
+        first_step(m, FAIRLEAD)
+
+
+def test_anchor_on_or_above_the_seabed_is_accepted():
+    assert cable().anchor[1] == -cable().seabed_depth                     # the default: on the seabed
+    assert cable(**{"anchor.y": -20.0}).anchor[1] == -20.0               # above it
+    assert cable(seabed_depth=200.0).seabed_depth == 200.0               # a deep seabed, never touched
+
+
+def test_a_shallower_seabed_refuses_the_default_anchor():
+    with pytest.raises(ValueError, match=r"anchor.y = -33.5 m .*seabed_depth = 10 m.*>= -10 m"):
+        cable(seabed_depth=10.0)
+
+
+def test_anchor_above_the_sea_surface_is_refused():
+    with pytest.raises(ValueError, match=r"anchor.y = 2 m is above the sea surface.*<= 0 m"):
+        cable(**{"anchor.y": 2.0})
+    assert cable(**{"anchor.y": 0.0, "seabed_depth": 0.0}).anchor[1] == 0.0
+
+
+# -- cable: the initial fairlead --------------------------------------------------------------
+def test_fairlead_below_the_seabed_is_refused():
+    with pytest.raises(ValueError) as err:
+        cable().check_initial(np.array([0.25, -40.0, 0.0]))
+    msg = str(err.value)
+    assert "fairlead.y = -40 m" in msg and "seabed_depth = 33.5 m" in msg and ">= -33.5 m" in msg
+    m = cable()
+    with pytest.raises(CableDivergence, match="strain"):                 # what it replaces
+        first_step(m, np.array([0.25, -40.0, 0.0]))
+    m.check_initial(np.array([5.0, -33.5, 0.0]))                          # on the seabed: fine
+
+
+def test_fairlead_above_the_sea_surface_is_refused():
+    with pytest.raises(ValueError, match=r"fairlead.y = 0.5 m .*above the sea surface.*<= 0 m"):
+        cable().check_initial(np.array([0.25, 0.5, 0.0]))
+    cable().check_initial(np.array([0.25, 0.0, 0.0]))
+
+
+@pytest.mark.parametrize("axis", range(3))
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_initial_fairlead_is_refused(axis, bad):
+    f = FAIRLEAD.copy()
+    f[axis] = bad
+    with pytest.raises(ValueError, match=re.escape(f"fairlead.{'xyz'[axis]} = {bad!r} m at initialisation is not finite")):
+        cable().check_initial(f)
+
+
+def test_fairlead_at_the_anchor_is_refused():
+    m = cable()
+    with pytest.raises(ValueError, match="coincide"):
+        m.check_initial(m.anchor.copy())
+    with pytest.raises(CableDivergence, match="coincide"):               # what it replaces
+        m.fairlead_force(m.anchor, np.zeros(3), m.straight_line(m.anchor), np.zeros((m.n - 1, 3)))
+
+
+def test_fairlead_out_of_the_lines_reach_is_refused_naming_length_distance_and_limit():
+    m = cable()
+    reach = (1.0 + EPS_MAX) * 20.0
+    assert reach == 40.0
+    far = m.anchor + np.array([45.0, 0.0, 0.0])
+    with pytest.raises(ValueError) as err:
+        m.check_initial(far)
+    msg = str(err.value)
+    assert "length = 20 m" in msg and "is 45 m from the anchor" in msg and "strain limit 1" in msg
+    assert "less than 40 m" in msg
+    # the boundary is the step's: at the reach the first step fails, just inside it succeeds
+    at = m.anchor + np.array([reach, 0.0, 0.0])
+    with pytest.raises(ValueError, match="out of the line's reach"):
+        m.check_initial(at)
+    with pytest.raises(CableDivergence, match="strain"):
+        first_step(m, at)
+    inside = m.anchor + np.array([0.99 * reach, 0.0, 0.0])
+    m.check_initial(inside)
+    first_step(m, inside)
+
+
+def test_slack_and_taut_lines_are_accepted():
+    m = cable()
+    m.check_initial(FAIRLEAD)                                             # default: straight, unstretched
+    m.check_initial(np.array([3.0, -30.0, 0.0]))                          # slack: 3.5 m for 20 m of line
+    cable(**{"anchor.x": 1.54}).check_initial(FAIRLEAD)                   # the calibrated cases' anchor
+
+
+# -- platform ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("loc", [(0.1, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 3.4, -0.2), (-0.17, -2.0, 0.17)])
+def test_rotor_hub_inside_the_hull_is_refused(loc):
+    over = {f"rotor_location.{a}": v for a, v in zip("xyz", loc)}
+    with pytest.raises(PlatformError) as err:
+        platform(**over)
+    msg = str(err.value)
+    assert msg.startswith("rotor_location = (") and "inside the hull" in msg
+    assert "length = 7 m" in msg and "diameter = 0.5 m" in msg and ">= 0.25 m" in msg and ">= 3.5 m" in msg
+
+
+@pytest.mark.parametrize("loc", [(0.6, 0.0, 0.0), (0.25, 0.0, 0.0), (0.0, 3.5, 0.0), (0.0, -3.6, 0.0),
+                                 (2.0, 1.0, 0.0), (0.0, 0.0, -0.3)])
+def test_rotor_hub_on_or_outside_the_hull_is_accepted(loc):
+    """The default (0.35 m off the hull), on its surface, beyond its ends, on a strut."""
+    m = platform(**{f"rotor_location.{a}": v for a, v in zip("xyz", loc)})
+    assert m.r_rotor.tolist() == list(loc)
+
+
+def test_fairlead_and_cg_inside_or_outside_the_hull_are_accepted():
+    """An attachment on the hull axis (tests/test_fmu_platform.py uses one) or on a bridle, and
+    a CG below the hull (ballast hung under a spar), are legitimate."""
+    platform(**{"fairlead_location.x": 0.0})
+    platform(**{"fairlead_location.x": 2.0, "fairlead_location.y": -5.0})
+    platform(**{"cg.y": -5.0})
+
+
+@pytest.mark.parametrize("big, others", [("xx", ("yy", "zz")), ("yy", ("xx", "zz")), ("zz", ("xx", "yy"))])
+def test_inertia_violating_the_triangle_inequality_is_refused(big, others):
+    over = {f"inertia.{big}": 301.0, f"inertia.{others[0]}": 100.0, f"inertia.{others[1]}": 200.0}
+    with pytest.raises(PlatformError) as err:
+        platform(**over)
+    msg = str(err.value)
+    assert f"inertia.{big} = 301 kg.m2 exceeds inertia.{others[0]} + inertia.{others[1]} = 100 + 200 kg.m2" in msg
+    platform(**dict(over, **{f"inertia.{big}": 300.0}))                  # a thin plate: the sum itself
+
+
+def test_inertia_of_a_thin_plate_is_accepted():
+    platform(**{"inertia.xx": 100.0, "inertia.yy": 200.0, "inertia.zz": 300.0})   # Izz = Ixx + Iyy
+    platform()                                                                     # the default
+
+
+def test_hull_above_the_sea_surface_is_refused():
+    with pytest.raises(PlatformError) as err:
+        platform(**{"initial.y": -3.0})
+    msg = str(err.value)
+    assert "initial.y = -3 m" in msg and "top of the hull at Y = 0.5 m" in msg and "<= -3.5 m" in msg
+    platform(**{"initial.y": -3.5})                                       # its top at the surface
+    # lying nearly flat (roll 1.5 rad), the hull reaches 0.5 m above its CB
+    top = 3.5 * math.cos(1.5) + 0.25 * math.sin(1.5)
+    platform(**{"initial.y": -1.01 * top, "initial.roll": 1.5})
+    with pytest.raises(PlatformError, match=r"initial.roll = 1.5 rad"):
+        platform(**{"initial.y": -0.99 * top, "initial.roll": 1.5})
+    with pytest.raises(PlatformError, match=r"initial.pitch = -1.5 rad"):
+        platform(**{"initial.y": -0.99 * top, "initial.pitch": -1.5})
+
+
+def test_rotor_hub_above_the_sea_surface_is_refused():
+    """The hull submerged (lying flat, its top 0.5 m above the CB at 1 m depth), the hub on a strut
+    pointing up out of the water."""
+    over = {"initial.y": -1.0, "initial.roll": 1.5, "rotor_location.z": -3.0}
+    with pytest.raises(PlatformError) as err:
+        platform(**over)
+    msg = str(err.value)
+    assert "rotor hub at Y = " in msg and "rotor_location = (0.6, 0, -3) m" in msg and "initial.y = -1 m" in msg
+    platform(**dict(over, **{"initial.y": -3.5}))
+
+
+def test_mass_at_or_below_zero_is_still_refused_first():
+    with pytest.raises(PlatformError, match="net_buoyancy"):
+        platform(net_buoyancy=2e4, **{"rotor_location.x": 0.0})
+
+
+# -- rotor ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("axis", [(0.0, 0.0, 0.0), (1e-13, 0.0, 0.0), (math.nan, 0.0, 0.0), (1.0, math.inf, 0.0),
+                                  (2.0, 0.0, 0.0), (0.0, 0.5, 0.0), (1.0, 1.0, 0.0)])
+def test_shaft_axis_that_is_not_a_unit_vector_is_refused(axis):
+    m = RotorModel.from_parameters(ROTOR)
+    a = np.array(axis)
+    with pytest.raises(RotorError, match=r"input shaft_axis = \(.*\) has length .*unit vector") as err:
+        m.outputs(0.0, a, np.zeros(3))
+    assert f"within {AXIS_TOLERANCE:g} of 1" in str(err.value)
+    with pytest.raises(RotorError, match="shaft_axis"):
+        m.step_means(0.0, 0.514, 0.05, a, np.zeros(3))
+
+
+def test_shaft_axis_near_unit_length_is_normalised():
+    m = RotorModel.from_parameters(ROTOR)
+    for axis in ([1.0, 0.0, 0.0], [1.005, 0.0, 0.0], [0.0, 0.0, -0.995], [0.6, 0.8, 0.0], [0.707, 0.707, 0.0]):
+        a = np.array(axis)
+        out = m.outputs(0.0, a, np.zeros(3))
+        np.testing.assert_allclose(out["moment"], out["torque"] * a / np.linalg.norm(a), rtol=1e-15)
+        mean = m.step_means(0.0, 0.514, 0.05, a)["moment_mean"]
+        np.testing.assert_allclose(mean / np.linalg.norm(mean), a / np.linalg.norm(a), rtol=1e-15)
+
+
+# -- through the FMUs -------------------------------------------------------------------------
+@pytest.mark.fmu
+def test_rotor_fmu_refuses_a_zero_shaft_axis_at_initialisation(built):
+    from umpcosim.fmu import FMICallException, FmuInstance
+    with FmuInstance(built["Rotor"], "rotor") as f:
+        f.initialise(inputs={"shaft_axis.x": 0.0})
+        problem = f.problem()
+        assert problem.startswith("[error]") and "shaft_axis = (0, 0, 0)" in problem, f.messages
+        f.set("shaft_axis.x", 1.0)                   # refused at initialisation: stays refused
+        with pytest.raises(FMICallException) as err:
+            f.fmu.doStep(0.0, 0.05)
+        assert err.value.status == 2
+        assert "step at t = 0 s refused" in f.problem() and "shaft_axis" in f.problem()
+
+
+@pytest.mark.fmu
+def test_rotor_fmu_refuses_a_step_with_a_zero_shaft_axis_and_goes_on_after(built):
+    from umpcosim.fmu import FMICallException, FmuInstance
+    with FmuInstance(built["Rotor"], "rotor") as f:
+        f.initialise()
+        f.fmu.doStep(0.0, 0.05)
+        before = f.get_vector("moment_mean")
+        f.set_vector("shaft_axis", [0.0, 0.0, 0.0])
+        with pytest.raises(FMICallException) as err:
+            f.fmu.doStep(0.05, 0.05)
+        assert err.value.status == 2                 # discard, not error: the next input may be good
+        problem = f.problem()
+        assert problem.startswith("[discard]") and "shaft_axis = (0, 0, 0)" in problem, f.messages
+        assert np.isfinite(f.get_vector("moment")).all()
+        assert (f.get_vector("moment_mean") == before).all()
+        f.set_vector("shaft_axis", [0.0, 1.0, 0.0])
+        f.fmu.doStep(0.05, 0.05)
+        m = f.get_vector("moment_mean")
+        assert m[0] == 0.0 and m[1] > 100.0
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("params, inputs, names", [
+    ({"anchor.y": -40.0}, {}, ("anchor.y = -40 m", "seabed_depth = 33.5 m")),
+    ({}, {"fairlead.y": -40.0}, ("fairlead.y = -40 m", "seabed_depth = 33.5 m")),
+    ({}, {"fairlead.x": 45.0}, ("length = 20 m", "strain limit 1", "less than 40 m")),
+    ({}, {"fairlead.y": math.nan}, ("fairlead.y = nan",)),
+], ids=["anchor-below-seabed", "fairlead-below-seabed", "out-of-reach", "nan-fairlead"])
+def test_cable_fmu_refuses_at_initialisation(built, params, inputs, names):
+    from umpcosim.fmu import FMICallException, FmuInstance
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise(params, inputs=inputs)
+        problem = f.problem()                        # logged before any step
+        assert problem.startswith("[error]") and all(n in problem for n in names), f.messages
+        with pytest.raises(FMICallException):
+            f.fmu.doStep(0.0, 0.05)
+        assert "refused" in f.problem()
+
+
+@pytest.mark.fmu
+def test_cable_fmu_checks_the_fairlead_only_when_initialisation_ends(built):
+    """Outputs read in initialisation mode (the master reads top_node_mass before it has set the
+    fairlead) are computed from the fairlead as it is then; the check is on the final one."""
+    from umpcosim.fmu import FmuInstance
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.fmu.setupExperiment(startTime=0.0)
+        for k, v in {"anchor.y": -10.0, "seabed_depth": 10.0}.items():
+            f.set(k, v)
+        f.fmu.enterInitializationMode()              # the default fairlead, -13.5 m: below this seabed
+        assert f.get("top_node_mass") == pytest.approx(PLATFORM["top_node_mass"], rel=1e-12)
+        f.set("fairlead.y", -5.0)
+        f.fmu.exitInitializationMode()
+        assert not any(m.startswith("[error]") for m in f.messages), f.messages
+        f.fmu.doStep(0.0, 0.05)
+
+
+# -- through the master and the CLI -----------------------------------------------------------
+@pytest.mark.fmu
+def test_run_refuses_an_anchor_below_the_seabed_at_t0(tmp_path):
+    from umpcosim.master import SimulationError
+    from umpcosim.runner import run_case
+    with pytest.raises(SimulationError) as err:
+        run_case(sets=["cable.anchor.y=-40"], stop_time=0.1, plots=False, out=tmp_path, progress=False)
+    msg = str(err.value)
+    assert msg == ("cable at t = 0 s: anchor.y = -40 m is below the seabed "
+                   "(seabed_depth = 33.5 m: anchor.y must be >= -33.5 m)")
+    assert not (tmp_path / "results.csv").exists()   # refused at initialisation, before the first row
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("sets, unit, names", [
+    (["cable.seabed_depth=20", "cable.anchor.y=-20", "platform.initial.y=-25"], "cable",
+     ("fairlead.y = -25 m", "seabed_depth = 20 m")),
+    (["cable.anchor.x=50"], "cable", ("length = 20 m", "from the anchor at (50, -33.5, 0) m")),
+    # the platform's refusal leaves its outputs unset (a zero shaft axis, a fairlead at 0): the
+    # master names the platform, not the rotor or cable that saw those
+    (["platform.rotor_location.x=0.1"], "platform", ("rotor_location = (0.1, 0, 0) m", "inside the hull")),
+    (["platform.initial.y=-2"], "platform", ("initial.y = -2 m", "above the sea surface")),
+    (["platform.inertia.yy=20000"], "platform", ("inertia.yy = 20000 kg.m2",)),
+    (["platform.length=-7"], "platform", ("parameter length = -7.0",)),
+], ids=["fairlead-below-seabed", "out-of-reach", "rotor-in-hull", "hull-above-surface", "inertia", "range"])
+def test_run_refuses_at_t0_naming_the_unit_and_the_variables(tmp_path, sets, unit, names):
+    from umpcosim.master import SimulationError
+    from umpcosim.runner import run_case
+    with pytest.raises(SimulationError) as err:
+        run_case(sets=sets, stop_time=0.1, plots=False, out=tmp_path, progress=False)
+    msg = str(err.value)
+    assert msg.startswith(f"{unit} at t = 0 s: ") and all(n in msg for n in names), msg
+    assert "step" not in msg
+    assert not (tmp_path / "results.csv").exists()
+
+
+@pytest.mark.fmu
+def test_cli_prints_one_line_and_exits_2(tmp_path, capsys):
+    from umpcosim.cli import main
+    assert main(["run", "--set", "cable.anchor.y=-40", "--stop-time", "0.1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("umpcosim: error: cable at t = 0 s: anchor.y = -40 m is below the seabed "
+                   "(seabed_depth = 33.5 m: anchor.y must be >= -33.5 m)")
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("sets", [[], ["cable.anchor.y=-22", "cable.seabed_depth=22"]], ids=["default", "slack"])
+def test_legitimate_setups_still_initialise(tmp_path, sets):
+    from umpcosim.runner import run_case
+    s = run_case(sets=sets, stop_time=0.1, plots=False, out=tmp_path, progress=False)
+    assert s["stop_time"] == pytest.approx(0.1)
