@@ -1,4 +1,6 @@
 """The lumped-mass cable kernel: tension law, Jacobian, static shape against MoorPy, time accuracy."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -194,7 +196,9 @@ def test_compiled_step_equals_numpy_step(case):
     banded LU) are the same ROS2 step: new state, top-node impulse and error estimate agree to
     rounding."""
     from umpcosim.physics import cable_ros2
-    m = model(seabed_depth=31.5)
+    # the seabed 2 m above the anchor, so that the straight line digs in: a state for the contact
+    # branch, from a parameter set from_parameters refuses (anchor below the seabed)
+    m = dataclasses.replace(model(), seabed_depth=31.5)
     r, v = _states(m)[case]
     top, vt, at = np.array([0.25, -13.0, 0.0]), np.array([0.3, -0.1, 0.05]), np.array([0.5, 0.2, -0.1])
     for h in (0.001, 0.02, 0.05):
