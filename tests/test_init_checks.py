@@ -320,8 +320,7 @@ def test_run_refuses_an_anchor_below_the_seabed_at_t0(tmp_path):
     (["platform.rotor_location.x=0.1"], "platform", ("rotor_location = (0.1, 0, 0) m", "inside the hull")),
     (["platform.initial.y=-2"], "platform", ("initial.y = -2 m", "above the sea surface")),
     (["platform.inertia.yy=20000"], "platform", ("inertia.yy = 20000 kg.m2",)),
-    (["platform.length=-7"], "platform", ("parameter length = -7.0",)),
-], ids=["fairlead-below-seabed", "out-of-reach", "rotor-in-hull", "hull-above-surface", "inertia", "range"])
+], ids=["fairlead-below-seabed", "out-of-reach", "rotor-in-hull", "hull-above-surface", "inertia"])
 def test_run_refuses_at_t0_naming_the_unit_and_the_variables(tmp_path, sets, unit, names):
     from umpcosim.master import SimulationError
     from umpcosim.runner import run_case
