@@ -27,6 +27,7 @@ def _physics():
 
 
 physics = _physics()
+import numpy as np  # noqa: E402
 from pythonfmu import DefaultExperiment  # noqa: E402
 
 _rotor = physics.load("rotor")
@@ -47,7 +48,14 @@ class Rotor(_slave.ComponentSlave):
         model.unit_axis(inputs["shaft_axis"])
 
     def initial_state(self, model, inputs):
-        now = model.outputs(0.0, inputs["shaft_axis"], inputs["hub_velocity"])
+        try:
+            now = model.outputs(0.0, inputs["shaft_axis"], inputs["hub_velocity"])
+        except _rotor.RotorError:
+            # an axis that is no direction: check_initial refuses it at exitInitializationMode;
+            # until then (and for the template a restored state is checked against) the moment is
+            # undefined, not an exception
+            now = model.outputs(0.0, np.array([1.0, 0.0, 0.0]), inputs["hub_velocity"])
+            now["moment"] = np.full(3, np.nan)
         return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"],
                 "force_next": now["force"], "moment_next": now["moment"]}
 

@@ -263,6 +263,27 @@ def test_rotor_fmu_refuses_a_step_with_a_zero_shaft_axis_and_goes_on_after(built
 
 
 @pytest.mark.fmu
+def test_rotor_fmu_restores_a_state_saved_with_a_zero_shaft_axis(built):
+    """The axis is refused for the step, not the state: a state saved while the input was zero
+    is set again (setFMUstate checks its arrays against initial_state's) and steps once the
+    input is a unit vector again."""
+    from umpcosim.fmu import FmuInstance
+    with FmuInstance(built["Rotor"], "rotor") as f:
+        f.initialise()
+        f.fmu.doStep(0.0, 0.05)
+        f.set_vector("shaft_axis", [0.0, 0.0, 0.0])
+        state = f.fmu.getFMUstate()
+        restored = f.fmu.deSerializeFMUstate(f.fmu.serializeFMUstate(state))
+        f.fmu.setFMUstate(restored)
+        assert not any(m.startswith("[error]") for m in f.messages), f.messages
+        f.set_vector("shaft_axis", [1.0, 0.0, 0.0])
+        f.fmu.doStep(0.05, 0.05)
+        assert f.get("moment_mean.x") > 100.0
+        for s in (state, restored):
+            f.fmu.freeFMUstate(s)
+
+
+@pytest.mark.fmu
 @pytest.mark.parametrize("params, inputs, names", [
     ({"anchor.y": -40.0}, {}, ("anchor.y = -40 m", "seabed_depth = 33.5 m")),
     ({}, {"fairlead.y": -40.0}, ("fairlead.y = -40 m", "seabed_depth = 33.5 m")),
