@@ -56,9 +56,8 @@ class Platform(_slave.ComponentSlave):
         return {"x": x, "acc": model.fairlead_acceleration(x, model.derivative(x, self._loads(inputs)))}
 
     def advance(self, model, state, inputs, t, h):
-        x, rate = model.step(state["x"], self._loads(inputs), h)
         # the fairlead acceleration under the loads held over this step: an output without feedthrough
-        acc = model.fairlead_acceleration(x, rate)
+        x, acc = model.step(state["x"], self._loads(inputs), h)
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(acc))):
             raise ArithmeticError("non-finite platform state")
         return {"x": x, "acc": acc}

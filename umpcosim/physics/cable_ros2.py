@@ -14,59 +14,10 @@ Status codes returned by `advance` (the caller raises): 0 ok, 1 two nodes coinci
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    def njit(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
-
-
-def _cache_in_user_folder():
-    """Inside an FMU (this file beside a BUILD_ID), keep numba's compiled code in the user's cache
-    folder, ~/.cache/umpcosim/numba/BUILD_ID ($UMPCOSIM_CACHE_DIR/numba/BUILD_ID if that is set), instead of beside this file: importers unzip an
-    FMU into a new folder each time, and numba's own cache is per folder. The cache entries
-    are still checked against a hash of this file. Any failure leaves numba's default."""
-    build_id = Path(__file__).with_name("BUILD_ID")
-    if not build_id.is_file():
-        return
-    try:
-        from numba.core import caching
-        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-        root = (Path(os.environ["UMPCOSIM_CACHE_DIR"]) if os.environ.get("UMPCOSIM_CACHE_DIR") else
-                Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "umpcosim") / "numba"
-        folder = str(root / build_id.read_text().strip())
-        here = os.path.realpath(os.path.dirname(__file__))
-
-        class PackedLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-            def __init__(self, py_func, py_file):
-                self._py_file = py_file
-                self._lineno = py_func.__code__.co_firstlineno
-
-            def get_cache_path(self):
-                return folder
-
-            @classmethod
-            def from_function(cls, py_func, py_file):
-                if os.path.realpath(os.path.dirname(py_file)) != here:
-                    return None
-                return super().from_function(py_func, py_file)
-
-        if not any(c.__name__ == "PackedLocator" and getattr(c, "folder", None) == folder
-                   for c in impl._locator_classes):
-            PackedLocator.folder = folder
-            impl._locator_classes.insert(0, PackedLocator)
-    except Exception:  # noqa: BLE001 - an unknown numba version: its default cache applies
-        return
-
-
-_cache_in_user_folder()
+from .jit import njit
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 OK, COINCIDENT, SINGULAR, NON_FINITE, TOO_MANY_STEPS = 0, 1, 2, 3, 4

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from .jit import njit
+
 
 def skew(a: np.ndarray) -> np.ndarray:
     """Skew-symmetric matrix S(a) with S(a) @ b == cross(a, b)."""
@@ -23,6 +25,7 @@ def cross(a, b) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
+@njit(cache=True)
 def rotation_entries(roll: float, yaw: float, pitch: float) -> tuple:
     """The nine entries, row by row, of R = R_y(yaw) R_z(pitch) R_x(roll), multiplied out."""
     cf, sf = math.cos(roll), math.sin(roll)

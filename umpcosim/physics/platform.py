@@ -33,6 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from .frames import cross, rotation_entries, rotation_matrix, skew
+from .jit import njit
 
 N_STRIPS = 20
 STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "wy", "wz")
@@ -98,24 +99,29 @@ def strip_positions(length: float, n_strips: int = N_STRIPS) -> np.ndarray:
     return -0.5 * length + (np.arange(n_strips) + 0.5) * dy
 
 
-def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd_axial, spin_damping,
-                        yj: np.ndarray | None = None) -> tuple:
-    """Hull force and moment about the CB, body frame (N, N.m), docs/physics.md 5.3; a 6-tuple of floats.
+@njit(cache=True)
+def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd_axial, spin_damping, yj):
+    """Hull force and moment about the CB, body frame (N, N.m), docs/physics.md section 5.3; a
+    6-tuple of floats.
 
     v, w: body linear (m/s) and angular (rad/s) velocity; current_body: the current in the body
-    frame (m/s); yj: strip centres (m), default N_STRIPS equal strips. On strip j, at
-    r_j = (0, y_j, 0), the cross-flow water velocity u_j = u_c - (v + w x r_j) has x and z
-    components c_x + w_z y_j and c_z - w_x y_j, and the drag is 1/2 rho Cd_n D dy |u_j| u_j.
-    Summing needs only the moments S_k = sum |u_j| y_j^k, k = 0, 1, 2. Axial drag acts on the
-    maximum cross-section at the CB; spin about y is damped linearly.
+    frame (m/s); yj: strip centres (m, strip_positions). On strip j, at r_j = (0, y_j, 0), the
+    cross-flow water velocity u_j = u_c - (v + w x r_j) has x and z components c_x + w_z y_j and
+    c_z - w_x y_j, and the drag is 1/2 rho Cd_n D dy |u_j| u_j. Summing needs only the moments
+    S_k = sum |u_j| y_j^k, k = 0, 1, 2. Axial drag acts on the maximum cross-section at the CB;
+    spin about y is damped linearly.
     """
-    if yj is None:
-        yj = strip_positions(length)
     c = 0.5 * rho * cd_normal * diameter * length / len(yj)
     cx, cz = current_body[0] - v[0], current_body[2] - v[2]
-    ux = cx + w[2] * yj
-    uz = cz - w[0] * yj
-    s0, s1, s2 = (np.sqrt(ux * ux + uz * uz) @ _powers(yj)).tolist()
+    s0 = s1 = s2 = 0.0
+    for j in range(len(yj)):
+        y = yj[j]
+        ux = cx + w[2] * y
+        uz = cz - w[0] * y
+        q = math.sqrt(ux * ux + uz * uz)
+        s0 += q
+        s1 += q * y
+        s2 += q * y * y
     fx = c * (cx * s0 + w[2] * s1)
     fz = c * (cz * s0 - w[0] * s1)
     mx = c * (cz * s1 - w[0] * s2)            # sum y_j fz_j
@@ -125,26 +131,117 @@ def strip_hydrodynamics(v, w, current_body, rho, length, diameter, cd_normal, cd
     return (fx, fy, fz, mx, -spin_damping * w[1], mz)
 
 
-def _powers(yj: np.ndarray) -> np.ndarray:
-    """(n, 3) columns 1, y, y^2 (cached per strip array)."""
-    cached = _POWERS.get(id(yj))
-    if cached is None or cached[0] is not yj:
-        cached = _POWERS[id(yj)] = (yj, np.column_stack((np.ones_like(yj), yj, yj * yj)))
-    return cached[1]
-
-
-_POWERS: dict = {}
-
-
-def _mtv(r, f):
+@njit(cache=True)
+def _mtv(r, f0, f1, f2):
     """R^T f for row-major R entries r (9 floats) and a 3-vector f."""
-    return (r[0] * f[0] + r[3] * f[1] + r[6] * f[2],
-            r[1] * f[0] + r[4] * f[1] + r[7] * f[2],
-            r[2] * f[0] + r[5] * f[1] + r[8] * f[2])
+    return (r[0] * f0 + r[3] * f1 + r[6] * f2,
+            r[1] * f0 + r[4] * f1 + r[7] * f2,
+            r[2] * f0 + r[5] * f1 + r[8] * f2)
 
 
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+@njit(cache=True)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+
+
+# The platform's constants, packed for the compiled functions (PlatformModel.kernel_parameters):
+# rho, current, length, diameter, Cd_n, Cd_a, spin damping, net buoyancy, weight, r_fairlead (3),
+# r_rotor (3), r_g (3), diag M_A (6), M_RB + M_1* (36, row-major), (M_RB + M_A + M_1*)^-1 (36).
+K_RHO, K_U, K_LEN, K_DIA, K_CDN, K_CDA, K_SPIN, K_NB, K_WT = range(9)
+K_RC, K_RR, K_RG, K_MA, K_MB, K_MINV, K_SIZE = 9, 12, 15, 18, 24, 60, 96
+
+
+@njit(cache=True)
+def derivative_kernel(x, loads, mb, k, yj, out):
+    """d(state)/dt into out (12,) for state x (12,), the 9 inertial loads [cable_force,
+    rotor_force, rotor_moment] and packed constants k (K_*); with mb (3,) not NaN, mb is the
+    rotor moment in the body frame, replacing R^T rotor_moment. The terms, in the body frame:
+      -C_RB(V)V - C_A(V_r)V_r = [a1 x w ; a1 x v + a2 x w] with a = M nu, for both matrices;
+      F_G = [N up_b ; -G r_g x up_b],  up_b = R^T e_Y;   F_cur = -M_A [w x u_c,b ; 0];
+      cable and rotor: f_b = R^T F, moments r x f_b (+ R^T M_rotor).
+    """
+    roll, yaw, pitch = x[3], x[4], x[5]
+    v0, v1, v2, w0, w1, w2 = x[6], x[7], x[8], x[9], x[10], x[11]
+    r = rotation_entries(roll, yaw, pitch)             # row-major R (body -> inertial)
+    u = k[K_U]
+    cb = (u * r[0], u * r[1], u * r[2])                 # R^T (U, 0, 0)
+    up = (r[3], r[4], r[5])                             # R^T (0, 1, 0)
+    fc = _mtv(r, loads[0], loads[1], loads[2])
+    fr = _mtv(r, loads[3], loads[4], loads[5])
+    if math.isnan(mb[0]):
+        mr = _mtv(r, loads[6], loads[7], loads[8])
+    else:
+        mr = (mb[0], mb[1], mb[2])
+    vr = (v0 - cb[0], v1 - cb[1], v2 - cb[2])
+    a = np.zeros(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += k[K_MB + 6 * i + j] * x[6 + j]
+        a[i] = acc
+    ma = k[K_MA:K_MA + 6]
+    b = (ma[0] * vr[0], ma[1] * vr[1], ma[2] * vr[2], ma[3] * w0, ma[4] * w1, ma[5] * w2)
+    hyd = strip_hydrodynamics((v0, v1, v2), (w0, w1, w2), cb, k[K_RHO], k[K_LEN], k[K_DIA], k[K_CDN],
+                              k[K_CDA], k[K_SPIN], yj)
+    a1w = _cross(a[0] + b[0], a[1] + b[1], a[2] + b[2], w0, w1, w2)
+    a1v = _cross(a[0], a[1], a[2], v0, v1, v2)
+    b1v = _cross(b[0], b[1], b[2], vr[0], vr[1], vr[2])
+    a2w = _cross(a[3] + b[3], a[4] + b[4], a[5] + b[5], w0, w1, w2)
+    mc = _cross(k[K_RC], k[K_RC + 1], k[K_RC + 2], fc[0], fc[1], fc[2])
+    mrot = _cross(k[K_RR], k[K_RR + 1], k[K_RR + 2], fr[0], fr[1], fr[2])
+    mg = _cross(k[K_RG], k[K_RG + 1], k[K_RG + 2], up[0], up[1], up[2])
+    wc = _cross(w0, w1, w2, cb[0], cb[1], cb[2])
+    nb, wt = k[K_NB], k[K_WT]
+    tau = np.empty(6)
+    for i in range(3):
+        tau[i] = a1w[i] + hyd[i] + fc[i] + fr[i] + nb * up[i] - ma[i] * wc[i]
+        tau[3 + i] = a1v[i] + b1v[i] + a2w[i] + hyd[3 + i] + mc[i] + mr[i] + mrot[i] - wt * mg[i]
+    out[0] = r[0] * v0 + r[1] * v1 + r[2] * v2
+    out[1] = r[3] * v0 + r[4] * v1 + r[5] * v2
+    out[2] = r[6] * v0 + r[7] * v1 + r[8] * v2
+    cf, sf = math.cos(roll), math.sin(roll)
+    ct, tt = math.cos(pitch), math.tan(pitch)
+    out[3] = w0 - tt * (cf * w1 - sf * w2)             # C2 @ w (eq. 1)
+    out[4] = (cf * w1 - sf * w2) / ct
+    out[5] = sf * w1 + cf * w2
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += k[K_MINV + 6 * i + j] * tau[j]
+        out[6 + i] = acc
+
+
+@njit(cache=True)
+def step_kernel(x, loads, k, yj, h, x_new, acc):
+    """One classical RK4 step of h (s) with the loads held (the rotor moment held in the body
+    frame, see PlatformModel.step): the new state into x_new (12,), and the inertial fairlead
+    acceleration at the end of the step, from RK4's last stage, into acc (3,)."""
+    r = rotation_entries(x[3], x[4], x[5])
+    mb = np.empty(3)
+    mb[0], mb[1], mb[2] = _mtv(r, loads[6], loads[7], loads[8])
+    k1, k2, k3, k4 = np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    derivative_kernel(x, loads, mb, k, yj, k1)
+    derivative_kernel(x + 0.5 * h * k1, loads, mb, k, yj, k2)
+    derivative_kernel(x + 0.5 * h * k2, loads, mb, k, yj, k3)
+    derivative_kernel(x + h * k3, loads, mb, k, yj, k4)
+    x_new[:] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    fairlead_acceleration_kernel(x_new, k4, k, acc)
+
+
+@njit(cache=True)
+def fairlead_acceleration_kernel(x, d, k, acc):
+    """Inertial acceleration of the fairlead (m/s2) into acc, in state x with state derivative d:
+    d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
+    r = rotation_entries(x[3], x[4], x[5])
+    rc0, rc1, rc2 = k[K_RC], k[K_RC + 1], k[K_RC + 2]
+    wr = _cross(x[9], x[10], x[11], rc0, rc1, rc2)
+    rel = (x[6] + wr[0], x[7] + wr[1], x[8] + wr[2])
+    t1 = _cross(x[9], x[10], x[11], rel[0], rel[1], rel[2])
+    t2 = _cross(d[9], d[10], d[11], rc0, rc1, rc2)
+    b0, b1, b2 = t1[0] + d[6] + t2[0], t1[1] + d[7] + t2[1], t1[2] + d[8] + t2[2]
+    acc[0] = r[0] * b0 + r[1] * b1 + r[2] * b2
+    acc[1] = r[3] * b0 + r[4] * b1 + r[5] * b2
+    acc[2] = r[6] * b0 + r[7] * b1 + r[8] * b2
 
 
 @dataclass(frozen=True)
@@ -170,22 +267,6 @@ class PlatformModel:
     m_inv: np.ndarray       # (M_RB + M_A + M_1*)^-1
     initial: np.ndarray
     strips: np.ndarray      # strip centres y_j (m)
-
-    @cached_property
-    def m_added_diag(self) -> tuple:
-        return tuple(np.diag(self.m_added).tolist())
-
-    @cached_property
-    def rc(self) -> tuple:
-        return tuple(self.r_fairlead.tolist())
-
-    @cached_property
-    def rr(self) -> tuple:
-        return tuple(self.r_rotor.tolist())
-
-    @cached_property
-    def rg(self) -> tuple:
-        return tuple(self.r_g.tolist())
 
     @classmethod
     def from_parameters(cls, p: dict) -> "PlatformModel":
@@ -216,74 +297,49 @@ class PlatformModel:
                    spin_damping=p["spin_damping"], m_body=m_body, m_added=m_added,
                    m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]))
 
+    @cached_property
+    def kernel_parameters(self) -> np.ndarray:
+        """The constants packed for the compiled kernels (K_* above)."""
+        k = np.empty(K_SIZE)
+        k[:K_RC] = (self.rho, self.current, self.length, self.diameter, self.cd_normal, self.cd_axial,
+                    self.spin_damping, self.net_buoyancy, self.weight)
+        k[K_RC:K_RC + 3], k[K_RR:K_RR + 3], k[K_RG:K_RG + 3] = self.r_fairlead, self.r_rotor, self.r_g
+        k[K_MA:K_MB] = np.diag(self.m_added)
+        k[K_MB:K_MINV] = self.m_body.reshape(-1)
+        k[K_MINV:] = self.m_inv.reshape(-1)
+        return k
+
     def derivative(self, state: np.ndarray, loads_inertial: np.ndarray, rotor_moment_body=None) -> np.ndarray:
         """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment];
-        with rotor_moment_body (body frame, 3 floats) given, that replaces R^T rotor_moment.
-
-        Written on Python floats (3-vectors as tuples) because it runs four times per step:
-        NumPy's per-call overhead on 3-vectors would dominate. The terms, in the body frame:
-          -C_RB(V)V - C_A(V_r)V_r = [a1 x w ; a1 x v + a2 x w] with a = M nu, for both matrices;
-          F_G = [N up_b ; -G r_g x up_b],  up_b = R^T e_Y;   F_cur = -M_A [w x u_c,b ; 0];
-          cable and rotor: f_b = R^T F, moments r x f_b (+ R^T M_rotor).
-        """
-        x = state.tolist()
-        roll, yaw, pitch = x[3], x[4], x[5]
-        v, w = x[6:9], x[9:12]
-        r = rotation_entries(roll, yaw, pitch)             # row-major R (body -> inertial)
-        u = self.current
-        cb = (u * r[0], u * r[1], u * r[2])                 # R^T (U, 0, 0)
-        up = (r[3], r[4], r[5])                             # R^T (0, 1, 0)
-        L = loads_inertial.tolist()
-        fc = _mtv(r, L[0:3])
-        fr = _mtv(r, L[3:6])
-        mr = _mtv(r, L[6:9]) if rotor_moment_body is None else rotor_moment_body
-        vr = (v[0] - cb[0], v[1] - cb[1], v[2] - cb[2])
-        a = (self.m_body @ state[6:12]).tolist()
-        ma = self.m_added_diag
-        b = (ma[0] * vr[0], ma[1] * vr[1], ma[2] * vr[2], ma[3] * w[0], ma[4] * w[1], ma[5] * w[2])
-        hyd = strip_hydrodynamics(v, w, cb, self.rho, self.length, self.diameter, self.cd_normal,
-                                  self.cd_axial, self.spin_damping, self.strips)
-        a1w = _cross((a[0] + b[0], a[1] + b[1], a[2] + b[2]), w)
-        a1v = _cross(a[0:3], v)
-        b1v = _cross(b[0:3], vr)
-        a2w = _cross((a[3] + b[3], a[4] + b[4], a[5] + b[5]), w)
-        mc = _cross(self.rc, fc)
-        mrot = _cross(self.rr, fr)
-        mg = _cross(self.rg, up)
-        wc = _cross(w, cb)
-        nb, wt = self.net_buoyancy, self.weight
-        tau = np.array([
-            a1w[i] + hyd[i] + fc[i] + fr[i] + nb * up[i] - ma[i] * wc[i] for i in range(3)
-        ] + [
-            a1v[i] + b1v[i] + a2w[i] + hyd[3 + i] + mc[i] + mr[i] + mrot[i] - wt * mg[i] for i in range(3)
-        ])
+        with rotor_moment_body (body frame, 3 floats) given, that replaces R^T rotor_moment
+        (derivative_kernel)."""
         out = np.empty(12)
-        out[0:3] = (r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
-                    r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
-                    r[6] * v[0] + r[7] * v[1] + r[8] * v[2])
-        cf, sf = math.cos(roll), math.sin(roll)
-        ct, tt = math.cos(pitch), math.tan(pitch)
-        out[3:6] = (w[0] - tt * (cf * w[1] - sf * w[2]),      # C2 @ w (eq. 1)
-                    (cf * w[1] - sf * w[2]) / ct,
-                    sf * w[1] + cf * w[2])
-        out[6:] = self.m_inv @ tau
+        mb = np.full(3, np.nan) if rotor_moment_body is None else np.asarray(rotor_moment_body, dtype=float)
+        derivative_kernel(np.asarray(state, dtype=float), np.asarray(loads_inertial, dtype=float), mb,
+                          self.kernel_parameters, self.strips, out)
         return out
 
     def step(self, state: np.ndarray, loads_inertial: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """Advance the state by h (s) with the loads held constant (classical RK4): the cable and
-        rotor forces in the inertial frame, the rotor moment in the body frame (it is the shaft
-        torque, about the body-fixed shaft: held in the inertial frame, its direction would lag
-        the body's spin by half a step, which in the paper's start-up, spinning +-117 deg, was the
-        largest coupling error of all).
+        """Advance the state by h (s) with the loads held constant (classical RK4, step_kernel):
+        the cable and rotor forces in the inertial frame, the rotor moment in the body frame (it
+        is the shaft torque, about the body-fixed shaft: held in the inertial frame, its
+        direction would lag the body's spin by half a step, which in the paper's start-up,
+        spinning +-117 deg, was the largest coupling error of all).
 
-        Returns the new state and the last stage's derivative k4 (at the end of the step, to
-        O(h^4) in the state), from which the end-of-step acceleration is taken."""
-        mb = _mtv(rotation_entries(*state[3:6].tolist()), loads_inertial[6:9].tolist())
-        k1 = self.derivative(state, loads_inertial, mb)
-        k2 = self.derivative(state + 0.5 * h * k1, loads_inertial, mb)
-        k3 = self.derivative(state + 0.5 * h * k2, loads_inertial, mb)
-        k4 = self.derivative(state + h * k3, loads_inertial, mb)
-        return state + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), k4
+        Returns the new state and the inertial fairlead acceleration at the end of the step
+        (from RK4's last stage derivative, to O(h^4) in the state)."""
+        x_new, acc = np.empty(12), np.empty(3)
+        step_kernel(np.asarray(state, dtype=float), np.asarray(loads_inertial, dtype=float),
+                    self.kernel_parameters, self.strips, float(h), x_new, acc)
+        return x_new, acc
+
+    def fairlead_acceleration(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Inertial acceleration of the fairlead (m/s2) in state with state derivative d:
+        d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
+        acc = np.empty(3)
+        fairlead_acceleration_kernel(np.asarray(state, dtype=float), np.asarray(d, dtype=float),
+                                     self.kernel_parameters, acc)
+        return acc
 
     def outputs(self, state: np.ndarray) -> dict:
         """Every output of Platform.fmu (interface.PLATFORM) from a state."""
@@ -291,14 +347,6 @@ class PlatformModel:
         out["angular_velocity"] = state[9:12]
         out.update(self.kinematics(state))
         return out
-
-    def fairlead_acceleration(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Inertial acceleration of the fairlead (m/s2) in state with state derivative d:
-        d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
-        R = rotation_matrix(*state[3:6])
-        v, w = state[6:9], state[9:12]
-        rel = v + cross(w, self.r_fairlead)
-        return R @ (cross(w, rel) + d[6:9] + cross(d[9:12], self.r_fairlead))
 
     def kinematics(self, state: np.ndarray) -> dict[str, np.ndarray]:
         """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector)."""
