@@ -202,20 +202,40 @@ class FmuInstance:
 
 
 class RealIO:
-    """getReal/setReal on a fixed list of Real variables, without per-call allocation."""
+    """getReal/setReal on a fixed list of Real variables, without per-call allocation, calling the
+    FMU's functions directly (fmpy's checked wrappers cost more than the call itself on the hot
+    path); a status above warning raises FMICallException as fmpy would."""
 
     def __init__(self, unit: FmuInstance, names: list[str]):
         self.unit, self.names, self.n = unit, list(names), len(names)
         self.vr = (fmi2ValueReference * self.n)(*[unit.variables[n].valueReference for n in names])
         self.buf = (fmi2Real * self.n)()
         self.np = np.ctypeslib.as_array(self.buf) if self.n else np.zeros(0)
+        self._get = unit.fmu._functions["fmi2GetReal"]
+        self._set = unit.fmu._functions["fmi2SetReal"]
+        self._component = unit.fmu.component
 
     def get(self) -> np.ndarray:
         if self.n:
-            self.unit.fmu.fmi2GetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
+            status = self._get(self._component, self.vr, self.n, self.buf)
+            if status > 1:
+                raise FMICallException(function="fmi2GetReal", status=status)
         return self.np
 
     def set(self, values):
         if self.n:
             self.np[:] = values
-            self.unit.fmu.fmi2SetReal(self.unit.fmu.component, self.vr, self.n, self.buf)
+            status = self._set(self._component, self.vr, self.n, self.buf)
+            if status > 1:
+                raise FMICallException(function="fmi2SetReal", status=status)
+
+
+def do_step(unit: FmuInstance):
+    """The FMU's fmi2DoStep as a function (t, h) that raises FMICallException above warning."""
+    raw, component = unit.fmu._functions["fmi2DoStep"], unit.fmu.component
+
+    def step(t: float, h: float):
+        status = raw(component, t, h, 1)
+        if status > 1:
+            raise FMICallException(function="fmi2DoStep", status=status)
+    return step

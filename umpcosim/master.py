@@ -30,7 +30,7 @@ import numpy as np
 
 from . import interrupt, ssp
 from .errors import Interrupted, OutputError, SimulationError, StepFailure
-from .fmu import FMICallException, FmuInstance
+from .fmu import FMICallException, FmuInstance, do_step
 from .physics import datafile
 from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid, positive_seconds, whole_steps
 
@@ -243,17 +243,20 @@ class Simulation:
                 raise SimulationError(f"{source}: {u.name}: {u.problem_text() or e}") from None
             if any(m.startswith(("[error]", "[fatal]")) for m in u.messages[min(seen, len(u.messages)):]):
                 raise SimulationError(f"{source}: {u.name}: {u.problem_text()}")
-        self.values.clear()
-        self.values.update(saved["values"])
+        self._vec[:] = 0.0
+        for key, value in saved["values"].items():
+            if key not in self._key_index:
+                raise SimulationError(f"{source}: the checkpoint holds a coupling value {key[0]}.{key[1]}, "
+                                      "which this system does not have")
+            self._vec[self._key_index[key]] = value
 
     # -- pieces of a run -----------------------------------------------------------------------
     def _connect(self):
         """Instantiate every FMU and prepare the value routing of the SSD's connections."""
         self.order = list(self.units.values())
         conns = self.system.connections
-        self.values: dict[tuple[str, str], float] = {}
         self.timings = {u.name: 0.0 for u in self.order}
-        self._src, self._in_io, self._cpl_io, self._rec_io = {}, {}, {}, {}
+        self._src, self._in_io, self._cpl_io, self._rec_io, self._steppers = {}, {}, {}, {}, {}
         position = {u.name: i for i, u in enumerate(self.order)}
         for u in self.order:
             try:
@@ -268,6 +271,21 @@ class Simulation:
                               key=u.outputs.index)
             self._cpl_io[u.name] = u.real_io(coupling)
             self._rec_io[u.name] = u.real_io(u.outputs)
+            self._steppers[u.name] = do_step(u)
+        # the coupling values as one vector: each unit's coupling outputs a slice of it, each
+        # unit's inputs gathered from it (with the connections' factors and offsets) by index
+        self._keys = [(u.name, n) for u in self.order for n in self._cpl_io[u.name].names]
+        self._key_index = {k: i for i, k in enumerate(self._keys)}
+        self._vec = np.zeros(len(self._keys))
+        self._cpl_slice, self._src_idx = {}, {}
+        start = 0
+        for u in self.order:
+            n = self._cpl_io[u.name].n
+            self._cpl_slice[u.name] = slice(start, start + n)
+            start += n
+            src = self._src[u.name]
+            self._src_idx[u.name] = (np.array([self._key_index[k] for k, _f, _o in src], dtype=np.intp),
+                                     np.array([f for _k, f, _o in src]), np.array([o for _k, _f, o in src]))
 
     def _route(self, c: ssp.Connection, position: dict) -> ssp.Connection:
         """The connection as this run's algorithm uses it (MEAN_FOR_NEXT)."""
@@ -280,25 +298,27 @@ class Simulation:
                 return ssp.Connection((src, alt), c.end, c.factor, c.offset)
         return c
 
+    @property
+    def values(self) -> dict[tuple[str, str], float]:
+        """The coupling values {(instance, output): value} as the master holds them now."""
+        return dict(zip(self._keys, self._vec.tolist()))
+
     def _read_coupling(self, u: FmuInstance):
         c = time.perf_counter()
-        io = self._cpl_io[u.name]
-        for name, x in zip(io.names, io.get()):
-            self.values[(u.name, name)] = x
+        self._vec[self._cpl_slice[u.name]] = self._cpl_io[u.name].get()
         self.timings[u.name] += time.perf_counter() - c
 
     def _set_inputs(self, u: FmuInstance):
-        src = self._src[u.name]
-        if src:
+        idx, factor, offset = self._src_idx[u.name]
+        if len(idx):
             c = time.perf_counter()
-            values = self.values
-            self._in_io[u.name].set([values[s] * f + o for s, f, o in src])
+            self._in_io[u.name].set(self._vec[idx] * factor + offset)
             self.timings[u.name] += time.perf_counter() - c
 
     def _do_step(self, u: FmuInstance, t: float, h: float):
         c = time.perf_counter()
         try:
-            u.fmu.doStep(t, h)
+            self._steppers[u.name](t, h)
         except FMICallException as e:
             self._fail(u, t, e)
         self.timings[u.name] += time.perf_counter() - c
