@@ -189,7 +189,7 @@ class Recorder:
         self.rows += 1
         self.last_time = t
         if self._fh is not None:
-            line = self._fmt % (t, *row)
+            line = self._fmt % (t, *row.tolist())     # Python floats format faster than NumPy's
             self._pending.append(line)
             self._pending_bytes += len(line)
             if self._pending_bytes > FLUSH_BYTES or time.perf_counter() - self._last_flush > FLUSH_SECONDS:

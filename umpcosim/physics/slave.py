@@ -151,14 +151,23 @@ class ComponentSlave(Fmi2Slave):
         self._inputs_cache = None
         for v in self.variables:
             self._register(v)
-        self._vr_name = {vr: var.name for vr, var in self.vars.items()}
-        self._real_vrs = {vr for vr, var in self.vars.items() if isinstance(var, Real)}
-        self._expanded: dict = {}
         # outputs that are functions of the state alone, written at the end of each step: reading
         # only those needs no recomputation of the others
         self._step_names = {v.name for v in self.variables
                             if v.causality == "output" and v.name.rpartition(".")[0] in self.step_output_keys}
         self._step_vrs = {vr for vr, var in self.vars.items() if var.name in self._step_names}
+        # Real outputs live in one array (in declaration order), which getReal reads by index
+        # and the outputs are written into by slices; everything else in `values`
+        self._out_names = [v.name for v in self.variables if v.causality == "output" and v.type == "Real"]
+        self._out_pos = {n: i for i, n in enumerate(self._out_names)}
+        self._out = np.array([self.values.pop(n) for n in self._out_names], dtype=float)
+        self._vr_out = {vr: self._out_pos[var.name] for vr, var in self.vars.items() if var.name in self._out_pos}
+        self._vr_input = {vr: var.name for vr, var in self.vars.items()
+                          if isinstance(var, Real) and self._decl[var.name].causality == "input"}
+        self._vr_real_other = {vr: var.name for vr, var in self.vars.items()
+                               if isinstance(var, Real) and var.name not in self._out_pos and vr not in self._vr_input}
+        self._plans: dict = {}     # tuple of value references -> (index array into _out, all step outputs)
+        self._places: dict = {}    # output key -> index or slice into _out
 
     def _register(self, v: Var):
         causality = getattr(Fmi2Causality, v.causality)
@@ -174,31 +183,56 @@ class ComponentSlave(Fmi2Slave):
         if self._stale and self._decl[name].causality == "output" and not (
                 name in self._step_names and not self._initialising):
             self._refresh()
-        return self.values[name]
+        pos = self._out_pos.get(name)
+        return float(self._out[pos]) if pos is not None else self.values[name]
 
     def _set(self, name, value):
+        if name in self._out_pos:          # an output is not for the importer to set
+            return
         self.values[name] = _CAST[self._decl[name].type](value)
         self._stale = True
         if self._decl[name].causality == "input":
             self._fresh_inputs = True
             self._inputs_cache = None
 
+    def _plan(self, key: tuple):
+        """(index array into _out, whether all are step outputs) for value references that are
+        all Real outputs; None otherwise."""
+        if not all(vr in self._vr_out for vr in key):
+            return None
+        plan = self._plans[key] = (np.array([self._vr_out[vr] for vr in key], dtype=np.intp),
+                                   self._step_vrs.issuperset(key))
+        return plan
+
     def get_real(self, vrs):
-        """Fast path of pythonfmu's get_real (one dict lookup per value); never raises for a Real."""
-        if self._stale and not (self._step_vrs.issuperset(vrs) and not self._initialising):
+        """Fast path of pythonfmu's get_real: outputs by one fancy index of the output array;
+        never raises for a Real (NaN for a value reference that is not a Real)."""
+        key = tuple(vrs)
+        plan = self._plans.get(key) or self._plan(key)
+        if self._stale and not (plan is not None and plan[1] and not self._initialising):
             self._refresh()
-        names, values = self._vr_name, self.values
-        return [float(values[names[vr]]) if vr in self._real_vrs else math.nan for vr in vrs]
+        if plan is not None:
+            return self._out[plan[0]].tolist()
+        out, values, pos = self._out, self.values, self._vr_out
+        names = {**self._vr_input, **self._vr_real_other}
+        return [float(out[pos[vr]]) if vr in pos else float(values[names[vr]]) if vr in names else math.nan
+                for vr in vrs]
 
     def set_real(self, vrs, values):
-        names, decl = self._vr_name, self._decl
+        inputs, others, store = self._vr_input, self._vr_real_other, self.values
+        fresh = False
         for vr, value in zip(vrs, values):
-            if vr in self._real_vrs:
-                name = names[vr]
-                self.values[name] = float(value)
-                if decl[name].causality == "input":
-                    self._fresh_inputs = True
-                    self._inputs_cache = None
+            name = inputs.get(vr)
+            if name is not None:
+                store[name] = float(value)
+                fresh = True
+            else:
+                name = others.get(vr)
+                if name is not None:
+                    store[name] = float(value)
+        if fresh:
+            self._fresh_inputs = True
+            self._inputs_cache = None
         self._stale = True
 
     def _params(self) -> dict:
@@ -266,17 +300,27 @@ class ComponentSlave(Fmi2Slave):
             self._fail(f"internal error while computing outputs: {e!r}\n{traceback.format_exc()}")
 
     def _write_outputs(self, outputs: dict):
-        """Scalars go to `key`, (3,) vectors to `key.x..z`, (k, 3) arrays to `key[i].x..z`."""
-        values = self.values
+        """Scalars go to `key`, (3,) vectors to `key.x..z`, (k, 3) arrays to `key[i].x..z` (their
+        places in the output array, found once per key)."""
+        out, places = self._out, self._places
         for key, value in outputs.items():
-            if isinstance(value, float):
-                values[key] = value
-                continue
-            arr = np.asarray(value, dtype=float)
-            names = self._expanded.get(key)
-            if names is None:
-                names = self._expanded[key] = flat_names(key, arr)
-            values.update(zip(names, arr.reshape(-1).tolist()))
+            place = places.get(key)
+            if place is None:
+                place = places[key] = self._place(key, value)
+            if type(place) is int:
+                out[place] = value
+            else:
+                out[place] = np.ravel(value)
+
+    def _place(self, key: str, value):
+        """Where the output `key` goes in the output array: an index (a scalar) or a slice."""
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            return self._out_pos[key]
+        pos = [self._out_pos[n] for n in flat_names(key, arr)]
+        if pos != list(range(pos[0], pos[0] + len(pos))):
+            return np.array(pos, dtype=np.intp)
+        return slice(pos[0], pos[0] + len(pos))
 
     def enter_initialization_mode(self):
         self._initialising = True
@@ -328,14 +372,18 @@ class ComponentSlave(Fmi2Slave):
 
     # -- FMU state (complete: variables and internal arrays) -----------------------------------
     def _get_fmu_state(self):
-        return {"values": dict(self.values), "state": copy.deepcopy(self._state), "error": self._error,
+        values = dict(self.values)
+        values.update(zip(self._out_names, self._out.tolist()))
+        return {"values": values, "state": copy.deepcopy(self._state), "error": self._error,
                 "initialising": self._initialising, "fresh_inputs": self._fresh_inputs}
 
     def _set_fmu_state(self, state):
         if isinstance(state, _RefusedState):
             self._fail(f"FMU state refused: {state.reason}")
             return
-        self.values = dict(state["values"])
+        values = dict(state["values"])
+        self._out[:] = [values.pop(n) for n in self._out_names]
+        self.values = values
         self._inputs_cache = None
         self._state = copy.deepcopy(state["state"])
         self._error = state["error"]
