@@ -30,17 +30,28 @@ def test_tension_only_when_stretched_and_damping_also_in_slack():
     assert md.segment_loads(lo, slack, vz, v_hi)[0][0] == pytest.approx(100.0 * 0.5 / md.l0, rel=1e-12)
 
 
-def test_scalar_end_segment_agrees_with_vector_law():
+def test_compiled_end_loads_agree_with_the_vector_law():
+    """The outputs' end forces (cable_ros2.end_loads, the law the compiled ROS2 loop uses) against
+    segment_loads, the NumPy formulation: the force on the top node is segment 0's tension force
+    plus its share of drag and weight, the force on the anchor the last segment's share minus its
+    tension force."""
     m = model()
     rng = np.random.default_rng(7)
     for _ in range(20):
-        rl, vl, vh = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
-        rh = rl + rng.normal(scale=0.3, size=3) + [0.0, m.l0, 0.0]
-        T, _, ft, share, _ = m.segment_loads(rl[None], rh[None], vl[None], vh[None])
-        T2, ft2, share2 = m.end_segment(rl.tolist(), rh.tolist(), vl.tolist(), vh.tolist())
-        assert T2 == pytest.approx(T[0], rel=1e-12, abs=1e-9)
-        np.testing.assert_allclose(ft2, ft[0], rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(share2, share[0], rtol=1e-12, atol=1e-12)
+        top = rng.normal(size=3)
+        r = top + np.cumsum(rng.normal(scale=0.3, size=(m.n - 1, 3)) + [0.0, -m.l0, 0.0], axis=0)
+        v, v_top = rng.normal(size=(m.n - 1, 3)), rng.normal(size=3)
+        rr = np.vstack((top, r, m.anchor))
+        vv = np.vstack((v_top, v, np.zeros(3)))
+        T, _, ft, share, _ = m.segment_loads(rr[:-1], rr[1:], vv[:-1], vv[1:])
+        force, tension, anchor = m.fairlead_force(top, v_top, r, v)
+        np.testing.assert_allclose(force, ft[0] + share[0], rtol=1e-12, atol=1e-9)
+        assert tension == pytest.approx(np.linalg.norm(ft[0] + share[0]), rel=1e-12, abs=1e-9)
+        np.testing.assert_allclose(anchor, share[-1] - ft[-1], rtol=1e-12, atol=1e-9)
+        shape = m.outputs(top, v_top, r, v, 21)["shape"]
+        np.testing.assert_allclose(shape[0], top, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(shape[-1], m.anchor, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(shape, m.shape(top, r, 21), rtol=1e-12, atol=1e-12)
 
 
 def _dense(diag_lo, diag_hi, off):

@@ -275,40 +275,23 @@ class CableModel:
 
         The force is the resultant on node 0 from the rest of the line (top-segment tension,
         half of its drag and wet weight); node 0's inertia belongs to the platform (eq. 14).
-        Only the two end segments are evaluated, on floats (see end_segment).
-        """
-        _, ft, share = self.end_segment(r_top.tolist(), r[0].tolist(), v_top.tolist(), v[0].tolist())
-        _, ft_a, share_a = self.end_segment(r[-1].tolist(), self.anchor.tolist(), v[-1].tolist(), (0.0, 0.0, 0.0))
-        force = [ft[i] + share[i] for i in range(3)]
-        return (np.array(force), math.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2),
-                np.array([share_a[i] - ft_a[i] for i in range(3)]))
+        Only the two end segments are evaluated (cable_ros2.end_loads, the compiled law of
+        cable_ros2._end_force that the ROS2 loop uses too)."""
+        out = self._end_loads(r_top, v_top, r, v, 0)
+        return out[0:3], float(out[3]), out[4:7]
 
-    def end_segment(self, r_lo, r_hi, v_lo, v_hi):
-        """segment_loads for one segment on 3-tuples of floats: (tension, tension force on the
-        upper node, drag + weight share per end node). The same law; a test checks they agree."""
-        dx, dy, dz = r_hi[0] - r_lo[0], r_hi[1] - r_lo[1], r_hi[2] - r_lo[2]
-        length = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if length <= 1e-9 * self.l0:
+    def _end_loads(self, r_top, v_top, r, v, stations: int) -> np.ndarray:
+        out = np.empty(7 + 3 * stations)
+        if not cable_ros2.end_loads(self.kernel_parameters, self.anchor, np.asarray(r_top, dtype=float),
+                                    np.asarray(v_top, dtype=float), r, v, self._shape_matrix(stations), out):
             raise CableDivergence("two cable nodes coincide")
-        tx, ty, tz = dx / length, dy / length, dz / length
-        rate = tx * (v_hi[0] - v_lo[0]) + ty * (v_hi[1] - v_lo[1]) + tz * (v_hi[2] - v_lo[2])
-        tension = (self.ea / self.l0) * max(length - self.l0, 0.0) + (self.ba / self.l0) * rate
-        c = self._current_floats
-        ux, uy, uz = (c[0] - 0.5 * (v_hi[0] + v_lo[0]), c[1] - 0.5 * (v_hi[1] + v_lo[1]),
-                      c[2] - 0.5 * (v_hi[2] + v_lo[2]))
-        ut = ux * tx + uy * ty + uz * tz
-        nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
-        kn = 0.5 * self._cn * length * math.sqrt(nx * nx + ny * ny + nz * nz)
-        kt = 0.5 * self._ct * length * abs(ut) * ut
-        share = [kn * nx + kt * tx, kn * ny + kt * ty - 0.5 * self.wet_weight * self.l0, kn * nz + kt * tz]
-        t = (tx, ty, tz)
-        return tension, [tension * x for x in t], share
+        return out
 
     def outputs(self, r_top, v_top, r, v, stations: int = 21) -> dict:
         """Every output of Cable.fmu (interface.CABLE) with the top node at r_top, v_top."""
-        force, tension, anchor = self.fairlead_force(r_top, v_top, r, v)
-        return {"fairlead_force": force, "top_tension": tension, "anchor_force": anchor,
-                "top_node_mass": self.top_node_mass, "shape": self.shape(r_top, r, stations)}
+        out = self._end_loads(r_top, v_top, r, v, stations)
+        return {"fairlead_force": out[0:3], "top_tension": float(out[3]), "anchor_force": out[4:7],
+                "top_node_mass": self.top_node_mass, "shape": out[7:].reshape(stations, 3)}
 
     def _full(self, r_top, v_top, r, v):
         rr = np.empty((self.n + 1, 3))

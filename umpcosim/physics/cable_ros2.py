@@ -261,6 +261,38 @@ def _end_force(rr, vv, p, out):
 
 
 @njit(cache=True)
+def end_loads(p, anchor, top, vtop, r, v, shape_matrix, out):
+    """The line's end loads and shape, for the outputs: into out, the force of the line on the
+    top node (3; N, inertial: _end_force), its magnitude, the force of the line on the anchor (3;
+    _end_force of the last segment seen from the anchor), then the stations shape_matrix @ nodes
+    (shape_matrix.shape[0] x 3, m). False if the end nodes of a segment coincide."""
+    n = r.shape[0] + 1
+    rr, vv = np.empty((n + 1, 3)), np.empty((n + 1, 3))
+    for a in range(3):
+        rr[n, a] = anchor[a]
+    _fill(rr, vv, top, vtop, r, v)
+    f = np.empty(3)
+    if not _end_force(rr, vv, p, f):
+        return False
+    out[0], out[1], out[2] = f[0], f[1], f[2]
+    out[3] = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    er, ev = np.empty((2, 3)), np.empty((2, 3))
+    for a in range(3):
+        er[0, a], er[1, a] = anchor[a], rr[n - 1, a]
+        ev[0, a], ev[1, a] = 0.0, vv[n - 1, a]
+    if not _end_force(er, ev, p, f):
+        return False
+    out[4], out[5], out[6] = f[0], f[1], f[2]
+    for k in range(shape_matrix.shape[0]):
+        for a in range(3):
+            acc = 0.0
+            for j in range(n + 1):
+                acc += shape_matrix[k, j] * rr[j, a]
+            out[7 + 3 * k + a] = acc
+    return True
+
+
+@njit(cache=True)
 def workspace(n):
     """Scratch arrays of one ROS2 step for n segments (allocated once per macro step)."""
     nf = n - 1

@@ -51,7 +51,8 @@ def _first_non_finite(state: dict, published: dict) -> str | None:
         if isinstance(value, float) and not math.isfinite(value):
             return key
     for key, value in published.items():
-        if not math.isfinite(np.sum(value)) and not np.isfinite(value).all():
+        flat = value.ravel().tolist() if isinstance(value, np.ndarray) else [value]
+        if not math.isfinite(sum(flat)) and not all(math.isfinite(x) for x in flat):
             return key
     return None
 
@@ -149,6 +150,7 @@ class ComponentSlave(Fmi2Slave):
         self._stale = True
         self._fresh_inputs = True
         self._inputs_cache = None
+        self._inputs_finite = True
         for v in self.variables:
             self._register(v)
         # outputs that are functions of the state alone, written at the end of each step: reading
@@ -243,8 +245,11 @@ class ComponentSlave(Fmi2Slave):
         The hooks must not modify them."""
         if self._inputs_cache is None:
             values = self.values
-            rows = np.array([values[n] for n in self._inputs], dtype=float).reshape(-1, 3)
+            flat = [values[n] for n in self._inputs]
+            rows = np.array(flat, dtype=float).reshape(-1, 3)
             self._inputs_cache = dict(zip(self._input_vectors, rows))
+            # a sum overflows to inf for huge finite values too: then look at each
+            self._inputs_finite = math.isfinite(sum(flat)) or all(math.isfinite(x) for x in flat)
         return self._inputs_cache
 
     def _check_parameters(self) -> str | None:
@@ -346,13 +351,14 @@ class ComponentSlave(Fmi2Slave):
             return False
         if step_size == 0.0:       # nothing to integrate; the state and the outputs stay as they are
             return True
-        bad = [n for n in self._inputs if not math.isfinite(self.values[n])]
-        if bad:
+        inputs = self._vector_inputs()
+        if not self._inputs_finite:
+            bad = [n for n in self._inputs if not math.isfinite(self.values[n])]
             self.log(f"{self.instance_name}: input {bad[0]} = {self.values[bad[0]]!r} at t = {current_time:g} s "
                      f"is not finite; step refused", Fmi2Status.discard)
             return False
         try:
-            state = self.advance(self._model, self._state, self._vector_inputs(), current_time, step_size)
+            state = self.advance(self._model, self._state, inputs, current_time, step_size)
             published = self.step_outputs(self._model, state) if self.step_output_keys else {}
             bad = _first_non_finite(state, published)
             if bad is not None:
