@@ -103,3 +103,23 @@ def test_kinematics_of_fairlead_and_hub():
     np.testing.assert_allclose(k["shaft_axis"], [0, 0, -1], atol=1e-15)
     # hub velocity = w x r_hub in the inertial frame: (0, 0.1, 0) x (0, 0, -0.6) = (-0.06, 0, 0)
     np.testing.assert_allclose(k["hub_velocity"], [-0.06, 0, 0], atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_kinematics_match_the_matrix_formulas(seed):
+    """The compiled kinematics against R v, X + R r, R (v + w x r), R e_x, R w with NumPy."""
+    rng = np.random.default_rng(seed)
+    p = interface.parameters(interface.PLATFORM)
+    p.update({"fairlead_location.x": 0.25, "fairlead_location.z": 0.1, "rotor_location.y": 0.4})
+    model = PlatformModel.from_parameters(p)
+    state = rng.normal(size=12)
+    R = rotation_matrix(*state[3:6])
+    pos, v, w = state[:3], state[6:9], state[9:12]
+    k = model.kinematics(state)
+    rc, rr = model.r_fairlead, model.r_rotor
+    expected = {"velocity": R @ v, "fairlead": pos + R @ rc, "fairlead_velocity": R @ (v + np.cross(w, rc)),
+                "hub": pos + R @ rr, "hub_velocity": R @ (v + np.cross(w, rr)), "shaft_axis": R[:, 0],
+                "angular_velocity_inertial": R @ w}
+    assert set(k) == set(expected)
+    for name, value in expected.items():
+        np.testing.assert_allclose(k[name], value, rtol=1e-13, atol=1e-13, err_msg=name)

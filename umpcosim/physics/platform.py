@@ -32,7 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .frames import cross, rotation_entries, rotation_matrix, skew
+from .frames import rotation_entries, skew
 from .jit import njit
 
 N_STRIPS = 20
@@ -228,6 +228,35 @@ def step_kernel(x, loads, k, yj, h, x_new, acc):
     fairlead_acceleration_kernel(x_new, k4, k, acc)
 
 
+KINEMATICS = ("velocity", "fairlead", "fairlead_velocity", "hub", "hub_velocity", "shaft_axis",
+              "angular_velocity_inertial")
+
+
+@njit(cache=True)
+def kinematics_kernel(x, k, out):
+    """The rows of out (7, 3), in the order of KINEMATICS, for state x (inertial; m, m/s, unit):
+    R v, X + R r_c, R (v + w x r_c), X + R r_r, R (v + w x r_r), R e_x, R w."""
+    r = rotation_entries(x[3], x[4], x[5])
+    v0, v1, v2, w0, w1, w2 = x[6], x[7], x[8], x[9], x[10], x[11]
+    for row, (b0, b1, b2, pos) in enumerate((
+            (v0, v1, v2, False),
+            (k[K_RC], k[K_RC + 1], k[K_RC + 2], True),
+            (v0 + (w1 * k[K_RC + 2] - w2 * k[K_RC + 1]), v1 + (w2 * k[K_RC] - w0 * k[K_RC + 2]),
+             v2 + (w0 * k[K_RC + 1] - w1 * k[K_RC]), False),
+            (k[K_RR], k[K_RR + 1], k[K_RR + 2], True),
+            (v0 + (w1 * k[K_RR + 2] - w2 * k[K_RR + 1]), v1 + (w2 * k[K_RR] - w0 * k[K_RR + 2]),
+             v2 + (w0 * k[K_RR + 1] - w1 * k[K_RR]), False),
+            (1.0, 0.0, 0.0, False),
+            (w0, w1, w2, False))):
+        out[row, 0] = r[0] * b0 + r[1] * b1 + r[2] * b2
+        out[row, 1] = r[3] * b0 + r[4] * b1 + r[5] * b2
+        out[row, 2] = r[6] * b0 + r[7] * b1 + r[8] * b2
+        if pos:
+            out[row, 0] += x[0]
+            out[row, 1] += x[1]
+            out[row, 2] += x[2]
+
+
 @njit(cache=True)
 def fairlead_acceleration_kernel(x, d, k, acc):
     """Inertial acceleration of the fairlead (m/s2) into acc, in state x with state derivative d:
@@ -349,15 +378,8 @@ class PlatformModel:
         return out
 
     def kinematics(self, state: np.ndarray) -> dict[str, np.ndarray]:
-        """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector)."""
-        R = rotation_matrix(*state[3:6])
-        pos, v, w = state[:3], state[6:9], state[9:12]
-        return {
-            "velocity": R @ v,
-            "fairlead": pos + R @ self.r_fairlead,
-            "fairlead_velocity": R @ (v + cross(w, self.r_fairlead)),
-            "hub": pos + R @ self.r_rotor,
-            "hub_velocity": R @ (v + cross(w, self.r_rotor)),
-            "shaft_axis": R[:, 0].copy(),
-            "angular_velocity_inertial": R @ w,
-        }
+        """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector);
+        kinematics_kernel."""
+        out = np.empty((len(KINEMATICS), 3))
+        kinematics_kernel(np.asarray(state, dtype=float), self.kernel_parameters, out)
+        return dict(zip(KINEMATICS, out))
