@@ -165,12 +165,32 @@ def test_mean_force_is_the_step_average():
     assert np.linalg.norm(means[1:] - mid, axis=1).max() < 0.005 * amp
 
 
-def test_adaptive_steps_stay_within_tolerance_and_max_step():
-    m = model(tolerance=1.0)
-    top = np.array([0.25, -13.0, 0.0])             # 0.5 m above the unstretched length: a snap
-    r, v, dt = m.straight_line(np.array([0.25, -13.5, 0.0])), np.zeros((m.n - 1, 3)), None
-    r, v, _, dt, _ = m.advance(top, np.zeros(3), r, v, 0.05, None, dt)
-    assert 0 < dt <= m.max_step
+@pytest.mark.parametrize("tolerance", [10.0, 1.0, 0.1])
+def test_adaptive_steps_honour_the_tolerance(tolerance):
+    """A snap-taut macro step (the fairlead 0.5 m past the unstretched length, moving): against
+    the same step at tolerance 1e-7 (internal steps at their floor h/256, converged to far below
+    these errors), the step's mean fairlead force is within the tolerance and its end force within
+    10 tolerances. The tolerance bounds the local error of each internal step as a force on the
+    whole line; the end force is the top segment's alone, which carries up to ~6 times that
+    (measured 5.1, 0.56, 0.038 N at 10, 1, 0.1 N), the mean integrates it (0.15 of it measured).
+    A looser tolerance must take fewer internal steps and give a larger error."""
+    top, vt = np.array([0.25, -13.0, 0.0]), np.array([0.3, 0.2, 0.0])
+    r0, v0 = model().straight_line(np.array([0.25, -13.5, 0.0])), np.zeros((model().n - 1, 3))
+    results = {}
+    for tol in (tolerance, 10.0 * tolerance, 1e-7):
+        m = model(tolerance=tol)
+        before = m.stats["internal_steps"]
+        _, _, mean, dt, end = m.advance(top, vt, r0, v0, 0.05, None, None)
+        results[tol] = (mean, end, m.stats["internal_steps"] - before)
+        assert 0 < dt <= m.max_step
+    mean, end, steps = results[tolerance]
+    mean_ref, end_ref, _ = results[1e-7]
+    err_mean, err_end = np.abs(mean - mean_ref).max(), np.abs(end - end_ref).max()
+    assert err_mean <= tolerance, (err_mean, tolerance)
+    assert err_end <= 10.0 * tolerance, (err_end, tolerance)
+    loose_mean, loose_end, loose_steps = results[10.0 * tolerance]
+    assert loose_steps < steps
+    assert np.abs(loose_end - end_ref).max() > err_end
 
 
 def test_divergence_is_reported_not_hidden():
