@@ -123,3 +123,39 @@ def test_kinematics_match_the_matrix_formulas(seed):
     assert set(k) == set(expected)
     for name, value in expected.items():
         np.testing.assert_allclose(k[name], value, rtol=1e-13, atol=1e-13, err_msg=name)
+
+
+def test_kinematic_outputs_are_the_derivatives_of_their_integrals():
+    """Along a tumbling trajectory (an off-axis force and a moment about all three axes, loads
+    held), each rate output equals the central difference of the quantity it is the rate of:
+    fairlead_velocity of fairlead, fairlead_acceleration (the step's end value) of
+    fairlead_velocity, hub_velocity of hub, velocity of the CB position, and the inertial angular
+    velocity turning the shaft axis (d/dt e = w x e). A central difference over +-h is exact to
+    O(h^2): at h = 1e-3 s and rates of order 1 the mismatch must stay below 1e-4 of the signal."""
+    p = interface.parameters(interface.PLATFORM)
+    p.update({"fairlead_location.x": 0.25, "fairlead_location.z": 0.1})
+    model = PlatformModel.from_parameters(p)
+    loads = np.array([300.0, 800.0, -200.0, 150.0, 0.0, 60.0, 80.0, -120.0, 150.0])
+    h, n = 1e-3, 3000
+    x = model.initial.copy()
+    rows = []
+    for _ in range(n):
+        x, acc = model.step(x, loads, h)
+        k = model.kinematics(x)
+        rows.append({**k, "x": x[:3].copy(), "fairlead_acceleration": acc})
+    series = {key: np.array([r[key] for r in rows]) for key in rows[0]}
+    assert np.ptp(np.array([r["shaft_axis"] for r in rows]), axis=0).max() > 0.5     # it does tumble
+
+    def check(rate, of):
+        d = (series[of][2:] - series[of][:-2]) / (2 * h)
+        got = series[rate][1:-1]
+        scale = np.abs(got).max()
+        assert np.abs(d - got).max() <= 1e-4 * max(scale, 1.0), (rate, of, np.abs(d - got).max(), scale)
+
+    check("fairlead_velocity", "fairlead")
+    check("fairlead_acceleration", "fairlead_velocity")
+    check("hub_velocity", "hub")
+    check("velocity", "x")
+    e = series["shaft_axis"]
+    de = (e[2:] - e[:-2]) / (2 * h)
+    np.testing.assert_allclose(de, np.cross(series["angular_velocity_inertial"][1:-1], e[1:-1]), atol=1e-4)
