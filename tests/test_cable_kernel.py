@@ -147,7 +147,7 @@ def _surge_run(m, n_steps=1600, accel=True):
 
 
 def test_time_step_convergence_with_moving_fairlead():
-    """Fairlead oscillating in surge: adaptive steps at the default tolerance (1 N) agree with
+    """Fairlead oscillating in surge: adaptive steps at the default tolerance (0.01 N) agree with
     fixed 0.00625 s steps within 0.5 % of the force oscillation amplitude after the start-up."""
     coarse, _ = _surge_run(model(), n_steps=1200)
     fine, _ = _surge_run(model(tolerance=1e9, max_internal_step=0.00625), n_steps=1200)  # fixed fine steps

@@ -3,7 +3,10 @@ Python process never crashes. (pythonfmu lets Python return only OK or Discard: 
 error is logged at fmi2Error severity at initialisation and every step is then refused.)"""
 import math
 
+import numpy as np
 import pytest
+
+from umpcosim.physics import interface
 
 from umpcosim.fmu import FMICallException, FmuInstance
 
@@ -39,8 +42,19 @@ def test_bad_input_gives_fmi_status_naming_the_variable(built, model, params, in
         if params:
             assert problem.startswith("[error]")
             assert "allowed range" in problem or "mass" in problem or "not found" in problem
-        # the instance still answers (no crash, no corruption)
-        assert isinstance(f.get(f.outputs[0]), float)
+        # the instance still answers (no crash, no corruption): a parameter error refuses every
+        # later step too; a bad input leaves the state intact, and the declared inputs step again
+        assert len(f.real_io(f.outputs).get()) == len(f.outputs)
+        if params:
+            with pytest.raises(FMICallException) as again:
+                f.fmu.doStep(0.0, 0.05)
+            assert again.value.status in (2, 3)
+        else:
+            start = {v.name: v.start for v in interface.COMPONENTS[model]}
+            for k in inputs:
+                f.set(k, start[k])
+            f.fmu.doStep(0.0, 0.05)
+            assert np.isfinite(f.real_io(f.outputs).get()).all()
 
 
 def test_a_refused_step_leaves_the_state_as_it_was(built):

@@ -60,7 +60,7 @@ def md_to_ours(f) -> np.ndarray:
     return np.array([f[0], f[2], -f[1]])
 
 
-# Our integrator runs on the Cable FMU's defaults (interface.CABLE: tolerance 0.1 N, internal
+# Our integrator runs on the Cable FMU's defaults (interface.CABLE: tolerance 0.01 N, internal
 # steps of at most 0.05 s); OUR_TOLERANCE overrides the tolerance here (None: the default).
 OUR_TOLERANCE = None
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from umpcosim.physics import interface
-from umpcosim.physics.frames import euler_rate_matrix, rotation_matrix, skew
+from oracles import euler_rate_matrix
+from umpcosim.physics.frames import rotation_matrix, skew
 from umpcosim.physics.platform import PlatformError, PlatformModel, strip_positions
 
 
