@@ -8,6 +8,28 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
+# Tiers: unit (kernels, declarations, docs: no FMU), fmu (each FMU alone through fmpy or its
+# slave class), system (the master and the command line), slow (packaging, fuzzing, Dask
+# clusters, long runs). `python3 -m pytest` runs all but slow; `-m slow` runs the rest; CI
+# runs both. A file's tier is set here; a test marked slow is slow whatever its file.
+TIERS = {
+    "unit": {"test_cable_kernel.py", "test_platform_kernel.py", "test_frames.py", "test_ssp.py", "test_docs.py"},
+    "fmu": {"test_fmu_cable.py", "test_fmu_platform.py", "test_fmu_rotor.py", "test_fmu_state.py",
+            "test_fmu_errors.py", "test_fmpy_cli.py", "test_model_description.py", "test_parameter_bounds.py",
+            "test_init_checks.py", "test_moordyn.py", "test_fuzz.py"},
+    "system": {"test_system.py", "test_cli.py", "test_checkpoint.py", "test_checkpoint_format.py", "test_sweep.py",
+               "test_libcosim.py", "test_validation_scripts.py", "test_packaging.py"},
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        name = Path(str(item.fspath)).name
+        for tier, files in TIERS.items():
+            if name in files:
+                item.add_marker(getattr(pytest.mark, tier))
+
+
 @pytest.fixture(scope="session")
 def build_fmu():
     """The build code (umpcosim/build.py; `python build_fmu.py` is its command-line wrapper)."""

@@ -10,7 +10,6 @@ import pytest
 
 from umpcosim.cli import main
 
-pytestmark = pytest.mark.fmu
 
 
 def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path):
@@ -26,6 +25,7 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path):
     assert json.loads((out / "summary.json").read_text())["final"] == summary["final"]
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_to_the_same_results(tmp_path):
     ref = tmp_path / "ref"
     assert main(["run", "--stop-time", "200", "--out", str(ref), "--no-plots"]) == 0

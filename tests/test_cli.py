@@ -21,7 +21,6 @@ from umpcosim.cli import main, parser
 from umpcosim.runner import SSP_DIR, distribute, typed_value
 from umpcosim.errors import SimulationError
 
-pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -261,6 +260,8 @@ def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory
                 argv += ["--set", item]
             for opt, v in opts:
                 argv += [opt, v]
+        if cmd == "build" and out == "ü/💥":
+            out = str(a_file)              # a build into a good folder takes seconds: not this test's part
         argv += ["--out", out]
         import contextlib
         import io

@@ -58,7 +58,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-pytestmark = pytest.mark.fmu
+pytestmark = pytest.mark.slow
 
 MODELS = ("Platform", "Cable", "Rotor")
 # examples per FMU (the cable's steps cost more); UMPCOSIM_FUZZ_EXAMPLES overrides all three

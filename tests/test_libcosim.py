@@ -21,7 +21,6 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 
 from umpcosim.master import Simulation, load_system  # noqa: E402
 
-pytestmark = pytest.mark.fmu
 
 STOP, STEP = 60.0, 0.05
 N_STEPS = int(round(STOP / STEP))

@@ -39,7 +39,7 @@ def sweep4(tmp_path_factory):
     return out, rows
 
 
-@pytest.mark.fmu
+@pytest.mark.slow
 def test_four_case_sweep_on_two_workers(sweep4):
     out, rows = sweep4
     table = read_table(out / "sweep.csv")
@@ -80,7 +80,7 @@ def test_four_case_sweep_on_two_workers(sweep4):
         assert (out / f).stat().st_size > 10_000
 
 
-@pytest.mark.fmu
+@pytest.mark.slow
 def test_rerun_skips_the_cases_already_done(sweep4):
     out, rows = sweep4
     before = {f: (out / f / "results.csv").stat().st_mtime_ns for f in (r["folder"] for r in rows)}
@@ -91,7 +91,7 @@ def test_rerun_skips_the_cases_already_done(sweep4):
     assert all(r["reused"] for r in read_table(out / "sweep.csv"))
 
 
-@pytest.mark.fmu
+@pytest.mark.slow
 def test_a_failing_case_does_not_stop_the_others(tmp_path):
     # a modulus of 1 MPa is within the declared range, but the line over-stretches at 0.8 s
     grid = parse_grid(["cable.youngs_modulus=1e6,3.9e8,5e8"])
@@ -117,7 +117,6 @@ def test_a_failing_case_does_not_stop_the_others(tmp_path):
     assert not other[0]["reused"] and other[0]["status"] == "ok"
 
 
-@pytest.mark.fmu
 def test_cli_sweep(tmp_path, capsys):
     out = tmp_path / "s"
     assert main(["sweep", "--grid", "platform.net_buoyancy=1000,1200", "--stop-time", "1", "--workers", "0",
@@ -132,7 +131,6 @@ def test_cli_sweep(tmp_path, capsys):
     assert "1 failed" in capsys.readouterr().out
 
 
-@pytest.mark.fmu
 @pytest.mark.parametrize("grid, words", [
     ("platform.net_buoyancy=1000,abc", ["net_buoyancy", "'abc'", "not a number"]),
     ("cable.mass_per_length=1.2,0", ["mass_per_length", "0.0", "allowed range (0, 10000] kg/m"]),

@@ -8,7 +8,6 @@ import pytest
 from umpcosim.cli import main
 from umpcosim.runner import run_case
 
-pytestmark = pytest.mark.fmu
 
 
 @pytest.fixture(scope="module")

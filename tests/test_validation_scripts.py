@@ -4,7 +4,6 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parent.parent
 
 
