@@ -1,5 +1,10 @@
 """The co-simulation master: reads the SSD, runs the FMUs with fmpy, streams the results.
 
+It knows nothing of the moored platform: what this package's system asks beyond its SSD (a
+parameter copied from another unit's output, which connections take a step mean instead of a
+prediction, the columns kept in memory) comes in a `Wiring` (umpcosim.ump.WIRING by default);
+the time grid and the recording are umpcosim.recording's.
+
 Coupling (fixed macro step h on the integer grid t_k = t0 + k*h):
 
 * Gauss-Seidel (default): the components step in the SSD's element order (cable, rotor,
@@ -24,6 +29,7 @@ import os
 import sys
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -35,15 +41,32 @@ from .physics import datafile
 from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid, positive_seconds, whole_steps
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
-# parameters of one component that must equal an output of another before initialisation ends
-PARAMETER_LINKS = [(("cable", "top_node_mass"), ("platform", "top_node_mass"))]
-# A connection from `<name>_next` (a source's prediction of its mean over the coming step, for
-# importers that step every FMU from the same instant) is served, in Gauss-Seidel when the source
-# steps before the destination, from `<name>_mean`: the source's exact mean over that very step.
-MEAN_FOR_NEXT = ("_next", "_mean")
-POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
-SUMMARY_COLUMNS = POSE + ["cable.top_tension"]   # the columns a run keeps in memory by default
-__all__ = ["ALGORITHMS", "Simulation", "SimulationError", "StepFailure", "OutputError", "Interrupted", "MAX_KEPT",
+
+
+@dataclass(frozen=True)
+class Wiring:
+    """What a system asks of the master beyond its SSD (this package's: umpcosim.ump.WIRING).
+
+    parameter_links: ((source instance, output), (destination instance, parameter)) pairs: the
+    output's value is given to the parameter before initialisation ends, unless the user set it.
+    mean_for_next: (next, mean) name suffixes: in Gauss-Seidel, a connection from `<x><next>.a`
+    of a unit that steps before its destination is served from `<x><mean>.a` when that exists
+    (the exact mean over the step just taken instead of a prediction of it).
+    keep: the columns a run keeps in memory by default (empty: all of them)."""
+
+    parameter_links: tuple = ()
+    mean_for_next: tuple | None = None
+    keep: tuple = ()
+
+
+def __getattr__(name):            # POSE and SUMMARY_COLUMNS moved to umpcosim.ump
+    if name in ("POSE", "SUMMARY_COLUMNS"):
+        from . import ump
+        return getattr(ump, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["ALGORITHMS", "Wiring", "Simulation", "SimulationError", "StepFailure", "OutputError", "Interrupted", "MAX_KEPT",
            "WINDOW", "load_system", "save_checkpoint", "load_checkpoint"]
 
 
@@ -79,7 +102,10 @@ class Simulation:
     checked against the FMUs' model descriptions.
     """
 
-    def __init__(self, system: ssp.System, parameters: dict[str, dict] | None = None):
+    def __init__(self, system: ssp.System, parameters: dict[str, dict] | None = None, wiring: Wiring | None = None):
+        if wiring is None:           # this package's system; Wiring() for another SSD
+            from .ump import WIRING as wiring
+        self.wiring = wiring
         self.system = system
         self.units: dict[str, FmuInstance] = {}
         self.timings: dict[str, float] = {}  # wall time (s) spent inside each FMU's calls during the last run
@@ -158,7 +184,7 @@ class Simulation:
             interval = positive_seconds("checkpoint interval", checkpoint_every)
             save_every = grid.every * whole_steps("checkpoint interval", interval, grid.h * grid.every)
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
-        rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv)
+        rec = Recorder(grid, columns, keep or list(self.wiring.keep) or columns, results_csv)
         settings = {"t0": grid.t0, "stop": grid.stop, "h": grid.h, "every": grid.every, "algorithm": algorithm,
                     "columns": columns, "keep": rec.keep, "parameters": self.parameters}
         self.algorithm = algorithm
@@ -288,9 +314,11 @@ class Simulation:
                                      np.array([f for _k, f, _o in src]), np.array([o for _k, _f, o in src]))
 
     def _route(self, c: ssp.Connection, position: dict) -> ssp.Connection:
-        """The connection as this run's algorithm uses it (MEAN_FOR_NEXT)."""
+        """The connection as this run's algorithm uses it (Wiring.mean_for_next)."""
         (src, name), (dst, _) = c.start, c.end
-        nxt, mean = MEAN_FOR_NEXT
+        if self.wiring.mean_for_next is None:
+            return c
+        nxt, mean = self.wiring.mean_for_next
         base, _, axis = name.rpartition(".")
         if (self.algorithm == "gauss-seidel" and base.endswith(nxt) and position[src] < position[dst]):
             alt = f"{base[:-len(nxt)]}{mean}.{axis}"
@@ -365,7 +393,7 @@ class Simulation:
                 u.set(var, value)
         for u in self.order:
             u.fmu.enterInitializationMode()
-        for (si, sv), (di, dv) in PARAMETER_LINKS:
+        for (si, sv), (di, dv) in self.wiring.parameter_links:
             if si in self.units and di in self.units and (di, dv) not in self.user_set:
                 value = self.units[si].get(sv)
                 self.units[di].set(dv, value)

@@ -21,7 +21,8 @@ from scipy.sparse import lil_matrix
 
 from . import interrupt, ssp
 from .errors import Interrupted, OutputError, SimulationError, StepFailure
-from .master import SUMMARY_COLUMNS, _progress
+from .master import _progress
+from .ump import SUMMARY_COLUMNS
 from .recording import Recorder, TimeGrid
 from .physics import interface
 from .physics.cable import CableModel

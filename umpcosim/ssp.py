@@ -37,7 +37,7 @@ def _vec(src, dst):
 # The platform takes the loads' means over its coming step as the force sources predict them
 # (`*_next`), which is right for an importer that steps all FMUs from the same instant (Jacobi,
 # libcosim). Our Gauss-Seidel master steps the sources first and gives the platform their exact
-# means over that very step (`*_mean`) instead (master.MEAN_FOR_NEXT; docs/VALIDATION.md).
+# means over that very step (`*_mean`) instead (umpcosim.ump, Wiring.mean_for_next; docs/VALIDATION.md).
 CONNECTIONS = [
     *[("platform", s, "cable", d) for s, d in _vec("fairlead", "fairlead")],
     *[("platform", s, "cable", d) for s, d in _vec("fairlead_velocity", "fairlead_velocity")],

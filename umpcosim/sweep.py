@@ -46,7 +46,7 @@ import numpy as np
 
 from . import ssp
 from .master import SimulationError
-from .master import POSE, SUMMARY_COLUMNS
+from .ump import POSE, SUMMARY_COLUMNS
 from .runner import DEFAULT_CASE, parse_value
 
 STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitude_last_100s"))

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from umpcosim.plots import plot_cable_shape, plot_trajectory
-from umpcosim.master import POSE
+from umpcosim.ump import POSE
 from umpcosim.runner import run_case
 
 # Tian et al. 2018: final X (printed negative; we drift along +X), mean roll, roll amplitude (deg)
