@@ -18,7 +18,7 @@ class SimulationError(RuntimeError):
     """A run that cannot go on; the message names what is wrong (and where, and when)."""
 
     exit_status = 2
-    result: dict | None = None
+    result = None       # umpcosim.recording.Result of what was recorded until then
     time: float | None = None
     out = None          # the run's folder, once it has one
 

@@ -95,6 +95,31 @@ class TimeGrid:
         return ks if ks[-1] == self.n_steps else np.append(ks, self.n_steps)
 
 
+@dataclass(frozen=True)
+class Result:
+    """What a run (or the part of it before a failure) recorded.
+
+    time (k,), data (k, len(columns)): the kept columns, at most MAX_KEPT rows (every n-th);
+    window_time, window_data: the last WINDOW s of them at full resolution; last: the last row,
+    every column; all_columns: every column of results.csv; rows: rows recorded.
+    Also readable as a mapping (result["time"]), as the runs' dictionaries were."""
+
+    time: np.ndarray
+    columns: list
+    data: np.ndarray
+    window_time: np.ndarray
+    window_data: np.ndarray
+    last: dict
+    all_columns: list
+    rows: int
+
+    def __getitem__(self, key: str):
+        return getattr(self, key)
+
+    def get(self, key: str, default=None):
+        return getattr(self, key, default)
+
+
 class Recorder:
     """Rows of a run: every column to results.csv (blocks of whole rows), and in memory the kept
     columns (at most MAX_KEPT rows: every stride-th row), the last WINDOW s of them at full
@@ -195,16 +220,15 @@ class Recorder:
             if self._pending_bytes > FLUSH_BYTES or time.perf_counter() - self._last_flush > FLUSH_SECONDS:
                 self.flush()
 
-    def result(self) -> dict:
-        """{'time', 'columns' (kept), 'data', 'window_time', 'window_data', 'last' (row as a dict),
-        'all_columns'}; of the rows recorded so far (a failed run's result ends where it failed)."""
+    def result(self) -> Result:
+        """The rows recorded so far (a failed run's result ends where it failed)."""
         n_kept = -(-self.rows // self.stride)
         n = min(self.rows, self.n_win)
         order = np.argsort(self.win_t[:n])
-        return {"time": self.kept_t[:n_kept].copy(), "columns": self.keep, "data": self.kept[:n_kept].copy(),
-                "window_time": self.win_t[order], "window_data": self.win[order],
-                "last": dict(zip(self.columns, self.row.tolist())), "all_columns": self.columns,
-                "rows": self.rows}
+        return Result(time=self.kept_t[:n_kept].copy(), columns=list(self.keep), data=self.kept[:n_kept].copy(),
+                      window_time=self.win_t[order], window_data=self.win[order],
+                      last=dict(zip(self.columns, self.row.tolist())), all_columns=list(self.columns),
+                      rows=self.rows)
 
     def state(self) -> dict:
         return {"rows": self.rows, "kept": self.kept[:-(-self.rows // self.stride)].copy(),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -185,7 +186,7 @@ def units_of(system: ssp.System) -> dict[str, str]:
             for n, (kind, _t, unit) in comp.connectors.items() if kind == "output"}
 
 
-def summarise(result: dict, window: float = 100.0) -> dict:
+def summarise(result, window: float = 100.0) -> dict:
     """Final value, mean and half peak-to-peak over the last `window` s of the kept columns
     (the whole run when it is shorter; `summary_window_s` says which)."""
     t = result.get("window_time", result["time"])
@@ -238,7 +239,7 @@ def _angle_text(rad: float) -> str:
     return f"{rest:.3f} deg" + (f" (+{turns} turns)" if turns > 0 else f" ({turns} turns)" if turns else "")
 
 
-def write_run(out: Path, case: str, result: dict | None, parameters: dict[str, dict], wall: float, step: float,
+def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: float, step: float,
               algorithm: str, plots: bool = True, units: dict[str, str] | None = None, status: str = "ok",
               error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None) -> dict:
     """summary.json (and the plots) of a run; returns the summary. A run that did not finish
@@ -268,6 +269,30 @@ def write_run(out: Path, case: str, result: dict | None, parameters: dict[str, d
     return summary
 
 
+@dataclass(frozen=True)
+class RunSettings:
+    """What a run was asked for (run.json's "settings"), enough to run it again or resume it."""
+
+    case: str = DEFAULT_CASE
+    sets: tuple = ()
+    stop_time: float | None = None
+    step: float | None = None
+    algorithm: str = "gauss-seidel"
+    output_interval: float | None = None
+    system_path: str | None = None
+    checkpoint_every: float | None = None
+
+    def to_json(self) -> dict:
+        return {**asdict(self), "sets": list(self.sets)}
+
+    @classmethod
+    def from_json(cls, data) -> "RunSettings":
+        """From run.json; TypeError/ValueError for entries that are not those of a run."""
+        if not isinstance(data, dict) or set(data) - {f.name for f in fields(cls)}:
+            raise ValueError("not the settings of a run")
+        return cls(**{**data, "sets": tuple(data.get("sets") or ())})
+
+
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
@@ -283,10 +308,8 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     (status, error, the time it stopped at) before its error is raised again."""
     plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     out = prepare_out(out if out is not None else Path("runs") / case, overwrite)
-    settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
-                "algorithm": algorithm, "output_interval": output_interval,
-                "system_path": str(Path(system_path).resolve()) if system_path else None,
-                "checkpoint_every": checkpoint_every}
+    settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
+                           str(Path(system_path).resolve()) if system_path else None, checkpoint_every)
     return _run(out, settings, ensure_built(), plots, progress, resume=None)
 
 
@@ -295,7 +318,7 @@ def resume(out: str | Path, plots: bool = True, progress: bool | None = None) ->
     out = Path(out)
     try:
         record = json.loads((out / "run.json").read_text())
-        settings = record["settings"]
+        settings = RunSettings.from_json(record["settings"])
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise SimulationError(f"--resume {out}: not a checkpointed run folder (run.json: {e})") from None
     if record.get("status") not in ("running", "interrupted", "failed"):
@@ -307,23 +330,24 @@ def resume(out: str | Path, plots: bool = True, progress: bool | None = None) ->
     return _run(out, settings, ensure_built(), plots, progress, resume=out / CHECKPOINT_FILE)
 
 
-def _write_record(out: Path, settings: dict, status: str, **extra):
-    (out / "run.json").write_text(json.dumps({"status": status, "settings": settings, **extra}, indent=2) + "\n")
+def _write_record(out: Path, settings: RunSettings, status: str, **extra):
+    (out / "run.json").write_text(json.dumps({"status": status, "settings": settings.to_json(), **extra},
+                                             indent=2) + "\n")
 
 
-def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> dict:
+def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
     from .errors import OutputError
-    system = load_system(st["system_path"] or SSP_DIR, fmu_dir=fmu_dir)
-    sim = Simulation(system, overrides(system, st["case"], st["sets"]))
-    step = st["step"] or system.step_size or ssp.STEP_SIZE
-    stop = st["stop_time"] if st["stop_time"] is not None else system.stop_time
+    system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
+    sim = Simulation(system, overrides(system, st.case, st.sets))
+    step = st.step or system.step_size or ssp.STEP_SIZE
+    stop = st.stop_time if st.stop_time is not None else system.stop_time
     _write_record(out, st, "running")
     wall = time.perf_counter()
     try:
-        result = sim.run(stop_time=st["stop_time"], step_size=st["step"], algorithm=st["algorithm"],
-                         results_csv=out / "results.csv", output_interval=st["output_interval"], progress=progress,
-                         checkpoint=out / CHECKPOINT_FILE if st["checkpoint_every"] else None,
-                         checkpoint_every=st["checkpoint_every"], resume=resume)
+        result = sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
+                         results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
+                         checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
+                         checkpoint_every=st.checkpoint_every, resume=resume)
     except SimulationError as e:
         if e.result is None and type(e) is SimulationError:
             for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
@@ -333,14 +357,14 @@ def _run(out: Path, st: dict, fmu_dir: Path, plots: bool, progress, resume) -> d
         e.out = out
         try:
             _write_record(out, st, status, error=str(e), stopped_at=e.time)
-            write_run(out, st["case"], e.result, sim.parameters, time.perf_counter() - wall, step, st["algorithm"],
+            write_run(out, st.case, e.result, sim.parameters, time.perf_counter() - wall, step, st.algorithm,
                       plots and not isinstance(e, OutputError), units_of(system), status, str(e), stop, e.time)
         except OSError:
             pass                                    # a full disk: the error below says what matters
         raise
     wall = time.perf_counter() - wall
     try:
-        summary = write_run(out, st["case"], result, sim.parameters, wall, step, st["algorithm"], plots,
+        summary = write_run(out, st.case, result, sim.parameters, wall, step, st.algorithm, plots,
                             units_of(system))
         _write_record(out, st, "ok")
     except OSError as e:
