@@ -1,0 +1,111 @@
+"""A small mutation run: plausible bugs put into the code one at a time, the test suite run after
+each; a bug the suite does not notice (a survivor) is a test that is missing.
+
+    python benchmarks/mutation.py [--only N ...] [--marker "not slow"] [--list]
+
+Each mutation is an exact text replacement in one file of a private copy of this checkout (the
+checkout itself is never touched); the suite (`python -m pytest -x -m MARKER` in that copy) is
+run after each, and the mutation is killed when it fails. Mutations of the kernels change the
+FMUs' build id, so each such run rebuilds the FMUs and numba compiles their loops again (about
+a minute each). Prints one line per mutation and the score.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (file, text, replacement, what the bug is)
+MUTATIONS = [
+    ("umpcosim/runner.py", "        params.setdefault(inst, {}).update(values)\n    return params",
+     "        for k, v in values.items():\n            params.setdefault(inst, {}).setdefault(k, v)\n    return params",
+     "--set loses to a value the case sets"),
+    ("umpcosim/physics/interface.py", "0.514, minimum=0.0, maximum=10.0, positive=True),",
+     "0.514, minimum=0.0, maximum=10.0, positive=False),", "reference_speed range includes 0"),
+    ("umpcosim/physics/platform.py", "b0, b1, b2 = t1[0] + d[6] + t2[0], t1[1] + d[7] + t2[1], t1[2] + d[8] + t2[2]",
+     "b0, b1, b2 = d[6] + t2[0], d[7] + t2[1], d[8] + t2[2]", "fairlead acceleration without w x (v + w x r)"),
+    ("umpcosim/physics/platform.py", "fr[i] + nb * up[i] - ma[i] * wc[i]", "fr[i] - nb * up[i] - ma[i] * wc[i]",
+     "net buoyancy pushes down"),
+    ("umpcosim/physics/platform.py", "    mz = -c * (cx * s1 + w[2] * s2)", "    mz = c * (cx * s1 + w[2] * s2)",
+     "hull drag moment about z with the wrong sign"),
+    ("umpcosim/physics/cable_ros2.py", "    out[1] = ten * ty + kn * ny + kt * ty - 0.5 * p[P_WL]",
+     "    out[1] = ten * ty + kn * ny + kt * ty", "top-node force without its share of the wet weight"),
+    ("umpcosim/physics/rotor.py", "        tau = travel / self.u_ref           # time at the reference speed (s)",
+     "        tau = travel                        # time at the reference speed (s)",
+     "ripple phase not scaled by the reference speed"),
+    ("umpcosim/physics/rotor.py", "        scale = ratio * ratio", "        scale = ratio", "loads scale with U, not U^2"),
+    ("umpcosim/master.py", "                        if algorithm == \"gauss-seidel\":\n                            self._refresh_feedthrough()",
+     "                        if False:\n                            self._refresh_feedthrough()",
+     "recorded rows not settled in Gauss-Seidel"),
+    ("umpcosim/master.py", "        if self.wiring.mean_for_next is None:\n            return c",
+     "        if True:\n            return c", "Gauss-Seidel takes the predicted means"),
+    ("umpcosim/recording.py", "        return k % self.every == 0 or k == self.n_steps",
+     "        return k % self.every == 0", "the stop time missing from the rows"),
+    ("umpcosim/recording.py", "                self._fh.truncate(self._good_bytes)", "                pass",
+     "a failed write leaves half a row"),
+    ("umpcosim/runner.py", '"no": False, "off": False}', '"no": True, "off": False}', "'no' read as true"),
+    ("umpcosim/physics/slave.py", "        if not self._inputs_finite:", "        if False:",
+     "a NaN input is stepped"),
+    ("umpcosim/physics/datafile.py", "    if hashlib.sha256(", "    if False and hashlib.sha256(",
+     "checksum not checked"),
+    ("umpcosim/errors.py", "class StepFailure(SimulationError):\n    exit_status = 1",
+     "class StepFailure(SimulationError):\n    exit_status = 2", "a failed run reported as a usage error"),
+    ("umpcosim/interrupt.py", "    if not _state[\"defer\"]:\n        raise KeyboardInterrupt",
+     "    if True:\n        raise KeyboardInterrupt", "Ctrl-C raised inside the FMUs"),
+    ("umpcosim/runner.py", "    if ours and not overwrite:", "    if False:", "another run's folder overwritten unasked"),
+    ("umpcosim/physics/cable.py", "            raise CableDivergence(f\"cable strain {strain:.3g} exceeds {EPS_MAX:g}\")",
+     "            pass", "an over-stretched line goes on"),
+    ("umpcosim/physics/platform.py", "    out[4] = (cf * w1 - sf * w2) / ct", "    out[4] = (cf * w1 + sf * w2) / ct",
+     "yaw rate with the wrong sign of its roll term"),
+]
+
+
+def copy_checkout(dest: Path) -> Path:
+    ignore = shutil.ignore_patterns(".git", "build", "runs", "__pycache__", "*.egg-info", ".pytest_cache")
+    shutil.copytree(ROOT, dest, ignore=ignore)
+    return dest
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", type=int, nargs="*", help="numbers of the mutations to run (default all)")
+    ap.add_argument("--marker", default="not slow", help="pytest -m expression (default: the default selection)")
+    ap.add_argument("--list", action="store_true")
+    args = ap.parse_args()
+    chosen = [(i, m) for i, m in enumerate(MUTATIONS, 1) if not args.only or i in args.only]
+    if args.list:
+        for i, (f, _a, _b, what) in chosen:
+            print(f"{i:2d}  {f}: {what}")
+        return
+    killed = 0
+    with tempfile.TemporaryDirectory(prefix="umpcosim_mutation_") as tmp:
+        work = copy_checkout(Path(tmp) / "repo")
+        env = dict(os.environ, PYTHONPATH=str(work), UMPCOSIM_CACHE_DIR=str(Path(tmp) / "cache"))
+        for i, (rel, old, new, what) in chosen:
+            path = work / rel
+            text = path.read_text()
+            if text.count(old) != 1:
+                print(f"{i:2d}  SKIPPED   {rel}: the text to mutate is not there once ({what})")
+                continue
+            path.write_text(text.replace(old, new))
+            t = time.perf_counter()
+            res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m",
+                                  args.marker], cwd=work, env=env, capture_output=True, text=True)
+            path.write_text(text)
+            dead = res.returncode != 0
+            killed += dead
+            last = next((line for line in reversed(res.stdout.splitlines()) if "FAILED" in line or "Error" in line), "")
+            print(f"{i:2d}  {'killed  ' if dead else 'SURVIVED'}  {time.perf_counter() - t:5.0f} s  {what}"
+                  f"{'  (' + last.strip()[:90] + ')' if dead and last else ''}", flush=True)
+    print(f"score: {killed} of {len(chosen)} killed")
+
+
+if __name__ == "__main__":
+    main()
