@@ -56,7 +56,7 @@ def main():
         errors = {}
         for h in steps:
             folder = args.out / f"{alg}_{h:g}"
-            run_case(args.case, args.set, args.stop_time, h, alg, folder, plots=False, progress=False)
+            run_case(args.case, args.set, args.stop_time, h, alg, folder, plots=False, progress=False, overwrite=True)
             header = (folder / "results.csv").read_text().splitlines()[0].split(",")
             data = np.loadtxt(folder / "results.csv", delimiter=",", skiprows=1)
             idx = np.clip(np.searchsorted(t_ref, data[:, 0] - 1e-9), 0, len(t_ref) - 1)

@@ -60,7 +60,7 @@ def main(argv=None):
         folder = args.out / case
         summary = folder / "summary.json"
         if not (summary.exists() and json.loads(summary.read_text())["stop_time"] == args.stop_time):
-            run_case(case, stop_time=args.stop_time, out=folder, plots=False, progress=False)
+            run_case(case, stop_time=args.stop_time, out=folder, plots=False, progress=False, overwrite=True)
         header, data = load(folder)
         runs[case] = (header, data, json.loads(summary.read_text()))
 
