@@ -359,3 +359,20 @@ def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
     rows = _whole_rows(out / "results.csv")
     assert 0 < len(rows) and float(rows[-1][0]) < 200
     assert f"rows up to t = {float(rows[-1][0]):g} s" in lines[0]
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_the_reference_between_chunks(tmp_path):
+    """`umpcosim reference` under SIGINT: exit 130, one line, results.csv whole up to a chunk's
+    end, a summary that says it was interrupted."""
+    out = tmp_path / "ref"
+    proc = _cli("reference", "--stop-time", "600", "--no-plots", "--out", str(out), start_new_session=True)
+    _wait_for_rows(out / "results.csv", 250, proc)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("umpcosim: interrupted at t = ") and str(out) in lines[0], err
+    rows = _whole_rows(out / "results.csv")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(float(rows[-1][0]))
