@@ -163,3 +163,20 @@ def test_memory_of_a_run_does_not_grow_with_its_length(tmp_path, monkeypatch):
     assert capped["mean_last_100s"] == full["mean_last_100s"]
     assert capped["amplitude_last_100s"] == full["amplitude_last_100s"]
     assert (tmp_path / "capped" / "results.csv").read_bytes() == (tmp_path / "full" / "results.csv").read_bytes()
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_every_recorded_row_is_one_consistent_snapshot(tmp_path, algorithm):
+    """In each row of results.csv the cable's top node (shape[0]) is the platform's fairlead and
+    not where the cable's step extrapolated it to: the units with direct
+    feedthrough were given the platform's state of that time before the row was read (in
+    Gauss-Seidel the master settles them; in Jacobi the exchange did). Unsettled, the cable's
+    top node would be where its own step extrapolated the fairlead to."""
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "5", "--no-plots", "--algorithm", algorithm, "--out", str(out)]) == 0
+    lines = (out / "results.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    data = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    col = {name: data[:, header.index(name)] for name in header}
+    for a in "xyz":
+        np.testing.assert_array_equal(col[f"cable.shape[0].{a}"], col[f"platform.fairlead.{a}"], err_msg=a)
