@@ -110,9 +110,12 @@ def test_a_failing_case_does_not_stop_the_others(tmp_path):
     # a re-run retries the failed case only
     again = run_sweep(grid, out=tmp_path, stop_time=2.0, workers=0, progress=False, case_plots=False)
     assert [(r["status"], r["reused"]) for r in again] == [("error", False), ("ok", True), ("ok", True)]
-    # a different horizon is a different case: nothing is reused
+    # another grid and horizon into the same folder: refused, unless it is overwritten first
+    with pytest.raises(SimulationError, match="another sweep .*--overwrite"):
+        run_sweep(parse_grid(["cable.mass_per_length=1.2"]), out=tmp_path, stop_time=1.0, workers=0,
+                  progress=False, case_plots=False, plots=False)
     other = run_sweep(parse_grid(["cable.mass_per_length=1.2"]), out=tmp_path, stop_time=1.0, workers=0,
-                      progress=False, case_plots=False, plots=False)
+                      progress=False, case_plots=False, plots=False, overwrite=True)
     assert not other[0]["reused"] and other[0]["status"] == "ok"
 
 
@@ -127,7 +130,7 @@ def test_cli_sweep(tmp_path, capsys):
     assert main(["sweep", "--grid", "platform.nett_buoyancy=1,2", "--workers", "0", "--out", str(out)]) == 2
     assert "net_buoyancy" in capsys.readouterr().err
     assert main(["sweep", "--grid", "cable.mass_per_length=0,1.2", "--stop-time", "1", "--workers", "0",
-                 "--no-case-plots", "--out", str(out)]) == 1
+                 "--no-case-plots", "--out", str(out), "--overwrite"]) == 1
     assert "1 failed" in capsys.readouterr().out
 
 

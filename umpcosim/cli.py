@@ -25,15 +25,26 @@ def _fmt_summary(s: dict) -> str:
 
 
 def _sweep(args) -> int:
-    from .sweep import parse_grid, run_sweep
+    """umpcosim sweep. Exit status: 0 every case ok; 1 some cases failed (the case itself: a
+    bad value, a diverging cable); 2 a usage error; 3 the sweep could not go on or finish (no or
+    a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C.
+    Re-running the same command resumes."""
+    from .sweep import UNFINISHED, SweepInterrupted, SweepStopped, parse_grid, run_sweep
     if args.workers is not None and args.workers < 0:
         raise SimulationError("--workers must be 0 (serial, in this process) or more")
-    rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
-                     step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
-                     workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
-                     resume=not args.rerun)
+    code, stop = 0, None
+    try:
+        rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
+                         step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
+                         workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
+                         resume=not args.rerun, overwrite=args.overwrite, dashboard=args.dashboard)
+    except (SweepStopped, SweepInterrupted) as e:
+        rows, code, stop = e.rows, e.code, str(e)
+    except KeyboardInterrupt:
+        print("umpcosim: interrupted", file=sys.stderr)
+        return 130
     deg = 180 / math.pi
-    width = max(len(r["case"]) for r in rows)
+    width = max((len(r["case"]) for r in rows), default=0)
     for r in rows:
         if r["status"] == "ok":
             when = "reused" if r["reused"] else f"{r['wall_time_s']:.1f} s"
@@ -41,9 +52,15 @@ def _sweep(args) -> int:
                   f"{r['mean.platform.roll'] * deg:6.3f} deg, top tension {r['mean.cable.top_tension']:7.1f} N"
                   f"  ({when})")
         else:
-            print(f"{r['case']:<{width}}  error  {r['error']}")
-    failed = sum(r["status"] != "ok" for r in rows)
-    print(f"{len(rows)} cases, {failed} failed; table {args.out}/sweep.csv, plots in {args.out}/")
+            print(f"{r['case']:<{width}}  {r['status']:<6} {r['error']}")
+    failed = sum(r["status"] == "error" for r in rows)
+    unfinished = sum(r["status"] == UNFINISHED for r in rows)
+    if rows:
+        print(f"{len(rows)} cases, {failed} failed" + (f", {unfinished} unfinished" if unfinished else "")
+              + f"; table {args.out}/sweep.csv" + ("" if stop else f", plots in {args.out}/"))
+    if stop:
+        print(f"umpcosim: {stop}", file=sys.stderr)
+        return code
     return 1 if failed else 0
 
 
@@ -97,6 +114,11 @@ def main(argv=None) -> int:
     sw.add_argument("--out", required=True, help="sweep folder: sweep.csv, comparison plots, one folder per case")
     sw.add_argument("--no-case-plots", action="store_true", help="skip each case's own trajectory/cable plots")
     sw.add_argument("--rerun", action="store_true", help="run every case, even those already done in --out")
+    sw.add_argument("--overwrite", action="store_true",
+                    help="first remove the sweep already in --out (sweep.csv, sweep.json, plots, case folders); "
+                         "needed when --out holds another grid or other settings")
+    sw.add_argument("--dashboard", default=None, metavar="ADDRESS",
+                    help="serve the local cluster's Dask dashboard at ADDRESS, e.g. :8787 (default: none)")
     build = sub.add_parser("build", help="build the FMUs and the SSP (same as python build_fmu.py)")
     build.add_argument("--out", default=None)
     args = ap.parse_args(argv)

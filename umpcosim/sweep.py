@@ -4,14 +4,20 @@
 
 Each case is one `runner.run_case` (same files as `umpcosim run`) in its own folder
 `OUT/<name>/`, where the name is built from the swept values (`net_buoyancy-1200`), plus a
-`case.json` with its status, its table row and, on failure, the error. The sweep writes
+`case.json` with its status, its table row and, on failure, the error. A case is run into a
+temporary folder `OUT/.tmp-<name>~<sweep>~<pid>` and moved into place whole when it has
+finished, so a case folder is never seen half-written. The sweep writes
 
-* `OUT/sweep.csv`: one row per case, in grid order: `case` (its folder name), `status` (ok or
-  error), one column per swept parameter, `final.*`, `mean.*` and `amplitude.*` (final value,
-  mean and half peak-to-peak amplitude over the last 100 s) of the platform pose and the top
-  tension (SI units, angles in rad, as in summary.json), `wall_time_s` (the whole case: set-up,
-  run, files, plots), `run_wall_time_s` (the simulation alone), `reused` (taken from an earlier
-  run), `error` and `folder`;
+* `OUT/sweep.json`: the grid and the run settings: a sweep into a folder that holds another
+  grid or other settings is refused (SimulationError) unless `overwrite=True`, which first
+  removes that sweep's files (sweep.csv, sweep.json, the comparison plots, the case folders);
+* `OUT/sweep.csv`: one row per case, in grid order: `case` (its folder name), `status` (ok,
+  error: the case itself failed, or unfinished: the sweep could not run it, see below), one
+  column per swept parameter, `final.*`, `mean.*` and `amplitude.*` (final value, mean and half
+  peak-to-peak amplitude over the last 100 s) of the platform pose and the top tension (SI units,
+  angles in rad, as in summary.json), `wall_time_s` (the whole case: set-up, run, files, plots),
+  `run_wall_time_s` (the simulation alone), `reused` (taken from an earlier run), `error` and
+  `folder`; each row is the `row` of the case's case.json (but `reused`);
 * `OUT/trajectories.png` and `OUT/cable_shapes.png`: the finished cases overlaid (the paper's
   Figures 6/8 and 7/9);
 * `OUT/offset_roll_vs_<parameter>.png`: final X offset and mean roll against each swept parameter.
@@ -22,22 +28,46 @@ per core) on a LocalCluster of K single-threaded worker processes; `scheduler="t
 same process, and `umpcosim.fmu` extracts each FMU once per process and file version, so a worker
 extracts the three FMUs once and only re-instantiates them for each later case.
 
-A case that fails (a SimulationError, any other exception, or a worker that dies) becomes a row
-with status "error" and its message; the others go on. A case whose folder already holds a
-successful `case.json` for the same base case, overrides, values and run settings is not run
-again (its row is reused, `reused` = True), so re-running a sweep into the same folder only runs
-what is missing or failed.
+A case that fails (a SimulationError, any other exception, or one that kills the workers that
+run it) becomes a row with status "error" and its message; the others go on. A case whose folder
+already holds a successful `case.json` for the same base case, overrides, values and run settings
+is not run again (its row is reused, `reused` = True), so re-running a sweep into the same folder
+only runs what is missing or failed.
+
+Faults (the CLI's exit statuses in brackets):
+
+* a worker that dies: Dask runs the case it was running again elsewhere (the sweep notes, in one
+  line, the lost worker and the re-run cases); a finished case is never run again: its future is
+  released once its row is read, and a case whose folder holds the record this sweep wrote is
+  not run but read back;
+* a case folder that cannot be written (a full disk, a file-size limit): that case is
+  `unfinished` with the folder and the cause, the others go on, then SweepStopped [3];
+* the scheduler lost, or sweep.csv or a plot that cannot be written: the finished cases are
+  recorded, the others `unfinished`, then SweepStopped [3] (`--scheduler` with no scheduler
+  answering within CONNECT_TIMEOUT: SweepStopped at once);
+* Ctrl-C: the same, then SweepInterrupted, a KeyboardInterrupt [130]; on a local cluster, a
+  Ctrl-C sent to the whole process group (a terminal's) reaches this process only, not its
+  workers.
+
+Re-running the same command resumes in every case.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import re
+import shutil
+import signal
+import socket
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -53,6 +83,36 @@ STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitud
 METRIC_COLUMNS = [f"{stat}.{col}" for stat, _ in STATS for col in SUMMARY_COLUMNS]
 FIXED_COLUMNS = ["wall_time_s", "run_wall_time_s", "reused", "error", "folder"]
 CASE_FILE = "case.json"
+SWEEP_FILE = "sweep.json"
+TABLE_FILE = "sweep.csv"
+TMP_PREFIX = ".tmp-"        # OUT/.tmp-<case>~<sweep id>~<pid>: a case being run
+OLD_PREFIX = ".old-"        # OUT/.old-<case>~...: a case's earlier folder, moved aside to be removed
+OVERLAY_PLOTS = ("trajectories.png", "cable_shapes.png")
+PARAMETER_PLOTS = "offset_roll_vs_*.png"
+UNFINISHED = "unfinished"
+CONNECT_TIMEOUT = 5.0       # s for --scheduler to answer
+# an OSError with one of these while a case writes its folder: the sweep's storage, not the case
+WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
+
+
+class SweepStopped(Exception):
+    """The sweep could not go on or finish: the scheduler was lost, or a case folder, sweep.csv
+    or a plot could not be written (see the module docstring). `rows`: the table as written to
+    sweep.csv (the finished cases, the others `unfinished`); `code`: the CLI's exit status."""
+    code = 3
+
+    def __init__(self, message: str, rows: list[dict] | None = None):
+        super().__init__(message)
+        self.rows = list(rows or [])
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep (a KeyboardInterrupt); `rows` as for SweepStopped."""
+    code = 130
+
+    def __init__(self, message: str, rows: list[dict] | None = None):
+        super().__init__(message)
+        self.rows = list(rows or [])
 
 
 # -- the grid ----------------------------------------------------------------------------------
@@ -116,6 +176,47 @@ def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None) -> N
     Simulation(system, params)   # checks every name against the FMUs' model descriptions
 
 
+# -- files written whole -----------------------------------------------------------------------
+@contextlib.contextmanager
+def _replacing(path: Path):
+    """A temporary name beside `path` (same suffix, so matplotlib keeps the format) to write to;
+    moved onto `path` in one step when the block succeeds, removed when it fails: a reader never
+    sees a half-written file, and a full disk leaves none behind."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}-{threading.get_ident() % 10**6}.tmp{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as e:
+        if e.filename is None or e.filename == str(tmp):
+            e.filename = str(path)      # a failed write() names no file
+        raise
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
+def _write_whole(path: Path, text: str) -> None:
+    with _replacing(path) as tmp:
+        tmp.write_text(text)
+
+
+def _user_path(path) -> Path:
+    """A path with our temporary names replaced by the names they stand for: a case's
+    OUT/.tmp-<name>~<sweep>~<pid>/x as OUT/<name>/x, a file's .<stem>.<pid>-<n>.tmp<suffix> as
+    <stem><suffix>."""
+    parts = []
+    for part in Path(path).parts:
+        m = re.fullmatch(re.escape(TMP_PREFIX) + r"(.+?)~[^~]*~[^~]*", part)
+        m2 = re.fullmatch(r"\.(.+)\.\d+-\d+\.tmp(\.[^.]*)?", part)
+        parts.append(m.group(1) if m else (m2.group(1) + (m2.group(2) or "")) if m2 else part)
+    return Path(*parts)
+
+
+def _cannot_write(e: OSError, where) -> str:
+    """'cannot write PATH: cause', PATH the file the error names, else `where`."""
+    return f"cannot write {_user_path(e.filename or where)}: {e.strerror or e}"
+
+
 # -- one case (runs on a worker) ---------------------------------------------------------------
 def _settings(spec: dict) -> dict:
     keys = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval")
@@ -158,61 +259,285 @@ def _exit_past_destructors_in_worker():
     _WORKER_EXIT_REGISTERED.append(True)
 
 
+def dask_setup(worker):
+    """Preload of our LocalCluster's workers (Dask runs it in each worker process as it starts,
+    restarts included): ignore SIGINT, so that a Ctrl-C the terminal sends to the whole process
+    group stops the sweep (in the client) without a KeyboardInterrupt in every worker."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+# Set by the first Ctrl-C during run_sweep (see _interrupts). A case that runs in this process
+# checks it: pythonfmu turns a KeyboardInterrupt raised inside an FMU's Python code into a fatal
+# FMI status, which would otherwise be recorded as the case's own failure.
+_INTERRUPTED = threading.Event()
+
+
+def _read_record(folder) -> dict | None:
+    try:
+        record = json.loads((Path(folder) / CASE_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) and isinstance(record.get("row"), dict) else None
+
+
+def _standing_record(spec: dict, folder=None) -> dict | None:
+    """The case.json in the case's folder that stands for this very case (same settings), so
+    that the case is not run (again): one this sweep wrote (Dask re-runs a finished task whose
+    result was lost with its worker), or a successful one with its results, when resuming or
+    when it was written after this sweep started (by a later sweep, which this stale run must
+    not overwrite). None: run the case."""
+    folder = Path(folder or spec["out"])
+    record = _read_record(folder)
+    if record is None or record.get("settings") != _settings(spec):
+        return None
+    if spec.get("sweep_id") and record.get("sweep_id") == spec["sweep_id"]:
+        return record
+    if record.get("status") != "ok" or not all((folder / f).exists() for f in ("summary.json", "results.csv")):
+        return None
+    if spec.get("resume", False) or record.get("finished", 0.0) > spec.get("started", math.inf):
+        return record
+    return None
+
+
+def _row_of(record: dict, spec: dict) -> dict:
+    row = dict(record["row"])
+    row["reused"] = not spec.get("sweep_id") or record.get("sweep_id") != spec["sweep_id"]
+    return row
+
+
+def _result(row: dict, attempt: int = 1, fault: bool = False) -> dict:
+    """What a case task returns: its row; attempt (1: first run, n: after n - 1 attempts that
+    died with their worker, 0: not run, its folder's record stands); fault (the case's folder
+    could not be written: the sweep's storage failed, not the case)."""
+    return {"row": row, "attempt": attempt, "fault": fault}
+
+
 def run_one(spec: dict) -> dict:
-    """Run one case and return its table row; never raises. spec: name, out (the case folder),
-    case, sets (base overrides and the swept values as name=value), values, stop_time, step,
-    algorithm, output_interval, plots. Writes case.json (and error.txt on an unexpected error)."""
+    """Run one case and return its table row; never raises (but KeyboardInterrupt in this
+    process). spec (make_specs): name, out (the case folder), case, sets (base overrides and the
+    swept values as name=value), values, stop_time, step, algorithm, output_interval, plots;
+    sweep_id, started and resume (optional: see _standing_record). The case runs into
+    OUT/.tmp-<name>~<sweep_id>~<pid> and is moved into place whole, with its case.json (and
+    error.txt on an unexpected error)."""
+    return _run_task(spec)["row"]
+
+
+def _run_task(spec: dict) -> dict:
+    """run_one's work; returns _result(...)."""
+    _exit_past_destructors_in_worker()
+    final = Path(spec["out"])
+    tmp = None
+    try:
+        record = _standing_record(spec)
+        if record is not None:
+            return _result(_row_of(record, spec), attempt=0)
+        out = final.parent
+        if not out.is_dir():
+            return _result(_row(spec, UNFINISHED, error=f"no folder {out} on {socket.gethostname()} (every worker "
+                                                        "must see --out at the same path)"), fault=True)
+        stem = f"{TMP_PREFIX}{spec['name']}~{spec.get('sweep_id') or 'run'}~"
+        earlier = [p for p in out.iterdir() if p.name.startswith(stem)]   # attempts whose worker died
+        for p in earlier:
+            shutil.rmtree(p, ignore_errors=True)
+        tmp = out / f"{stem}{os.getpid()}"
+        tmp.mkdir()
+        row = _run_into(spec, tmp, attempt=len(earlier) + 1)
+        standing = _place(spec, tmp, final)
+        if standing is not None:                # another run of this case finished it meanwhile
+            return _result(_row_of(standing, spec), attempt=0)
+        return _result(row, attempt=len(earlier) + 1)
+    except OSError as e:
+        if e.errno in WRITE_ERRNOS or (tmp is not None and not tmp.is_dir()):
+            return _result(_row(spec, UNFINISHED, error=_cannot_write(e, final)), fault=True)
+        return _result(_row(spec, "error", error=f"{type(e).__name__}: {e}"))
+    except Exception as e:  # noqa: BLE001 - a case must not stop the sweep
+        return _result(_row(spec, "error", error=f"{type(e).__name__}: {e}"))
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)      # gone already once moved into place
+
+
+def _run_into(spec: dict, tmp: Path, attempt: int) -> dict:
+    """Run the case into the folder tmp and write its case.json there; returns its row. An
+    OSError writing the folder (WRITE_ERRNOS) is raised, not recorded."""
     from . import fmu
     from .runner import run_case
-    _exit_past_destructors_in_worker()
-    out = Path(spec["out"])
-    out.mkdir(parents=True, exist_ok=True)
-    (out / CASE_FILE).unlink(missing_ok=True)
     wall = time.perf_counter()
     summary, error = None, ""
     try:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
-                           algorithm=spec["algorithm"], out=out, output_interval=spec["output_interval"],
+                           algorithm=spec["algorithm"], out=tmp, output_interval=spec["output_interval"],
                            plots=spec["plots"], progress=False)
     except (SimulationError, ssp.SSPError) as e:
         error = str(e)
+    except OSError as e:
+        if e.errno in WRITE_ERRNOS:
+            raise
+        error = f"{type(e).__name__}: {e}"
     except Exception as e:  # noqa: BLE001 - a case must not stop the sweep
         error = f"{type(e).__name__}: {e}"
-        (out / "error.txt").write_text(traceback.format_exc())
+        with contextlib.suppress(OSError):
+            (tmp / "error.txt").write_text(traceback.format_exc())
+    if _INTERRUPTED.is_set():
+        raise KeyboardInterrupt
     wall = time.perf_counter() - wall
     row = _row(spec, "error" if error else "ok", summary, error, wall)
     record = {"status": row["status"], "settings": _settings(spec), "row": row, "error": error,
-              "worker_pid": os.getpid(), "fmu_extractions_in_process": len(fmu._EXTRACTED)}
-    (out / CASE_FILE).write_text(json.dumps(record, indent=2))
+              "sweep_id": spec.get("sweep_id"), "attempt": attempt, "finished": time.time(),
+              "host": socket.gethostname(), "worker_pid": os.getpid(),
+              "fmu_extractions_in_process": len(fmu._EXTRACTED)}
+    (tmp / CASE_FILE).write_text(json.dumps(record, indent=2))
     return row
+
+
+def _place(spec: dict, tmp: Path, final: Path) -> dict | None:
+    """Move the finished folder tmp to final in one rename (an earlier folder there is moved
+    aside first, then removed). Returns None, or the record that stands in final instead (another
+    run of this case finished it meanwhile; tmp is left for the caller to remove)."""
+    for _ in range(3):
+        standing = _standing_record(spec, final)
+        if standing is not None:
+            return standing
+        aside = None
+        if final.exists():
+            aside = final.with_name(f"{OLD_PREFIX}{final.name}~{os.getpid()}~{os.urandom(3).hex()}")
+            try:
+                os.rename(final, aside)
+            except FileNotFoundError:
+                aside = None
+        try:
+            os.rename(tmp, final)
+        except OSError as e:
+            if aside is not None:
+                with contextlib.suppress(OSError):
+                    os.rename(aside, final)
+            if e.errno in (errno.ENOTEMPTY, errno.EEXIST):
+                continue                        # another run put its folder there in between
+            raise
+        if aside is not None:
+            shutil.rmtree(aside, ignore_errors=True)
+        return None
+    raise OSError(errno.EEXIST, f"{final} keeps being replaced by other runs of this case")
 
 
 def done_row(spec: dict) -> dict | None:
     """The row of an earlier successful run of this very case in its folder, or None."""
-    out = Path(spec["out"])
+    record = _standing_record(dict(spec, resume=True, sweep_id=None))
+    return _row_of(record, {}) if record is not None and record.get("status") == "ok" else None
+
+
+def _task_failed(spec: dict, e: BaseException) -> dict:
+    """The result of a case whose task raised (its workers died, KilledWorker; or it could not
+    run): the record its folder holds from this sweep if it finished after all, else an error,
+    recorded in its folder (best effort, never over another case.json)."""
+    record = _standing_record(spec)
+    if record is not None:
+        return _result(_row_of(record, spec), attempt=0)
+    row = _row(spec, "error", error=f"{type(e).__name__}: {e}")
+    final = Path(spec["out"])
+    with contextlib.suppress(OSError):
+        if not (final / CASE_FILE).exists():
+            final.mkdir(exist_ok=True)
+            _write_whole(final / CASE_FILE, json.dumps(
+                {"status": "error", "settings": _settings(spec), "row": row, "error": row["error"],
+                 "sweep_id": spec.get("sweep_id"), "finished": time.time()}, indent=2))
+    return _result(row)
+
+
+# -- the sweep folder --------------------------------------------------------------------------
+def _sweep_record(grid, settings: dict) -> dict:
+    return {"grid": [[n, list(v)] for n, v in grid], "settings": settings}
+
+
+def _other_sweep(out: Path, mine: dict, names: list[str]) -> list[str] | None:
+    """What differs (["grid", "stop_time", ...]) if OUT holds another sweep, else None. A folder
+    without sweep.json but with a sweep.csv (an earlier umpcosim's) is this sweep's when its
+    cases are this grid's."""
     try:
-        record = json.loads((out / CASE_FILE).read_text())
+        theirs = json.loads((out / SWEEP_FILE).read_text())
+    except FileNotFoundError:
+        try:
+            with open(out / TABLE_FILE, newline="") as f:
+                cases = [r.get("case") for r in csv.DictReader(f)]
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError, csv.Error):
+            cases = None
+        return None if cases == names else ["grid"]
     except (OSError, ValueError):
-        return None
-    if (record.get("status") != "ok" or record.get("settings") != _settings(spec)
-            or not (out / "summary.json").exists() or not (out / "results.csv").exists()):
-        return None
-    row = dict(record["row"])
-    row["reused"] = True
-    return row
+        return [f"unreadable {SWEEP_FILE}"]
+    if not isinstance(theirs, dict):
+        return [f"unreadable {SWEEP_FILE}"]
+    differs = ["grid"] if theirs.get("grid") != mine["grid"] else []
+    other = theirs.get("settings") if isinstance(theirs.get("settings"), dict) else {}
+    differs += [k for k, v in mine["settings"].items() if other.get(k) != v]
+    return differs or None
+
+
+def _clear_sweep(out: Path) -> None:
+    """Remove a sweep's files from OUT: sweep.json, sweep.csv, the comparison plots, the case
+    folders (those holding a case.json) and temporary folders; nothing else."""
+    if not out.is_dir():
+        return
+    for p in out.iterdir():
+        if p.is_dir() and not p.is_symlink():
+            if p.name.startswith((TMP_PREFIX, OLD_PREFIX)) or (p / CASE_FILE).exists():
+                shutil.rmtree(p)
+        elif (p.name in (SWEEP_FILE, TABLE_FILE) + OVERLAY_PLOTS or p.match(PARAMETER_PLOTS)
+              or re.fullmatch(r"\..+\.\d+-\d+\.tmp(\.[^.]*)?", p.name)):
+            p.unlink()
+
+
+def _check_folder(out: Path, mine: dict, names: list[str], overwrite: bool) -> None:
+    """Refuse (SimulationError) an OUT that holds another sweep, unless overwrite."""
+    differs = _other_sweep(out, mine, names)
+    if differs and not overwrite:
+        raise SimulationError(f"{out} holds another sweep (other {', '.join(differs)}); "
+                              "use --overwrite to replace it, or another --out")
+
+
+def _claim(out: Path, mine: dict, overwrite: bool) -> None:
+    """Clear OUT's sweep if overwrite; record this one in OUT/sweep.json."""
+    try:
+        if overwrite:
+            _clear_sweep(out)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_whole(out / SWEEP_FILE, json.dumps(mine, indent=2))
+    except OSError as e:
+        raise SweepStopped(_cannot_write(e, out / SWEEP_FILE)) from None
+
+
+def _remove_leftovers(out: Path, sweep_id: str | None = None) -> None:
+    """Remove the temporary folders of attempts that died (of this sweep only, with sweep_id)
+    and earlier case folders left aside."""
+    with contextlib.suppress(OSError):
+        for p in out.iterdir():
+            if p.name.startswith(OLD_PREFIX) or (
+                    p.name.startswith(TMP_PREFIX) and (sweep_id is None or f"~{sweep_id}~" in p.name)):
+                shutil.rmtree(p, ignore_errors=True)
+
+
+def _remove_comparison_plots(out: Path) -> None:
+    for p in [out / n for n in OVERLAY_PLOTS] + list(out.glob(PARAMETER_PLOTS)):
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
 
 
 # -- the sweep ---------------------------------------------------------------------------------
 def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None = None,
                stop_time: float | None = None, step: float | None = None, algorithm: str = "gauss-seidel",
-               output_interval: float | None = None, case_plots: bool = True) -> list[dict]:
+               output_interval: float | None = None, case_plots: bool = True, sweep_id: str | None = None,
+               resume: bool = False) -> list[dict]:
+    started = time.time()
     specs = []
     for values in expand(grid):
         name = case_name(values)
         specs.append({"name": name, "out": str((out / name).resolve()), "case": case,
                       "sets": list(sets or []) + [f"{n}={v}" for n, v in values.items()], "values": values,
                       "stop_time": stop_time, "step": step, "algorithm": algorithm,
-                      "output_interval": output_interval, "plots": case_plots})
+                      "output_interval": output_interval, "plots": case_plots,
+                      "sweep_id": sweep_id, "started": started, "resume": resume})
     return specs
 
 
@@ -223,72 +548,252 @@ def _bar(total: int, progress: bool | None):
     return tqdm(total=total, unit="case", desc="sweep")
 
 
+@contextlib.contextmanager
+def _interrupts():
+    """During a sweep (in the main thread): the first Ctrl-C raises KeyboardInterrupt and sets
+    _INTERRUPTED; later ones are ignored while the sweep winds up. Left alone if SIGINT is
+    ignored (a background job)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.getsignal(signal.SIGINT)
+    if old is signal.SIG_IGN:
+        yield
+        return
+
+    def on_sigint(signum, frame):
+        if not _INTERRUPTED.is_set():
+            _INTERRUPTED.set()
+            raise KeyboardInterrupt
+
+    _INTERRUPTED.clear()
+    signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+        _INTERRUPTED.clear()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the local cluster starts its worker processes, which inherit that
+    (workers it restarts later ignore SIGINT through dask_setup). A Ctrl-C in these ≈ 1-2 s is
+    lost."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class _Sweep:
+    """The rows as they come in, the progress bar, and what the faults left to say."""
+
+    def __init__(self, grid, specs: list[dict], out: Path, bar, notify):
+        self.grid, self.specs, self.out, self.bar, self.notify = grid, specs, out, bar, notify
+        self.rows: dict[str, dict] = {}
+        self.reruns: list[str] = []             # cases run again after their worker died
+        self.faults: list[dict] = []            # rows of cases whose folder could not be written
+        self.lost_workers: list[str] = []       # addresses (from the scheduler's events)
+        self.failed = 0
+
+    def take(self, spec: dict, result: dict) -> None:
+        row = result["row"]
+        self.rows[spec["name"]] = row
+        if result.get("attempt", 1) > 1:
+            self.reruns.append(spec["name"])
+        if result.get("fault"):
+            self.faults.append(row)
+        elif row["status"] != "ok":
+            self.failed += 1
+        if self.bar is not None:
+            self.bar.update(1)
+            if self.failed or self.faults:
+                self.bar.set_postfix(failed=self.failed + len(self.faults))
+            if row["status"] != "ok":
+                self.bar.write(f"case {row['case']} {'failed' if row['status'] == 'error' else 'not run'}: "
+                               f"{row['error']}")
+
+    def table(self, reason: str = "") -> list[dict]:
+        """Every case in grid order. A case without a row yet: the record this sweep wrote in its
+        folder (it finished, but its result never came back), else unfinished, with reason."""
+        table = []
+        for spec in self.specs:
+            row = self.rows.get(spec["name"])
+            if row is None:
+                record = _read_record(spec["out"])
+                if (record is not None and record.get("sweep_id") == spec["sweep_id"]
+                        and record.get("settings") == _settings(spec)):
+                    row = self.rows[spec["name"]] = _row_of(record, spec)
+                else:
+                    row = _row(spec, UNFINISHED, error=reason)
+            table.append(row)
+        return table
+
+    def say(self, line: str) -> None:
+        if self.bar is not None:
+            self.bar.write(f"umpcosim: {line}", file=sys.stderr)
+        elif self.notify is not None:
+            self.notify(line)
+
+    def note_lost_workers(self) -> None:
+        if not self.lost_workers and not self.reruns:
+            return
+        n = len(self.lost_workers)
+        who = ("lost a worker" if n == 0 else f"lost worker {self.lost_workers[0]}" if n == 1
+               else f"lost {n} workers ({', '.join(self.lost_workers)})")
+        rerun = (f"re-ran {', '.join(self.reruns)} from the start" if self.reruns
+                 else "no case had to be re-run")
+        self.say(f"{who} during the sweep; {rerun}")
+
+    def stopped(self, cls, cause: str, reason: str):
+        """The exception to raise when the sweep cannot go on: the table written (the finished
+        cases, the others unfinished with reason), the comparison plots removed (they are drawn
+        once every case has run)."""
+        table = self.table(reason)
+        message = f"{cause}; {_count(table)}"
+        try:
+            write_table(table, self.grid, self.out / TABLE_FILE)
+            _remove_comparison_plots(self.out)
+        except OSError as e:
+            message += f"; {_cannot_write(e, self.out / TABLE_FILE)}"
+        return cls(f"{message}; re-run the same command to resume", table)
+
+
+def _count(table: list[dict]) -> str:
+    done = sum(r["status"] in ("ok", "error") for r in table)
+    failed = sum(r["status"] == "error" for r in table)
+    return f"{done} of {len(table)} cases finished" + (f" ({failed} failed)" if failed else "")
+
+
 def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] | None = None,
               stop_time: float | None = None, step: float | None = None, algorithm: str = "gauss-seidel",
               output_interval: float | None = None, workers: int | None = None, scheduler: str | None = None,
               client=None, progress: bool | None = None, plots: bool = True, case_plots: bool = True,
-              resume: bool = True) -> list[dict]:
+              resume: bool = True, overwrite: bool = False, dashboard: str | None = None,
+              notify=None) -> list[dict]:
     """Run the grid (from parse_grid) over a base case; write the table and the comparison plots.
 
     Returns the rows of OUT/sweep.csv (dicts, in grid order). See the module docstring for where
-    the cases run (workers / scheduler / client) and what is written.
+    the cases run (workers / scheduler / client), what is written, and the faults: SweepStopped
+    and SweepInterrupted carry the table written. overwrite: clear OUT's sweep first (needed for
+    another grid or other settings). dashboard: an address for our LocalCluster's dashboard
+    (default none). notify(line): where a note goes (a lost worker; default: stderr).
     """
     from .runner import ensure_built
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    ensure_built()                      # once, here: the workers then find the FMUs up to date
-    validate(grid, case, sets)
-    specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots)
-    rows: dict[str, dict] = {}
-    todo = []
-    for spec in specs:
-        row = done_row(spec) if resume else None
-        if row is not None:
-            rows[spec["name"]] = row
-        else:
-            todo.append(spec)
-    bar = _bar(len(specs), progress)
-    if bar is not None:
-        bar.update(len(rows))
-    failed = 0
-
-    def finished(row):
-        nonlocal failed
-        rows[row["case"]] = row
-        failed += row["status"] != "ok"
-        if bar is not None:
-            bar.update(1)
-            if failed:
-                bar.set_postfix(failed=failed)
-            if row["status"] != "ok":
-                bar.write(f"case {row['case']} failed: {row['error']}")
-
-    result = {}
-
-    def conclude(dask_client=None):
-        """The table, then the comparison plots (on the cluster's workers when there is one)."""
-        table = result["table"] = [rows[s["name"]] for s in specs]
-        write_table(table, grid, out / "sweep.csv")
-        if plots:
-            parts = [(plot_overlays, table, specs, out), (plot_parameters, table, grid, specs, out)]
-            if dask_client is None:
-                for f, *a in parts:
-                    f(*a)
+    if notify is None:
+        def notify(line):
+            print(f"umpcosim: {line}", file=sys.stderr)
+    with _interrupts():
+        try:
+            ensure_built()                  # once, here: the workers then find the FMUs up to date
+            validate(grid, case, sets)
+        except SimulationError:
+            if _INTERRUPTED.is_set():       # the Ctrl-C reached an FMU (pythonfmu: a fatal status)
+                raise SweepInterrupted("interrupted before any case ran") from None
+            raise
+        except KeyboardInterrupt:
+            raise SweepInterrupted("interrupted before any case ran") from None
+        sweep_id = os.urandom(4).hex()
+        specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots,
+                           sweep_id=sweep_id, resume=resume)
+        settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
+                    "algorithm": algorithm, "output_interval": output_interval}
+        mine = _sweep_record(grid, settings)
+        _check_folder(out, mine, [s["name"] for s in specs], overwrite)
+        bar = _bar(len(specs), progress)
+        sweep = _Sweep(grid, specs, out, bar, notify)
+        todo = []
+        for spec in specs:
+            record = _standing_record(spec) if resume and not overwrite else None
+            if record is not None:
+                sweep.rows[spec["name"]] = _row_of(record, spec)
             else:
-                dask_client.gather([dask_client.submit(f, *a, pure=False) for f, *a in parts])
-
-    try:
-        if todo and client is None and scheduler is None and workers == 0:
-            for spec in todo:
-                finished(run_one(spec))
-        elif todo:
-            _run_dask(todo, finished, workers, scheduler, client, conclude)
-    finally:
+                todo.append(spec)
         if bar is not None:
-            bar.close()
-    if "table" not in result:
-        conclude()
+            bar.update(len(sweep.rows))
+        result = {}
+
+        def conclude(dask_client=None):
+            """The table, then the comparison plots (on the cluster's workers when there is one)."""
+            table = sweep.table()
+            try:
+                write_table(table, grid, out / TABLE_FILE)
+            except OSError as e:
+                raise SweepStopped(f"{_cannot_write(e, out / TABLE_FILE)}; {_count(table)}; "
+                                   "re-run the same command to resume", table) from None
+            if sweep.faults:
+                first = next(r["error"] for r in table if any(r is f for f in sweep.faults))
+                more = (f" (and {len(sweep.faults) - 1} more case folder{'s' if len(sweep.faults) > 2 else ''})"
+                        if len(sweep.faults) > 1 else "")
+                raise SweepStopped(f"{first}{more}; {_count(table)}; re-run the same command to resume", table)
+            if plots:
+                try:
+                    _draw(table, grid, specs, out, dask_client)
+                except OSError as e:
+                    raise SweepStopped(f"{_cannot_write(e, out)}; {_count(table)} (table in {out / TABLE_FILE}); "
+                                       "re-run the same command to draw the plots", table) from None
+            result["table"] = table
+
+        local = client is None and scheduler is None        # serial, or on our own LocalCluster
+        serial = local and workers == 0
+        own = None
+        claimed = ended = False
+        quiet = _quiet_dask_logs() if todo and not serial else contextlib.nullcontext()
+        with quiet:
+            try:
+                if todo and client is None and scheduler is not None:
+                    client = own = _connect(scheduler)
+                _claim(out, mine, overwrite)
+                claimed = True
+                if todo and serial:
+                    for spec in todo:
+                        sweep.take(spec, _run_task(spec))
+                elif todo:
+                    _run_dask(sweep, todo, workers, client, dashboard, conclude)
+                if "table" not in result:
+                    conclude()
+                ended = True
+            except KeyboardInterrupt:
+                if not claimed:
+                    raise SweepInterrupted("interrupted before any case ran") from None
+                if local:                       # no attempt of this sweep runs on: remove what they left
+                    _remove_leftovers(out, sweep_id)
+                raise sweep.stopped(SweepInterrupted, "interrupted", "interrupted") from None
+            except _SchedulerLost as e:
+                raise sweep.stopped(SweepStopped, f"lost the scheduler at {e}", "lost the scheduler") from None
+            finally:
+                if own is not None:
+                    with contextlib.suppress(Exception):
+                        own.close(timeout=None if ended else 2)
+                if bar is not None:
+                    bar.close()
+                sweep.note_lost_workers()
+        _remove_leftovers(out)              # every case has run: no attempt of any sweep is needed
     return result["table"]
+
+
+def _draw(table: list[dict], grid, specs: list[dict], out: Path, dask_client=None) -> None:
+    """The comparison plots (the old ones removed first): on the cluster, two figure groups at
+    once, or here if there is no cluster or it fails for any reason but a write error."""
+    _remove_comparison_plots(out)
+    parts = [(plot_overlays, table, specs, out), (plot_parameters, table, grid, specs, out)]
+    if dask_client is not None:
+        try:
+            futures = [dask_client.submit(f, *a, pure=False) for f, *a in parts]
+            dask_client.gather(futures)
+            return
+        except OSError:
+            raise
+        except Exception:  # noqa: BLE001 - a lost scheduler or worker: draw them here
+            pass
+    for f, *a in parts:
+        f(*a)
 
 
 # Our own LocalCluster's workers wake their event loop less often. A case runs in a worker
@@ -305,46 +810,129 @@ QUIET_WORKERS = {
 }
 
 
-def _run_dask(todo: list[dict], finished, workers, scheduler, client, conclude):
+class _SchedulerLost(Exception):
+    """The client lost its scheduler (the message: its address)."""
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs():
+    """Dask's own log lines (a lost worker's, the reconnection attempts', the shutdown's) off the
+    terminal during the sweep: the sweep says what happened in its own lines. Dask gives several
+    of its loggers their own level and handler, so each is raised."""
+    import distributed  # noqa: F401 - configures its loggers as it is imported
+    del distributed
+    manager = logging.Logger.manager
+    loggers = [logging.getLogger(n) for n in list(manager.loggerDict)
+               if n.split(".")[0] in ("distributed", "tornado")]
+    old = {lg: lg.level for lg in loggers + [logging.getLogger("distributed")] if lg.level != logging.NOTSET}
+    for lg in old:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in old.items():
+            lg.setLevel(level)
+
+
+def _connect(address: str):
+    """A Client of the scheduler at address, or SweepStopped (none answers within
+    CONNECT_TIMEOUT, or what answers is no scheduler) / SimulationError (not an address)."""
+    from distributed import Client
+    client = Client.__new__(Client)     # kept on failure, to close it (else its __del__ waits, then prints)
+    try:
+        client.__init__(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        return client
+    except Exception as e:  # noqa: BLE001 - a refused or timed-out connection, or not a scheduler
+        with contextlib.suppress(Exception):
+            client.close(timeout=1)
+        if isinstance(e, ValueError):   # an unknown scheme, no port, ...
+            raise SimulationError(f"--scheduler {address!r}: {e}") from None
+        cause = (f"none answered within {CONNECT_TIMEOUT:g} s" if isinstance(e, OSError)
+                 else f"what answered is not a Dask scheduler: {type(e).__name__}: {str(e)[:80]}")
+        raise SweepStopped(f"cannot reach a Dask scheduler at {address} ({cause}); check --scheduler") from None
+
+
+def _lost(client, e: BaseException) -> bool:
+    return getattr(e, "reason", None) == "scheduler-connection-lost" or getattr(client, "status", "") != "running"
+
+
+def _run_dask(sweep: _Sweep, todo: list[dict], workers, client, dashboard, conclude):
+    """The cases on Dask: on client's cluster, or (client None) on a LocalCluster of our own."""
     import dask
     from distributed import Client, LocalCluster, as_completed
-    cluster = own = None
+    cluster = None
+    pending: dict = {}
+    events: list[dict] = []
+    done = False
     try:
         if client is None:
-            if scheduler is None:
-                n = min(workers or os.cpu_count() or 1, len(todo))
-                with dask.config.set(QUIET_WORKERS):
-                    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
-                own = Client(cluster)
-            else:
-                own = Client(scheduler)
-            client = own
-        futures = {client.submit(run_one, spec, key=f"umpcosim-case-{spec['name']}-{os.urandom(4).hex()}",
-                                 pure=False): spec for spec in todo}
-        for future in as_completed(futures):
-            spec = futures[future]
+            n = min(workers or os.cpu_count() or 1, len(todo))
+            with dask.config.set(QUIET_WORKERS), _sigint_ignored():
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=dashboard or ":0",
+                                       scheduler_kwargs={"dashboard": dashboard is not None},
+                                       silence_logs=logging.CRITICAL + 1, preload=[__name__])
+                client = Client(cluster, set_as_default=False)
+        with contextlib.suppress(Exception):
+            client.subscribe_topic("all", lambda event: events.append(event[1]))
+        address = client.scheduler.address
+        for spec in todo:
+            key = f"umpcosim-case-{spec['name']}-{spec['sweep_id']}"
+            pending[client.submit(_run_task, spec, key=key, pure=False)] = spec
+        for future in as_completed(list(pending), loop=client.loop):
+            spec = pending.pop(future)
             try:
-                row = future.result()
-            except Exception as e:  # noqa: BLE001 - the worker died or the task could not run
-                row = _row(spec, "error", error=f"{type(e).__name__}: {e}")
-                Path(spec["out"]).mkdir(parents=True, exist_ok=True)
-                (Path(spec["out"]) / CASE_FILE).write_text(json.dumps(
-                    {"status": "error", "settings": _settings(spec), "row": row, "error": row["error"]}, indent=2))
-            finished(row)
+                result = future.result()
+            except Exception as e:  # noqa: BLE001 - the workers died, or the task could not run
+                if _lost(client, e):
+                    raise _SchedulerLost(address) from None
+                result = _task_failed(spec, e)
+            finally:
+                future.release()    # a finished case is never run again, whatever its worker does next
+            del future
+            sweep.take(spec, result)
         conclude(client)
+        done = True
     finally:
-        if own is not None:
-            own.close()
+        sweep.lost_workers = [e["worker"] for e in events if isinstance(e, dict)
+                              and e.get("action") == "remove-worker" and not e.get("expected")]
+        with contextlib.suppress(Exception):
+            client.unsubscribe_topic("all")
+        if pending and client.status == "running":
+            with contextlib.suppress(Exception):
+                client.cancel(list(pending))    # queued cases do not start; running ones finish whole
+        pending.clear()
         if cluster is not None:
-            cluster.close()
+            if not done:
+                _kill_workers(cluster)
+            with contextlib.suppress(Exception):
+                client.close(timeout=None if done else 2)
+            with contextlib.suppress(Exception):
+                cluster.close(timeout=None if done else 2)
+
+
+def _kill_workers(cluster) -> None:
+    """End our LocalCluster's worker processes at once (SIGKILL) when the sweep stops: a case
+    runs in a worker thread, which nothing else stops (closing the cluster waits for it, then
+    leaves the process running: an exit that hangs ~10 s). Each Nanny is marked as closing first,
+    so that it does not start a new worker. What a killed case leaves is its temporary folder."""
+    try:
+        from distributed.core import Status
+        nannies = list(cluster.workers.values())
+    except Exception:  # noqa: BLE001 - another Dask: cluster.close's own timeout then
+        return
+    for nanny in nannies:
+        with contextlib.suppress(Exception):
+            nanny.status = Status.closing_gracefully
+            os.kill(nanny.pid, signal.SIGKILL)
 
 
 # -- the table and the plots -------------------------------------------------------------------
 def write_table(rows: list[dict], grid, path: Path) -> None:
+    """sweep.csv, replaced whole (written beside it, then moved onto it)."""
     names = [n for n, _ in grid]
     columns = ["case", "status"] + names + METRIC_COLUMNS + FIXED_COLUMNS
-    with open(path, "w", newline="") as f:
+    with _replacing(Path(path)) as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
         w.writeheader()
         for row in rows:
@@ -408,8 +996,10 @@ def plot_overlays(rows: list[dict], specs: list[dict], out: Path) -> list[Path]:
         t, data, columns, last = read_series(spec["out"])
         runs.append((label(spec["values"]), t, data, columns))
         shapes.append((label(spec["values"]), last))
-    plot_trajectory(runs, out / "trajectories.png")
-    plot_cable_shape(shapes, out / "cable_shapes.png")
+    with _replacing(out / "trajectories.png") as tmp:
+        plot_trajectory(runs, tmp)
+    with _replacing(out / "cable_shapes.png") as tmp:
+        plot_cable_shape(shapes, tmp)
     return [out / "trajectories.png", out / "cable_shapes.png"]
 
 
@@ -447,8 +1037,11 @@ def plot_parameters(rows: list[dict], grid, specs: list[dict], out: Path) -> lis
         fig.suptitle(f"Final offset and mean roll against {name}")
         fig.tight_layout()
         path = out / f"offset_roll_vs_{re.sub(r'[^A-Za-z0-9._+-]', '_', name)}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            with _replacing(path) as tmp:
+                fig.savefig(tmp, dpi=110)
+        finally:
+            plt.close(fig)
         written.append(path)
     return written
 
