@@ -87,6 +87,7 @@ SWEEP_FILE = "sweep.json"
 TABLE_FILE = "sweep.csv"
 TMP_PREFIX = ".tmp-"        # OUT/.tmp-<case>~<sweep id>~<pid>: a case being run
 OLD_PREFIX = ".old-"        # OUT/.old-<case>~...: a case's earlier folder, moved aside to be removed
+_TMP_FILE = re.compile(r"\.(.+)\.\d+-\d+\.tmp(\.[^.]*)?")    # .<stem>.<pid>-<n>.tmp<suffix>: _replacing's
 OVERLAY_PLOTS = ("trajectories.png", "cable_shapes.png")
 PARAMETER_PLOTS = "offset_roll_vs_*.png"
 UNFINISHED = "unfinished"
@@ -207,7 +208,7 @@ def _user_path(path) -> Path:
     parts = []
     for part in Path(path).parts:
         m = re.fullmatch(re.escape(TMP_PREFIX) + r"(.+?)~[^~]*~[^~]*", part)
-        m2 = re.fullmatch(r"\.(.+)\.\d+-\d+\.tmp(\.[^.]*)?", part)
+        m2 = _TMP_FILE.fullmatch(part)
         parts.append(m.group(1) if m else (m2.group(1) + (m2.group(2) or "")) if m2 else part)
     return Path(*parts)
 
@@ -434,15 +435,29 @@ def _task_failed(spec: dict, e: BaseException) -> dict:
     record = _standing_record(spec)
     if record is not None:
         return _result(_row_of(record, spec), attempt=0)
-    row = _row(spec, "error", error=f"{type(e).__name__}: {e}")
     final = Path(spec["out"])
+    stem = f"{TMP_PREFIX}{spec['name']}~{spec.get('sweep_id') or 'run'}~"
+    attempts = 0                                # each left its temporary folder as its worker died
+    with contextlib.suppress(OSError):
+        for p in final.parent.iterdir():
+            if p.name.startswith(stem):
+                attempts += 1
+                shutil.rmtree(p, ignore_errors=True)
+    if type(e).__name__ != "KilledWorker":
+        error = f"{type(e).__name__}: {e}"
+    elif attempts:
+        error = (f"its worker died while running it ({attempts} attempt{'s' if attempts > 1 else ''}; "
+                 "a crash in the case, or too little memory)")
+    else:
+        error = "its worker died before it ran (KilledWorker)"
+    row = _row(spec, "error", error=error)
     with contextlib.suppress(OSError):
         if not (final / CASE_FILE).exists():
             final.mkdir(exist_ok=True)
             _write_whole(final / CASE_FILE, json.dumps(
                 {"status": "error", "settings": _settings(spec), "row": row, "error": row["error"],
                  "sweep_id": spec.get("sweep_id"), "finished": time.time()}, indent=2))
-    return _result(row)
+    return _result(row, attempt=max(attempts, 1))
 
 
 # -- the sweep folder --------------------------------------------------------------------------
@@ -485,7 +500,7 @@ def _clear_sweep(out: Path) -> None:
             if p.name.startswith((TMP_PREFIX, OLD_PREFIX)) or (p / CASE_FILE).exists():
                 shutil.rmtree(p)
         elif (p.name in (SWEEP_FILE, TABLE_FILE) + OVERLAY_PLOTS or p.match(PARAMETER_PLOTS)
-              or re.fullmatch(r"\..+\.\d+-\d+\.tmp(\.[^.]*)?", p.name)):
+              or _TMP_FILE.fullmatch(p.name)):
             p.unlink()
 
 
@@ -509,13 +524,16 @@ def _claim(out: Path, mine: dict, overwrite: bool) -> None:
 
 
 def _remove_leftovers(out: Path, sweep_id: str | None = None) -> None:
-    """Remove the temporary folders of attempts that died (of this sweep only, with sweep_id)
-    and earlier case folders left aside."""
+    """Remove what killed writers left: the temporary folders of attempts that died (of this
+    sweep only, with sweep_id), earlier case folders moved aside, half-written sweep files."""
     with contextlib.suppress(OSError):
         for p in out.iterdir():
             if p.name.startswith(OLD_PREFIX) or (
                     p.name.startswith(TMP_PREFIX) and (sweep_id is None or f"~{sweep_id}~" in p.name)):
                 shutil.rmtree(p, ignore_errors=True)
+            elif _TMP_FILE.fullmatch(p.name) and p.is_file():
+                with contextlib.suppress(OSError):
+                    p.unlink()
 
 
 def _remove_comparison_plots(out: Path) -> None:
@@ -548,11 +566,31 @@ def _bar(total: int, progress: bool | None):
     return tqdm(total=total, unit="case", desc="sweep")
 
 
+# Functions that free FMU instances (file, function): a KeyboardInterrupt is not raised in them.
+_FREEING = {("fmu.py", "free"), ("fmu.py", "_free_live_instances"), ("master.py", "_free")}
+
+
+def _inside_an_fmu(frame) -> bool:
+    """Whether the main thread, at frame, is in a call to an FMU (an fmpy frame on the stack)
+    or frees FMU instances. A KeyboardInterrupt raised there can reach pythonfmu's C++ code
+    (a handler can run from inside a C call, in the frame that made it), which then crashes
+    (SIGSEGV in fmi2Instantiate or, later, in fmi2Terminate, after a Ctrl-C in a serial sweep);
+    and one raised in the FMU's Python code becomes a fatal FMI status."""
+    while frame is not None:
+        path = frame.f_code.co_filename
+        if f"{os.sep}fmpy{os.sep}" in path or (
+                "umpcosim" in path and (os.path.basename(path), frame.f_code.co_name) in _FREEING):
+            return True
+        frame = frame.f_back
+    return False
+
+
 @contextlib.contextmanager
 def _interrupts():
-    """During a sweep (in the main thread): the first Ctrl-C raises KeyboardInterrupt and sets
-    _INTERRUPTED; later ones are ignored while the sweep winds up. Left alone if SIGINT is
-    ignored (a background job)."""
+    """During a sweep (in the main thread): the first Ctrl-C sets _INTERRUPTED and raises
+    KeyboardInterrupt once the main thread is out of any FMU (_inside_an_fmu; checked again
+    every 20 ms on SIGALRM until it is); later ones are ignored while the sweep winds up. Left
+    alone if SIGINT is ignored (a background job)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -560,18 +598,28 @@ def _interrupts():
     if old is signal.SIG_IGN:
         yield
         return
+    raised = []
 
-    def on_sigint(signum, frame):
-        if not _INTERRUPTED.is_set():
+    def on_signal(signum, frame):
+        if signum == signal.SIGINT:
             _INTERRUPTED.set()
-            raise KeyboardInterrupt
+        if raised or not _INTERRUPTED.is_set():
+            return
+        if _inside_an_fmu(frame):
+            signal.setitimer(signal.ITIMER_REAL, 0.02)
+            return
+        raised.append(True)
+        raise KeyboardInterrupt
 
     _INTERRUPTED.clear()
-    signal.signal(signal.SIGINT, on_sigint)
+    old_alarm = signal.signal(signal.SIGALRM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     try:
         yield
     finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGALRM, old_alarm)
         _INTERRUPTED.clear()
 
 
@@ -635,10 +683,12 @@ class _Sweep:
         return table
 
     def say(self, line: str) -> None:
-        if self.bar is not None:
-            self.bar.write(f"umpcosim: {line}", file=sys.stderr)
-        elif self.notify is not None:
+        if self.notify is not None:
             self.notify(line)
+        elif self.bar is not None:
+            self.bar.write(f"umpcosim: {line}", file=sys.stderr)
+        else:
+            print(f"umpcosim: {line}", file=sys.stderr)
 
     def note_lost_workers(self) -> None:
         if not self.lost_workers and not self.reruns:
@@ -686,9 +736,6 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     """
     from .runner import ensure_built
     out = Path(out)
-    if notify is None:
-        def notify(line):
-            print(f"umpcosim: {line}", file=sys.stderr)
     with _interrupts():
         try:
             ensure_built()                  # once, here: the workers then find the FMUs up to date
