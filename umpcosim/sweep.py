@@ -791,36 +791,38 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
         serial = local and workers == 0
         own = None
         claimed = ended = False
-        quiet = _quiet_dask_logs() if todo and not serial else contextlib.nullcontext()
-        with quiet:
-            try:
-                if todo and client is None and scheduler is not None:
-                    client = own = _connect(scheduler)
-                _claim(out, mine, overwrite)
-                claimed = True
-                if todo and serial:
-                    for spec in todo:
-                        sweep.take(spec, _run_task(spec))
-                elif todo:
-                    _run_dask(sweep, todo, workers, client, dashboard, conclude)
-                if "table" not in result:
-                    conclude()
-                ended = True
-            except KeyboardInterrupt:
-                if not claimed:
-                    raise SweepInterrupted("interrupted before any case ran") from None
-                if local:                       # no attempt of this sweep runs on: remove what they left
-                    _remove_leftovers(out, sweep_id)
-                raise sweep.stopped(SweepInterrupted, "interrupted", "interrupted") from None
-            except _SchedulerLost as e:
-                raise sweep.stopped(SweepStopped, f"lost the scheduler at {e}", "lost the scheduler") from None
-            finally:
-                if own is not None:
-                    with contextlib.suppress(Exception):
-                        own.close(timeout=None if ended else 2)
-                if bar is not None:
-                    bar.close()
-                sweep.note_lost_workers()
+        quiet = _quiet_dask_logs if todo and not serial else contextlib.nullcontext
+        try:
+            with quiet():
+                try:
+                    if todo and client is None and scheduler is not None:
+                        client = own = _connect(scheduler)
+                    _claim(out, mine, overwrite)
+                    claimed = True
+                    if todo and serial:
+                        for spec in todo:
+                            sweep.take(spec, _run_task(spec))
+                    elif todo:
+                        _run_dask(sweep, todo, workers, client, dashboard, conclude)
+                    if "table" not in result:
+                        conclude()
+                    ended = True
+                finally:
+                    if own is not None:
+                        with contextlib.suppress(Exception):
+                            own.close(timeout=None if ended else 2)
+        except KeyboardInterrupt:
+            if not claimed:
+                raise SweepInterrupted("interrupted before any case ran") from None
+            if local:                           # no attempt of this sweep runs on: remove what they left
+                _remove_leftovers(out, sweep_id)
+            raise sweep.stopped(SweepInterrupted, "interrupted", "interrupted") from None
+        except _SchedulerLost as e:
+            raise sweep.stopped(SweepStopped, f"lost the scheduler at {e}", "lost the scheduler") from None
+        finally:
+            if bar is not None:
+                bar.close()
+            sweep.note_lost_workers()
         _remove_leftovers(out)              # every case has run: no attempt of any sweep is needed
     return result["table"]
 
