@@ -132,11 +132,24 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.fixture
+def port_8787_in_use():
+    """Dask's dashboard port taken (by us, unless another cluster already has it)."""
+    with socket.socket() as s:
+        try:
+            s.bind(("", 8787))
+            s.listen()
+        except OSError:
+            pass
+        yield
+
+
 # -- 1. a worker dies ----------------------------------------------------------------------------
-def test_a_dead_worker_reruns_its_case_only(tmp_path):
+def test_a_dead_worker_reruns_its_case_only(tmp_path, port_8787_in_use):
     """Kill (SIGKILL) a worker of the local cluster while it runs its second case, after it
     finished its first: the first is not run again (Dask would recompute it, since the result
-    lived on that worker), the second is, and the sweep says so in one line."""
+    lived on that worker), the second is, and the sweep says so in one line (and nothing about
+    port 8787 being in use: the local cluster serves no dashboard)."""
     out = tmp_path / "s"
     cmd = sweep_cmd(out, "platform.net_buoyancy=1000,1200,1400", *LONG, "--workers", "2")
     proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

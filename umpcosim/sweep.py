@@ -907,8 +907,12 @@ def _lost(client, e: BaseException) -> bool:
 
 def _run_dask(sweep: _Sweep, todo: list[dict], workers, client, dashboard, conclude):
     """The cases on Dask: on client's cluster, or (client None) on a LocalCluster of our own."""
-    import dask
-    from distributed import Client, LocalCluster, as_completed
+    try:
+        import dask
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError as e:
+        raise SweepStopped(f"{e.name or e} is not installed: pip install -e '.[sweep]', or run the cases here with "
+                           "--workers 0") from None
     cluster = None
     pending: dict = {}
     events: list[dict] = []
@@ -917,11 +921,15 @@ def _run_dask(sweep: _Sweep, todo: list[dict], workers, client, dashboard, concl
         if client is None:
             n = min(workers or os.cpu_count() or 1, len(todo))
             with dask.config.set(QUIET_WORKERS), _sigint_ignored():
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=dashboard or ":0",
-                                       scheduler_kwargs={"dashboard": dashboard is not None},
-                                       silence_logs=logging.CRITICAL + 1, preload=[__name__])
-                client = Client(cluster, set_as_default=False)
+                try:
+                    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=dashboard or ":0",
+                                           scheduler_kwargs={"dashboard": dashboard is not None},
+                                           silence_logs=logging.CRITICAL + 1, preload=[__name__])
+                    client = Client(cluster, set_as_default=False)
+                except Exception as e:  # noqa: BLE001 - no processes, no ports, a bad --dashboard ...
+                    raise sweep.stopped(SweepStopped, f"cannot start a local Dask cluster ({type(e).__name__}: "
+                                        f"{e})", "not run") from None
         with contextlib.suppress(Exception):
             client.subscribe_topic("all", lambda event: events.append(event[1]))
         address = client.scheduler.address
