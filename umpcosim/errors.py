@@ -29,6 +29,8 @@ class StepFailure(SimulationError):
 
 class OutputError(SimulationError):
     exit_status = 1
+    errno: int | None = None        # of the OSError behind it (ENOSPC, EFBIG, ...)
+    filename: str | None = None     # the file that could not be written
 
 
 class Interrupted(SimulationError):

@@ -95,6 +95,12 @@ class TimeGrid:
         return ks if ks[-1] == self.n_steps else np.append(ks, self.n_steps)
 
 
+def _output_error(message: str, cause: OSError, path) -> OutputError:
+    error = OutputError(message)
+    error.errno, error.filename = cause.errno, str(path)
+    return error
+
+
 @dataclass(frozen=True)
 class Result:
     """What a run (or the part of it before a failure) recorded.
@@ -163,7 +169,7 @@ class Recorder:
                 self._fh.seek(resume_bytes)
                 self._good_bytes = resume_bytes
         except OSError as e:
-            raise OutputError(f"cannot write {self.csv_path}: {e.strerror or e}") from None
+            raise _output_error(f"cannot write {self.csv_path}: {e.strerror or e}", e, self.csv_path) from None
 
     def _write(self, data: bytes):
         try:
@@ -178,7 +184,7 @@ class Recorder:
                 pass
             upto = (f"it holds the rows up to t = {self._good_time:g} s" if math.isfinite(self._good_time)
                     else "it holds no rows")
-            raise OutputError(f"cannot write {self.csv_path}: {e.strerror or e} ({upto})") from None
+            raise _output_error(f"cannot write {self.csv_path}: {e.strerror or e} ({upto})", e, self.csv_path) from None
         self._good_bytes += len(data)
 
     def flush(self):
