@@ -23,7 +23,7 @@ from umpcosim.master import SimulationError
 from umpcosim.sweep import parse_grid, read_series, read_table, run_sweep
 
 pytest.importorskip("distributed")
-pytestmark = pytest.mark.fmu
+pytestmark = pytest.mark.slow      # Dask clusters and faults provoked for real (about a minute)
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))

@@ -75,7 +75,7 @@ from pathlib import Path
 import numpy as np
 
 from . import ssp
-from .errors import OutputError
+from .errors import Interrupted, OutputError
 from .master import SimulationError
 from .ump import POSE, SUMMARY_COLUMNS
 from .runner import DEFAULT_CASE, parse_value
@@ -371,6 +371,9 @@ def _run_into(spec: dict, tmp: Path, attempt: int) -> dict:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
                            algorithm=spec["algorithm"], out=tmp, output_interval=spec["output_interval"],
                            plots=spec["plots"], progress=False, overwrite=True)
+    except Interrupted:                 # Ctrl-C between two steps of the case (umpcosim.interrupt)
+        _INTERRUPTED.set()
+        raise KeyboardInterrupt from None
     except OutputError as e:            # the case's folder could not be written: not the case's fault
         if e.errno in WRITE_ERRNOS:
             raise OSError(e.errno, os.strerror(e.errno), e.filename) from None
