@@ -36,9 +36,13 @@ def test_units_descriptions_and_structure(built, model):
     structure = root.find("ModelStructure")
     assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs
     assert [int(u.get("index")) for u in structure.find("InitialUnknowns")] == outputs
-    deps = {u.get("dependencies") for u in structure.find("Outputs")}
-    assert deps == ({""} if model == "Platform" else {" ".join(
-        str(i + 1) for i, v in enumerate(variables) if v.get("causality") == "input")})
+    # dependencies as declared (interface.DEPENDENCIES; tests/test_model_structure.py measures them)
+    index = {v.get("name"): i + 1 for i, v in enumerate(variables)}
+    feedthrough = interface.DEPENDENCIES[model]
+    for u in structure.find("Outputs"):
+        name = variables[int(u.get("index")) - 1].get("name")
+        assert u.get("dependencies") == " ".join(str(i) for i in sorted(index[d] for d in feedthrough.get(name, ())))
+    assert any(u.get("dependencies") for u in structure.find("Outputs")) == (model != "Platform")
     cs = root.find("CoSimulation")
     assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
     assert root.find("DefaultExperiment").get("stepSize") == "0.05"

@@ -30,8 +30,6 @@ from .physics import interface
 PHYSICS = paths.PACKAGE / "physics"
 SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
 KERNEL = {"Platform": "platform", "Cable": "cable", "Rotor": "rotor"}
-# outputs that depend directly on inputs (no dependency = a function of the state alone)
-FEEDTHROUGH = {"Platform": False, "Cable": True, "Rotor": True}
 
 
 def sources_digest() -> str:
@@ -84,12 +82,12 @@ def complete_model_description(xml_bytes: bytes, model: str) -> bytes:
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
-    inputs = " ".join(str(index[v.name]) for v in interface.COMPONENTS[model] if v.causality == "input")
     outputs = [v for v in interface.COMPONENTS[model] if v.causality == "output"]
-    deps = inputs if FEEDTHROUGH[model] else ""
+    feedthrough = interface.DEPENDENCIES[model]   # output -> the inputs it reacts to between steps
     out_el = ET.SubElement(structure, "Outputs")
     init_el = ET.SubElement(structure, "InitialUnknowns")
     for v in outputs:
+        deps = " ".join(str(i) for i in sorted(index[name] for name in feedthrough.get(v.name, ())))
         ET.SubElement(out_el, "Unknown", index=str(index[v.name]), dependencies=deps)
         ET.SubElement(init_el, "Unknown", index=str(index[v.name]))
     ET.indent(root)

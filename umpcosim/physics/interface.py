@@ -177,6 +177,48 @@ ROTOR = [
     Var("inflow_speed", "output", "m/s", "Inflow speed used for the loads"),
 ]
 
+
+# ----------------------------------------------------------------------------------------------
+# Direct feedthrough: per output, the inputs it reacts to between steps (setting one of them
+# changes the output at once, without a doStep). An output not listed is a function of the state
+# alone (and of the inputs of the last step). This is the ModelStructure's Outputs dependencies
+# (build.py writes them from here; tests/test_model_structure.py perturbs every input between
+# steps and checks that exactly these outputs move). Dependencies are structural, so each entry
+# holds for every allowed parameter value.
+
+
+def _vec(base: str) -> tuple[str, ...]:
+    return tuple(f"{base}.{a}" for a in AXES)
+
+
+# Cable: the force at the fairlead is the top segment's tension, damping and drag, evaluated with
+# the fairlead's position and velocity; the shape's stations up to the first free node interpolate
+# the fairlead, component by component: station k does when k * segments < N_SHAPE - 1, so with
+# the fewest segments allowed, stations 0 .. (N_SHAPE - 2) // segments.minimum.
+_TOP = _vec("fairlead") + _vec("fairlead_velocity")
+_MIN_SEGMENTS = int(next(v for v in CABLE if v.name == "segments").minimum)
+CABLE_DEPENDENCIES: dict[str, tuple[str, ...]] = {
+    **{name: _TOP for name in _vec("fairlead_force")},
+    "top_tension": _TOP,
+    **{f"shape[{k}].{a}": (f"fairlead.{a}",)
+       for k in range(N_SHAPE) if k * _MIN_SEGMENTS < N_SHAPE - 1 for a in AXES},
+}
+
+# Rotor: the loads at the current travel scale with the inflow, which is the current alone or,
+# with relative_inflow, the current minus hub_velocity.x; the moment acts about the normalised
+# shaft axis. The means over the last and the next step are state (angular_velocity only turns
+# the axis of moment_next, written by doStep).
+_INFLOW = ("hub_velocity.x",)
+ROTOR_DEPENDENCIES: dict[str, tuple[str, ...]] = {
+    "force.x": _INFLOW, "thrust": _INFLOW, "torque": _INFLOW, "power": _INFLOW, "inflow_speed": _INFLOW,
+    **{name: _vec("shaft_axis") + _INFLOW for name in _vec("moment")},
+}
+
+# Platform: no direct feedthrough (its outputs are its state and the loads it last stepped with).
+DEPENDENCIES: dict[str, dict[str, tuple[str, ...]]] = {
+    "Platform": {}, "Cable": CABLE_DEPENDENCIES, "Rotor": ROTOR_DEPENDENCIES,
+}
+
 COMPONENTS = {"Platform": PLATFORM, "Cable": CABLE, "Rotor": ROTOR}
 DESCRIPTIONS = {
     "Platform": "6-DOF Newton-Euler underwater moored platform (Tian, Mao & Song 2018), added mass, strip hydrodynamics, gravity and buoyancy",
