@@ -6,40 +6,19 @@ line on the platform at the fairlead (direct feedthrough of the fairlead positio
 over the last step, the top tension, the anchor force, the top-node mass the platform must
 carry (eq. 14) and the line shape at 21 stations.
 """
-import importlib.util
-import sys
-from pathlib import Path
-
-
-def _physics():
-    """The kernels packed in this FMU, under a module name no other FMU shares."""
-    packed = Path(__file__).resolve().parent / "umpcosim_physics"
-    if not packed.is_dir():  # running from the source tree
-        import umpcosim.physics as physics
-        return physics
-    name = "_umpcosim_physics_" + (packed / "BUILD_ID").read_text().strip()
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, packed / "__init__.py",
-                                                      submodule_search_locations=[str(packed)])
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-physics = _physics()
-import numpy as np  # noqa: E402
-from pythonfmu import DefaultExperiment  # noqa: E402
-from pythonfmu.enums import Fmi2Status  # noqa: E402
+if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
+    import umpcosim.physics as physics
+import numpy as np
 
 _cable = physics.load("cable")
+_fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
 class Cable(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Cable"]
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
     variables = _interface.CABLE
     step_output_keys = ("fairlead_force_mean", "fairlead_force_next")
 
@@ -62,7 +41,7 @@ class Cable(_slave.ComponentSlave):
         over = tension > self._params_cache["breaking_load"]
         if over and not state.get("over_breaking_load", False):
             self.log(f"{self.instance_name}: top tension {tension:.6g} N exceeds breaking_load = "
-                     f"{self._params_cache['breaking_load']:g} N at t = {t + h:g} s", Fmi2Status.warning)
+                     f"{self._params_cache['breaking_load']:g} N at t = {t + h:g} s", _fmi.Fmi2Status.warning)
         return {"r": r, "v": v, "top": fl + h * fv + 0.5 * h * h * fa, "top_v": fv + h * fa, "dt": dt,
                 "force_mean": mean, "force_next": 2.0 * end - mean, "over_breaking_load": over}
 

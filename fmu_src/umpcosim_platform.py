@@ -5,42 +5,19 @@ inertial, held over each step; outputs are the pose of the CB and the kinematics
 the rotor need, including the fairlead acceleration under the loads of the last step. No direct
 feedthrough: every output is a function of the state (and the loads it last stepped with).
 """
-import importlib.util
-import sys
-from pathlib import Path
-
-
-def _physics():
-    """The kernels packed in this FMU, under a module name no other FMU shares.
-
-    Each slave script carries this loader (the three copies are the same on purpose): FMUs in one
-    interpreter share sys.modules, so a loader in a shared module would be one copy for all."""
-    packed = Path(__file__).resolve().parent / "umpcosim_physics"
-    if not packed.is_dir():  # running from the source tree
-        import umpcosim.physics as physics
-        return physics
-    name = "_umpcosim_physics_" + (packed / "BUILD_ID").read_text().strip()
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, packed / "__init__.py",
-                                                      submodule_search_locations=[str(packed)])
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-physics = _physics()
-import numpy as np  # noqa: E402
-from pythonfmu import DefaultExperiment  # noqa: E402
+if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
+    import umpcosim.physics as physics
+import numpy as np
 
 _platform = physics.load("platform")
+_fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
 class Platform(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Platform"]
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
     variables = _interface.PLATFORM
 
     def build(self, params):

@@ -5,38 +5,18 @@ last turns the shaft axis over the coming step for the predicted moment); output
 moment on the platform at the hub (inertial), thrust, torque, power and inflow speed. The state is the
 distance the water has travelled past the rotor, which sets the ripple phase.
 """
-import importlib.util
-import sys
-from pathlib import Path
-
-
-def _physics():
-    """The kernels packed in this FMU, under a module name no other FMU shares."""
-    packed = Path(__file__).resolve().parent / "umpcosim_physics"
-    if not packed.is_dir():  # running from the source tree
-        import umpcosim.physics as physics
-        return physics
-    name = "_umpcosim_physics_" + (packed / "BUILD_ID").read_text().strip()
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, packed / "__init__.py",
-                                                      submodule_search_locations=[str(packed)])
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-physics = _physics()
-from pythonfmu import DefaultExperiment  # noqa: E402
+if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
+    import umpcosim.physics as physics
 
 _rotor = physics.load("rotor")
+_fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
 class Rotor(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Rotor"]
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
     variables = _interface.ROTOR
     step_output_keys = ("force_mean", "moment_mean", "force_next", "moment_next")
 

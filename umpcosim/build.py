@@ -29,18 +29,24 @@ from .physics import interface
 
 PHYSICS = paths.PACKAGE / "physics"
 SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
+BOOTSTRAP = "umpcosim_boot.py"   # the slave module of every FMU (fmu_src/umpcosim_boot.py explains why)
+# pythonfmu's Python modules a slave needs, packed with the kernels (umpcosim/physics/fmi.py)
+PYTHONFMU_MODULES = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
+ENVIRONMENT_VARIABLE = "UMPCOSIM_FMU_PYTHONPATH"   # read by the bootstrap: folders instead of the recorded ones
 KERNEL = {"Platform": "platform", "Cable": "cable", "Rotor": "rotor"}
 
 
 def sources_digest() -> str:
     """Hash of everything an FMU is made of; a change anywhere means a rebuild."""
     h = hashlib.sha256()
-    files = sorted(PHYSICS.glob("*.py")) + [paths.FMU_SRC_DIR / s for s in SCRIPTS.values()] + [Path(__file__)]
+    files = (sorted(PHYSICS.glob("*.py")) + [paths.FMU_SRC_DIR / s for s in SCRIPTS.values()]
+             + [paths.FMU_SRC_DIR / BOOTSTRAP, Path(__file__)])
     for f in files:
         h.update(f.name.encode())
         h.update(f.read_bytes())
     import pythonfmu
     h.update(pythonfmu.__version__.encode())
+    h.update(environment_record().encode())    # the Python the FMUs are bound to
     return h.hexdigest()[:16]
 
 
@@ -155,6 +161,104 @@ def write_markdown_docs(folder: Path) -> list[Path]:
     return paths
 
 
+def slave_module(model: str, build_id: str) -> str:
+    """The name pythonfmu imports the FMU's bootstrap under: unique to the FMU and the build."""
+    return f"_umpcosim_slave_{model.lower()}_{build_id}"
+
+
+def _python_folders() -> list[str]:
+    """The folders of this Python's environment the FMUs need: the interpreter's own library
+    (stdlib, lib-dynload), the site folders, and wherever NumPy, SciPy and numba are."""
+    import importlib.util
+    import sysconfig
+    p = sysconfig.get_paths()
+    folders = [p["stdlib"], p["platstdlib"], os.path.join(p["platstdlib"], "lib-dynload"), p["purelib"], p["platlib"]]
+    for name in ("numpy", "scipy", "numba", "llvmlite"):
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            folders.append(str(Path(list(spec.submodule_search_locations)[0]).parent))
+    seen, out = set(), []
+    for f in folders:
+        f = os.path.realpath(f)
+        if f not in seen and os.path.isdir(f):
+            seen.add(f)
+            out.append(f)
+    return out
+
+
+def libpython() -> Path | None:
+    """The shared Python library of this interpreter (None if it has none, e.g. a static build)."""
+    import sysconfig
+    names = [sysconfig.get_config_var(k) for k in ("INSTSONAME", "LDLIBRARY")]
+    names = [n for n in names if n and ".so" in n] + [f"libpython{sys.version_info[0]}.{sys.version_info[1]}.so.1.0"]
+    dirs = [sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LIBPL"), os.path.join(sys.base_prefix, "lib")]
+    multiarch = sysconfig.get_config_var("MULTIARCH")
+    if multiarch:
+        dirs += [f"/usr/lib/{multiarch}", f"/lib/{multiarch}"]
+    for d in filter(None, dirs):
+        for n in names:
+            if (Path(d) / n).is_file():
+                return Path(d) / n
+    return None
+
+
+def environment_record() -> str:
+    """umpcosim_physics/ENVIRONMENT: the Python an FMU is built for and the folders its
+    bootstrap puts on sys.path (UMPCOSIM_FMU_PYTHONPATH replaces them)."""
+    lib = libpython()
+    lines = [f"# The Python environment this FMU was built in. The FMU needs Python "
+             f"{sys.version_info[0]}.{sys.version_info[1]} with NumPy, SciPy and numba; set "
+             f"{ENVIRONMENT_VARIABLE} (folders separated by {os.pathsep!r}) to use others than these.",
+             f"python {sys.version_info[0]}.{sys.version_info[1]}"]
+    if lib is not None:
+        lines.append(f"libpython {lib}")
+    lines += [f"path {f}" for f in _python_folders()]
+    return "\n".join(lines) + "\n"
+
+
+def _patchelf() -> str | None:
+    import sysconfig
+    found = shutil.which("patchelf")
+    if found is None:
+        candidate = Path(sysconfig.get_path("scripts")) / "patchelf"
+        found = str(candidate) if candidate.is_file() else None
+    return found
+
+
+def link_libpython(binary: Path) -> None:
+    """Record the dependency of pythonfmu's binary on libpython (and where it is) in the binary,
+    so that a host that is not Python can load it: it needs Python's symbols (PythonFMU issues
+    202 and 192). Needs patchelf (a dependency of umpcosim, from the package index)."""
+    lib = libpython()
+    if lib is None:
+        raise BuildError(f"this Python ({sys.executable}) has no shared library (libpython); the FMUs need one "
+                         "to load into hosts that are not Python")
+    tool = _patchelf()
+    if tool is None:
+        raise BuildError("patchelf is needed to build the FMUs (python3 -m pip install patchelf)")
+    import subprocess
+    needed = subprocess.run([tool, "--print-needed", str(binary)], check=True, capture_output=True, text=True).stdout
+    if lib.name not in needed.split():
+        subprocess.run([tool, "--add-needed", lib.name, str(binary)], check=True, capture_output=True)
+    subprocess.run([tool, "--add-rpath", str(lib.parent), str(binary)], check=True, capture_output=True)
+
+
+def _pack_pythonfmu(folder: Path) -> None:
+    """pythonfmu's Python side (the modules a slave uses), as a subpackage of the packed kernels."""
+    import pythonfmu
+    src = Path(pythonfmu.__file__).parent
+    folder.mkdir()
+    for name in PYTHONFMU_MODULES:
+        shutil.copy2(src / name, folder / name)
+    (folder / "__init__.py").write_text(
+        f'"""pythonfmu {pythonfmu.__version__}\'s Python modules, packed with this FMU\'s kernels (umpcosim/physics/fmi.py)."""\n'
+        "from ._version import __version__  # noqa: F401\n"
+        "from .default_experiment import DefaultExperiment  # noqa: F401\n"
+        "from .enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability  # noqa: F401\n"
+        "from .fmi2slave import Fmi2Slave  # noqa: F401\n"
+        "from .variables import Boolean, Integer, Real, String  # noqa: F401\n")
+
+
 def build_fmu(model: str, dest: Path, build_id: str) -> Path:
     from pythonfmu import FmuBuilder
     with tempfile.TemporaryDirectory(prefix="umpcosim_build_") as tmp:
@@ -164,18 +268,32 @@ def build_fmu(model: str, dest: Path, build_id: str) -> Path:
         for f in PHYSICS.glob("*.py"):
             shutil.copy2(f, packed / f.name)
         (packed / "BUILD_ID").write_text(f"{model}_{build_id}\n")
+        (packed / "ENVIRONMENT").write_text(environment_record())
+        _pack_pythonfmu(packed / "_pythonfmu")
         doc = documentation(model, tmp / "documentation")
         fmu = FmuBuilder.build_FMU(paths.FMU_SRC_DIR / SCRIPTS[model], dest=dest, project_files=[packed],
                                    documentation_folder=doc, canGetAndSetFMUstate=True,
                                    canSerializeFMUstate=True, needsExecutionTool=True)
         sys.modules.pop(Path(SCRIPTS[model]).stem, None)
+        slave = slave_module(model, build_id)
+        binary = tmp / f"{model}.so"
         rewritten = tmp / "rewritten.fmu"
         with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(rewritten, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
+                name = item.filename
+                if name.startswith("resources/pythonfmu/"):
+                    continue      # pythonfmu's own copy: the slaves use the one packed with the kernels
+                data = zin.read(name)
+                if name == "modelDescription.xml":
                     data = complete_model_description(data, model)
+                elif name == "resources/slavemodule.txt":
+                    data = slave.encode()
+                elif name == f"binaries/linux64/{model}.so":
+                    binary.write_bytes(data)
+                    link_libpython(binary)
+                    data = binary.read_bytes()
                 zout.writestr(item, data)
+            zout.write(paths.FMU_SRC_DIR / BOOTSTRAP, f"resources/{slave}.py")
         shutil.move(rewritten, fmu)
     return Path(fmu)
 

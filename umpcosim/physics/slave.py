@@ -30,10 +30,8 @@ import traceback
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.enums import Fmi2Status
-
 from . import datafile
+from .fmi import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Status, Fmi2Variability, Integer, Real, String
 from .interface import Var, flat_names
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}

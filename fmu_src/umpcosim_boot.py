@@ -1,0 +1,147 @@
+"""The slave module of every umpcosim FMU: what pythonfmu's binary loads first.
+
+`python build_fmu.py` packs this file into each FMU as resources/<module>.py, under a module
+name unique to the FMU and its build (resources/slavemodule.txt names it), beside the FMU's
+script (resources/umpcosim_<model>.py) and the kernels (resources/umpcosim_physics/).
+
+pythonfmu's binary (0.7), for every instance it creates: puts the resources folder at the
+front of sys.path, imports the slave module (run once, at the first instance), then reads the
+file again and runs it in the module's namespace with fresh local variables, takes the class
+found among those locals that derives from a class named Fmi2Slave, and drops one reference to
+the module's namespace that it does not own. So this file does its work once, at the import,
+and every later run only hands back the class made then, takes the resources folder off
+sys.path again and gives the namespace its reference back: nothing is executed, appended or
+leaked per instance.
+
+The import, before anything else:
+  1. checks the Python (the minor version the FMU was built with) and puts the folders of the
+     Python environment recorded at build time (umpcosim_physics/ENVIRONMENT: the interpreter's
+     own library and where NumPy, SciPy and numba are) on sys.path where missing, or instead the
+     folders listed in the environment variable UMPCOSIM_FMU_PYTHONPATH (os.pathsep-separated);
+  2. makes the Python library's symbols visible to extension modules when a host that is not
+     Python loaded it privately (RTLD_LOCAL, as dlopen does by default);
+  3. loads the kernels and the pythonfmu Python modules packed with them under a package name
+     unique to this FMU and build, and runs the FMU's script with them.
+It never imports pythonfmu, umpcosim or anything else by a name another FMU or the host could
+hold: whatever those have imported is left alone and not used.
+"""
+import sys
+
+if "Slave" not in globals():         # the import: everything happens here, once
+
+    def _environment(here: str) -> list[str]:
+        """Folders to add to sys.path: UMPCOSIM_FMU_PYTHONPATH, else those recorded at build time."""
+        import os
+        record = os.path.join(here, "umpcosim_physics", "ENVIRONMENT")
+        version, folders = None, []
+        with open(record, encoding="utf-8") as fh:
+            for line in fh:
+                key, _, value = line.strip().partition(" ")
+                if key == "python":
+                    version = value
+                elif key == "path":
+                    folders.append(value)
+        running = "%d.%d" % sys.version_info[:2]
+        if version is not None and version != running:
+            raise ImportError(f"this FMU was built for Python {version} and is loaded into Python {running}; "
+                              f"build it with Python {running} (python build_fmu.py)")
+        override = os.environ.get("UMPCOSIM_FMU_PYTHONPATH")
+        if override is not None:
+            folders = [f for f in override.split(os.pathsep) if f]
+        return folders
+
+    def _promote_libpython() -> None:
+        """Make an already loaded libpython global (RTLD_GLOBAL) so extension modules find it.
+
+        A C host that dlopens the FMU with RTLD_LOCAL gets libpython (a dependency of the FMU's
+        binary) in that private scope, where the interpreter's own extension modules (math,
+        NumPy's) cannot see its symbols. Loading the library again with RTLD_GLOBAL | RTLD_NOLOAD
+        promotes it; _imp does that dlopen (ctypes, itself an extension module, could not), then
+        finds no module init function in it, which is expected."""
+        import os
+        if not (hasattr(os, "RTLD_GLOBAL") and os.path.exists("/proc/self/maps")):
+            return
+        name = "libpython%d.%d" % sys.version_info[:2]
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
+            paths = {line.split(None, 5)[-1].strip() for line in fh if name in line}
+        import _imp
+
+        class _Spec:
+            origin = None
+            name = "_umpcosim_libpython"
+
+        flags = sys.getdlopenflags()
+        try:
+            sys.setdlopenflags(os.RTLD_NOW | os.RTLD_GLOBAL | getattr(os, "RTLD_NOLOAD", 0))
+            for path in sorted(p for p in paths if p.startswith("/")):
+                _Spec.origin = path
+                try:
+                    _imp.create_dynamic(_Spec)
+                except ImportError:
+                    pass
+        finally:
+            sys.setdlopenflags(flags)
+
+    def _load() -> type:
+        here = _RESOURCES
+        for folder in _environment(here):
+            if folder not in sys.path:
+                sys.path.append(folder)
+        _promote_libpython()
+        import importlib.util
+        import os
+        packed = os.path.join(here, "umpcosim_physics")
+        with open(os.path.join(packed, "BUILD_ID"), encoding="utf-8") as fh:
+            build_id = fh.read().strip()                 # "<Model>_<digest>"
+        model = build_id.partition("_")[0]
+
+        def load(name, path, package=None, **namespace):
+            spec = importlib.util.spec_from_file_location(name, path, submodule_search_locations=package)
+            module = importlib.util.module_from_spec(spec)
+            module.__dict__.update(namespace)
+            sys.modules[name] = module
+            try:
+                spec.loader.exec_module(module)
+            except BaseException:
+                del sys.modules[name]
+                raise
+            return module
+
+        physics = load("_umpcosim_physics_" + build_id, os.path.join(packed, "__init__.py"), [packed])
+        for kernel in ("interface", "datafile", "fmi", "slave"):   # everything, while the files exist
+            physics.load(kernel)
+        script = load(f"_umpcosim_{model.lower()}_{build_id.partition('_')[2]}",
+                      os.path.join(here, f"umpcosim_{model.lower()}.py"), physics=physics)
+        return getattr(script, model)
+
+    def _off_sys_path() -> None:
+        """Take off the front of sys.path the resources folder pythonfmu put there (of this or
+        another extraction of this FMU: a folder holding this module's file)."""
+        import os
+        while sys.path and os.path.isfile(os.path.join(sys.path[0], __name__ + ".py")):
+            del sys.path[0]
+
+    def _reference_keeper():
+        """A function that adds one reference to an object: Py_IncRef, or a list that holds it."""
+        try:
+            import ctypes
+            incref = ctypes.pythonapi.Py_IncRef
+            incref.argtypes, incref.restype = [ctypes.py_object], None
+            return incref
+        except (ImportError, AttributeError, OSError):
+            held = []
+            return held.append
+
+    def _instance_run(namespace: dict) -> None:
+        """pythonfmu's run of this file for an instance: undo what it did to sys.path and give
+        the module's namespace back the reference that pythonfmu's findClass releases."""
+        _off_sys_path()
+        _KEEP_REFERENCE(namespace)
+
+    _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
+    Slave = _load()
+    _KEEP_REFERENCE = _reference_keeper()
+    _off_sys_path()
+else:                                # a later run (one per instance): the class made at the import
+    Slave = Slave
+    _instance_run(globals())
