@@ -229,7 +229,7 @@ NASTY = ["", " ", "nan", "NaN", "inf", "-inf", "-0", "0", "-1", "1e400", "1e-400
          "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1"]
 
 
-def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory):
+def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory, monkeypatch):
     """Argument lists built from nasty values (empty, NaN, inf, -0, 1e400, unicode, paths that are
     files, read-only folders): every call ends with a known status, no exception escapes main(),
     and an error is one line. (In this process: a death by signal is the subprocess tests' part.)"""
@@ -237,6 +237,7 @@ def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory
     from hypothesis import strategies as st
 
     base = tmp_path_factory.mktemp("nasty")
+    monkeypatch.chdir(base)              # relative --out values land here, not in the checkout
     a_file = base / "a_file"
     a_file.write_text("x")
     outs = st.sampled_from([str(a_file), str(a_file / "below"), str(_read_only_folder(base)), "", "ü/💥"])
@@ -346,13 +347,14 @@ def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
 
     def limit():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)          # a failed write, not a killed process
-        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))   # FMU binaries fit, not 60 s of rows
+        # the FMU binaries fit, and the first blocks of rows (at most FLUSH_BYTES each), not 200 s of rows
+        resource.setrlimit(resource.RLIMIT_FSIZE, (3_000_000, 3_000_000))
 
-    proc = _cli("run", "--stop-time", "60", "--no-plots", "--out", str(out), preexec_fn=limit)
+    proc = _cli("run", "--stop-time", "200", "--no-plots", "--out", str(out), preexec_fn=limit)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 1, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "results.csv" in lines[0] and "File too large" in lines[0], err
     rows = _whole_rows(out / "results.csv")
-    assert 0 < len(rows) and float(rows[-1][0]) < 60
+    assert 0 < len(rows) and float(rows[-1][0]) < 200
     assert f"rows up to t = {float(rows[-1][0]):g} s" in lines[0]

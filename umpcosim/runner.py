@@ -155,6 +155,8 @@ def ensure_built(quiet: bool = True) -> Path:
 def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
     """The output folder, made and checked writable; refused if it is a file or holds another
     run's files (RUN_FILES), unless overwrite, which removes those files first."""
+    if not str(out).strip():
+        raise SimulationError(f"{option} {str(out)!r}: an empty folder name")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise SimulationError(f"{option} {out}: is a file, not a folder")
