@@ -138,10 +138,22 @@ if "Slave" not in globals():         # the import: everything happens here, once
         _off_sys_path()
         _KEEP_REFERENCE(namespace)
 
+    class _Found:
+        """What a later run leaves in its locals for pythonfmu's findClass, which only reads the
+        names in its class's __mro__ (it leaks their text, so the shorter the better) and then
+        takes the class of that name from the module: a class Slave whose base is named
+        Fmi2Slave, with a short module name."""
+
+        class Fmi2Slave:
+            __module__ = "u"
+
+        class Slave(Fmi2Slave):
+            __module__ = "u"
+
     _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
     Slave = _load()
     _KEEP_REFERENCE = _reference_keeper()
     _off_sys_path()
-else:                                # a later run (one per instance): the class made at the import
-    Slave = Slave
+else:                                # a later run (one per instance): nothing is made again
+    Slave = _Found.Slave             # pythonfmu then takes the module's Slave, the class made at the import
     _instance_run(globals())

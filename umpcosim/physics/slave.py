@@ -31,6 +31,7 @@ from __future__ import annotations
 import copy
 import math
 import traceback
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -164,9 +165,10 @@ class ComponentSlave(Fmi2Slave):
         variability = (Fmi2Variability.fixed if v.causality == "parameter"
                        else Fmi2Variability.continuous if v.type == "Real" else Fmi2Variability.discrete)
         name = v.name
+        me = weakref.ref(self)   # no reference cycle: a freed instance goes at once, not at the next gc
         self.register_variable(_TYPES[v.type](
             name, causality=causality, variability=variability, description=v.description,
-            getter=lambda: self._get(name), setter=lambda value: self._set(name, value)), nested=False)
+            getter=lambda: me()._get(name), setter=lambda value: me()._set(name, value)), nested=False)
 
     # -- FMI plumbing -------------------------------------------------------------------------
     def _get(self, name):
