@@ -94,6 +94,11 @@ if "Slave" not in globals():         # the import: everything happens here, once
         with open(os.path.join(packed, "BUILD_ID"), encoding="utf-8") as fh:
             build_id = fh.read().strip()                 # "<Model>_<digest>"
         model = build_id.partition("_")[0]
+        global _MODEL, _PYSTATE_OFFSET
+        _MODEL, _PYSTATE_OFFSET = model, None
+        if os.path.isfile(os.path.join(packed, "PYSTATE")):
+            with open(os.path.join(packed, "PYSTATE"), encoding="utf-8") as fh:
+                _PYSTATE_OFFSET = int(fh.read().strip(), 16)
 
         def load(name, path, package=None, **namespace):
             spec = importlib.util.spec_from_file_location(name, path, submodule_search_locations=package)
@@ -132,9 +137,53 @@ if "Slave" not in globals():         # the import: everything happens here, once
             held = []
             return held.append
 
+    def _hold_py_state(resources: str) -> None:
+        """Hold one more reference to the interpreter state of pythonfmu's library, so that the
+        process can end cleanly (Linux, once per loaded copy of the library).
+
+        The library keeps its interpreter state in a static std::shared_ptr (its only owner).
+        At process exit the C++ exit handlers destroy that shared_ptr, freeing the state, and
+        then the library's destructor (finalizePythonInterpreter) assigns nullptr to it again:
+        it decrements a counter inside the freed block, which corrupts the heap when the block
+        is in one of malloc's bins ("corrupted double-linked list", "free(): corrupted unsorted
+        chunks": an abort after all work is done, upstream PythonFMU issue 228). With one more
+        reference the exit handler only drops the count to 1 and the destructor releases the
+        state, as the library intends. The shared_ptr's offset in the binary is recorded at
+        build time (umpcosim_physics/PYSTATE); every value is checked before it is touched."""
+        import os
+        if _PYSTATE_OFFSET is None or not os.path.exists("/proc/self/maps"):
+            return
+        binary = os.path.realpath(os.path.join(resources, os.pardir, "binaries", "linux64", _MODEL + ".so"))
+        base, end = None, 0
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                fields = line.split(None, 5)
+                if len(fields) == 6 and fields[5].strip() == binary:
+                    lo, hi = (int(x, 16) for x in fields[0].split("-"))
+                    if int(fields[2], 16) == 0 and (base is None or lo < base):
+                        base = lo
+                    end = max(end, hi)
+        if base is None or base in _HELD_STATES:
+            return
+        import ctypes
+        pointer = base + _PYSTATE_OFFSET
+        if not base < pointer < end:
+            return
+        state, control = ctypes.c_void_p.from_address(pointer).value, ctypes.c_void_p.from_address(pointer + 8).value
+        if not state or not control:
+            return
+        vtable = ctypes.c_void_p.from_address(control).value
+        use_count = ctypes.c_int.from_address(control + 8)
+        if vtable and base <= vtable < end and 1 <= use_count.value < 1000:   # a shared_ptr control block of this library
+            use_count.value += 1
+            _HELD_STATES.add(base)
+
     def _instance_run(namespace: dict) -> None:
         """pythonfmu's run of this file for an instance: undo what it did to sys.path and give
         the module's namespace back the reference that pythonfmu's findClass releases."""
+        import os
+        if sys.path and os.path.isfile(os.path.join(sys.path[0], __name__ + ".py")):
+            _hold_py_state(sys.path[0])    # this instance's resources folder, which pythonfmu put first
         _off_sys_path()
         _KEEP_REFERENCE(namespace)
 
@@ -151,8 +200,10 @@ if "Slave" not in globals():         # the import: everything happens here, once
             __module__ = "u"
 
     _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
+    _HELD_STATES: set = set()
     Slave = _load()
     _KEEP_REFERENCE = _reference_keeper()
+    _hold_py_state(_RESOURCES)
     _off_sys_path()
 else:                                # a later run (one per instance): nothing is made again
     Slave = _Found.Slave             # pythonfmu then takes the module's Slave, the class made at the import

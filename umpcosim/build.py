@@ -243,6 +243,30 @@ def link_libpython(binary: Path) -> None:
     subprocess.run([tool, "--add-rpath", str(lib.parent), str(binary)], check=True, capture_output=True)
 
 
+PYSTATE_SYMBOL = "_ZN12_GLOBAL__N_17pyStateE"   # pythonfmu's static std::shared_ptr<PyState> (PySlaveInstance.cpp)
+
+
+def static_offset(binary: Path, symbol: str = PYSTATE_SYMBOL) -> int | None:
+    """Offset of a 16-byte static object in an ELF64 shared library (from its .symtab), or None."""
+    import struct
+    data = binary.read_bytes()
+    if data[:5] != b"\x7fELF\x02":
+        return None
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize) for i in range(shnum)]
+    for _name, kind, _flags, _addr, offset, size, link, _info, _align, entsize in sections:
+        if kind != 2 or not entsize:          # SHT_SYMTAB
+            continue
+        strtab = sections[link]
+        for k in range(size // entsize):
+            st_name, _st_info, _other, shndx, value, st_size = struct.unpack_from("<IBBHQQ", data, offset + k * entsize)
+            start = strtab[4] + st_name
+            if data[start:data.index(b"\0", start)].decode() == symbol and st_size == 16 and shndx:
+                return value
+    return None
+
+
 def _pack_pythonfmu(folder: Path) -> None:
     """pythonfmu's Python side (the modules a slave uses), as a subpackage of the packed kernels."""
     import pythonfmu
@@ -292,6 +316,9 @@ def build_fmu(model: str, dest: Path, build_id: str) -> Path:
                     binary.write_bytes(data)
                     link_libpython(binary)
                     data = binary.read_bytes()
+                    offset = static_offset(binary)
+                    if offset is not None:    # for the bootstrap's exit fix (fmu_src/umpcosim_boot.py)
+                        zout.writestr("resources/umpcosim_physics/PYSTATE", f"{offset:#x}\n")
                 zout.writestr(item, data)
             zout.write(paths.FMU_SRC_DIR / BOOTSTRAP, f"resources/{slave}.py")
         shutil.move(rewritten, fmu)

@@ -213,5 +213,7 @@ int main(int argc, char **argv) {
         check(units[i].terminate(units[i].c), &units[i], "fmi2Terminate");
         units[i].freeInstance(units[i].c);
     }
+    if (!getenv("FMI2HOST_KEEP_LOADED"))
+        for (int i = n_units - 1; i >= 0; i--) dlclose(units[i].lib);
     return 0;
 }

@@ -1,0 +1,286 @@
+"""The FMUs in hosts other than our master (docs/hosts.md).
+
+* A host written in C (tests/hosts/fmi2host.c, compiled here with the system C compiler) runs
+  each FMU alone and the three coupled, in a process with an empty environment (no
+  LD_PRELOAD, PYTHONHOME or PYTHONPATH); every output equals fmpy's run of the same to 1e-12
+  relative, and the process ends with status 0.
+* A host process that imported another pythonfmu first (or forbids importing one) runs them
+  unchanged.
+* 1000 instantiate/free cycles of each FMU in one process grow its resident memory by less
+  than 2 MB, sys.path not at all.
+"""
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from umpcosim import ssp
+
+pytestmark = pytest.mark.fmu
+
+HOSTS = Path(__file__).resolve().parent / "hosts"
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = ["Platform", "Cable", "Rotor"]
+STOP, STEP = 60.0, 0.05
+RTOL = 1e-12
+
+
+# -- the C host --------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    """The compiled C host (skipped where there is no C compiler)."""
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler (cc or gcc) on this machine to build tests/hosts/fmi2host.c")
+    import fmpy
+    headers = Path(fmpy.__file__).parent / "c-code"
+    exe = tmp_path_factory.mktemp("c_host") / "fmi2host"
+    result = subprocess.run([cc, "-O2", "-o", str(exe), str(HOSTS / "fmi2host.c"), f"-I{headers}", "-ldl"],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return exe
+
+
+def _extract(fmu: Path, folder: Path) -> Path:
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(folder)
+    return folder
+
+
+class Unit:
+    """One FMU of a plan: its extracted folder, model description and start values."""
+
+    def __init__(self, name: str, fmu: Path, folder: Path, parameters: dict | None = None):
+        self.name, self.fmu, self.dir = name, fmu, _extract(fmu, folder)
+        self.md = read_model_description(str(fmu))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.parameters = parameters or {}
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+
+
+def write_plan(path: Path, units: list[Unit], connections: list[tuple], stop: float, step: float) -> list[tuple]:
+    """The C host's plan; returns the recorded (unit, variable) columns."""
+    index = {u.name: u for u in units}
+    lines = [f"stop {stop!r}", f"step {step!r}"]
+    for u in units:
+        lines.append(f"unit {u.name} {u.dir} {u.md.coSimulation.modelIdentifier} {u.md.guid}")
+        for name, value in u.parameters.items():
+            v = u.vars[name]
+            if v.type == "String" and value == (v.start or ""):
+                continue                     # the default string: nothing to set
+            kind = {"Real": "real", "Integer": "int", "Boolean": "bool"}.get(v.type)
+            assert kind is not None, f"the C host sets no {v.type} ({name})"
+            lines.append(f"{kind} {u.name} {v.valueReference} {float(value)!r}")
+    for (su, sv), (du, dv) in connections:
+        lines.append(f"connect {su} {index[su].vars[sv].valueReference} {du} {index[du].vars[dv].valueReference}")
+    columns = [(u.name, o) for u in units for o in u.outputs]
+    lines += [f"output {u} {index[u].vars[o].valueReference}" for u, o in columns]
+    path.write_text("\n".join(lines) + "\n")
+    return columns
+
+
+def run_c_host(exe: Path, plan: Path, out: Path) -> np.ndarray:
+    result = subprocess.run([str(exe), str(plan), str(out)], env={}, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, f"C host exit status {result.returncode}: {result.stderr[-2000:]}"
+    return np.loadtxt(out, delimiter=",", ndmin=2)
+
+
+def run_fmpy(units: list[Unit], connections: list[tuple], stop: float, step: float) -> np.ndarray:
+    """fmpy's run of the C host's algorithm, call for call."""
+    index = {u.name: u for u in units}
+    fmus = {}
+    for u in units:
+        f = FMU2Slave(guid=u.md.guid, unzipDirectory=str(u.dir), modelIdentifier=u.md.coSimulation.modelIdentifier,
+                      instanceName=u.name)
+        f.instantiate()
+        f.setupExperiment(startTime=0.0, stopTime=stop)
+        fmus[u.name] = f
+    for u in units:
+        for name, value in u.parameters.items():
+            v = u.vars[name]
+            if v.type == "String" and value == (v.start or ""):
+                continue
+            setter = {"Real": fmus[u.name].setReal, "Integer": fmus[u.name].setInteger,
+                      "Boolean": fmus[u.name].setBoolean}[v.type]
+            setter([v.valueReference], [{"Real": float, "Integer": int, "Boolean": bool}[v.type](value)])
+    wires = [(fmus[su], index[su].vars[sv].valueReference, fmus[du], index[du].vars[dv].valueReference)
+             for (su, sv), (du, dv) in connections]
+
+    def exchange():
+        values = [src.getReal([vr])[0] for src, vr, _, _ in wires]
+        for (_, _, dst, vr), value in zip(wires, values):
+            dst.setReal([vr], [value])
+
+    for f in fmus.values():
+        f.enterInitializationMode()
+    for _ in range(3):
+        exchange()
+    for f in fmus.values():
+        f.exitInitializationMode()
+    exchange()
+    columns = [(fmus[u.name], u.vars[o].valueReference) for u in units for o in u.outputs]
+    n = int(round(stop / step))
+    rows = np.empty((n + 1, len(columns) + 1))
+    rows[0] = [0.0] + [f.getReal([vr])[0] for f, vr in columns]
+    for k in range(n):
+        for f in fmus.values():
+            f.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
+        exchange()
+        rows[k + 1] = [(k + 1) * step] + [f.getReal([vr])[0] for f, vr in columns]
+    for f in fmus.values():
+        f.terminate()
+        f.freeInstance()
+    return rows
+
+
+def assert_same(c: np.ndarray, ref: np.ndarray, columns: list[tuple]):
+    assert c.shape == ref.shape
+    np.testing.assert_allclose(c[:, 0], ref[:, 0], rtol=0, atol=1e-12)
+    bad = ~np.isclose(c[:, 1:], ref[:, 1:], rtol=RTOL, atol=0.0)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        pytest.fail(f"{columns[col]} at t = {ref[row, 0]:g} s: C host {c[row, col + 1]!r}, fmpy {ref[row, col + 1]!r}")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_c_host_runs_each_fmu_alone(built, c_host, tmp_path, model):
+    unit = Unit(model.lower(), built[model], tmp_path / model)
+    columns = write_plan(tmp_path / "plan.txt", [unit], [], STOP, STEP)
+    c = run_c_host(c_host, tmp_path / "plan.txt", tmp_path / "out.csv")
+    ref = run_fmpy([Unit(model.lower(), built[model], tmp_path / "fmpy")], [], STOP, STEP)
+    assert c.shape[0] == int(round(STOP / STEP)) + 1
+    assert np.ptp(c[:, 1:], axis=0).max() > 0, "nothing moved"
+    assert_same(c, ref, columns)
+
+
+def test_c_host_runs_the_coupled_system(built, c_host, tmp_path):
+    """Jacobi over the SSD's connections, with the SSD's parameter bindings."""
+    system = ssp.read_ssd(ROOT / "ssp" / "SystemStructure.ssd")
+    models = {name: Path(comp.source).stem for name, comp in system.components.items()}
+
+    def units(where):
+        return [Unit(name, built[models[name]], tmp_path / where / name, system.components[name].parameters)
+                for name in system.components]
+
+    connections = [(c.start, c.end) for c in system.connections]
+    assert all(c.factor == 1.0 and c.offset == 0.0 for c in system.connections)
+    plan_units = units("c")
+    columns = write_plan(tmp_path / "plan.txt", plan_units, connections, STOP, STEP)
+    c = run_c_host(c_host, tmp_path / "plan.txt", tmp_path / "out.csv")
+    ref = run_fmpy(units("fmpy"), connections, STOP, STEP)
+    x = columns.index(("platform", "x")) + 1
+    assert c[-1, x] > 1.0, "the platform drifts metres downstream in the first minute"
+    assert_same(c, ref, columns)
+
+
+# -- another pythonfmu in the host -------------------------------------------------------------
+HOST_SCRIPT = textwrap.dedent("""
+    import os, sys
+    mode = sys.argv[1]
+    if mode == "other":                 # a pythonfmu of another version, imported first
+        sys.path.insert(0, sys.argv[2])
+        import pythonfmu
+        assert pythonfmu.__version__ == "0.0.1-other", pythonfmu.__file__
+    elif mode == "none":                # no pythonfmu can be imported at all
+        sys.modules["pythonfmu"] = None
+    from fmpy import simulate_fmu
+    for path in sys.argv[3:]:
+        result = simulate_fmu(path, stop_time=2.0, step_size=0.05, output_interval=0.05)
+        print(os.path.basename(path), repr(result[-1].tolist()))
+    if mode == "other":
+        assert sys.modules["pythonfmu"].__version__ == "0.0.1-other"
+    sys.stdout.flush()
+    os._exit(0)
+""")
+
+OTHER_PYTHONFMU = textwrap.dedent('''
+    """A pythonfmu that is not the one the FMUs were built with: every use of it fails."""
+    __version__ = "0.0.1-other"
+
+
+    class Fmi2Slave:
+        def __init__(self, *args, **kwargs):
+            raise RuntimeError("the host's pythonfmu was used")
+
+
+    def __getattr__(name):
+        raise ImportError(f"the host's pythonfmu has no {name}")
+''')
+
+
+def test_fmus_run_whatever_pythonfmu_the_host_imported(built, tmp_path):
+    other = tmp_path / "other" / "pythonfmu"
+    other.mkdir(parents=True)
+    (other / "__init__.py").write_text(OTHER_PYTHONFMU)
+    (tmp_path / "host.py").write_text(HOST_SCRIPT)
+    paths = [str(built[m]) for m in MODELS]
+    outputs = {}
+    for mode in ("installed", "other", "none"):
+        if mode == "installed":
+            pre = "import pythonfmu\n"       # the installed one, imported by the host first
+            (tmp_path / "host_installed.py").write_text(pre + HOST_SCRIPT)
+            script = tmp_path / "host_installed.py"
+        else:
+            script = tmp_path / "host.py"
+        result = subprocess.run([sys.executable, str(script), mode, str(other.parent), *paths],
+                                capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        assert result.returncode == 0, f"{mode}: {result.stderr[-3000:]}"
+        outputs[mode] = result.stdout
+    assert outputs["other"] == outputs["installed"] == outputs["none"]
+    assert outputs["other"].count(".fmu") == 3
+
+
+# -- memory per instance -----------------------------------------------------------------------
+CYCLES_SCRIPT = textwrap.dedent("""
+    import os, sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    def rss_kib():
+        with open("/proc/self/status") as fh:
+            return next(int(line.split()[1]) for line in fh if line.startswith("VmRSS"))
+
+    path, n = sys.argv[1], int(sys.argv[2])
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="x")
+
+    def cycle():
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 0.05)
+        fmu.terminate()
+        fmu.freeInstance()
+
+    for _ in range(30):
+        cycle()
+    before, path_len = rss_kib(), len(sys.path)
+    for _ in range(n):
+        cycle()
+    print(rss_kib() - before, len(sys.path) - path_len)
+    sys.stdout.flush()
+    os._exit(0)
+""")
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads the resident memory from /proc")
+@pytest.mark.parametrize("model", MODELS)
+def test_no_memory_growth_per_instance(built, tmp_path, model):
+    script = tmp_path / "cycles.py"
+    script.write_text(CYCLES_SCRIPT)
+    result = subprocess.run([sys.executable, str(script), str(built[model]), "1000"],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    growth_kib, path_growth = map(int, result.stdout.split())
+    assert path_growth == 0
+    assert growth_kib < 2048, f"{model}: 1000 instantiate/free cycles grew the resident memory by {growth_kib} KiB"
