@@ -284,3 +284,64 @@ def test_no_memory_growth_per_instance(built, tmp_path, model):
     growth_kib, path_growth = map(int, result.stdout.split())
     assert path_growth == 0
     assert growth_kib < 2048, f"{model}: 1000 instantiate/free cycles grew the resident memory by {growth_kib} KiB"
+
+
+# -- every named case as an SSP, in libcosim (and Ecos) ----------------------------------------
+CASE_POSE = ["platform.x", "platform.y", "platform.z"]
+
+
+def _cases():
+    from umpcosim.build import case_names
+    return case_names()
+
+
+def run_libcosim_ssp(ssp_path: Path, n_steps: int) -> np.ndarray:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(ssp_path))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    platform = execution.slave_index_from_instance_name("platform")
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(platform)}
+    vrs = [refs[name.split(".", 1)[1]] for name in CASE_POSE]
+    pose = np.empty((n_steps, 3))
+    for k in range(n_steps):
+        assert execution.step(1), f"libcosim step {k + 1} of {ssp_path.name} failed"
+        pose[k] = observer.last_real_values(platform, vrs)
+    del execution, observer
+    return pose
+
+
+@pytest.fixture(scope="module")
+def case_builds(built):
+    """The case SSPs `python build_fmu.py` writes beside the FMUs (build/cases/CASE.ssp)."""
+    folder = Path(built["ssp"]).parent / "cases"
+    return {case: folder / f"{case}.ssp" for case in _cases()}
+
+
+@pytest.mark.parametrize("case", _cases())
+def test_case_ssp_runs_unchanged_in_libcosim(built, case_builds, tmp_path, case):
+    pytest.importorskip("libcosimpy")
+    from umpcosim import runner
+    from umpcosim.master import Simulation, load_system
+    n = int(round(STOP / STEP))
+    lib = run_libcosim_ssp(case_builds[case], n)
+    # what `umpcosim run --case CASE --algorithm jacobi` runs (runner.plan's parameters)
+    system = load_system(built["ssp"], workdir=tmp_path / "ssp")
+    ours = Simulation(system, runner.overrides(system, case, None)).run(
+        stop_time=STOP, algorithm="jacobi", keep=CASE_POSE, progress=False)
+    assert ours["columns"] == CASE_POSE
+    diff = np.abs(lib - ours["data"][1:])
+    assert diff.max() < 1e-9, f"{case}: max |libcosim - master| = {diff.max(axis=0)} m (x, y, z)"
+
+
+def test_case_ssp_parameter_sets_share_one_name(case_builds):
+    """Ecos applies a parameter set by its name: every component's set in a case SSP has the same one."""
+    import xml.etree.ElementTree as ET
+    from umpcosim.build import CASE_PARAMETER_SET
+    for case, path in case_builds.items():
+        with zipfile.ZipFile(path) as z:
+            names = {ET.fromstring(z.read(f)).get("name") for f in z.namelist() if f.endswith(".ssv")}
+        assert names == {CASE_PARAMETER_SET}, case

@@ -50,12 +50,13 @@ def sources_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def is_stale(out: Path) -> bool:
+def is_stale(out: Path, cases: bool = False) -> bool:
     stamp = Path(out) / "fmu" / "BUILD_ID"
     fmus = [Path(out) / "fmu" / f"{m}.fmu" for m in SCRIPTS]
     ssp_file = Path(out) / "UMPSystem.ssp"
+    cases = [Path(out) / "cases" / f"{c}.ssp" for c in case_names()] if cases else []
     return not (stamp.exists() and stamp.read_text().strip() == sources_digest()
-                and all(f.exists() for f in fmus) and ssp_file.exists())
+                and all(f.exists() for f in fmus + cases) and ssp_file.exists())
 
 
 def _unit_definitions(units: set[str]) -> ET.Element:
@@ -337,19 +338,73 @@ def build_ssp(out: Path, fmus: dict[str, Path]) -> Path:
     return target
 
 
-def build(out: Path, quiet: bool = False) -> dict[str, Path]:
-    """Build everything into out/; returns the paths written.
+CASE_PARAMETER_SET = "initialValues"   # the one ParameterSet name of every component in a case SSP
+
+
+def case_parameters(case: str) -> dict[str, dict]:
+    """{instance: {variable: value}} of a named case (ssp/cases/CASE.ssv) over the SSD's bindings,
+    with platform.top_node_mass the case's cable's (what our master copies at initialisation and
+    an SSP importer cannot)."""
+    from . import runner
+    from .physics.cable import CableModel
+    system = ssp.read_ssd(paths.SSP_DIR / "SystemStructure.ssd")
+    values = {name: dict(comp.parameters) for name, comp in system.components.items()}
+    case_values = runner.overrides(system, case, None)
+    for inst, given in case_values.items():
+        values[inst].update(given)
+    models = {name: Path(comp.source).stem for name, comp in system.components.items()}
+    cable = next(n for n, m in models.items() if m == "Cable")
+    platform = next(n for n, m in models.items() if m == "Platform")
+    if "top_node_mass" not in case_values.get(platform, {}):
+        full = dict(interface.parameters(interface.CABLE), **values[cable])
+        values[platform]["top_node_mass"] = float(CableModel.from_parameters(full).top_node_mass)
+    return values
+
+
+def build_case_ssp(folder: Path, case: str, fmus: dict[str, Path]) -> Path:
+    """cases/CASE.ssp: the SSD and the same FMUs, with that case's values as the components'
+    parameter bindings, every ParameterSet named CASE_PARAMETER_SET, so that an importer that
+    applies a set by name (Ecos) and one that applies each component's first (libcosim) both
+    run the case as it is."""
+    src = paths.SSP_DIR
+    system = ssp.read_ssd(src / "SystemStructure.ssd")
+    values = case_parameters(case)
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / f"{case}.ssp"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(src / "SystemStructure.ssd", "SystemStructure.ssd")
+        for model, fmu in fmus.items():
+            z.write(fmu, f"resources/{model}.fmu")
+        for name, comp in system.components.items():
+            variables = interface.by_name(interface.COMPONENTS[Path(comp.source).stem])
+            tree = ssp.ssv_tree(values[name], variables, name=CASE_PARAMETER_SET)
+            z.writestr(f"resources/parameters/{name}.ssv",
+                       ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True))
+    return target
+
+
+def case_names() -> list[str]:
+    return sorted(p.stem for p in (paths.SSP_DIR / "cases").glob("*.ssv"))
+
+
+def build(out: Path, quiet: bool = False, cases: bool = True) -> dict[str, Path]:
+    """Build everything into out/ (with cases/CASE.ssp for every named case unless not cases);
+    returns the paths written.
 
     Files are made in a private folder and renamed into place, so a process reading out/ while
     another rebuilds it sees either the old or the new file, never a half-written one."""
     out = Path(out)
     build_id = sources_digest()
     (out / "fmu").mkdir(parents=True, exist_ok=True)
+    if cases:
+        (out / "cases").mkdir(exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".building_", dir=out) as staging:
         staging = Path(staging)
         (staging / "fmu").mkdir()
         made = {model: build_fmu(model, staging / "fmu", build_id) for model in SCRIPTS}
         made["ssp"] = build_ssp(staging, {m: made[m] for m in SCRIPTS})
+        for case in case_names() if cases else []:
+            made[f"cases/{case}"] = build_case_ssp(staging / "cases", case, {m: made[m] for m in SCRIPTS})
         (staging / "fmu" / "BUILD_ID").write_text(build_id + "\n")
         result = {}
         for key, path in made.items():
@@ -378,7 +433,7 @@ def ensure_built(out: Path | None = None, quiet: bool = True) -> Path:
         if not quiet:
             print(f"building the FMUs into {out} ...", flush=True)
         try:
-            build(out, quiet=True)
+            build(out, quiet=True, cases=False)
         except OSError as e:
             where = out if out != cached_build_dir() else f"{out} (the FMU cache; set UMPCOSIM_CACHE_DIR to move it)"
             raise BuildError(f"cannot build the FMUs into {where}: {e.strerror or e}") from None
