@@ -30,7 +30,9 @@ def _inputs(model: str, k: int) -> dict:
         return {"fairlead.x": 0.6 + 0.01 * k, "fairlead.y": -13.2, "fairlead.z": 0.15 * s,
                 "fairlead_velocity.x": 0.05, "fairlead_velocity.y": 0.02 * s, "fairlead_velocity.z": -0.03,
                 "fairlead_acceleration.x": 0.01, "fairlead_acceleration.y": -0.02, "fairlead_acceleration.z": 0.015}
-    return {"shaft_axis.x": 0.95, "shaft_axis.y": 0.2 * s, "shaft_axis.z": -0.1,
+    axis = np.array([0.95, 0.2 * s, -0.1])
+    axis /= np.linalg.norm(axis)           # a unit vector, as the rotor requires
+    return {"shaft_axis.x": axis[0], "shaft_axis.y": axis[1], "shaft_axis.z": axis[2],
             "hub_velocity.x": 0.03 * s, "hub_velocity.y": -0.02, "hub_velocity.z": 0.01,
             "angular_velocity.x": 0.01, "angular_velocity.y": -0.02 * s, "angular_velocity.z": 0.03}
 
