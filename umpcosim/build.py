@@ -2,10 +2,15 @@
 
     python build_fmu.py [--out build] [--ssp-only]
 
-writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu and OUT/UMPSystem.ssp (SystemStructure.ssd
-at its root, resources/*.fmu, resources/parameters/*.ssv). Each FMU packs the physics kernels
-(umpcosim/physics) under a module name unique to that FMU and build, so FMUs loaded into one
-Python interpreter never share, or fight over, a copy.
+writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu, OUT/UMPSystem.ssp (SystemStructure.ssd
+at its root, resources/*.fmu, resources/parameters/*.ssv) and OUT/cases/CASE.ssp for every
+named case (ssp/cases/CASE.ssv as the bindings; not in the runner's cache build). Each FMU packs
+the physics kernels (umpcosim/physics) and pythonfmu's Python modules under a package name
+unique to that FMU and build, so FMUs loaded into one Python interpreter never share, or fight
+over, a copy, nor use the host's pythonfmu. Its slave module is the bootstrap
+fmu_src/umpcosim_boot.py (under a per-build name too); the binary records its libpython
+(patchelf) and resources/umpcosim_physics/ENVIRONMENT the Python environment, so that hosts
+that are not Python run it without any environment variable (docs/hosts.md).
 
 pythonfmu writes no units and an incomplete ModelStructure; this script completes the model
 description from the one declaration of each variable (umpcosim/physics/interface.py):
