@@ -2,10 +2,15 @@
 
     python build_fmu.py [--out build] [--ssp-only]
 
-writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu and OUT/UMPSystem.ssp (SystemStructure.ssd
-at its root, resources/*.fmu, resources/parameters/*.ssv). Each FMU packs the physics kernels
-(umpcosim/physics) under a module name unique to that FMU and build, so FMUs loaded into one
-Python interpreter never share, or fight over, a copy.
+writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu, OUT/UMPSystem.ssp (SystemStructure.ssd
+at its root, resources/*.fmu, resources/parameters/*.ssv) and OUT/cases/CASE.ssp for every
+named case (ssp/cases/CASE.ssv as the bindings; not in the runner's cache build). Each FMU packs
+the physics kernels (umpcosim/physics) and pythonfmu's Python modules under a package name
+unique to that FMU and build, so FMUs loaded into one Python interpreter never share, or fight
+over, a copy, nor use the host's pythonfmu. Its slave module is the bootstrap
+fmu_src/umpcosim_boot.py (under a per-build name too); the binary records its libpython
+(patchelf) and resources/umpcosim_physics/ENVIRONMENT the Python environment, so that hosts
+that are not Python run it without any environment variable (docs/hosts.md).
 
 pythonfmu writes no units and an incomplete ModelStructure; this script completes the model
 description from the one declaration of each variable (umpcosim/physics/interface.py):
@@ -29,29 +34,34 @@ from .physics import interface
 
 PHYSICS = paths.PACKAGE / "physics"
 SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
+BOOTSTRAP = "umpcosim_boot.py"   # the slave module of every FMU (fmu_src/umpcosim_boot.py explains why)
+# pythonfmu's Python modules a slave needs, packed with the kernels (umpcosim/physics/fmi.py)
+PYTHONFMU_MODULES = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
+ENVIRONMENT_VARIABLE = "UMPCOSIM_FMU_PYTHONPATH"   # read by the bootstrap: folders instead of the recorded ones
 KERNEL = {"Platform": "platform", "Cable": "cable", "Rotor": "rotor"}
-# outputs that depend directly on inputs (no dependency = a function of the state alone)
-FEEDTHROUGH = {"Platform": False, "Cable": True, "Rotor": True}
 
 
 def sources_digest() -> str:
     """Hash of everything an FMU is made of; a change anywhere means a rebuild."""
     h = hashlib.sha256()
-    files = sorted(PHYSICS.glob("*.py")) + [paths.FMU_SRC_DIR / s for s in SCRIPTS.values()] + [Path(__file__)]
+    files = (sorted(PHYSICS.glob("*.py")) + [paths.FMU_SRC_DIR / s for s in SCRIPTS.values()]
+             + [paths.FMU_SRC_DIR / BOOTSTRAP, Path(__file__)])
     for f in files:
         h.update(f.name.encode())
         h.update(f.read_bytes())
     import pythonfmu
     h.update(pythonfmu.__version__.encode())
+    h.update(environment_record().encode())    # the Python the FMUs are bound to
     return h.hexdigest()[:16]
 
 
-def is_stale(out: Path) -> bool:
+def is_stale(out: Path, cases: bool = False) -> bool:
     stamp = Path(out) / "fmu" / "BUILD_ID"
     fmus = [Path(out) / "fmu" / f"{m}.fmu" for m in SCRIPTS]
     ssp_file = Path(out) / "UMPSystem.ssp"
+    cases = [Path(out) / "cases" / f"{c}.ssp" for c in case_names()] if cases else []
     return not (stamp.exists() and stamp.read_text().strip() == sources_digest()
-                and all(f.exists() for f in fmus) and ssp_file.exists())
+                and all(f.exists() for f in fmus + cases) and ssp_file.exists())
 
 
 def _unit_definitions(units: set[str]) -> ET.Element:
@@ -84,12 +94,12 @@ def complete_model_description(xml_bytes: bytes, model: str) -> bytes:
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
-    inputs = " ".join(str(index[v.name]) for v in interface.COMPONENTS[model] if v.causality == "input")
     outputs = [v for v in interface.COMPONENTS[model] if v.causality == "output"]
-    deps = inputs if FEEDTHROUGH[model] else ""
+    feedthrough = interface.DEPENDENCIES[model]   # output -> the inputs it reacts to between steps
     out_el = ET.SubElement(structure, "Outputs")
     init_el = ET.SubElement(structure, "InitialUnknowns")
     for v in outputs:
+        deps = " ".join(str(i) for i in sorted(index[name] for name in feedthrough.get(v.name, ())))
         ET.SubElement(out_el, "Unknown", index=str(index[v.name]), dependencies=deps)
         ET.SubElement(init_el, "Unknown", index=str(index[v.name]))
     ET.indent(root)
@@ -157,6 +167,128 @@ def write_markdown_docs(folder: Path) -> list[Path]:
     return paths
 
 
+def slave_module(model: str, build_id: str) -> str:
+    """The name pythonfmu imports the FMU's bootstrap under: unique to the FMU and the build."""
+    return f"_umpcosim_slave_{model.lower()}_{build_id}"
+
+
+def _python_folders() -> list[str]:
+    """The folders of this Python's environment the FMUs need: the interpreter's own library
+    (stdlib, lib-dynload), the site folders, and wherever NumPy, SciPy and numba are."""
+    import importlib.util
+    import sysconfig
+    p = sysconfig.get_paths()
+    folders = [p["stdlib"], p["platstdlib"], os.path.join(p["platstdlib"], "lib-dynload"), p["purelib"], p["platlib"]]
+    for name in ("numpy", "scipy", "numba", "llvmlite"):
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            folders.append(str(Path(list(spec.submodule_search_locations)[0]).parent))
+    seen, out = set(), []
+    for f in folders:
+        f = os.path.realpath(f)
+        if f not in seen and os.path.isdir(f):
+            seen.add(f)
+            out.append(f)
+    return out
+
+
+def libpython() -> Path | None:
+    """The shared Python library of this interpreter (None if it has none, e.g. a static build)."""
+    import sysconfig
+    names = [sysconfig.get_config_var(k) for k in ("INSTSONAME", "LDLIBRARY")]
+    names = [n for n in names if n and ".so" in n] + [f"libpython{sys.version_info[0]}.{sys.version_info[1]}.so.1.0"]
+    dirs = [sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LIBPL"), os.path.join(sys.base_prefix, "lib")]
+    multiarch = sysconfig.get_config_var("MULTIARCH")
+    if multiarch:
+        dirs += [f"/usr/lib/{multiarch}", f"/lib/{multiarch}"]
+    for d in filter(None, dirs):
+        for n in names:
+            if (Path(d) / n).is_file():
+                return Path(d) / n
+    return None
+
+
+def environment_record() -> str:
+    """umpcosim_physics/ENVIRONMENT: the Python an FMU is built for and the folders its
+    bootstrap puts on sys.path (UMPCOSIM_FMU_PYTHONPATH replaces them)."""
+    lib = libpython()
+    lines = [f"# The Python environment this FMU was built in. The FMU needs Python "
+             f"{sys.version_info[0]}.{sys.version_info[1]} with NumPy, SciPy and numba; set "
+             f"{ENVIRONMENT_VARIABLE} (folders separated by {os.pathsep!r}) to use others than these.",
+             f"python {sys.version_info[0]}.{sys.version_info[1]}"]
+    if lib is not None:
+        lines.append(f"libpython {lib}")
+    lines += [f"path {f}" for f in _python_folders()]
+    return "\n".join(lines) + "\n"
+
+
+def _patchelf() -> str | None:
+    import sysconfig
+    found = shutil.which("patchelf")
+    if found is None:
+        candidate = Path(sysconfig.get_path("scripts")) / "patchelf"
+        found = str(candidate) if candidate.is_file() else None
+    return found
+
+
+def link_libpython(binary: Path) -> None:
+    """Record the dependency of pythonfmu's binary on libpython (and where it is) in the binary,
+    so that a host that is not Python can load it: it needs Python's symbols (PythonFMU issues
+    202 and 192). Needs patchelf (a dependency of umpcosim, from the package index)."""
+    lib = libpython()
+    if lib is None:
+        raise BuildError(f"this Python ({sys.executable}) has no shared library (libpython); the FMUs need one "
+                         "to load into hosts that are not Python")
+    tool = _patchelf()
+    if tool is None:
+        raise BuildError("patchelf is needed to build the FMUs (python3 -m pip install patchelf)")
+    import subprocess
+    needed = subprocess.run([tool, "--print-needed", str(binary)], check=True, capture_output=True, text=True).stdout
+    if lib.name not in needed.split():
+        subprocess.run([tool, "--add-needed", lib.name, str(binary)], check=True, capture_output=True)
+    subprocess.run([tool, "--add-rpath", str(lib.parent), str(binary)], check=True, capture_output=True)
+
+
+PYSTATE_SYMBOL = "_ZN12_GLOBAL__N_17pyStateE"   # pythonfmu's static std::shared_ptr<PyState> (PySlaveInstance.cpp)
+
+
+def static_offset(binary: Path, symbol: str = PYSTATE_SYMBOL) -> int | None:
+    """Offset of a 16-byte static object in an ELF64 shared library (from its .symtab), or None."""
+    import struct
+    data = binary.read_bytes()
+    if data[:5] != b"\x7fELF\x02":
+        return None
+    shoff, = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize) for i in range(shnum)]
+    for _name, kind, _flags, _addr, offset, size, link, _info, _align, entsize in sections:
+        if kind != 2 or not entsize:          # SHT_SYMTAB
+            continue
+        strtab = sections[link]
+        for k in range(size // entsize):
+            st_name, _st_info, _other, shndx, value, st_size = struct.unpack_from("<IBBHQQ", data, offset + k * entsize)
+            start = strtab[4] + st_name
+            if data[start:data.index(b"\0", start)].decode() == symbol and st_size == 16 and shndx:
+                return value
+    return None
+
+
+def _pack_pythonfmu(folder: Path) -> None:
+    """pythonfmu's Python side (the modules a slave uses), as a subpackage of the packed kernels."""
+    import pythonfmu
+    src = Path(pythonfmu.__file__).parent
+    folder.mkdir()
+    for name in PYTHONFMU_MODULES:
+        shutil.copy2(src / name, folder / name)
+    (folder / "__init__.py").write_text(
+        f'"""pythonfmu {pythonfmu.__version__}\'s Python modules, packed with this FMU\'s kernels (umpcosim/physics/fmi.py)."""\n'
+        "from ._version import __version__  # noqa: F401\n"
+        "from .default_experiment import DefaultExperiment  # noqa: F401\n"
+        "from .enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability  # noqa: F401\n"
+        "from .fmi2slave import Fmi2Slave  # noqa: F401\n"
+        "from .variables import Boolean, Integer, Real, String  # noqa: F401\n")
+
+
 def build_fmu(model: str, dest: Path, build_id: str) -> Path:
     from pythonfmu import FmuBuilder
     with tempfile.TemporaryDirectory(prefix="umpcosim_build_") as tmp:
@@ -166,18 +298,35 @@ def build_fmu(model: str, dest: Path, build_id: str) -> Path:
         for f in PHYSICS.glob("*.py"):
             shutil.copy2(f, packed / f.name)
         (packed / "BUILD_ID").write_text(f"{model}_{build_id}\n")
+        (packed / "ENVIRONMENT").write_text(environment_record())
+        _pack_pythonfmu(packed / "_pythonfmu")
         doc = documentation(model, tmp / "documentation")
         fmu = FmuBuilder.build_FMU(paths.FMU_SRC_DIR / SCRIPTS[model], dest=dest, project_files=[packed],
                                    documentation_folder=doc, canGetAndSetFMUstate=True,
                                    canSerializeFMUstate=True, needsExecutionTool=True)
         sys.modules.pop(Path(SCRIPTS[model]).stem, None)
+        slave = slave_module(model, build_id)
+        binary = tmp / f"{model}.so"
         rewritten = tmp / "rewritten.fmu"
         with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(rewritten, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
+                name = item.filename
+                if name.startswith("resources/pythonfmu/"):
+                    continue      # pythonfmu's own copy: the slaves use the one packed with the kernels
+                data = zin.read(name)
+                if name == "modelDescription.xml":
                     data = complete_model_description(data, model)
+                elif name == "resources/slavemodule.txt":
+                    data = slave.encode()
+                elif name == f"binaries/linux64/{model}.so":
+                    binary.write_bytes(data)
+                    link_libpython(binary)
+                    data = binary.read_bytes()
+                    offset = static_offset(binary)
+                    if offset is not None:    # for the bootstrap's exit fix (fmu_src/umpcosim_boot.py)
+                        zout.writestr("resources/umpcosim_physics/PYSTATE", f"{offset:#x}\n")
                 zout.writestr(item, data)
+            zout.write(paths.FMU_SRC_DIR / BOOTSTRAP, f"resources/{slave}.py")
         shutil.move(rewritten, fmu)
     return Path(fmu)
 
@@ -194,19 +343,73 @@ def build_ssp(out: Path, fmus: dict[str, Path]) -> Path:
     return target
 
 
-def build(out: Path, quiet: bool = False) -> dict[str, Path]:
-    """Build everything into out/; returns the paths written.
+CASE_PARAMETER_SET = "initialValues"   # the one ParameterSet name of every component in a case SSP
+
+
+def case_parameters(case: str) -> dict[str, dict]:
+    """{instance: {variable: value}} of a named case (ssp/cases/CASE.ssv) over the SSD's bindings,
+    with platform.top_node_mass the case's cable's (what our master copies at initialisation and
+    an SSP importer cannot)."""
+    from . import runner
+    from .physics.cable import CableModel
+    system = ssp.read_ssd(paths.SSP_DIR / "SystemStructure.ssd")
+    values = {name: dict(comp.parameters) for name, comp in system.components.items()}
+    case_values = runner.overrides(system, case, None)
+    for inst, given in case_values.items():
+        values[inst].update(given)
+    models = {name: Path(comp.source).stem for name, comp in system.components.items()}
+    cable = next(n for n, m in models.items() if m == "Cable")
+    platform = next(n for n, m in models.items() if m == "Platform")
+    if "top_node_mass" not in case_values.get(platform, {}):
+        full = dict(interface.parameters(interface.CABLE), **values[cable])
+        values[platform]["top_node_mass"] = float(CableModel.from_parameters(full).top_node_mass)
+    return values
+
+
+def build_case_ssp(folder: Path, case: str, fmus: dict[str, Path]) -> Path:
+    """cases/CASE.ssp: the SSD and the same FMUs, with that case's values as the components'
+    parameter bindings, every ParameterSet named CASE_PARAMETER_SET, so that an importer that
+    applies a set by name (Ecos) and one that applies each component's first (libcosim) both
+    run the case as it is."""
+    src = paths.SSP_DIR
+    system = ssp.read_ssd(src / "SystemStructure.ssd")
+    values = case_parameters(case)
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / f"{case}.ssp"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(src / "SystemStructure.ssd", "SystemStructure.ssd")
+        for model, fmu in fmus.items():
+            z.write(fmu, f"resources/{model}.fmu")
+        for name, comp in system.components.items():
+            variables = interface.by_name(interface.COMPONENTS[Path(comp.source).stem])
+            tree = ssp.ssv_tree(values[name], variables, name=CASE_PARAMETER_SET)
+            z.writestr(f"resources/parameters/{name}.ssv",
+                       ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True))
+    return target
+
+
+def case_names() -> list[str]:
+    return sorted(p.stem for p in (paths.SSP_DIR / "cases").glob("*.ssv"))
+
+
+def build(out: Path, quiet: bool = False, cases: bool = True) -> dict[str, Path]:
+    """Build everything into out/ (with cases/CASE.ssp for every named case unless not cases);
+    returns the paths written.
 
     Files are made in a private folder and renamed into place, so a process reading out/ while
     another rebuilds it sees either the old or the new file, never a half-written one."""
     out = Path(out)
     build_id = sources_digest()
     (out / "fmu").mkdir(parents=True, exist_ok=True)
+    if cases:
+        (out / "cases").mkdir(exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".building_", dir=out) as staging:
         staging = Path(staging)
         (staging / "fmu").mkdir()
         made = {model: build_fmu(model, staging / "fmu", build_id) for model in SCRIPTS}
         made["ssp"] = build_ssp(staging, {m: made[m] for m in SCRIPTS})
+        for case in case_names() if cases else []:
+            made[f"cases/{case}"] = build_case_ssp(staging / "cases", case, {m: made[m] for m in SCRIPTS})
         (staging / "fmu" / "BUILD_ID").write_text(build_id + "\n")
         result = {}
         for key, path in made.items():
@@ -235,7 +438,7 @@ def ensure_built(out: Path | None = None, quiet: bool = True) -> Path:
         if not quiet:
             print(f"building the FMUs into {out} ...", flush=True)
         try:
-            build(out, quiet=True)
+            build(out, quiet=True, cases=False)
         except OSError as e:
             where = out if out != cached_build_dir() else f"{out} (the FMU cache; set UMPCOSIM_CACHE_DIR to move it)"
             raise BuildError(f"cannot build the FMUs into {where}: {e.strerror or e}") from None
