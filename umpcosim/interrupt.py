@@ -36,6 +36,16 @@ def requested() -> bool:
     return _state["count"] > 0
 
 
+def deferring() -> bool:
+    """Inside deferred(): an interrupt must be requested, never raised."""
+    return _state["defer"] > 0
+
+
+def request() -> None:
+    """Ask the deferred loop to stop at its next check (for another SIGINT handler)."""
+    _state["count"] = max(_state["count"], 1)
+
+
 @contextmanager
 def deferred():
     """SIGINT sets requested() instead of raising, in this block (main thread only; elsewhere a

@@ -74,7 +74,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ssp
+from . import interrupt, ssp
 from .errors import Interrupted, OutputError
 from .master import SimulationError
 from .ump import POSE, SUMMARY_COLUMNS
@@ -612,6 +612,9 @@ def _interrupts():
         if signum == signal.SIGINT:
             _INTERRUPTED.set()
         if raised or not _INTERRUPTED.is_set():
+            return
+        if interrupt.deferring():      # a run's step loop: it stops at its next step (Interrupted)
+            interrupt.request()
             return
         if _inside_an_fmu(frame):
             signal.setitimer(signal.ITIMER_REAL, 0.02)
