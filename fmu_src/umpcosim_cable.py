@@ -23,7 +23,6 @@ class Cable(_slave.ComponentSlave):
     step_output_keys = ("fairlead_force_mean", "fairlead_force_next")
 
     def build(self, params):
-        self._params_cache = params
         return _cable.CableModel.from_parameters(params)
 
     def check_initial(self, model, inputs):
@@ -41,10 +40,10 @@ class Cable(_slave.ComponentSlave):
         fl, fv, fa = inputs["fairlead"], inputs["fairlead_velocity"], inputs["fairlead_acceleration"]
         r, v, mean, dt, end = model.advance(fl, fv, state["r"], state["v"], h, fa, state["dt"])
         tension = float(np.sqrt(mean @ mean))
-        over = tension > self._params_cache["breaking_load"]
+        over = tension > model.breaking_load
         if over and not state.get("over_breaking_load", False):
             self.log(f"{self.instance_name}: top tension {tension:.6g} N exceeds breaking_load = "
-                     f"{self._params_cache['breaking_load']:g} N at t = {t + h:g} s", _fmi.Fmi2Status.warning)
+                     f"{model.breaking_load:g} N at t = {t + h:g} s", _fmi.Fmi2Status.warning)
         return {"r": r, "v": v, "top": fl + h * fv + 0.5 * h * h * fa, "top_v": fv + h * fa, "dt": dt,
                 "force_mean": mean, "force_next": 2.0 * end - mean, "over_breaking_load": over}
 

@@ -82,6 +82,7 @@ class CableModel:
     max_step: float
     tolerance: float
     seabed_depth: float
+    breaking_load: float = math.inf     # N: above it the FMU warns
 
     @classmethod
     def from_parameters(cls, p: dict) -> "CableModel":
@@ -105,7 +106,8 @@ class CableModel:
                    rho=p["water_density"], g=p["gravity"], current=np.array([p["current_speed"], 0.0, 0.0]),
                    cd_n=p["cd_normal"], cd_t=p["cd_tangential"], ca_n=p["ca_normal"], ca_t=p["ca_tangential"],
                    anchor=np.array([p[f"anchor.{a}"] for a in "xyz"], dtype=float),
-                   max_step=p["max_internal_step"], tolerance=p["tolerance"], seabed_depth=p["seabed_depth"])
+                   max_step=p["max_internal_step"], tolerance=p["tolerance"], seabed_depth=p["seabed_depth"],
+                   breaking_load=p.get("breaking_load", math.inf))
 
     @property
     def area(self) -> float:
