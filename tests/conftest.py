@@ -16,7 +16,7 @@ TIERS = {
     "unit": {"test_cable_kernel.py", "test_platform_kernel.py", "test_frames.py", "test_ssp.py", "test_docs.py"},
     "fmu": {"test_fmu_cable.py", "test_fmu_platform.py", "test_fmu_rotor.py", "test_fmu_state.py",
             "test_fmu_errors.py", "test_fmpy_cli.py", "test_model_description.py", "test_parameter_bounds.py",
-            "test_init_checks.py", "test_moordyn.py", "test_fuzz.py", "test_model_structure.py"},
+            "test_init_checks.py", "test_moordyn.py", "test_fuzz.py", "test_model_structure.py", "test_cross_check.py"},
     "system": {"test_system.py", "test_cli.py", "test_checkpoint.py", "test_checkpoint_format.py", "test_sweep.py",
                "test_libcosim.py", "test_validation_scripts.py", "test_packaging.py", "test_sweep_faults.py", "test_hosts.py"},
 }

@@ -1,6 +1,6 @@
 """Build the three FMUs and the SSP archive (`python build_fmu.py` in a checkout, `umpcosim build`).
 
-    python build_fmu.py [--out build] [--ssp-only]
+    python build_fmu.py [--out build] [--ssp-only | --cross-check DIR]
 
 writes OUT/fmu/Platform.fmu, Cable.fmu, Rotor.fmu, OUT/UMPSystem.ssp (SystemStructure.ssd
 at its root, resources/*.fmu, resources/parameters/*.ssv) and OUT/cases/CASE.ssp for every
@@ -471,3 +471,236 @@ def regenerate_sources() -> list[Path]:
         raise BuildError("--ssp-only rewrites the sources of a checkout, and this umpcosim is installed "
                          f"({paths.PACKAGE}); run it in a clone of the repository")
     return ssp.write_ssp_sources(root / "ssp") + write_markdown_docs(root / "docs" / "fmus")
+
+
+# --- The FMI Cross-Check layout (`--cross-check DIR`) -----------------------------------------
+# fmus/2.0/cs/PLATFORM/umpcosim/VERSION/MODEL/ with MODEL.fmu, MODEL_in.csv, MODEL_ref.csv,
+# MODEL_ref.opt and ReadMe.md per FMU, as the FMI Cross-Check rules (version 4.1) ask and as
+# fmpy.cross_check.validate_vendor_repo checks them; the reference is fmpy's run of the FMU on
+# MODEL_in.csv, made the way fmpy's cross-check simulates an FMU (docs/hosts.md, "FMI Cross-Check").
+
+CROSS_CHECK_TOOL = "umpcosim"
+CROSS_CHECK_ORDER = ("Rotor", "Cable", "Platform")   # the Platform's constant loads take the rotor's
+CROSS_CHECK_STEP = 0.05        # s, the communication step
+CROSS_CHECK_STOP = 20.0        # s
+CROSS_CHECK_REL_TOL = 1e-4     # _ref.opt's RelTol (the FMUs are fixed-step co-simulation units)
+CSV_LIMIT = 1_000_000          # bytes, a CSV of the rules
+FMU_LIMIT = 10_000_000         # bytes, an FMU (fmpy's validator)
+# the main outputs in MODEL_ref.csv: the rules recommend at most 10 variables
+CROSS_CHECK_OUTPUTS = {
+    "Platform": ("x", "y", "z", "roll", "yaw", "pitch", "fairlead.x", "fairlead.y", "fairlead.z", "hub.x"),
+    "Cable": ("fairlead_force.x", "fairlead_force.y", "fairlead_force.z", "top_tension", "anchor_force.x",
+              "anchor_force.y", "anchor_force.z", "shape[10].x", "shape[10].y", "shape[10].z"),
+    "Rotor": ("force.x", "force.y", "force.z", "moment.x", "moment.y", "moment.z", "thrust", "torque", "power",
+              "inflow_speed"),
+}
+FAIRLEAD_AMPLITUDE = (0.5, 0.1, 0.0)   # m, the Cable's fairlead motion about its default position
+FAIRLEAD_PERIOD = 10.0                 # s
+
+
+def tool_version() -> str:
+    """umpcosim's version: the installed package's, else the FMUs' own."""
+    try:
+        from importlib.metadata import version
+        return version("umpcosim")
+    except Exception:  # noqa: BLE001 - a checkout that is not installed
+        from .physics.slave import ComponentSlave
+        return ComponentSlave.version
+
+
+def _input_names(model: str) -> list[str]:
+    return [v.name for v in interface.COMPONENTS[model] if v.causality == "input"]
+
+
+def cross_check_inputs(model: str, rotor_loads: dict[str, float] | None = None):
+    """MODEL_in.csv's signals (a structured array: time and every input of the FMU).
+
+    Cable: the fairlead moves on an ellipse about its default position (0.5 m in x, 0.1 m in y,
+    period 10 s), with the matching velocity and acceleration. Rotor: a fixed unit shaft axis
+    along x, the hub at rest, no angular velocity. Platform: constant loads, the rotor's load at
+    t = 0 (rotor_loads: its reference's first row) and the pull of a line that holds the platform
+    against its net buoyancy and that thrust."""
+    import numpy as np
+    names = _input_names(model)
+    default = {v.name: float(v.start) for v in interface.COMPONENTS[model] if v.causality == "input"}
+    if model == "Platform":
+        t = np.array([0.0, CROSS_CHECK_STOP])
+    else:
+        t = np.arange(int(round(CROSS_CHECK_STOP / CROSS_CHECK_STEP)) + 1) * CROSS_CHECK_STEP
+    signals = np.zeros(len(t), dtype=[("time", float)] + [(n, float) for n in names])
+    signals["time"] = t
+    for n in names:
+        signals[n] = default[n]
+    if model == "Cable":
+        w = 2 * np.pi / FAIRLEAD_PERIOD
+        for c, a in zip("xyz", FAIRLEAD_AMPLITUDE):
+            signals[f"fairlead.{c}"] = default[f"fairlead.{c}"] + a * np.sin(w * t)
+            signals[f"fairlead_velocity.{c}"] = a * w * np.cos(w * t)
+            signals[f"fairlead_acceleration.{c}"] = -a * w * w * np.sin(w * t)
+    elif model == "Rotor":
+        signals["shaft_axis.x"], signals["shaft_axis.y"], signals["shaft_axis.z"] = 1.0, 0.0, 0.0
+    elif model == "Platform":
+        loads = rotor_loads or {}
+        for c in "xyz":
+            signals[f"rotor_force.{c}"] = loads.get(f"force.{c}", 0.0)
+            signals[f"rotor_moment.{c}"] = loads.get(f"moment.{c}", 0.0)
+        net_buoyancy = float(interface.parameters(interface.PLATFORM)["net_buoyancy"])
+        signals["cable_force.x"] = -loads.get("force.x", 0.0)
+        signals["cable_force.y"] = -net_buoyancy
+        signals["cable_force.z"] = -loads.get("force.z", 0.0)
+    return signals
+
+
+def _number(value: float) -> str:
+    import math
+    value = float(value)
+    if not math.isfinite(value):
+        raise BuildError(f"a value to write in a cross-check CSV is not finite ({value})")
+    return repr(value + 0.0)     # no "-0.0"
+
+
+def write_cross_check_csv(path: Path, signals) -> Path:
+    """A CSV of the rules: quoted names in the first line, time first, unquoted C literals."""
+    names = signals.dtype.names
+    lines = [",".join(f'"{n}"' for n in names)]
+    lines += [",".join(_number(row[n]) for n in names) for row in signals]
+    Path(path).write_text("\n".join(lines) + "\n")
+    return Path(path)
+
+
+def cross_check_reference(fmu: Path, in_csv: Path | None, outputs, stop_time: float = CROSS_CHECK_STOP,
+                          step_size: float = CROSS_CHECK_STEP):
+    """fmpy's run of fmu as fmpy's cross-check simulates one (fmpy.cross_check's simulate):
+    the inputs read back from in_csv, fixed step_size, the outputs named."""
+    import fmpy
+    from fmpy.util import read_csv
+    signals = read_csv(str(in_csv)) if in_csv is not None else None
+    return fmpy.simulate_fmu(str(fmu), validate=False, step_size=step_size, stop_time=stop_time,
+                             input=signals, output=list(outputs))
+
+
+def _readme(model: str, version: str, platform: str) -> str:
+    import fmpy
+    import pythonfmu
+    v = interface.by_name(interface.COMPONENTS[model])
+    outputs = [n for n in (x.name for x in interface.COMPONENTS[model]) if v[n].causality == "output"]
+    inputs = _input_names(model)
+    chosen = CROSS_CHECK_OUTPUTS[model]
+    what = {
+        "Platform": "The inputs are constant (two rows, 0 s and the stop time): the rotor's load at t = 0 "
+                    "(`rotor_force`, `rotor_moment`: the first row of the Rotor's reference) and, as `cable_force`, "
+                    "the pull of a mooring line that holds the platform against its net buoyancy (1000 N upwards, "
+                    "+y) and that thrust (+x). The platform starts at rest at its default pose and answers with a slow "
+                    "drift (the hull's drag in the current) and a roll oscillation under the rotor's torque.",
+        "Cable": "The fairlead moves on an ellipse about its default position (0.25, -13.5, 0) m, 0.5 m in x and "
+                 "0.1 m in y with a period of 10 s: `fairlead.*` = default + a sin(wt), `fairlead_velocity.*` and "
+                 "`fairlead_acceleration.*` its exact derivatives, one row per communication step. The line "
+                 "(20 m, anchor at (0.25, -33.5, 0) m) starts in its static shape; after the first second "
+                 "its top tension follows the motion between about 225 and 275 N.",
+        "Rotor": "The shaft axis is fixed along x (`shaft_axis` = (1, 0, 0)), the hub at rest, no angular "
+                 "velocity, one row per communication step. The rotor answers with its periodic thrust and "
+                 "torque (181 N and 148 N.m with a 20 % ripple at the default current of 0.514 m/s).",
+    }[model]
+    py = f"{sys.version_info[0]}.{sys.version_info[1]}"
+    return f"""# {model}.fmu ({CROSS_CHECK_TOOL} {version})
+
+{interface.DESCRIPTIONS[model]}: one of the three FMI 2.0 co-simulation units of umpcosim, a
+co-simulation of an underwater moored platform that carries a current turbine (Tian, Mao & Song
+2018, Adv. Mech. Eng. 10(2)). The FMU's `documentation/index.html` gives its equations and every
+variable with unit, default and allowed range. All parameters are left at their defaults.
+
+## Inputs (`{model}_in.csv`)
+
+All {len(inputs)} inputs: {", ".join(f"`{n}`" for n in inputs)}; between rows, linear interpolation.
+{what}
+
+## Reference (`{model}_ref.csv`, `{model}_ref.opt`)
+
+Made with fmpy {fmpy.__version__} on {platform} (Python {sys.version.split()[0]}) as fmpy's cross-check
+simulates an FMU: `fmpy.simulate_fmu` with the inputs read from `{model}_in.csv`, start time 0 s, stop
+time {CROSS_CHECK_STOP:g} s, a fixed communication step of {CROSS_CHECK_STEP:g} s, a row at every step.
+The FMU integrates internally; `RelTol` is given because the rules require it. The file holds the
+main {len(chosen)} of the FMU's {len(outputs)} outputs (the rules recommend at most 10 variables):
+{", ".join(f"`{n}`" for n in chosen)}.
+
+## What the FMU needs
+
+It is a pythonfmu {pythonfmu.__version__} FMU: its binary runs the physics in Python, so the importing
+process needs Python {py} (the version it was built with; its shared library, `libpython{py}.so`)
+with NumPy, SciPy and numba. Without numba the cable runs the same code uncompiled, about 100 times
+slower; numba compiles the cable's loop on first use (about 10 s) and keeps it in
+`~/.cache/umpcosim/numba/`. The folders of that Python's standard library and packages are recorded
+in the FMU (`resources/umpcosim_physics/ENVIRONMENT`); on another machine set
+`UMPCOSIM_FMU_PYTHONPATH` to the folders to use instead (separated by `:`). Only {platform} binaries
+were tested. No license check.
+"""
+
+
+def _opt_text() -> str:
+    return (f"StartTime, 0.0\nStopTime, {CROSS_CHECK_STOP!r}\nStepSize, {CROSS_CHECK_STEP!r}\n"
+            f"RelTol, {CROSS_CHECK_REL_TOL!r}\nOutputIntervalLength, {CROSS_CHECK_STEP!r}\n")
+
+
+def cross_check_folder(out_dir: Path, model: str, version: str | None = None, platform: str | None = None) -> Path:
+    import fmpy
+    return (Path(out_dir) / "fmus" / "2.0" / "cs" / (platform or fmpy.platform) / CROSS_CHECK_TOOL
+            / (version or tool_version()) / model)
+
+
+def cross_check(out_dir: Path, fmu_paths: dict[str, Path]) -> dict[str, Path]:
+    """Write the FMI Cross-Check layout of the three FMUs under out_dir (a clone of the
+    fmi-cross-check repository or any folder): out_dir/fmus/2.0/cs/PLATFORM/umpcosim/VERSION/MODEL/
+    with MODEL.fmu, MODEL_in.csv, MODEL_ref.csv, MODEL_ref.opt and ReadMe.md. Each folder is
+    checked with fmpy's validate_test_fmu before it replaces an earlier one of the same version
+    (nothing else in out_dir is touched). Returns {model: folder}."""
+    import fmpy
+    from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
+    out_dir = Path(out_dir)
+    platform = fmpy.platform
+    if platform not in ("darwin64", "linux32", "linux64", "win32", "win64"):
+        raise BuildError(f"the FMI Cross-Check has no platform folder for this machine ({platform})")
+    version = tool_version()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=".umpcosim_cross_check_", dir=out_dir))
+    except OSError as e:
+        raise BuildError(f"cannot write the cross-check files into {out_dir}: {e.strerror or e}") from None
+    try:
+        made, rotor_loads = {}, None
+        for model in CROSS_CHECK_ORDER:
+            folder = cross_check_folder(staging, model, version, platform)
+            folder.mkdir(parents=True)
+            fmu = folder / f"{model}.fmu"
+            shutil.copy2(fmu_paths[model], fmu)
+            if fmu.stat().st_size > FMU_LIMIT:
+                raise BuildError(f"{fmu_paths[model]} is larger than the cross-check's {FMU_LIMIT / 1e6:g} MB")
+            in_csv = write_cross_check_csv(folder / f"{model}_in.csv", cross_check_inputs(model, rotor_loads))
+            try:
+                ref = cross_check_reference(fmu, in_csv, CROSS_CHECK_OUTPUTS[model])
+            except Exception as e:  # noqa: BLE001 - fmpy's and the FMU's errors: one line
+                raise BuildError(f"{model}: the cross-check reference run failed: {e}") from None
+            write_cross_check_csv(folder / f"{model}_ref.csv", ref)
+            if model == "Rotor":
+                rotor_loads = {n: float(ref[n][0]) for n in ref.dtype.names[1:]}
+            (folder / f"{model}_ref.opt").write_text(_opt_text())
+            (folder / "ReadMe.md").write_text(_readme(model, version, platform))
+            for f in (in_csv, folder / f"{model}_ref.csv"):
+                if f.stat().st_size > CSV_LIMIT:
+                    raise BuildError(f"{f.name} is larger than the cross-check's {CSV_LIMIT / 1e6:g} MB")
+            problems = validate_test_fmu(str(folder))
+            if problems:
+                raise BuildError(f"{model}: fmpy's cross-check validation: {problems[0]}")
+            made[model] = folder
+        result = {}
+        for model in SCRIPTS:
+            target = cross_check_folder(out_dir, model, version, platform)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if target.exists():       # an earlier layout of this version: out of the way, then replaced
+                os.replace(target, staging / f"old_{model}")
+            os.replace(made[model], target)
+            result[model] = target
+        return result
+    except OSError as e:
+        raise BuildError(f"cannot write the cross-check files into {out_dir}: {e.strerror or e}") from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)

@@ -187,9 +187,14 @@ def parser() -> argparse.ArgumentParser:
     build.add_argument("--out", default=None, metavar="DIR",
                        help="folder for fmu/*.fmu and UMPSystem.ssp (default: the user cache, "
                             "$UMPCOSIM_CACHE_DIR or ~/.cache/umpcosim)")
-    build.add_argument("--ssp-only", action="store_true",
-                       help="only regenerate ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md "
-                            "from the declarations (in a checkout)")
+    what = build.add_mutually_exclusive_group()
+    what.add_argument("--ssp-only", action="store_true",
+                      help="only regenerate ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md "
+                           "from the declarations (in a checkout)")
+    what.add_argument("--cross-check", default=None, metavar="DIR",
+                      help="also write the FMI Cross-Check layout of the three FMUs under DIR: "
+                           "fmus/2.0/cs/PLATFORM/umpcosim/VERSION/MODEL/ with MODEL.fmu, MODEL_in.csv, "
+                           "MODEL_ref.csv (fmpy's run), MODEL_ref.opt and ReadMe.md")
     return ap
 
 
@@ -208,7 +213,7 @@ def _say(text: str, err: bool = False) -> None:
 
 
 def _build(args) -> int:
-    from .build import BuildError, build, cached_build_dir, regenerate_sources
+    from .build import SCRIPTS, BuildError, build, cached_build_dir, cross_check, regenerate_sources
     try:
         if args.ssp_only:
             for p in regenerate_sources():
@@ -219,8 +224,17 @@ def _build(args) -> int:
         out = Path(args.out) if args.out else cached_build_dir()
         if out.exists() and not out.is_dir():
             raise SimulationError(f"--out {out}: is a file, not a folder")
-        for p in build(out, quiet=True).values():
+        if args.cross_check is not None:
+            if not args.cross_check.strip():
+                raise SimulationError(f"--cross-check {args.cross_check!r}: an empty folder name")
+            if Path(args.cross_check).exists() and not Path(args.cross_check).is_dir():
+                raise SimulationError(f"--cross-check {args.cross_check}: is a file, not a folder")
+        made = build(out, quiet=True)
+        for p in made.values():
             _say(f"built {p}")
+        if args.cross_check is not None:
+            for p in cross_check(Path(args.cross_check), {m: made[m] for m in SCRIPTS}).values():
+                _say(f"wrote {p}")
     except BuildError as e:
         raise SimulationError(str(e)) from None
     except OSError as e:
