@@ -16,6 +16,8 @@ from umpcosim.physics import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("Platform", "Cable", "Rotor")
+# fmpy 0.3.32's cross-check imports scipy.ndimage.filters, deprecated in SciPy 1.8
+pytestmark = pytest.mark.filterwarnings("ignore:Please import:DeprecationWarning")
 
 
 @pytest.fixture(scope="module")
@@ -191,7 +193,6 @@ def test_cli_refuses_a_file_as_the_folder(tmp_path, capsys):
     assert e.value.code == 2
 
 
-@pytest.mark.slow
 def test_build_fmu_py_writes_the_layout(tmp_path):
     """`python build_fmu.py --out B --cross-check DIR` builds the FMUs and writes the layout of those."""
     from fmpy.cross_check.validate_vendor_repo import validate_repo

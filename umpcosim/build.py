@@ -579,34 +579,46 @@ def cross_check_reference(fmu: Path, in_csv: Path | None, outputs, stop_time: fl
                              input=signals, output=list(outputs))
 
 
-def _readme(model: str, version: str, platform: str) -> str:
+def _readme(model: str, version: str, platform: str, ref) -> str:
     import fmpy
+    import numpy as np
     import pythonfmu
-    v = interface.by_name(interface.COMPONENTS[model])
-    outputs = [n for n in (x.name for x in interface.COMPONENTS[model]) if v[n].causality == "output"]
+    outputs = [v.name for v in interface.COMPONENTS[model] if v.causality == "output"]
     inputs = _input_names(model)
     chosen = CROSS_CHECK_OUTPUTS[model]
-    what = {
-        "Platform": "The inputs are constant (two rows, 0 s and the stop time): the rotor's load at t = 0 "
-                    "(`rotor_force`, `rotor_moment`: the first row of the Rotor's reference) and, as `cable_force`, "
-                    "the pull of a mooring line that holds the platform against its net buoyancy (1000 N upwards, "
-                    "+y) and that thrust (+x). The platform starts at rest at its default pose and answers with a slow "
-                    "drift (the hull's drag in the current) and a roll oscillation under the rotor's torque.",
-        "Cable": "The fairlead moves on an ellipse about its default position (0.25, -13.5, 0) m, 0.5 m in x and "
-                 "0.1 m in y with a period of 10 s: `fairlead.*` = default + a sin(wt), `fairlead_velocity.*` and "
-                 "`fairlead_acceleration.*` its exact derivatives, one row per communication step. The line "
-                 "(20 m, anchor at (0.25, -33.5, 0) m) starts in its static shape; after the first second "
-                 "its top tension follows the motion between about 225 and 275 N.",
-        "Rotor": "The shaft axis is fixed along x (`shaft_axis` = (1, 0, 0)), the hub at rest, no angular "
-                 "velocity, one row per communication step. The rotor answers with its periodic thrust and "
-                 "torque (181 N and 148 N.m with a 20 % ripple at the default current of 0.514 m/s).",
-    }[model]
+    start = {v.name: v.start for v in interface.COMPONENTS[model]}
+    if model == "Platform":
+        what = ("The inputs are constant (two rows, 0 s and the stop time): the rotor's load at t = 0 "
+                "(`rotor_force`, `rotor_moment`: the first row of the Rotor's reference) and, as `cable_force`, "
+                f"the pull of a mooring line that holds the platform against its net buoyancy ({start['net_buoyancy']:g} N "
+                "upwards, +y) and that thrust. The platform starts at rest at its default pose and answers with a "
+                "slow drift (the hull's loads in the current, which the inputs do not balance) and a roll "
+                "oscillation under the rotor's torque.")
+    elif model == "Cable":
+        a, fairlead = FAIRLEAD_AMPLITUDE, tuple(start[f"fairlead.{c}"] for c in "xyz")
+        settled = ref["top_tension"][ref["time"] >= 1.0]
+        what = (f"The fairlead moves on an ellipse about its default position ({fairlead[0]:g}, {fairlead[1]:g}, "
+                f"{fairlead[2]:g}) m, {a[0]:g} m in x and {a[1]:g} m in y with a period of {FAIRLEAD_PERIOD:g} s: "
+                "`fairlead.*` = default + a sin(wt), `fairlead_velocity.*` and `fairlead_acceleration.*` its exact "
+                f"derivatives, one row per communication step. The line ({start['length']:g} m, anchor at "
+                f"({start['anchor.x']:g}, {start['anchor.y']:g}, {start['anchor.z']:g}) m) starts in its static shape; "
+                f"after the first second its top tension follows the motion between {np.min(settled):.0f} and "
+                f"{np.max(settled):.0f} N.")
+    else:
+        what = ("The shaft axis is fixed along x (`shaft_axis` = (1, 0, 0)), the hub at rest, no angular "
+                "velocity, one row per communication step. The rotor answers with its periodic thrust and "
+                f"torque ({start['mean_thrust']:g} N and {start['mean_torque']:g} N.m with a "
+                f"{100 * start['thrust_ripple']:g} % ripple at the default current of {start['current_speed']:g} m/s).")
     py = f"{sys.version_info[0]}.{sys.version_info[1]}"
+    lib = libpython()
+    lib_name = lib.name if lib is not None else f"libpython{py}.so"
     return f"""# {model}.fmu ({CROSS_CHECK_TOOL} {version})
 
-{interface.DESCRIPTIONS[model]}: one of the three FMI 2.0 co-simulation units of umpcosim, a
-co-simulation of an underwater moored platform that carries a current turbine (Tian, Mao & Song
-2018, Adv. Mech. Eng. 10(2)). The FMU's `documentation/index.html` gives its equations and every
+{interface.DESCRIPTIONS[model]}.
+
+One of the three FMI 2.0 co-simulation units of umpcosim, a co-simulation of an underwater
+moored platform that carries a current turbine (after Tian, Mao & Song 2018, Adv. Mech. Eng.
+10(2)); each runs alone. The FMU's `documentation/index.html` gives its equations and every
 variable with unit, default and allowed range. All parameters are left at their defaults.
 
 ## Inputs (`{model}_in.csv`)
@@ -626,7 +638,7 @@ main {len(chosen)} of the FMU's {len(outputs)} outputs (the rules recommend at m
 ## What the FMU needs
 
 It is a pythonfmu {pythonfmu.__version__} FMU: its binary runs the physics in Python, so the importing
-process needs Python {py} (the version it was built with; its shared library, `libpython{py}.so`)
+process needs Python {py} (the version it was built with, and its shared library `{lib_name}`)
 with NumPy, SciPy and numba. Without numba the cable runs the same code uncompiled, about 100 times
 slower; numba compiles the cable's loop on first use (about 10 s) and keeps it in
 `~/.cache/umpcosim/numba/`. The folders of that Python's standard library and packages are recorded
@@ -683,7 +695,7 @@ def cross_check(out_dir: Path, fmu_paths: dict[str, Path]) -> dict[str, Path]:
             if model == "Rotor":
                 rotor_loads = {n: float(ref[n][0]) for n in ref.dtype.names[1:]}
             (folder / f"{model}_ref.opt").write_text(_opt_text())
-            (folder / "ReadMe.md").write_text(_readme(model, version, platform))
+            (folder / "ReadMe.md").write_text(_readme(model, version, platform, ref))
             for f in (in_csv, folder / f"{model}_ref.csv"):
                 if f.stat().st_size > CSV_LIMIT:
                     raise BuildError(f"{f.name} is larger than the cross-check's {CSV_LIMIT / 1e6:g} MB")
