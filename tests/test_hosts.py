@@ -345,3 +345,45 @@ def test_case_ssp_parameter_sets_share_one_name(case_builds):
         with zipfile.ZipFile(path) as z:
             names = {ET.fromstring(z.read(f)).get("name") for f in z.namelist() if f.endswith(".ssv")}
         assert names == {CASE_PARAMETER_SET}, case
+
+
+def run_ecos_ssp(ssp_path: Path, n_steps: int) -> np.ndarray:
+    """The platform's x, y, z after each step of the Ecos engine (ecospy) on an SSP. Ecos applies
+    a parameter set only when it is named at initialisation (measured with ecospy: none by
+    default, whatever its name), so every set of a case SSP carries the one name
+    CASE_PARAMETER_SET, and naming it applies the whole case."""
+    from ecospy import EcosSimulation
+
+    from umpcosim.build import CASE_PARAMETER_SET
+    sim = EcosSimulation(step_size=STEP, ssp_path=str(ssp_path))
+    try:
+        sim.init(parameter_set=CASE_PARAMETER_SET)
+        pose = np.empty((n_steps, 3))
+        for k in range(n_steps):
+            sim.step()
+            pose[k] = [sim.get_real(f"platform::{a}") for a in "xyz"]
+        sim.terminate()
+    finally:
+        sim.free()
+    return pose
+
+
+def _ecospy_or_skip():
+    try:
+        import ecospy  # noqa: F401
+    except (ImportError, OSError) as e:      # OSError: the TBB runtime (libtbb12) is missing
+        pytest.skip(f"the Ecos engine's Python binding does not load here: {e}")
+
+
+@pytest.mark.parametrize("case", _cases())
+def test_case_ssp_runs_unchanged_in_ecos(built, case_builds, tmp_path, case):
+    _ecospy_or_skip()
+    from umpcosim import runner
+    from umpcosim.master import Simulation, load_system
+    n = int(round(STOP / STEP))
+    ecos = run_ecos_ssp(case_builds[case], n)
+    system = load_system(built["ssp"], workdir=tmp_path / "ssp")
+    ours = Simulation(system, runner.overrides(system, case, None)).run(
+        stop_time=STOP, algorithm="jacobi", keep=CASE_POSE, progress=False)
+    diff = np.abs(ecos - ours["data"][1:])
+    assert diff.max() < 1e-9, f"{case}: max |Ecos - master| = {diff.max(axis=0)} m (x, y, z)"
