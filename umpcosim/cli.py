@@ -13,6 +13,7 @@ from .ssp import SSPError
 
 
 def _fmt_summary(s: dict) -> str:
+    from .design import format_design
     from .runner import _angle_text
     f, m, a = s["final"], s["mean_last_100s"], s["amplitude_last_100s"]
     deg = 180 / math.pi
@@ -23,6 +24,7 @@ def _fmt_summary(s: dict) -> str:
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
+        *(f"  {line}" for line in (format_design(s["design"]) if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
 

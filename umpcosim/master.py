@@ -52,11 +52,14 @@ class Wiring:
     mean_for_next: (next, mean) name suffixes: in Gauss-Seidel, a connection from `<x><next>.a`
     of a unit that steps before its destination is served from `<x><mean>.a` when that exists
     (the exact mean over the step just taken instead of a prediction of it).
-    keep: the columns a run keeps in memory by default (empty: all of them)."""
+    keep: the columns a run keeps in memory by default (empty: all of them).
+    monitor: a factory of running statistics fed every recorded row (umpcosim.recording.Recorder),
+    or None."""
 
     parameter_links: tuple = ()
     mean_for_next: tuple | None = None
     keep: tuple = ()
+    monitor: object = None
 
 
 def __getattr__(name):            # POSE and SUMMARY_COLUMNS moved to umpcosim.ump
@@ -184,7 +187,7 @@ class Simulation:
             interval = positive_seconds("checkpoint interval", checkpoint_every)
             save_every = grid.every * whole_steps("checkpoint interval", interval, grid.h * grid.every)
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
-        rec = Recorder(grid, columns, keep or list(self.wiring.keep) or columns, results_csv)
+        rec = Recorder(grid, columns, keep or list(self.wiring.keep) or columns, results_csv, self.wiring.monitor)
         settings = {"t0": grid.t0, "stop": grid.stop, "h": grid.h, "every": grid.every, "algorithm": algorithm,
                     "columns": columns, "keep": rec.keep, "parameters": self.parameters}
         self.algorithm = algorithm
@@ -430,10 +433,10 @@ class Simulation:
 
 
 CHECKPOINT_MAGIC = b"UMPCKPT\0"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2        # 2: the recorder's monitor totals ("monitor")
 _CHECKPOINT_TYPES = {"settings": dict, "k": int, "rows": int, "kept": np.ndarray, "kept_t": np.ndarray,
                      "window": tuple, "row": np.ndarray, "last_time": float, "csv_bytes": int, "fmu_states": dict,
-                     "values": dict}
+                     "values": dict, "monitor": np.ndarray}
 
 
 def save_checkpoint(path: str | Path, data: dict):

@@ -107,7 +107,8 @@ class Result:
 
     time (k,), data (k, len(columns)): the kept columns, at most MAX_KEPT rows (every n-th);
     window_time, window_data: the last WINDOW s of them at full resolution; last: the last row,
-    every column; all_columns: every column of results.csv; rows: rows recorded.
+    every column; all_columns: every column of results.csv; rows: rows recorded; monitor: the
+    totals of the recorder's monitor over every row (e.g. umpcosim.design), or None.
     Also readable as a mapping (result["time"]), as the runs' dictionaries were."""
 
     time: np.ndarray
@@ -118,6 +119,7 @@ class Result:
     last: dict
     all_columns: list
     rows: int
+    monitor: dict | None = None
 
     def __getitem__(self, key: str):
         return getattr(self, key)
@@ -129,12 +131,16 @@ class Result:
 class Recorder:
     """Rows of a run: every column to results.csv (blocks of whole rows), and in memory the kept
     columns (at most MAX_KEPT rows: every stride-th row), the last WINDOW s of them at full
-    resolution and the last row whole.
+    resolution and the last row whole; and every row to a monitor, if one is given (a factory
+    taking the columns, whose instances have add(t, row), totals(), state() -> float64 array and
+    restore(array): running statistics of the whole run, in constant memory).
 
     state()/restore() give and take what a checkpoint needs to continue exactly."""
 
-    def __init__(self, grid: TimeGrid, columns: list[str], keep: list[str], csv_path: str | Path | None = None):
+    def __init__(self, grid: TimeGrid, columns: list[str], keep: list[str], csv_path: str | Path | None = None,
+                 monitor=None):
         self.grid, self.columns = grid, list(columns)
+        self.monitor = monitor(self.columns) if monitor is not None else None
         self.keep = [c for c in keep if c in self.columns]
         self.keep_idx = [self.columns.index(c) for c in self.keep]
         self.stride = max(1, -(-grid.n_rows // MAX_KEPT))
@@ -219,6 +225,8 @@ class Recorder:
         self.win[self.rows % self.n_win], self.win_t[self.rows % self.n_win] = keep, t
         self.rows += 1
         self.last_time = t
+        if self.monitor is not None:
+            self.monitor.add(t, row)
         if self._fh is not None:
             line = self._fmt % (t, *row.tolist())     # Python floats format faster than NumPy's
             self._pending.append(line)
@@ -234,13 +242,14 @@ class Recorder:
         return Result(time=self.kept_t[:n_kept].copy(), columns=list(self.keep), data=self.kept[:n_kept].copy(),
                       window_time=self.win_t[order], window_data=self.win[order],
                       last=dict(zip(self.columns, self.row.tolist())), all_columns=list(self.columns),
-                      rows=self.rows)
+                      rows=self.rows, monitor=self.monitor.totals() if self.monitor is not None else None)
 
     def state(self) -> dict:
         return {"rows": self.rows, "kept": self.kept[:-(-self.rows // self.stride)].copy(),
                 "kept_t": self.kept_t[:-(-self.rows // self.stride)].copy(),
                 "window": (self.win.copy(), self.win_t.copy()), "row": self.row.copy(),
-                "last_time": self.last_time, "csv_bytes": self.tell()}
+                "last_time": self.last_time, "csv_bytes": self.tell(),
+                "monitor": self.monitor.state() if self.monitor is not None else np.zeros(0)}
 
     def restore(self, saved: dict):
         self.rows = saved["rows"]
@@ -248,4 +257,6 @@ class Recorder:
         self.kept_t[:len(saved["kept_t"])] = saved["kept_t"]
         self.win[:], self.win_t[:] = saved["window"]
         self.row[:] = saved["row"]
+        if self.monitor is not None:
+            self.monitor.restore(saved["monitor"])
         self.last_time = self._good_time = saved["last_time"]

@@ -23,6 +23,7 @@ from . import interrupt, ssp
 from .errors import Interrupted, OutputError, SimulationError, StepFailure
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
+from .design import DesignAccumulator
 from .recording import Recorder, TimeGrid
 from .physics import interface
 from .physics.cable import CableModel
@@ -117,7 +118,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
     y = system.initial_state()
     row = system.output_row(y)
     columns = list(row)
-    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv)
+    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv, DesignAccumulator)
     sparsity = system.sparsity()
     per_chunk = max(1, int(round(chunk / grid.h)))
     times = grid.t0 + np.arange(grid.n_steps + 1) * grid.h

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import paths, ssp
+from . import design, paths, ssp
 from .errors import SimulationError
 from .master import Simulation, load_system
 from .physics import interface
@@ -244,7 +244,8 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
               error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None) -> dict:
     """summary.json (and the plots) of a run; returns the summary. A run that did not finish
     (status "failed" or "interrupted") says so, with the error and the time it stopped at; its
-    statistics and plots cover what it computed."""
+    statistics, design block (umpcosim.design, over every recorded row) and plots cover what it
+    computed."""
     summary = {"case": case, "status": status}
     if error:
         summary["error"] = error
@@ -259,6 +260,10 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
     if result is not None and len(result["time"]):
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
+    totals = result.get("monitor") if result is not None else None
+    if totals is not None and totals["rows"] > 0:
+        summary["design"] = design.design_summary(totals, parameters.get("cable", {}).get("breaking_load"),
+                                                  design.physical_rotor_power(parameters))
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:

@@ -77,11 +77,13 @@ import numpy as np
 from . import interrupt, ssp
 from .errors import Interrupted, OutputError
 from .master import SimulationError
+from .design import KEYS as DESIGN_KEYS
 from .ump import POSE, SUMMARY_COLUMNS
 from .runner import DEFAULT_CASE, parse_value
 
 STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitude_last_100s"))
-METRIC_COLUMNS = [f"{stat}.{col}" for stat, _ in STATS for col in SUMMARY_COLUMNS]
+DESIGN_COLUMNS = [f"design.{key}" for key in DESIGN_KEYS]          # summary.json's "design" block
+METRIC_COLUMNS = [f"{stat}.{col}" for stat, _ in STATS for col in SUMMARY_COLUMNS] + DESIGN_COLUMNS
 FIXED_COLUMNS = ["wall_time_s", "run_wall_time_s", "reused", "error", "folder"]
 CASE_FILE = "case.json"
 SWEEP_FILE = "sweep.json"
@@ -231,6 +233,10 @@ def _row(spec: dict, status: str, summary: dict | None = None, error: str = "", 
     for stat, key in STATS:
         for col in SUMMARY_COLUMNS:
             row[f"{stat}.{col}"] = summary[key][col] if summary else math.nan
+    design = (summary or {}).get("design") or {}
+    for key in DESIGN_KEYS:
+        value = design.get(key)
+        row[f"design.{key}"] = math.nan if value is None else value
     row["wall_time_s"] = wall
     row["run_wall_time_s"] = summary["wall_time_s"] if summary else math.nan
     row["reused"] = False

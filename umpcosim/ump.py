@@ -9,14 +9,18 @@ platform of ssp/SystemStructure.ssd; nothing here is needed to run another SSD.
   libcosim) and their exact mean over the step just taken (`*_mean`); in Gauss-Seidel, where
   they step before the platform, the platform gets the latter;
 * the columns a run keeps in memory by default (the pose and the top tension), which the
-  summaries and the sweep tables are made of.
+  summaries and the sweep tables are made of;
+* the design monitor (umpcosim.design.DesignAccumulator), fed every recorded row, whose totals
+  become the "design" block of summary.json.
 """
 from __future__ import annotations
 
+from .design import DesignAccumulator
 from .master import Wiring
 
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
 SUMMARY_COLUMNS = POSE + ["cable.top_tension"]
 
 WIRING = Wiring(parameter_links=((("cable", "top_node_mass"), ("platform", "top_node_mass")),),
-                mean_for_next=("_next", "_mean"), keep=tuple(SUMMARY_COLUMNS))
+                mean_for_next=("_next", "_mean"), keep=tuple(SUMMARY_COLUMNS),
+                monitor=DesignAccumulator)
