@@ -22,7 +22,9 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path):
     (out / "run.json").write_text(json.dumps(dict(record, status="running")))
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
     assert (out / "results.csv").read_bytes() == full
-    assert json.loads((out / "summary.json").read_text())["final"] == summary["final"]
+    resumed = json.loads((out / "summary.json").read_text())
+    assert resumed["final"] == summary["final"]
+    assert resumed["design"] == summary["design"]      # the totals of the rows before the checkpoint too
 
 
 @pytest.mark.slow

@@ -10,7 +10,7 @@ import pytest
 
 from umpcosim.cli import main
 from umpcosim.fmu import FMICallException, FmuInstance
-from umpcosim.master import CHECKPOINT_MAGIC, SimulationError, load_checkpoint, save_checkpoint
+from umpcosim.master import CHECKPOINT_MAGIC, CHECKPOINT_VERSION, SimulationError, load_checkpoint, save_checkpoint
 from umpcosim.physics import datafile
 
 STATE_MAGIC, STATE_VERSION = b"UMPSTATE", 1
@@ -41,7 +41,7 @@ def checkpoint_dict():
             "k": 140, "rows": 141, "kept": rng.normal(size=(141, 1)), "kept_t": np.arange(141) * 0.05,
             "window": (rng.normal(size=(5, 1)), np.array([np.nan, 1.0, -0.0, 2.0, 3.0])),
             "row": rng.normal(size=2), "last_time": 7.0, "csv_bytes": 12345,
-            "fmu_states": {"cable": b"\x00\x01state", "rotor": b""},
+            "fmu_states": {"cable": b"\x00\x01state", "rotor": b""}, "monitor": rng.normal(size=19),
             "values": {("platform", "fairlead.x"): np.float64(0.1), ("cable", "fairlead_force.y"): np.float64(-1e300)}}
 
 
@@ -109,10 +109,11 @@ def test_damaged_foreign_and_other_version_files_are_refused(tmp_path):
     flipped[len(blob) // 2] ^= 0x10
     check("flipped", bytes(flipped), "checksum mismatch")
     check("appended", blob + b"\n", "trailing data")
-    check("version", blob[:8] + struct.pack("<I", 9) + blob[12:], "format version 9, this version reads 1")
+    check("version", blob[:8] + struct.pack("<I", 9) + blob[12:], "format version 9, this version reads 2")
     check("state", datafile.dumps(STATE_MAGIC, STATE_VERSION, {}, {}), "not an umpcosim checkpoint")
     # a well-formed container of the wrong content (checksum right): refused, not half used
-    check("content", datafile.dumps(CHECKPOINT_MAGIC, 1, {}, {"k": 3}), "malformed checkpoint")
+    check("content", datafile.dumps(CHECKPOINT_MAGIC, CHECKPOINT_VERSION, {}, {"k": 3}), "malformed checkpoint")
+    check("version 1", datafile.dumps(CHECKPOINT_MAGIC, 1, {}, {"k": 3}), "format version 1, this version reads 2")
     with pytest.raises(SimulationError, match="cannot read checkpoint"):
         load_checkpoint(tmp_path / "nothing")
 

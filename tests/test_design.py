@@ -38,7 +38,7 @@ def test_statistics_of_a_series():
     assert d["yaw_max_deg"] == pytest.approx(np.degrees(np.abs(c["platform.yaw"]).max()), rel=1e-13)
     assert d["yaw_max_deg"] > 360
     assert d["misalignment_max_deg"] == pytest.approx(180.0, abs=0.2)     # the shaft turned right round
-    energy = np.trapz(c["rotor.power"], t)
+    energy = np.trapezoid(c["rotor.power"], t)
     assert d["energy_J"] == pytest.approx(energy, rel=1e-12)
     assert d["power_mean_W"] == pytest.approx(energy / t[-1], rel=1e-12)
     assert d["snap_threshold_N"] == pytest.approx(1.0 + 9.81 * M_TOP, rel=1e-15)
