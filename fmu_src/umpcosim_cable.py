@@ -18,9 +18,9 @@ _slave = physics.load("slave")
 
 class Cable(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Cable"]
-    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Cable"])
     variables = _interface.CABLE
-    step_output_keys = ("fairlead_force_mean", "fairlead_force_next")
+    step_output_keys = _interface.STEP_OUTPUTS["Cable"]
 
     def build(self, params):
         return _cable.CableModel.from_parameters(params)

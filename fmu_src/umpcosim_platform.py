@@ -17,7 +17,8 @@ _slave = physics.load("slave")
 
 class Platform(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Platform"]
-    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Platform"])
+    step_output_keys = _interface.STEP_OUTPUTS["Platform"]
     variables = _interface.PLATFORM
 
     def build(self, params):

@@ -17,9 +17,9 @@ _slave = physics.load("slave")
 
 class Rotor(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Rotor"]
-    default_experiment = _fmi.DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.05)
+    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Rotor"])
     variables = _interface.ROTOR
-    step_output_keys = ("force_mean", "moment_mean", "force_next", "moment_next")
+    step_output_keys = _interface.STEP_OUTPUTS["Rotor"]
 
     def build(self, params):
         return _rotor.RotorModel.from_parameters(params, self.resources)
@@ -43,8 +43,7 @@ class Rotor(_slave.ComponentSlave):
         axis, hub_v = inputs["shaft_axis"], inputs["hub_velocity"]
         u = model.inflow(axis, hub_v)
         means = model.step_means(state["travel"], u, h, axis, inputs["angular_velocity"])
-        # the power at the end of the step must be a number too (the state's floats are checked)
-        return {"travel": state["travel"] + u * h, "end_power": model.power(means["torque_end"], u), **means}
+        return {"travel": state["travel"] + u * h, **means}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])

@@ -228,6 +228,14 @@ DESCRIPTIONS = {
 }
 
 
+# Each FMU's default experiment (start, stop, step in s), written into its model description
+EXPERIMENTS = {"Platform": (0.0, 20.0, 0.05), "Cable": (0.0, 100.0, 0.05), "Rotor": (0.0, 20.0, 0.05)}
+# Outputs (vector names) that a step publishes from the state alone (its means over the step and
+# its predictions of the next): reading only those after a step needs no recomputation
+STEP_OUTPUTS = {"Platform": (), "Cable": ("fairlead_force_mean", "fairlead_force_next"),
+                "Rotor": ("force_mean", "moment_mean", "force_next", "moment_next")}
+
+
 def flat_names(key: str, value) -> list[str]:
     """FMI names of an output value: a scalar is `key`, a (3,) vector `key.x, key.y, key.z`,
     a (k, 3) array `key[0].x ... key[k-1].z` (row by row)."""
