@@ -74,35 +74,26 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _seconds(text: str) -> float:
-    """argparse type of the time options: a positive, finite number of seconds."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive, finite number of seconds")
-    return value
+def _argument(cast, noun: str, ok, need: str):
+    """An argparse type: text cast to a number (else "'x' is not NOUN") that ok() accepts (else
+    "'x' must be NEED")."""
+    def parse(text: str):
+        try:
+            value = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
+        return value
+    return parse
 
 
-def _tolerance(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and 0 < value < 1):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a number between 0 and 1 (exclusive)")
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be 0 (serial, in this process) or more")
-    return value
+# the time options: positive, finite seconds; --rtol in (0, 1); --workers 0 or more
+_seconds = _argument(float, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
+                     "a positive, finite number of seconds")
+_tolerance = _argument(float, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
+                       "a number between 0 and 1 (exclusive)")
+_count = _argument(int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
 
 
 def _version() -> str:

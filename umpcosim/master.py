@@ -233,12 +233,7 @@ class Simulation:
                 rec.close()
                 return rec.result()
             except SimulationError as e:
-                try:
-                    rec.close()
-                except SimulationError:
-                    pass
-                e.result = rec.result() if rec.rows else None
-                e.time = rec.last_time if rec.rows else grid.t0
+                rec.attach(e, grid.t0)
                 raise
             finally:
                 if bar is not None:

@@ -234,6 +234,16 @@ class Recorder:
             if self._pending_bytes > FLUSH_BYTES or time.perf_counter() - self._last_flush > FLUSH_SECONDS:
                 self.flush()
 
+    def attach(self, error: SimulationError, t0: float) -> None:
+        """For a run that ends with `error`: close results.csv (whole rows; a second failure to
+        write is not raised again) and give the error what was recorded and the time it got to."""
+        try:
+            self.close()
+        except SimulationError:
+            pass
+        error.result = self.result() if self.rows else None
+        error.time = self.last_time if self.rows else t0
+
     def result(self) -> Result:
         """The rows recorded so far (a failed run's result ends where it failed)."""
         n_kept = -(-self.rows // self.stride)

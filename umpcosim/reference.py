@@ -147,11 +147,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
             rec.close()
             return rec.result()
         except SimulationError as e:
-            try:
-                rec.close()
-            except SimulationError:
-                pass
-            e.result, e.time = rec.result(), rec.last_time
+            rec.attach(e, grid.t0)
             raise
         finally:
             if bar is not None:
