@@ -296,22 +296,9 @@ def _cases():
 
 
 def run_libcosim_ssp(ssp_path: Path, n_steps: int) -> np.ndarray:
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_ssp_file(str(ssp_path))
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    platform = execution.slave_index_from_instance_name("platform")
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(platform)}
-    vrs = [refs[name.split(".", 1)[1]] for name in CASE_POSE]
-    pose = np.empty((n_steps, 3))
-    for k in range(n_steps):
-        assert execution.step(1), f"libcosim step {k + 1} of {ssp_path.name} failed"
-        pose[k] = observer.last_real_values(platform, vrs)
-    del execution, observer
-    return pose
+    """The platform's x, y, z after each of n_steps steps of libcosim (tests/test_libcosim.py's driver)."""
+    from test_libcosim import run_libcosim
+    return run_libcosim(ssp_path, n_steps)[1]
 
 
 @pytest.fixture(scope="module")

@@ -27,8 +27,8 @@ N_STEPS = int(round(STOP / STEP))
 POSE = ["platform.x", "platform.y", "platform.z"]
 
 
-def run_libcosim(ssp_path) -> tuple[np.ndarray, np.ndarray]:
-    """(times in s, platform x/y/z after each of N_STEPS steps) from libcosim."""
+def run_libcosim(ssp_path, n_steps: int = N_STEPS) -> tuple[np.ndarray, np.ndarray]:
+    """(times in s, platform x/y/z after each of n_steps steps) from libcosim."""
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(ssp_path))
     observer = CosimObserver.create_last_value()
@@ -36,9 +36,9 @@ def run_libcosim(ssp_path) -> tuple[np.ndarray, np.ndarray]:
     platform = execution.slave_index_from_instance_name("platform")
     refs = {v.name.decode(): v.reference for v in execution.slave_variables(platform)}
     vrs = [refs[name.split(".", 1)[1]] for name in POSE]
-    times, pose = np.empty(N_STEPS), np.empty((N_STEPS, 3))
-    for k in range(N_STEPS):
-        assert execution.step(1), f"libcosim step {k + 1} failed"
+    times, pose = np.empty(n_steps), np.empty((n_steps, 3))
+    for k in range(n_steps):
+        assert execution.step(1), f"libcosim step {k + 1} of {ssp_path} failed"
         times[k] = execution.status().current_time * 1e-9  # ns
         pose[k] = observer.last_real_values(platform, vrs)
     del execution, observer

@@ -196,45 +196,42 @@ class Simulation:
         bar = None
         with interrupt.deferred():
             try:
-                self._connect()
-                self._initialise(grid.t0, grid.stop)
-                k_start = 0
-                if resume is not None:
-                    saved = load_checkpoint(resume)
-                    if saved["settings"] != settings:
-                        raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
-                    self._restore(saved, resume)
-                    try:
-                        rec.restore(saved)
-                    except ValueError as e:
-                        raise SimulationError(f"{resume}: malformed checkpoint: {e}") from None
-                    k_start = saved["k"]
-                rec.open(saved["csv_bytes"] if resume is not None else None)
-                if resume is None:
-                    rec.add(grid.t0, self._read_all(row))
-                loop_start = time.perf_counter()
-                bar = _progress(grid.n_steps - k_start, progress)
-                step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
-                for k in range(k_start, grid.n_steps):
-                    if interrupt.requested():
-                        raise Interrupted(f"interrupted at t = {grid.time(k):g} s")
-                    if save_every and k > k_start and k % save_every == 0:
-                        rec.flush()
-                        save_checkpoint(checkpoint, {"settings": settings, "k": k, **rec.state(),
-                                                     **self._snapshot()})
-                    step(grid.time(k), grid.h)
-                    if grid.is_row(k + 1):
-                        if algorithm == "gauss-seidel":
-                            self._refresh_feedthrough()
-                        rec.add(grid.time(k + 1), self._read_all(row))
-                    if bar is not None:
-                        bar.update(1)
-                self.loop_time = time.perf_counter() - loop_start
-                rec.close()
+                with rec.session(grid.t0):
+                    self._connect()
+                    self._initialise(grid.t0, grid.stop)
+                    k_start = 0
+                    if resume is not None:
+                        saved = load_checkpoint(resume)
+                        if saved["settings"] != settings:
+                            raise SimulationError(f"{resume}: the checkpoint is of a different run (settings differ)")
+                        self._restore(saved, resume)
+                        try:
+                            rec.restore(saved)
+                        except ValueError as e:
+                            raise SimulationError(f"{resume}: malformed checkpoint: {e}") from None
+                        k_start = saved["k"]
+                    rec.open(saved["csv_bytes"] if resume is not None else None)
+                    if resume is None:
+                        rec.add(grid.t0, self._read_all(row))
+                    loop_start = time.perf_counter()
+                    bar = _progress(grid.n_steps - k_start, progress)
+                    step = self._step_gauss_seidel if algorithm == "gauss-seidel" else self._step_jacobi
+                    for k in range(k_start, grid.n_steps):
+                        if interrupt.requested():
+                            raise Interrupted(f"interrupted at t = {grid.time(k):g} s")
+                        if save_every and k > k_start and k % save_every == 0:
+                            rec.flush()
+                            save_checkpoint(checkpoint, {"settings": settings, "k": k, **rec.state(),
+                                                         **self._snapshot()})
+                        step(grid.time(k), grid.h)
+                        if grid.is_row(k + 1):
+                            if algorithm == "gauss-seidel":
+                                self._refresh_feedthrough()
+                            rec.add(grid.time(k + 1), self._read_all(row))
+                        if bar is not None:
+                            bar.update(1)
+                    self.loop_time = time.perf_counter() - loop_start
                 return rec.result()
-            except SimulationError as e:
-                rec.attach(e, grid.t0)
-                raise
             finally:
                 if bar is not None:
                     bar.close()

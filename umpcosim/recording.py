@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -233,6 +234,17 @@ class Recorder:
             self._pending_bytes += len(line)
             if self._pending_bytes > FLUSH_BYTES or time.perf_counter() - self._last_flush > FLUSH_SECONDS:
                 self.flush()
+
+    @contextmanager
+    def session(self, t0: float):
+        """The block that records a run: results.csv is closed (whole rows) when it ends; a run
+        that ends with a SimulationError carries what was recorded (attach)."""
+        try:
+            yield self
+            self.close()
+        except SimulationError as e:
+            self.attach(e, t0)
+            raise
 
     def attach(self, error: SimulationError, t0: float) -> None:
         """For a run that ends with `error`: close results.csv (whole rows; a second failure to

@@ -125,30 +125,27 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
     bar = _progress(grid.n_steps, progress)
     with interrupt.deferred():
         try:
-            rec.open()
-            rec.add(times[0], np.array([row[c] for c in columns]))
-            k = 0
-            while k < grid.n_steps:
-                if interrupt.requested():
-                    raise Interrupted(f"interrupted at t = {times[k]:g} s")
-                k_end = min(grid.n_steps, k + per_chunk)
-                sol = solve_ivp(system.rhs, (times[k], times[k_end]), y, method=method, t_eval=times[k:k_end + 1],
-                                rtol=rtol, atol=atol, jac_sparsity=sparsity)
-                if not sol.success or not np.all(np.isfinite(sol.y)):
-                    raise StepFailure(f"reference integration failed between t = {times[k]:g} and "
-                                      f"{times[k_end]:g} s: {sol.message}")
-                for j in range(1, sol.y.shape[1]):
-                    row = system.output_row(sol.y[:, j])
-                    rec.add(times[k + j], np.array([row[c] for c in columns]))
-                y = sol.y[:, -1]
-                if bar is not None:
-                    bar.update(k_end - k)
-                k = k_end
-            rec.close()
+            with rec.session(grid.t0):
+                rec.open()
+                rec.add(times[0], np.array([row[c] for c in columns]))
+                k = 0
+                while k < grid.n_steps:
+                    if interrupt.requested():
+                        raise Interrupted(f"interrupted at t = {times[k]:g} s")
+                    k_end = min(grid.n_steps, k + per_chunk)
+                    sol = solve_ivp(system.rhs, (times[k], times[k_end]), y, method=method, t_eval=times[k:k_end + 1],
+                                    rtol=rtol, atol=atol, jac_sparsity=sparsity)
+                    if not sol.success or not np.all(np.isfinite(sol.y)):
+                        raise StepFailure(f"reference integration failed between t = {times[k]:g} and "
+                                          f"{times[k_end]:g} s: {sol.message}")
+                    for j in range(1, sol.y.shape[1]):
+                        row = system.output_row(sol.y[:, j])
+                        rec.add(times[k + j], np.array([row[c] for c in columns]))
+                    y = sol.y[:, -1]
+                    if bar is not None:
+                        bar.update(k_end - k)
+                    k = k_end
             return rec.result()
-        except SimulationError as e:
-            rec.attach(e, grid.t0)
-            raise
         finally:
             if bar is not None:
                 bar.close()
