@@ -313,10 +313,10 @@ class ComponentSlave(Fmi2Slave):
             place = places.get(key)
             if place is None:
                 place = places[key] = self._place(key, value)
-            if type(place) is int:
+            if type(place) is int or getattr(value, "ndim", 1) == 1:
                 out[place] = value
             else:
-                out[place] = np.ravel(value)
+                out[place] = np.asarray(value).reshape(-1)
 
     def _place(self, key: str, value):
         """Where the output `key` goes in the output array: an index (a scalar) or a slice."""
