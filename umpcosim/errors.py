@@ -9,7 +9,7 @@
 * Interrupted (130): Ctrl-C; the run stopped between two steps.
 
 A run that ends with one of the last three carries what it recorded until then in `.result`
-(the master's result dict) and the time it stopped at in `.time`.
+(a umpcosim.recording.Result) and the time it stopped at in `.time`.
 """
 from __future__ import annotations
 

@@ -38,7 +38,7 @@ from . import interrupt, ssp
 from .errors import Interrupted, OutputError, SimulationError, StepFailure
 from .fmu import FMICallException, FmuInstance, do_step
 from .physics import datafile
-from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid, positive_seconds, whole_steps
+from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
@@ -85,6 +85,16 @@ def load_system(path: str | Path, fmu_dir: str | Path | None = None, workdir: st
     system = ssp.read_ssd(path)
     system.fmu_dir = Path(fmu_dir) if fmu_dir else None
     return system
+
+
+def time_grid(system: ssp.System, stop_time: float | None = None, step_size: float | None = None,
+              output_interval: float | None = None,
+              names: tuple[str, str, str] = ("stop time", "step", "output interval")) -> TimeGrid:
+    """The grid of a run of `system` from the options, the SSD's DefaultExperiment filling what
+    is not given (GridError, naming the option by `names`, if wrong)."""
+    return TimeGrid.make(system.start_time, system.stop_time if stop_time is None else stop_time,
+                         step_size if step_size is not None else system.step_size or ssp.STEP_SIZE,
+                         output_interval, names)
 
 
 def _fmu_path(system: ssp.System, comp: ssp.Component) -> Path:
@@ -150,9 +160,7 @@ class Simulation:
     def time_grid(self, stop_time: float | None = None, step_size: float | None = None,
                   output_interval: float | None = None) -> TimeGrid:
         """The run's grid from the options and the SSD's DefaultExperiment (GridError if wrong)."""
-        return TimeGrid.make(self.system.start_time, self.system.stop_time if stop_time is None else stop_time,
-                             step_size if step_size is not None else self.system.step_size or ssp.STEP_SIZE,
-                             output_interval)
+        return time_grid(self.system, stop_time, step_size, output_interval)
 
     def run(self, stop_time: float | None = None, step_size: float | None = None,
             algorithm: str = "gauss-seidel", results_csv: str | Path | None = None,
@@ -184,8 +192,7 @@ class Simulation:
         grid = self.time_grid(stop_time, step_size, output_interval)
         save_every = None
         if checkpoint is not None and checkpoint_every is not None:
-            interval = positive_seconds("checkpoint interval", checkpoint_every)
-            save_every = grid.every * whole_steps("checkpoint interval", interval, grid.h * grid.every)
+            save_every = grid.interval_steps("checkpoint interval", checkpoint_every)
         columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
         rec = Recorder(grid, columns, keep or list(self.wiring.keep) or columns, results_csv, self.wiring.monitor)
         settings = {"t0": grid.t0, "stop": grid.stop, "h": grid.h, "every": grid.every, "algorithm": algorithm,

@@ -91,9 +91,10 @@ class TimeGrid:
     def n_rows(self) -> int:
         return self.n_steps // self.every + 1 + (self.n_steps % self.every != 0)
 
-    def row_steps(self) -> np.ndarray:
-        ks = np.arange(0, self.n_steps + 1, self.every)
-        return ks if ks[-1] == self.n_steps else np.append(ks, self.n_steps)
+    def interval_steps(self, name: str, interval) -> int:
+        """Steps in `interval` (s), which must be a whole number of output intervals (GridError
+        naming `name` otherwise): where a run can be checkpointed."""
+        return self.every * whole_steps(name, positive_seconds(name, interval), self.h * self.every)
 
 
 def _output_error(message: str, cause: OSError, path) -> OutputError:

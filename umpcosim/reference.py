@@ -12,7 +12,6 @@ evaluations. The run is integrated in chunks and written as it goes.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from . import interrupt, ssp
-from .errors import Interrupted, OutputError, SimulationError, StepFailure
+from .errors import Interrupted, SimulationError, StepFailure
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
 from .design import DesignAccumulator
@@ -157,7 +156,7 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
     """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
     (default folder runs/CASE_reference under the current folder). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run."""
-    from .runner import plan, prepare_out, units_of, write_run
+    from .runner import finish_run, plan, prepare_out, units_of
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
     system_desc, overrides, grid = plan(case, sets, stop_time, step)
@@ -171,22 +170,6 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         raise SimulationError(str(e)) from None
     out = prepare_out(out if out is not None else Path("runs") / f"{case}_reference", overwrite)
     algorithm = f"reference (Radau, rtol {rtol:g})"
-    wall = time.perf_counter()
-    try:
-        result = integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv", progress=progress)
-    except SimulationError as e:
-        if e.result is not None:
-            status = "interrupted" if e.exit_status == 130 else "failed"
-            e.out = out
-            try:
-                write_run(out, case, e.result, coupled.p, time.perf_counter() - wall, grid.h, algorithm,
-                          plots and e.exit_status != 1, units_of(system_desc), status, str(e), grid.stop, e.time)
-            except OSError:
-                pass
-        raise
-    wall = time.perf_counter() - wall
-    try:
-        return write_run(out, case, result, coupled.p, wall, grid.h, algorithm, plots, units_of(system_desc))
-    except OSError as e:
-        raise OutputError(f"cannot write the summary or the plots into {out}: {e.strerror or e} "
-                          "(results.csv is complete)") from None
+    return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv",
+                                                   progress=progress),
+                      coupled.p, grid, algorithm, plots, units_of(system_desc))

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import design, paths, ssp
 from .errors import SimulationError
-from .master import Simulation, load_system
+from .master import Simulation, load_system, time_grid
 from .physics import interface
 
 SSP_DIR = paths.SSP_DIR
@@ -27,7 +27,6 @@ CHECKPOINT_FILE = "checkpoint.ump"
 # the files a run writes into its folder: a folder that holds any of them holds a run
 RUN_FILES = ("results.csv", "summary.json", "trajectory.png", "cable_shape.png", "run.json", CHECKPOINT_FILE,
              CHECKPOINT_FILE + ".tmp")
-ANGLES = ("platform.roll", "platform.yaw", "platform.pitch")
 
 
 def case_names() -> list[str]:
@@ -220,14 +219,11 @@ def plan(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: flo
     """The checks every command makes before anything runs: the system description, the case,
     the names and values of the overrides, and the time grid. Returns (system, overrides, grid);
     raises SimulationError with one line naming what is wrong."""
-    from .recording import TimeGrid, positive_seconds, whole_steps
     system = ssp.read_ssd(system_path or SSP_DIR)
     params = overrides(system, case, sets)
-    grid = TimeGrid.make(system.start_time, system.stop_time if stop_time is None else stop_time,
-                         step if step is not None else system.step_size or ssp.STEP_SIZE, output_interval, OPTION_NAMES)
+    grid = time_grid(system, stop_time, step, output_interval, OPTION_NAMES)
     if checkpoint_every is not None:
-        whole_steps("--checkpoint-every", positive_seconds("--checkpoint-every", checkpoint_every),
-                    grid.h * grid.every)
+        grid.interval_steps("--checkpoint-every", checkpoint_every)
     return system, params, grid
 
 
@@ -340,39 +336,58 @@ def _write_record(out: Path, settings: RunSettings, status: str, **extra):
                                              indent=2) + "\n")
 
 
-def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
+def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str, plots: bool, units: dict,
+               record=None) -> dict:
+    """Call run() (a Result) and write the run's summary.json and plots into out; returns the
+    summary. A run that fails or is interrupted (a SimulationError carrying what it recorded)
+    gets its summary too, status "failed" or "interrupted", and the error is raised again with
+    `.out` set; a summary that cannot be written is an OutputError. record(status, **details),
+    if given, is told the outcome (run.json). parameters: the run's {instance: {name: value}},
+    read when the summary is written."""
     from .errors import OutputError
-    system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
-    sim = Simulation(system, overrides(system, st.case, st.sets))
-    step = st.step or system.step_size or ssp.STEP_SIZE
-    stop = st.stop_time if st.stop_time is not None else system.stop_time
-    _write_record(out, st, "running")
     wall = time.perf_counter()
     try:
-        result = sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
-                         results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
-                         checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
-                         checkpoint_every=st.checkpoint_every, resume=resume)
+        result = run()
     except SimulationError as e:
         if e.result is None and type(e) is SimulationError:
-            for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
-                (out / name).unlink(missing_ok=True)
-            raise
+            raise                                   # refused before the first row: nothing to summarise
         status = "interrupted" if e.exit_status == 130 else "failed"
         e.out = out
         try:
-            _write_record(out, st, status, error=str(e), stopped_at=e.time)
-            write_run(out, st.case, e.result, sim.parameters, time.perf_counter() - wall, step, st.algorithm,
-                      plots and not isinstance(e, OutputError), units_of(system), status, str(e), stop, e.time)
+            if record is not None:
+                record(status, error=str(e), stopped_at=e.time)
+            write_run(out, case, e.result, parameters, time.perf_counter() - wall, grid.h, algorithm,
+                      plots and not isinstance(e, OutputError), units, status, str(e), grid.stop, e.time)
         except OSError:
-            pass                                    # a full disk: the error below says what matters
+            pass                                    # a full disk: the error raised says what matters
         raise
     wall = time.perf_counter() - wall
     try:
-        summary = write_run(out, st.case, result, sim.parameters, wall, step, st.algorithm, plots,
-                            units_of(system))
-        _write_record(out, st, "ok")
+        summary = write_run(out, case, result, parameters, wall, grid.h, algorithm, plots, units)
+        if record is not None:
+            record("ok")
     except OSError as e:
         raise OutputError(f"cannot write the summary or the plots into {out}: {e.strerror or e} "
                           "(results.csv is complete)") from None
     return summary
+
+
+def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
+    system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
+    sim = Simulation(system, overrides(system, st.case, st.sets))
+    _write_record(out, st, "running")
+
+    def run():
+        return sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
+                       results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
+                       checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
+                       checkpoint_every=st.checkpoint_every, resume=resume)
+    try:
+        return finish_run(out, st.case, run, sim.parameters, sim.time_grid(st.stop_time, st.step, st.output_interval),
+                          st.algorithm, plots, units_of(system),
+                          record=lambda status, **details: _write_record(out, st, status, **details))
+    except SimulationError as e:
+        if e.result is None and type(e) is SimulationError:
+            for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
+                (out / name).unlink(missing_ok=True)
+        raise
