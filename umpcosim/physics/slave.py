@@ -168,6 +168,7 @@ class ComponentSlave(Fmi2Slave):
                           if isinstance(var, Real) and self._decl[var.name].causality == "input"}
         self._vr_real_other = {vr: var.name for vr, var in self.vars.items()
                                if isinstance(var, Real) and var.name not in self._out_pos and vr not in self._vr_input}
+        self._vr_real_stored = {**self._vr_input, **self._vr_real_other}   # Reals kept in `values`
         self._plans: dict = {}     # tuple of value references -> (index array into _out, all step outputs)
         self._places: dict = {}    # output key -> index or slice into _out
 
@@ -217,7 +218,7 @@ class ComponentSlave(Fmi2Slave):
         if plan is not None:
             return self._out[plan[0]].tolist()
         out, values, pos = self._out, self.values, self._vr_out
-        names = {**self._vr_input, **self._vr_real_other}
+        names = self._vr_real_stored
         return [float(out[pos[vr]]) if vr in pos else float(values[names[vr]]) if vr in names else math.nan
                 for vr in vrs]
 
