@@ -182,7 +182,7 @@ def format_design(design: dict) -> list[str]:
         return "-" if x is None else (fmt % x) + unit
     lines = [f"design: top tension {f('top_tension_min_N', '%.0f')} .. {f('top_tension_max_N', '%.0f')} N "
              f"(mean {f('top_tension_mean_N', '%.1f')}, std {f('top_tension_std_N', '%.1f')}), "
-             f"{f('snap_events', '%d')} snap events (max {f('snap_load_max_N', '%.0f', ' N')}), "
+             f"snap events {f('snap_events', '%d')} (max {f('snap_load_max_N', '%.0f', ' N')}), "
              f"safety factor {f('safety_factor', '%.2f')}",
              f"        max |roll| {f('roll_max_deg', '%.2f')}, |pitch| {f('pitch_max_deg', '%.2f')}, "
              f"|yaw| {f('yaw_max_deg', '%.1f')}, misalignment {f('misalignment_max_deg', '%.1f')} deg; "
