@@ -25,6 +25,7 @@ class Cable(_slave.ComponentSlave):
     default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Cable"])
     variables = _interface.CABLE
     step_output_keys = _interface.STEP_OUTPUTS["Cable"]
+    array_inputs = True   # advance and write_outputs take the input array: fairlead, its velocity, its acceleration
 
     def build(self, params):
         return _cable.CableModel.from_parameters(params)
@@ -51,9 +52,8 @@ class Cable(_slave.ComponentSlave):
         return {"r": r, "v": v, "top": top, "top_v": top_v, "dt": None, "force_mean": force,
                 "force_next": force, "over_breaking_load": False}
 
-    def advance(self, model, state, inputs, t, h):
-        fl, fv, fa = inputs["fairlead"], inputs["fairlead_velocity"], inputs["fairlead_acceleration"]
-        step = model.advance(fl, fv, state["r"], state["v"], h, fa, state["dt"])
+    def advance(self, model, state, u, t, h):
+        step = model.advance(u[0:3], u[3:6], state["r"], state["v"], h, u[6:9], state["dt"])
         mean = step.force_mean
         tension = math.sqrt(mean @ mean)
         over = tension > model.breaking_load
@@ -73,24 +73,42 @@ class Cable(_slave.ComponentSlave):
         out.update(self.step_outputs(model, state))
         return out
 
-    def write_outputs(self, model, state, inputs, fresh_inputs, out):
-        """outputs() written straight into the output array."""
+    def _places(self):
+        """Where output_vector's parts and the step outputs go in the output array."""
         places = self.__dict__.get("_output_places")
         if places is None:
             zero = np.zeros(3)
+            names = [*_interface.flat_names("fairlead_force", zero), "top_tension",
+                     *_interface.flat_names("anchor_force", zero),
+                     *_interface.flat_names("shape", np.zeros((_interface.N_SHAPE, 3)))]
+            # output_vector's consecutive runs, each one slice assignment
+            runs, start = [], 0
+            for i in range(1, len(names) + 1):
+                if i == len(names) or self._out_pos[names[i]] != self._out_pos[names[i - 1]] + 1:
+                    runs.append((slice(start, i), self.output_positions(names[start:i])))
+                    start = i
             places = self._output_places = (
-                self.output_positions([*_interface.flat_names("fairlead_force", zero), "top_tension",
-                                       *_interface.flat_names("anchor_force", zero),
-                                       *_interface.flat_names("shape", np.zeros((_interface.N_SHAPE, 3)))]),
+                tuple(runs),
                 self.output_positions(_interface.flat_names("fairlead_force_mean", zero)),
                 self.output_positions(_interface.flat_names("fairlead_force_next", zero)),
-                self.output_positions(["top_node_mass"])[0])
-        loads, mean, nxt, mass = places
+                self.output_positions(["top_node_mass"]).start)
+        return places
+
+    def write_step_outputs(self, model, state, out):
+        _runs, mean, nxt, _mass = self._places()
+        out[mean] = state["force_mean"]
+        out[nxt] = state["force_next"]
+
+    def write_outputs(self, model, state, u, fresh_inputs, out):
+        """outputs() written straight into the output array."""
+        runs, mean, nxt, mass = self._places()
         if fresh_inputs:
-            top, top_v = inputs["fairlead"], inputs["fairlead_velocity"]
+            top, top_v = u[0:3], u[3:6]
         else:
             top, top_v = state["top"], state["top_v"]
-        out[loads] = model.output_vector(top, top_v, state["r"], state["v"], _interface.N_SHAPE)
+        values = model.output_vector(top, top_v, state["r"], state["v"], _interface.N_SHAPE)
+        for part, place in runs:
+            out[place] = values[part]
         out[mean] = state["force_mean"]
         out[nxt] = state["force_next"]
         out[mass] = model.top_node_mass

@@ -22,24 +22,26 @@ class Platform(_slave.ComponentSlave):
     default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Platform"])
     step_output_keys = _interface.STEP_OUTPUTS["Platform"]
     variables = _interface.PLATFORM
+    array_inputs = True         # the input array is the loads [cable_force, rotor_force, rotor_moment] (9,), inertial
+    checks_finite = True        # advance refuses a non-finite state
+    outputs_from_state = True   # no direct feedthrough: every output written at the end of each step
 
     def build(self, params):
         return _platform.PlatformModel.from_parameters(params)
 
-    def _loads(self, inputs):
-        """[cable_force, rotor_force, rotor_moment] (9,), inertial (the inputs in their declaration
-        order: for the slave's own inputs, its input_values)."""
-        if inputs is self._inputs_cache:
-            return self.input_values
+    @staticmethod
+    def _loads(inputs):
+        """[cable_force, rotor_force, rotor_moment] (9,), inertial, from the table of vector inputs."""
         return np.concatenate((inputs["cable_force"], inputs["rotor_force"], inputs["rotor_moment"]))
 
     def initial_state(self, model, inputs):
         x = model.initial.copy()
-        return {"x": x, "acc": model.fairlead_acceleration(x, model.derivative(x, self._loads(inputs)))}
+        loads = self._loads(inputs)
+        return {"x": x, "acc": model.fairlead_acceleration(x, model.derivative(x, loads))}
 
-    def advance(self, model, state, inputs, t, h):
+    def advance(self, model, state, loads, t, h):
         # the fairlead acceleration under the loads held over this step: an output without feedthrough
-        x, acc = model.step(state["x"], self._loads(inputs), h)
+        x, acc = model.step(state["x"], loads, h)
         # a sum overflows to inf for huge finite values too: then look at each
         if not math.isfinite(sum(x.tolist()) + sum(acc.tolist())) and not (
                 np.all(np.isfinite(x)) and np.all(np.isfinite(acc))):
@@ -51,17 +53,17 @@ class Platform(_slave.ComponentSlave):
         out["fairlead_acceleration"] = state["acc"]
         return out
 
-    def write_outputs(self, model, state, inputs, fresh_inputs, out):
+    def write_outputs(self, model, state, loads, fresh_inputs, out):
         """outputs() written straight into the output array: the pose and the angular velocity
         from the state, the kinematics from their compiled kernel, the fairlead acceleration."""
         places = self.__dict__.get("_output_places")
         if places is None:
-            places = self._output_places = (
-                self.output_positions(("x", "y", "z", "roll", "yaw", "pitch")),
-                self.output_positions(_interface.flat_names("angular_velocity", np.zeros(3))),
-                self.output_positions(_interface.flat_names("fairlead_acceleration", np.zeros(3))),
-                self.output_positions([n for k in _platform.KINEMATICS for n in _interface.flat_names(k, np.zeros(3))]),
-                np.empty((len(_platform.KINEMATICS), 3)))
+            places = self._output_places = tuple(self.output_positions(names) for names in (
+                ("x", "y", "z", "roll", "yaw", "pitch"),
+                _interface.flat_names("angular_velocity", np.zeros(3)),
+                _interface.flat_names("fairlead_acceleration", np.zeros(3)),
+                [n for k in _platform.KINEMATICS for n in _interface.flat_names(k, np.zeros(3))])) + (
+                np.empty((len(_platform.KINEMATICS), 3)),)
         pose, spin, acc, kinematics, buffer = places
         x = state["x"]
         _platform.kinematics_kernel(x, model.kernel_parameters, buffer)
@@ -69,3 +71,4 @@ class Platform(_slave.ComponentSlave):
         out[spin] = x[9:12]
         out[acc] = state["acc"]
         out[kinematics] = buffer.reshape(-1)
+

@@ -15,12 +15,20 @@ _fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
+# The state is one array, rotor.advance_kernel's: [travel, force_mean (3), moment_mean (3),
+# force_next (3), moment_next (3), |axis|, angular_velocity (3)]
+_TRAVEL, _LOADS, _NORM, _RATE, _SIZE = 0, slice(1, 13), 13, slice(14, 17), 17
+_STEP = {"force_mean": slice(1, 4), "moment_mean": slice(4, 7), "force_next": slice(7, 10),
+         "moment_next": slice(10, 13)}
+
 
 class Rotor(_slave.ComponentSlave):
     description = _interface.DESCRIPTIONS["Rotor"]
     default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Rotor"])
     variables = _interface.ROTOR
     step_output_keys = _interface.STEP_OUTPUTS["Rotor"]
+    array_inputs = True      # advance and write_outputs take the input array: shaft_axis, hub_velocity, angular_velocity
+    checks_finite = True     # advance_kernel says whether its results are finite
 
     def build(self, params):
         return _rotor.RotorModel.from_parameters(params, self.resources)
@@ -37,31 +45,38 @@ class Rotor(_slave.ComponentSlave):
             # undefined, not an exception
             now = model.outputs(0.0, np.array([1.0, 0.0, 0.0]), inputs["hub_velocity"])
             now["moment"] = np.full(3, np.nan)
-        return {"travel": 0.0, "force_mean": now["force"], "moment_mean": now["moment"],
-                "force_next": now["force"], "moment_next": now["moment"],
-                "angular_velocity": np.array(inputs["angular_velocity"], dtype=float)}
+        x = np.empty(_SIZE)
+        x[_TRAVEL], x[_NORM], x[_RATE] = 0.0, 1.0, inputs["angular_velocity"]
+        x[_LOADS] = np.concatenate((now["force"], now["moment"], now["force"], now["moment"]))
+        return {"x": x}
 
-    def advance(self, model, state, inputs, t, h):
-        w = np.array(inputs["angular_velocity"], dtype=float)
-        new = model.step(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"], h, w, state["angular_velocity"])
-        new["angular_velocity"] = w      # the platform's rate at this step's start, for the next step's prediction
-        return new
+    def advance(self, model, state, u, t, h):
+        x = np.empty(_SIZE)
+        model.advance_into(state["x"][_TRAVEL], u, state["x"][_RATE], h, x)
+        return {"x": x}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):
-        out = model.outputs(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
+        out = model.outputs(state["x"][_TRAVEL], inputs["shaft_axis"], inputs["hub_velocity"])
         out.update(self.step_outputs(model, state))
         return out
 
     def step_outputs(self, model, state):
-        return {k: state[k] for k in self.step_output_keys}
+        return {k: state["x"][_STEP[k]] for k in self.step_output_keys}
 
-    def write_outputs(self, model, state, inputs, fresh_inputs, out):
-        """outputs() written straight into the output array."""
+    def _places(self):
         places = self.__dict__.get("_output_places")
         if places is None:
             now = [n for k in _rotor.RotorModel.OUTPUTS for n in _interface.flat_names(k, np.zeros(3 if k in ("force", "moment") else ()))]
             step = [n for k in self.step_output_keys for n in _interface.flat_names(k, np.zeros(3))]
-            places = self._output_places = (self.output_positions(now), self.output_positions(step))
-        now, step = places
-        out[now] = model.output_vector(state["travel"], inputs["shaft_axis"], inputs["hub_velocity"])
-        out[step] = np.concatenate([state[k] for k in self.step_output_keys])
+            places = self._output_places = (self.output_positions(now), self.output_positions(step), np.empty(10))
+        return places
+
+    def write_step_outputs(self, model, state, out):
+        out[self._places()[1]] = state["x"][_LOADS]
+
+    def write_outputs(self, model, state, u, fresh_inputs, out):
+        """outputs() written straight into the output array."""
+        now, step, buffer = self._places()
+        model.write_output_vector(state["x"][_TRAVEL], u[0:3], u[3:6], buffer)
+        out[now] = buffer
+        out[step] = state["x"][_LOADS]

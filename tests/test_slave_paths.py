@@ -75,6 +75,7 @@ def test_get_real_by_plans_and_write_outputs(model, tmp_path):
         by_table = np.full_like(slave._out, np.nan)
         slave._write_outputs(slave.outputs(*args), by_table)
         direct = np.full_like(slave._out, np.nan)
-        slave.write_outputs(*args, direct)
+        given = slave.input_values if slave.array_inputs else slave._vector_inputs()   # what the hook takes
+        slave.write_outputs(slave._model, slave._state, given, fresh, direct)
         assert np.isfinite(direct).all()
         np.testing.assert_array_equal(direct, by_table)  # bit for bit, every output

@@ -156,6 +156,39 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
     out[10], out[11], out[12] = qn * b0, qn * b1, qn * b2
 
 
+@njit(cache=True)
+def advance_kernel(k, table, travel, u, w_prev, h, out):
+    """The Rotor FMU's step on its input array u (9,: shaft_axis, hub_velocity, angular_velocity,
+    the declaration order) into out (17,): step_kernel's 14 values, then the angular velocity
+    (the next step's w_prev). Returns whether all of them are finite."""
+    w = u[6:9]
+    step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, out[:14])
+    out[14:17] = w
+    total = 0.0
+    for i in range(17):
+        total += out[i]
+    return math.isfinite(total) or np.all(np.isfinite(out))
+
+
+@njit(cache=True)
+def outputs_kernel(k, table, travel, axis, hub, speed0, out):
+    """RotorModel.output_vector, compiled, into out (10,: the order of RotorModel.OUTPUTS);
+    returns |axis| (the caller refuses a length outside AXIS_TOLERANCE: then out is NaN)."""
+    norm = math.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+    if not abs(norm - 1.0) <= AXIS_TOLERANCE:
+        out[:] = math.nan
+        return norm
+    a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
+    u = _inflow_kernel(k[K_U], hub[0], hub[1], hub[2], a0, a1, a2, k[K_REL] > 0.0)
+    thrust, torque = _loads_kernel(k, table, travel, u)
+    out[0], out[1], out[2] = thrust * a0, thrust * a1, thrust * a2
+    out[3], out[4], out[5] = torque * a0, torque * a1, torque * a2
+    out[6], out[7] = thrust, torque
+    out[8] = torque * speed0 * u / k[K_UREF]
+    out[9] = u
+    return norm
+
+
 @dataclass(frozen=True)
 class RotorModel:
     u_ref: float
@@ -208,9 +241,9 @@ class RotorModel:
     @staticmethod
     def unit_axis(shaft_axis: np.ndarray) -> np.ndarray:
         """The shaft axis normalised; RotorError unless its length is within AXIS_TOLERANCE of 1."""
-        norm = math.hypot(shaft_axis[0], shaft_axis[1], shaft_axis[2])
+        x, y, z = (float(c) for c in shaft_axis)
+        norm = math.sqrt(x * x + y * y + z * z)       # as the compiled kernels take it
         if not abs(norm - 1.0) <= AXIS_TOLERANCE:
-            x, y, z = (float(c) for c in shaft_axis)
             raise RotorError(f"input shaft_axis = ({x:.10g}, {y:.10g}, {z:.10g}) has length {norm:.10g}; it must be a "
                              f"unit vector (length within {AXIS_TOLERANCE:g} of 1)")
         return shaft_axis / norm
@@ -240,22 +273,38 @@ class RotorModel:
         return {"travel": float(out[0]), "force_mean": out[1:4], "moment_mean": out[4:7],
                 "force_next": out[7:10], "moment_next": out[10:13]}
 
+    def advance_into(self, travel: float, u: np.ndarray, w_prev: np.ndarray, h: float, out: np.ndarray) -> None:
+        """The Rotor FMU's step (advance_kernel) from its input array u (shaft_axis, hub_velocity,
+        angular_velocity) into out (17,); RotorError for an axis that is not a unit vector,
+        ArithmeticError for loads that are not finite."""
+        finite = advance_kernel(self.kernel_parameters, self._table, float(travel), u, w_prev, float(h), out)
+        if not abs(out[13] - 1.0) <= AXIS_TOLERANCE:
+            self.unit_axis(u[0:3])                               # RotorError naming the axis
+        if not finite:
+            raise ArithmeticError("the rotor's loads became non-finite")
+
     def power(self, torque: float, inflow: float) -> float:
         """Shaft power (W): torque times the rotor speed at this inflow along the shaft."""
         return torque * self.speed0 * inflow / self.u_ref
 
     OUTPUTS = ("force", "moment", "thrust", "torque", "power", "inflow_speed")   # output_vector's order
 
-    def output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> list[float]:
+    def output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> np.ndarray:
         """The loads now, as 10 floats in the order of OUTPUTS: force (3), moment (3), thrust,
-        torque, power, inflow speed."""
-        e = self.unit_axis(shaft_axis).tolist()
-        u = shaft_inflow(self.current, hub_velocity, e, self.relative_inflow)
-        thrust, torque = self.loads(travel, u)
-        return [thrust * e[0], thrust * e[1], thrust * e[2], torque * e[0], torque * e[1], torque * e[2],
-                thrust, torque, self.power(torque, u), u]
+        torque, power, inflow speed (outputs_kernel)."""
+        out = np.empty(10)
+        self.write_output_vector(travel, np.asarray(shaft_axis, dtype=float), np.asarray(hub_velocity, dtype=float), out)
+        return out
+
+    def write_output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
+                            out: np.ndarray) -> None:
+        """output_vector into out (10,); RotorError for an axis that is not a unit vector."""
+        norm = outputs_kernel(self.kernel_parameters, self._table, float(travel), shaft_axis, hub_velocity,
+                              self.speed0, out)
+        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
+            self.unit_axis(shaft_axis)                        # RotorError naming the axis
 
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         v = self.output_vector(travel, shaft_axis, hub_velocity)
-        return {"force": np.array(v[0:3]), "moment": np.array(v[3:6]), "thrust": v[6], "torque": v[7],
-                "power": v[8], "inflow_speed": v[9]}
+        return {"force": v[0:3], "moment": v[3:6], "thrust": float(v[6]), "torque": float(v[7]),
+                "power": float(v[8]), "inflow_speed": float(v[9])}

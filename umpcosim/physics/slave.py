@@ -11,6 +11,13 @@ A component declares its variables once (interface.py) and supplies four hooks:
                              fresh_inputs is False between a step and the next setting of an input
     write_outputs(model, state, inputs, fresh_inputs, out)   (optional, instead of outputs(): every
                              Real output written into the output array `out`, output_positions())
+    write_step_outputs(model, state, out)   (optional, instead of step_outputs(): the step outputs
+                             written into the output array `out`)
+
+and, for the hot path, two flags: `array_inputs` (advance and write_outputs are given the input
+array itself, every Real input in declaration order, instead of the table of vectors) and
+`checks_finite` (advance raises ArithmeticError, naming it, for a state or step output that is
+not finite, so that the slave does not look at every number again).
 
 FMI statuses (pythonfmu 0.7 can return only OK or Discard from Python; a Python exception
 becomes Fatal and may take the importing process down, so nothing here lets one escape):
@@ -170,7 +177,7 @@ class ComponentSlave(Fmi2Slave):
         self._stale = True
         self._fresh_inputs = True
         self._inputs_cache = None
-        self._inputs_finite = True
+        self._inputs_finite = None    # whether every input is finite; None: not looked at since they changed
         for v in self.variables:
             self._register(v)
         # outputs that are functions of the state alone, written at the end of each step: reading
@@ -225,7 +232,9 @@ class ComponentSlave(Fmi2Slave):
             new[pos] = float(value)
             self._in = new
             self._fresh_inputs = True
-            self._inputs_cache = None
+            self._inputs_cache = self._inputs_finite = None
+            if self.outputs_from_state and not self._initialising:
+                return                     # the outputs do not depend on the inputs
         else:
             self.values[name] = _CAST[self._decl[name].type](value)
         self._stale = True
@@ -292,8 +301,9 @@ class ComponentSlave(Fmi2Slave):
                 return
             self._in = new
         self._fresh_inputs = True
-        self._inputs_cache = None
-        self._stale = True
+        self._inputs_cache = self._inputs_finite = None
+        if not (self.outputs_from_state and not self._initialising):
+            self._stale = True
 
     def _params(self) -> dict:
         return {v.name: self.values[v.name] for v in self.variables if v.causality == "parameter"}
@@ -302,11 +312,17 @@ class ComponentSlave(Fmi2Slave):
         """Inputs as arrays: `a.x, a.y, a.z` -> inputs['a'] (3,), rebuilt only after an input changed.
         The hooks must not modify them."""
         if self._inputs_cache is None:
-            flat = self._in.tolist()
             self._inputs_cache = dict(zip(self._input_vectors, self._in.reshape(-1, 3)))
-            # a sum overflows to inf for huge finite values too: then look at each
-            self._inputs_finite = math.isfinite(sum(flat)) or all(math.isfinite(x) for x in flat)
         return self._inputs_cache
+
+    def _finite_inputs(self) -> bool:
+        """Whether every input is finite (looked at once after they changed)."""
+        ok = self._inputs_finite
+        if ok is None:
+            flat = self._in.tolist()
+            # a sum overflows to inf for huge finite values too: then look at each
+            ok = self._inputs_finite = math.isfinite(sum(flat)) or all(math.isfinite(x) for x in flat)
+        return ok
 
     def _check_parameters(self) -> str | None:
         for v in self.variables:
@@ -355,7 +371,8 @@ class ComponentSlave(Fmi2Slave):
                 return
             if self.write_outputs is not None:    # into a copy: outputs that fail to compute stay as they were
                 out = self._out.copy()
-                self.write_outputs(self._model, self._state, self._vector_inputs(), self._fresh_inputs, out)
+                self.write_outputs(self._model, self._state, self._in if self.array_inputs else self._vector_inputs(),
+                                   self._fresh_inputs, out)
                 self._out = out
             else:
                 self._write_outputs(self.outputs(self._model, self._state, self._vector_inputs(), self._fresh_inputs))
@@ -417,20 +434,34 @@ class ComponentSlave(Fmi2Slave):
             return False
         if step_size == 0.0:       # nothing to integrate; the state and the outputs stay as they are
             return True
-        inputs = self._vector_inputs()
-        if not self._inputs_finite:
+        if not self._finite_inputs():
             bad = [(n, x) for n, x in zip(self._inputs, self._in.tolist()) if not math.isfinite(x)]
             self.log(f"{self.instance_name}: input {bad[0][0]} = {bad[0][1]!r} at t = {current_time:g} s "
                      f"is not finite; step refused", Fmi2Status.discard)
             return False
         try:
-            state = self.advance(self._model, self._state, inputs, current_time, step_size)
-            published = self.step_outputs(self._model, state) if self.step_output_keys else None
-            if not _finite_floats(state) or (published and not _finite_values(published)):
-                raise ArithmeticError(f"{_first_non_finite(state, published or {})} became non-finite")
-            self._state = state
-            if published:
-                self._write_outputs(published)
+            state = self.advance(self._model, self._state, self._in if self.array_inputs else self._vector_inputs(),
+                                 current_time, step_size)
+            if self.outputs_from_state:           # every output, now (a step that fails leaves them as they were)
+                out = self._out.copy()
+                self.write_outputs(self._model, state, self._in if self.array_inputs else self._vector_inputs(),
+                                   False, out)
+                if not ((self.checks_finite or _finite_floats(state)) and _finite_values({"": out})):
+                    raise ArithmeticError(f"{_first_non_finite(state, {'an output': out})} became non-finite")
+                self._state, self._out = state, out
+            elif self.write_step_outputs is not None:
+                out = self._out.copy()            # a step that fails leaves the outputs as they were
+                self.write_step_outputs(self._model, state, out)
+                if not self.checks_finite and not (_finite_floats(state) and _finite_values({"": out})):
+                    raise ArithmeticError(f"{_first_non_finite(state, {'an output': out})} became non-finite")
+                self._state, self._out = state, out
+            else:
+                published = self.step_outputs(self._model, state) if self.step_output_keys else None
+                if not self.checks_finite and (not _finite_floats(state) or (published and not _finite_values(published))):
+                    raise ArithmeticError(f"{_first_non_finite(state, published or {})} became non-finite")
+                self._state = state
+                if published:
+                    self._write_outputs(published)
         except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as e:
             self.log(f"{self.instance_name}: step from t = {current_time:g} s by {step_size:g} s failed: {e}",
                      Fmi2Status.discard)
@@ -438,7 +469,7 @@ class ComponentSlave(Fmi2Slave):
         except Exception as e:
             self._fail(f"internal error in doStep at t = {current_time:g} s: {e!r}\n{traceback.format_exc()}")
             return False
-        self._stale = True
+        self._stale = not self.outputs_from_state
         self._fresh_inputs = False
         return True
 
@@ -458,7 +489,7 @@ class ComponentSlave(Fmi2Slave):
         self._out = np.array([values.pop(n) for n in self._out_names], dtype=float)
         self._in = np.array([values.pop(n) for n in self._inputs], dtype=float)
         self.values = values
-        self._inputs_cache = None
+        self._inputs_cache = self._inputs_finite = None
         self._state = copy.deepcopy(state["state"])
         self._error = state["error"]
         self._initialising = state["initialising"]
@@ -561,10 +592,22 @@ class ComponentSlave(Fmi2Slave):
     # declaration order: output_positions() says where each name goes) instead of returning a
     # table of them. None: outputs() is used.
     write_outputs = None
+    # Optional, instead of step_outputs(): write_step_outputs(model, state, out) writes the step
+    # outputs into `out` (a copy of the output array, kept when the step succeeds). None: step_outputs().
+    write_step_outputs = None
+    array_inputs = False      # advance() and write_outputs() take the input array (input_values), not the table
+    # True for a component without direct feedthrough whose write_outputs() reads the state alone:
+    # every output is written at the end of each step, and setting inputs recomputes nothing
+    outputs_from_state = False
+    checks_finite = False     # advance() refuses (ArithmeticError) a non-finite state or step output itself
 
-    def output_positions(self, names) -> np.ndarray:
-        """Where the named Real outputs are in the output array that write_outputs is given."""
-        return np.array([self._out_pos[n] for n in names], dtype=np.intp)
+    def output_positions(self, names) -> slice | np.ndarray:
+        """Where the named Real outputs are in the output array that write_outputs is given: a
+        slice where they are consecutive (the cheaper assignment), else an index array."""
+        pos = [self._out_pos[n] for n in names]
+        if pos == list(range(pos[0], pos[0] + len(pos))):
+            return slice(pos[0], pos[0] + len(pos))
+        return np.array(pos, dtype=np.intp)
 
     @property
     def input_values(self) -> np.ndarray:
