@@ -50,7 +50,7 @@ MUTATIONS = [
     ("umpcosim/recording.py", "                self._fh.truncate(self._good_bytes)", "                pass",
      "a failed write leaves half a row"),
     ("umpcosim/runner.py", '"no": False, "off": False}', '"no": True, "off": False}', "'no' read as true"),
-    ("umpcosim/physics/slave.py", "        if not self._inputs_finite:", "        if False:",
+    ("umpcosim/physics/slave.py", "        if not self._finite_inputs():", "        if False:",
      "a NaN input is stepped"),
     ("umpcosim/physics/datafile.py", "    if hashlib.sha256(", "    if False and hashlib.sha256(",
      "checksum not checked"),
@@ -69,8 +69,9 @@ MUTATIONS = [
     ("umpcosim/physics/rotor.py", "    out[7], out[8], out[9] = fn * b0, fn * b1, fn * b2\n",
      "    out[7], out[8], out[9] = fn * a0, fn * a1, fn * a2\n",
      "the predicted thrust along the axis of the step's start, not the turned one"),
-    ("umpcosim/physics/rotor.py", "dw = np.zeros(3) if previous_angular_velocity is None else w - previous_angular_velocity",
-     "dw = np.zeros(3)", "the shaft's predicted turning without the angular acceleration"),
+    ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, out[:14])",
+     "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w, out[:14])",
+     "the shaft's predicted turning without the angular acceleration"),
 ]
 
 

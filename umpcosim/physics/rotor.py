@@ -160,14 +160,14 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
 def advance_kernel(k, table, travel, u, w_prev, h, out):
     """The Rotor FMU's step on its input array u (9,: shaft_axis, hub_velocity, angular_velocity,
     the declaration order) into out (17,): step_kernel's 14 values, then the angular velocity
-    (the next step's w_prev). Returns whether all of them are finite."""
+    (the next step's w_prev); w NaN: no turning. Returns whether step_kernel's values are finite."""
     w = u[6:9]
     step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, out[:14])
     out[14:17] = w
     total = 0.0
-    for i in range(17):
+    for i in range(14):
         total += out[i]
-    return math.isfinite(total) or np.all(np.isfinite(out))
+    return math.isfinite(total) or np.all(np.isfinite(out[:14]))
 
 
 @njit(cache=True)
@@ -263,13 +263,11 @@ class RotorModel:
         that inflow (trapezoidal). The loads are along the shaft, which is fixed in the body:
         the means over this step are along the axis at its start, the platform holding them in
         its body frame; those of the next step along the axis one step ahead."""
-        out = np.empty(14)
         w = np.full(3, np.nan) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
-        dw = np.zeros(3) if previous_angular_velocity is None else w - previous_angular_velocity   # dw/dt * h
-        step_kernel(self.kernel_parameters, self._table, float(travel), np.asarray(shaft_axis, dtype=float),
-                    np.asarray(hub_velocity, dtype=float), float(h), w, dw, out)
-        if not abs(out[13] - 1.0) <= AXIS_TOLERANCE:
-            self.unit_axis(shaft_axis)                        # RotorError naming the axis
+        u = np.concatenate((np.asarray(shaft_axis, dtype=float), np.asarray(hub_velocity, dtype=float), w))
+        out = np.empty(17)
+        self.advance_into(travel, u, w if previous_angular_velocity is None
+                          else np.asarray(previous_angular_velocity, dtype=float), h, out)
         return {"travel": float(out[0]), "force_mean": out[1:4], "moment_mean": out[4:7],
                 "force_next": out[7:10], "moment_next": out[10:13]}
 
