@@ -184,3 +184,136 @@ def test_sweep_axis_labels_carry_units_and_the_window():
     assert _axis_label("cable.segments") == "cable.segments"           # a count has no unit
     assert _window_text([{"stop_time": 30.0}]) == "whole run"
     assert _window_text([{"stop_time": None}]) == "last 100 s"          # the SSD's 600 s
+
+
+# -- --rotor and --start -----------------------------------------------------------------------
+SPEEDS = ["current_speed=0.386,0.514"]
+BUOYANCIES = [1000, 1400]
+
+
+def first_row(folder, name):
+    """The value of column `name` in the first row (t0) of a case's results.csv."""
+    import csv
+    with open(folder / "results.csv", newline="") as fh:
+        return float(next(csv.DictReader(fh))[name])
+
+
+def static_tension(net_buoyancy):
+    """The top tension of the quasi-static equilibrium of the base case at this net buoyancy."""
+    from umpcosim import equilibrium, runner
+    system, given, _grid = runner.plan(sets=[f"platform.net_buoyancy={net_buoyancy}"])
+    return equilibrium.find(runner.parameter_values(system, given))[1].top_tension
+
+
+@pytest.fixture(scope="module")
+def turbine_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep_turbine")
+    rows = run_sweep(parse_grid(SPEEDS), out=out, stop_time=3.0, workers=0, progress=False, case_plots=False,
+                     plots=False, rotor="turbine")
+    return out, rows
+
+
+def test_a_turbine_sweep_runs_turbine_fmu(turbine_sweep):
+    out, rows = turbine_sweep
+    assert json.loads((out / "sweep.json").read_text())["settings"]["rotor"] == "turbine"
+    table = read_table(out / "sweep.csv")
+    assert [r["status"] for r in table] == ["ok", "ok"]
+    for r in table:
+        case = out / r["folder"]
+        assert json.loads((case / "run.json").read_text())["settings"]["system_path"].endswith("variants/turbine")
+        summary = json.loads((case / "summary.json").read_text())
+        assert "rotor.rotor_diameter" in summary["parameters"]          # a Turbine.fmu parameter
+        assert json.loads((case / "case.json").read_text())["settings"]["rotor"] == "turbine"
+        # the turbine's generator columns, from summary.json's design block
+        assert r["design.power_mean_W"] == pytest.approx(summary["design"]["power_mean_W"]) and r["design.power_mean_W"] > 0
+        assert r["design.energy_J"] == pytest.approx(summary["design"]["energy_J"]) and r["design.energy_J"] > 0
+    slow, fast = table
+    assert fast["design.power_mean_W"] > slow["design.power_mean_W"]   # a faster current, more power
+
+
+def test_a_sweep_never_reuses_a_case_of_another_rotor(turbine_sweep, tmp_path):
+    import shutil
+    out = tmp_path / "s"
+    shutil.copytree(turbine_sweep[0], out)
+    paper = dict(stop_time=3.0, workers=0, progress=False, case_plots=False, plots=False)
+    with pytest.raises(SimulationError, match=r"another sweep \(other rotor\)"):
+        run_sweep(parse_grid(SPEEDS), out=out, **paper)
+    # without sweep.json (a folder of an earlier umpcosim), whether a case is reused is its case.json's
+    (out / "sweep.json").unlink()
+    rows = run_sweep(parse_grid(SPEEDS), out=out, **paper)
+    assert [(r["status"], r["reused"]) for r in rows] == [("ok", False), ("ok", False)]
+    for r in rows:
+        assert math.isnan(r["design.power_mean_W"])                    # the paper's rotor has no generator
+        assert json.loads((out / r["folder"] / "run.json").read_text())["settings"]["system_path"] is None
+    # records written before --rotor/--start were sweep options were the paper's rotor and start
+    for path in [out / "sweep.json"] + [out / r["folder"] / "case.json" for r in rows]:
+        record = json.loads(path.read_text())
+        del record["settings"]["rotor"], record["settings"]["start"]
+        path.write_text(json.dumps(record))
+    again = run_sweep(parse_grid(SPEEDS), out=out, **paper)
+    assert all(r["reused"] for r in again)
+    with pytest.raises(SimulationError, match=r"another sweep \(other rotor\)"):
+        run_sweep(parse_grid(SPEEDS), out=out, **paper, rotor="turbine")
+
+
+def test_a_sweep_from_equilibrium_starts_each_case_at_its_own(tmp_path):
+    grid = parse_grid([f"platform.net_buoyancy={','.join(map(str, BUOYANCIES))},-100"])
+    options = dict(stop_time=2.0, workers=0, progress=False, case_plots=False, plots=False)
+    rows = run_sweep(grid, out=tmp_path / "eq", start="equilibrium", **options)
+    by = {r["platform.net_buoyancy"]: r for r in rows}
+    # a case without an equilibrium fails alone, with its one line
+    assert by[-100]["status"] == "error" and "it sinks" in by[-100]["error"] and "\n" not in by[-100]["error"]
+    paper = {r["platform.net_buoyancy"]: r for r in run_sweep(parse_grid([f"platform.net_buoyancy="
+                                                                           f"{','.join(map(str, BUOYANCIES))}"]),
+                                                              out=tmp_path / "paper", **options)}
+    tensions = []
+    for n in BUOYANCIES:
+        static = static_tension(n)
+        tensions.append(static)
+        eq, pp = by[n], paper[n]
+        assert eq["status"] == pp["status"] == "ok"
+        case = tmp_path / "eq" / eq["folder"]
+        assert first_row(case, "cable.top_tension") == pytest.approx(static, rel=1e-6)
+        assert eq["design.top_tension_max_N"] < 1.02 * static and eq["design.snap_events"] == 0
+        # from the paper's start the line is straight and slack at t0, then snaps taut
+        assert first_row(tmp_path / "paper" / pp["folder"], "cable.top_tension") < 0.01 * static
+        assert pp["design.snap_events"] >= 1 and eq["design.top_tension_min_N"] > 0.98 * static
+        settings = json.loads((case / "run.json").read_text())["settings"]
+        assert settings["start"] == "equilibrium" and "cable.static_start=true" in settings["sets"]
+    assert tensions[1] > tensions[0] + 300          # each case's own parameters, not the base case's
+    with pytest.raises(SimulationError, match=r"another sweep \(other start\)"):
+        run_sweep(grid, out=tmp_path / "eq", **options)
+
+
+def test_a_sweep_refuses_what_run_refuses_for_the_turbine_from_equilibrium(tmp_path, capsys):
+    both = ["--rotor", "turbine", "--start", "equilibrium"]
+    assert main(["run", *both, "--out", str(tmp_path / "r")]) == 2
+    run_err = capsys.readouterr().err
+    assert main(["sweep", "--grid", "current_speed=0.3,0.5", *both, "--workers", "0", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert err == run_err and "needs the paper's rotor" in err and err.count("\n") == 1
+    assert main(["sweep", "--grid", "platform.initial.x=1,2", "--start", "equilibrium", "--workers", "0",
+                 "--out", str(tmp_path / "s")]) == 2
+    assert "--grid platform.initial.x: --start equilibrium sets the platform's initial pose" in capsys.readouterr().err
+    # a turbine parameter is a name of the turbine's system only
+    assert main(["sweep", "--grid", "rotor.rotor_diameter=1,2", "--workers", "0", "--out", str(tmp_path / "s")]) == 2
+    assert "no parameter 'rotor_diameter'" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.slow
+def test_rotor_and_start_on_dask_workers(turbine_sweep, tmp_path, capsys):
+    out = tmp_path / "t"
+    assert main(["sweep", "--grid", SPEEDS[0], "--rotor", "turbine", "--stop-time", "3", "--workers", "2",
+                 "--no-case-plots", "--out", str(out)]) == 0
+    assert "power" in capsys.readouterr().out
+    serial = turbine_sweep[1]
+    for r, s in zip(read_table(out / "sweep.csv"), serial):      # the same cases as in this process
+        assert r["final.platform.x"] == s["final.platform.x"] and r["design.energy_J"] == s["design.energy_J"]
+    eq = tmp_path / "eq"
+    assert main(["sweep", "--grid", "platform.net_buoyancy=1000,-100", "--start", "equilibrium", "--stop-time", "2",
+                 "--workers", "2", "--no-case-plots", "--out", str(eq)]) == 1
+    assert "it sinks" in capsys.readouterr().out
+    ok, bad = read_table(eq / "sweep.csv")
+    assert ok["status"] == "ok" and bad["status"] == "error"
+    assert first_row(eq / ok["folder"], "cable.top_tension") == pytest.approx(static_tension(1000), rel=1e-6)

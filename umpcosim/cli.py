@@ -40,7 +40,8 @@ def _sweep(args) -> int:
         rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
                          step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
                          workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
-                         resume=not args.rerun, overwrite=args.overwrite, dashboard=args.dashboard)
+                         resume=not args.rerun, overwrite=args.overwrite, dashboard=args.dashboard,
+                         rotor=args.rotor, start=args.start)
     except (SweepStopped, SweepInterrupted) as e:
         rows, code, stop = e.rows, e.code, str(e)
     except KeyboardInterrupt:
@@ -51,9 +52,11 @@ def _sweep(args) -> int:
     for r in rows:
         if r["status"] == "ok":
             when = "reused" if r["reused"] else f"{r['wall_time_s']:.1f} s"
+            power = r.get("design.power_mean_W", math.nan)      # the turbine's only
             _say(f"{r['case']:<{width}}  ok     final X {r['final.platform.x']:7.3f} m, mean roll "
                   f"{r['mean.platform.roll'] * deg:6.3f} deg, top tension {r['mean.cable.top_tension']:7.1f} N"
-                  f"  ({when})")
+                  + (f", power {power:7.1f} W" if isinstance(power, float) and math.isfinite(power) else "")
+                  + f"  ({when})")
         else:
             _say(f"{r['case']:<{width}}  {r['status']:<6} {r['error']}")
     failed = sum(r["status"] == "error" for r in rows)
@@ -180,6 +183,9 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel", help="coupling (default gauss-seidel)")
     sw.add_argument("--output-interval", type=_seconds, default=None, metavar="S",
                     help="rows in results.csv every S s (a whole number of steps)")
+    sw.add_argument("--rotor", choices=list(ROTORS), default=DEFAULT_ROTOR,
+                    help=f"the rotor of every case, as for run (default {DEFAULT_ROTOR})")
+    start_option(sw)
     where = sw.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_count, default=None,
                        help="worker processes of a local Dask cluster (default: one per core; 0: run here, serially)")

@@ -50,12 +50,18 @@ def mean_load_parameters(params: dict[str, dict], what: str = "the equilibrium")
     return p
 
 
-def coupled(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> CoupledSystem:
-    """The coupled system at mean rotor loads; EquilibriumError for parameters a kernel refuses
-    or a rotor model (the rotor instance's FMU) that is not the paper's Rotor."""
+def check_rotor(rotor: str, what: str = "the equilibrium") -> None:
+    """EquilibriumError unless the rotor model (the rotor instance's FMU) is the paper's Rotor,
+    the only one with an equilibrium here."""
     if rotor != "Rotor":
         raise EquilibriumError(f"{what} needs the paper's rotor (Rotor.fmu); this system's rotor is {rotor}.fmu "
                                f"(use --start paper)")
+
+
+def coupled(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> CoupledSystem:
+    """The coupled system at mean rotor loads; EquilibriumError for parameters a kernel refuses
+    or a rotor model (the rotor instance's FMU) that is not the paper's Rotor."""
+    check_rotor(rotor, what)
     try:
         return CoupledSystem(mean_load_parameters(params, what))
     except ValueError as e:

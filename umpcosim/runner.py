@@ -248,6 +248,20 @@ def plan(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: flo
     return system, params, grid
 
 
+def check_start(start: str, system: ssp.System, sets: list[str] | None, option: str = "--set") -> None:
+    """What start_sets refuses before it looks for an equilibrium: an unknown start and, for
+    "equilibrium", an initial pose among the `option` items or a rotor without an equilibrium."""
+    if start == "paper":
+        return
+    if start != "equilibrium":
+        raise SimulationError(f"--start {start!r} is not one of {', '.join(STARTS)}")
+    for item in parse_sets(sets, option):
+        if item.startswith(("initial.", "platform.initial.")):
+            raise SimulationError(f"{option} {item}: --start equilibrium sets the platform's initial pose itself")
+    from .equilibrium import check_rotor
+    check_rotor(Path(system.components["rotor"].source).stem, "--start equilibrium")
+
+
 def start_sets(start: str, case: str, sets: list[str] | None, stop_time=None, step=None, system_path=None) -> list[str]:
     """The --set items of a run that starts as `start` asks: "paper" (the initial pose, the
     straight line) adds none; "equilibrium" the platform's equilibrium pose (platform.initial.*)
@@ -255,12 +269,8 @@ def start_sets(start: str, case: str, sets: list[str] | None, stop_time=None, st
     sets = list(sets or ())
     if start == "paper":
         return sets
-    if start != "equilibrium":
-        raise SimulationError(f"--start {start!r} is not one of {', '.join(STARTS)}")
     system, params, _grid = plan(case, sets, stop_time, step, system_path=system_path)
-    for item in parse_sets(sets):
-        if item.startswith(("initial.", "platform.initial.")):
-            raise SimulationError(f"--set {item}: --start equilibrium sets the platform's initial pose itself")
+    check_start(start, system, sets)
     from .equilibrium import find
     _system, eq = find(parameter_values(system, params), "--start equilibrium", Path(system.components["rotor"].source).stem)
     return sets + eq.initial_sets() + ["cable.static_start=true"]

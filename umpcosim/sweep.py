@@ -8,16 +8,19 @@ Each case is one `runner.run_case` (same files as `umpcosim run`) in its own fol
 temporary folder `OUT/.tmp-<name>~<sweep>~<pid>` and moved into place whole when it has
 finished, so a case folder is never seen half-written. The sweep writes
 
-* `OUT/sweep.json`: the grid and the run settings: a sweep into a folder that holds another
-  grid or other settings is refused (SimulationError) unless `overwrite=True`, which first
-  removes that sweep's files (sweep.csv, sweep.json, the comparison plots, the case folders);
+* `OUT/sweep.json`: the grid and the run settings (the rotor and the start among them): a
+  sweep into a folder that holds another grid or other settings is refused (SimulationError)
+  unless `overwrite=True`, which first removes that sweep's files (sweep.csv, sweep.json, the
+  comparison plots, the case folders);
 * `OUT/sweep.csv`: one row per case, in grid order: `case` (its folder name), `status` (ok,
   error: the case itself failed, or unfinished: the sweep could not run it, see below), one
   column per swept parameter, `final.*`, `mean.*` and `amplitude.*` (final value, mean and half
   peak-to-peak amplitude over the last 100 s) of the platform pose and the top tension (SI units,
-  angles in rad, as in summary.json), `wall_time_s` (the whole case: set-up, run, files, plots),
-  `run_wall_time_s` (the simulation alone), `reused` (taken from an earlier run), `error` and
-  `folder`; each row is the `row` of the case's case.json (but `reused`);
+  angles in rad, as in summary.json), `design.*` (summary.json's design block; the turbine's
+  power_mean_W and energy_J are empty for the paper's rotor), `wall_time_s` (the whole case:
+  set-up, run, files, plots), `run_wall_time_s` (the simulation alone), `reused` (taken from an
+  earlier run), `error` and `folder`; each row is the `row` of the case's case.json (but
+  `reused`);
 * `OUT/trajectories.png` and `OUT/cable_shapes.png`: the finished cases overlaid (the paper's
   Figures 6/8 and 7/9);
 * `OUT/offset_roll_vs_<parameter>.png`: final X offset and mean roll against each swept parameter.
@@ -31,7 +34,7 @@ extracts the three FMUs once and only re-instantiates them for each later case.
 A case that fails (a SimulationError, any other exception, or one that kills the workers that
 run it) becomes a row with status "error" and its message; the others go on. A case whose folder
 already holds a successful `case.json` for the same base case, overrides, values and run settings
-is not run again (its row is reused, `reused` = True), so re-running a sweep into the same folder
+(the rotor and the start included) is not run again (its row is reused, `reused` = True), so re-running a sweep into the same folder
 only runs what is missing or failed.
 
 Faults (the CLI's exit statuses in brackets):
@@ -79,7 +82,7 @@ from .errors import Interrupted, OutputError
 from .master import SimulationError
 from .design import KEYS as DESIGN_KEYS
 from .ump import POSE, SUMMARY_COLUMNS
-from .runner import DEFAULT_CASE, parse_value
+from .runner import DEFAULT_CASE, DEFAULT_ROTOR, parse_value
 
 STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitude_last_100s"))
 DESIGN_COLUMNS = [f"design.{key}" for key in DESIGN_KEYS]          # summary.json's "design" block
@@ -169,15 +172,21 @@ def label(values: dict[str, str]) -> str:
 
 
 def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
-             step: float | None = None, output_interval: float | None = None) -> None:
+             step: float | None = None, output_interval: float | None = None, rotor: str = DEFAULT_ROTOR,
+             start: str = "paper") -> None:
     """Refuse, before anything runs, what `umpcosim run` would refuse in any case of the grid:
-    the base case, the names and every value of --set and --grid (typed and range-checked by the
-    declarations) and the time options (runner.plan). SimulationError with one line."""
-    from .runner import distribute, plan
-    system, _params, _grid = plan(case, sets, stop_time, step, output_interval)
+    the rotor, the base case, the names and every value of --set and --grid (typed and
+    range-checked by the declarations of the rotor's system) and the time options (runner.plan);
+    for --start equilibrium, what runner.check_start refuses (an initial pose set or swept, a
+    rotor without an equilibrium). SimulationError with one line. Whether each case has an
+    equilibrium is found when it runs (a case without one fails alone)."""
+    from .runner import check_start, distribute, plan, rotor_system
+    system, _params, _grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
     for name, texts in grid:
         for text in texts:
             distribute(system, {name: text}, "--grid")
+    check_start(start, system, sets)
+    check_start(start, system, [f"{name}={texts[0]}" for name, texts in grid], "--grid")
 
 
 # -- files written whole -----------------------------------------------------------------------
@@ -222,9 +231,20 @@ def _cannot_write(e: OSError, where) -> str:
 
 
 # -- one case (runs on a worker) ---------------------------------------------------------------
+# what identifies a case (case.json's "settings"); a record from before --rotor and --start
+# were sweep options has neither and was run with the paper's rotor from the paper's start
+SETTINGS = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval", "rotor", "start")
+LEGACY_SETTINGS = {"rotor": DEFAULT_ROTOR, "start": "paper"}
+
+
 def _settings(spec: dict) -> dict:
-    keys = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval")
-    return {k: spec.get(k) for k in keys}
+    return {k: spec.get(k, LEGACY_SETTINGS.get(k)) for k in SETTINGS}
+
+
+def _recorded_settings(record: dict):
+    """A record's settings, those it predates filled in (LEGACY_SETTINGS)."""
+    settings = record.get("settings")
+    return {**LEGACY_SETTINGS, **settings} if isinstance(settings, dict) else settings
 
 
 def _row(spec: dict, status: str, summary: dict | None = None, error: str = "", wall: float = math.nan) -> dict:
@@ -297,7 +317,7 @@ def _standing_record(spec: dict, folder=None) -> dict | None:
     not overwrite). None: run the case."""
     folder = Path(folder or spec["out"])
     record = _read_record(folder)
-    if record is None or record.get("settings") != _settings(spec):
+    if record is None or _recorded_settings(record) != _settings(spec):
         return None
     if spec.get("sweep_id") and record.get("sweep_id") == spec["sweep_id"]:
         return record
@@ -324,8 +344,8 @@ def _result(row: dict, attempt: int = 1, fault: bool = False) -> dict:
 def run_one(spec: dict) -> dict:
     """Run one case and return its table row; never raises (but KeyboardInterrupt in this
     process). spec (make_specs): name, out (the case folder), case, sets (base overrides and the
-    swept values as name=value), values, stop_time, step, algorithm, output_interval, plots;
-    sweep_id, started and resume (optional: see _standing_record). The case runs into
+    swept values as name=value), values, stop_time, step, algorithm, output_interval, plots,
+    rotor and start (as `run --rotor/--start`; default paper); sweep_id, started and resume (optional: see _standing_record). The case runs into
     OUT/.tmp-<name>~<sweep_id>~<pid> and is moved into place whole, with its case.json (and
     error.txt on an unexpected error)."""
     return _run_task(spec)["row"]
@@ -370,13 +390,15 @@ def _run_into(spec: dict, tmp: Path, attempt: int) -> dict:
     """Run the case into the folder tmp and write its case.json there; returns its row. An
     OSError writing the folder (WRITE_ERRNOS) is raised, not recorded."""
     from . import fmu
-    from .runner import run_case
+    from .runner import rotor_system, run_case
     wall = time.perf_counter()
     summary, error = None, ""
+    rotor = spec.get("rotor", DEFAULT_ROTOR)
     try:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
                            algorithm=spec["algorithm"], out=tmp, output_interval=spec["output_interval"],
-                           plots=spec["plots"], progress=False, overwrite=True)
+                           plots=spec["plots"], progress=False, overwrite=True, start=spec.get("start", "paper"),
+                           system_path=None if rotor == DEFAULT_ROTOR else rotor_system(rotor))
     except Interrupted:                 # Ctrl-C between two steps of the case (umpcosim.interrupt)
         _INTERRUPTED.set()
         raise KeyboardInterrupt from None
@@ -500,7 +522,7 @@ def _other_sweep(out: Path, mine: dict, names: list[str]) -> list[str] | None:
         return [f"unreadable {SWEEP_FILE}"]
     differs = ["grid"] if theirs.get("grid") != mine["grid"] else []
     other = theirs.get("settings") if isinstance(theirs.get("settings"), dict) else {}
-    differs += [k for k, v in mine["settings"].items() if other.get(k) != v]
+    differs += [k for k, v in mine["settings"].items() if other.get(k, LEGACY_SETTINGS.get(k)) != v]
     return differs or None
 
 
@@ -560,7 +582,7 @@ def _remove_comparison_plots(out: Path) -> None:
 def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None = None,
                stop_time: float | None = None, step: float | None = None, algorithm: str = "gauss-seidel",
                output_interval: float | None = None, case_plots: bool = True, sweep_id: str | None = None,
-               resume: bool = False) -> list[dict]:
+               resume: bool = False, rotor: str = DEFAULT_ROTOR, start: str = "paper") -> list[dict]:
     started = time.time()
     specs = []
     for values in expand(grid):
@@ -568,7 +590,7 @@ def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None
         specs.append({"name": name, "out": str((out / name).resolve()), "case": case,
                       "sets": list(sets or []) + [f"{n}={v}" for n, v in values.items()], "values": values,
                       "stop_time": stop_time, "step": step, "algorithm": algorithm,
-                      "output_interval": output_interval, "plots": case_plots,
+                      "output_interval": output_interval, "plots": case_plots, "rotor": rotor, "start": start,
                       "sweep_id": sweep_id, "started": started, "resume": resume})
     return specs
 
@@ -692,7 +714,7 @@ class _Sweep:
             if row is None:
                 record = _read_record(spec["out"])
                 if (record is not None and record.get("sweep_id") == spec["sweep_id"]
-                        and record.get("settings") == _settings(spec)):
+                        and _recorded_settings(record) == _settings(spec)):
                     row = self.rows[spec["name"]] = _row_of(record, spec)
                 else:
                     row = _row(spec, UNFINISHED, error=reason)
@@ -742,17 +764,19 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
               output_interval: float | None = None, workers: int | None = None, scheduler: str | None = None,
               client=None, progress: bool | None = None, plots: bool = True, case_plots: bool = True,
               resume: bool = True, overwrite: bool = False, dashboard: str | None = None,
-              notify=None) -> list[dict]:
+              notify=None, rotor: str = DEFAULT_ROTOR, start: str = "paper") -> list[dict]:
     """Run the grid (from parse_grid) over a base case; write the table and the comparison plots.
 
     Returns the rows of OUT/sweep.csv (dicts, in grid order). See the module docstring for where
     the cases run (workers / scheduler / client), what is written, and the faults: SweepStopped
     and SweepInterrupted carry the table written. overwrite: clear OUT's sweep first (needed for
     another grid or other settings). dashboard: an address for our LocalCluster's dashboard
-    (default none). notify(line): where a note goes (a lost worker; default: stderr).
+    (default none). notify(line): where a note goes (a lost worker; default: stderr). rotor:
+    the system of every case (runner.ROTORS, as `run --rotor`); start: "paper" or "equilibrium"
+    (each case from its own equilibrium, runner.start_sets; a case without one fails alone).
     """
     from .runner import ensure_built
-    validate(grid, case, sets, stop_time, step, output_interval)
+    validate(grid, case, sets, stop_time, step, output_interval, rotor, start)
     out = Path(out)
     with _interrupts():
         try:
@@ -765,9 +789,9 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
             raise SweepInterrupted("interrupted before any case ran") from None
         sweep_id = os.urandom(4).hex()
         specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots,
-                           sweep_id=sweep_id, resume=resume)
+                           sweep_id=sweep_id, resume=resume, rotor=rotor, start=start)
         settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
-                    "algorithm": algorithm, "output_interval": output_interval}
+                    "algorithm": algorithm, "output_interval": output_interval, "rotor": rotor, "start": start}
         mine = _sweep_record(grid, settings)
         _check_folder(out, mine, [s["name"] for s in specs], overwrite)
         bar = _bar(len(specs), progress)
