@@ -26,6 +26,7 @@ class Cable(_slave.ComponentSlave):
     variables = _interface.CABLE
     step_output_keys = _interface.STEP_OUTPUTS["Cable"]
     array_inputs = True   # advance and write_outputs take the input array: fairlead, its velocity, its acceleration
+    checks_finite = True  # the compiled step refuses a non-finite line; advance checks the forces it publishes
 
     def build(self, params):
         return _cable.CableModel.from_parameters(params)
@@ -55,7 +56,12 @@ class Cable(_slave.ComponentSlave):
     def advance(self, model, state, u, t, h):
         step = model.advance(u[0:3], u[3:6], state["r"], state["v"], h, u[6:9], state["dt"])
         mean = step.force_mean
-        tension = math.sqrt(mean @ mean)
+        m0, m1, m2 = mean.tolist()
+        forces = [m0, m1, m2, *step.force_next.tolist()]
+        # a sum overflows to inf for huge finite values too: then look at each
+        if not math.isfinite(sum(forces)) and not all(math.isfinite(f) for f in forces):
+            raise ArithmeticError("the fairlead force became non-finite")
+        tension = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
         over = tension > model.breaking_load
         if over and not state.get("over_breaking_load", False):
             self.log(f"{self.instance_name}: top tension {tension:.6g} N exceeds breaking_load = "

@@ -48,27 +48,30 @@ class Platform(_slave.ComponentSlave):
             raise ArithmeticError("non-finite platform state")
         return {"x": x, "acc": acc}
 
+    def advance_with_outputs(self, model, state, loads, t, h, out):
+        """advance() and write_outputs() in one compiled call (every part of the state is among
+        the outputs, which the slave checks)."""
+        x, acc = np.empty(12), np.empty(3)
+        places = self._places()
+        if type(places) is slice and places == slice(0, len(out)):
+            model.step_into(state["x"], loads, h, x, acc, out)
+        else:
+            values = np.empty(len(_platform.OUTPUTS))
+            model.step_into(state["x"], loads, h, x, acc, values)
+            out[places] = values
+        return {"x": x, "acc": acc}
+
     def outputs(self, model, state, inputs, fresh_inputs=False):
         out = model.outputs(state["x"])
         out["fairlead_acceleration"] = state["acc"]
         return out
 
-    def write_outputs(self, model, state, loads, fresh_inputs, out):
-        """outputs() written straight into the output array: the pose and the angular velocity
-        from the state, the kinematics from their compiled kernel, the fairlead acceleration."""
+    def _places(self):
         places = self.__dict__.get("_output_places")
         if places is None:
-            places = self._output_places = tuple(self.output_positions(names) for names in (
-                ("x", "y", "z", "roll", "yaw", "pitch"),
-                _interface.flat_names("angular_velocity", np.zeros(3)),
-                _interface.flat_names("fairlead_acceleration", np.zeros(3)),
-                [n for k in _platform.KINEMATICS for n in _interface.flat_names(k, np.zeros(3))])) + (
-                np.empty((len(_platform.KINEMATICS), 3)),)
-        pose, spin, acc, kinematics, buffer = places
-        x = state["x"]
-        _platform.kinematics_kernel(x, model.kernel_parameters, buffer)
-        out[pose] = x[:6]
-        out[spin] = x[9:12]
-        out[acc] = state["acc"]
-        out[kinematics] = buffer.reshape(-1)
+            places = self._output_places = self.output_positions(_platform.OUTPUTS)
+        return places
 
+    def write_outputs(self, model, state, loads, fresh_inputs, out):
+        """outputs() written straight into the output array (output_kernel)."""
+        out[self._places()] = model.output_vector(state["x"], state["acc"])

@@ -260,6 +260,35 @@ def kinematics_kernel(x, k, out):
             out[row, 2] += x[2]
 
 
+# Every output of Platform.fmu, in the order output_kernel writes them (names of interface.PLATFORM)
+OUTPUTS = ("x", "y", "z", "roll", "yaw", "pitch", *(f"{v}.{a}" for v in ("velocity", "angular_velocity") for a in "xyz"),
+           *(f"{v}.{a}" for v in KINEMATICS[1:6] for a in "xyz"),
+           *(f"fairlead_acceleration.{a}" for a in "xyz"), *(f"angular_velocity_inertial.{a}" for a in "xyz"))
+
+
+@njit(cache=True)
+def output_kernel(x, acc, k, kin, out):
+    """Every output (OUTPUTS' order, 33) of state x with fairlead acceleration acc into out; kin
+    (7, 3) is scratch for kinematics_kernel."""
+    kinematics_kernel(x, k, kin)
+    for i in range(6):
+        out[i] = x[i]
+    for a in range(3):
+        out[6 + a] = kin[0, a]           # velocity, inertial
+        out[9 + a] = x[9 + a]            # angular velocity, body
+        for row in range(1, 6):          # fairlead .. shaft_axis
+            out[12 + 3 * (row - 1) + a] = kin[row, a]
+        out[27 + a] = acc[a]
+        out[30 + a] = kin[6, a]          # angular velocity, inertial
+
+
+@njit(cache=True)
+def step_outputs_kernel(x, loads, k, yj, h, x_new, acc, kin, out):
+    """step_kernel, then output_kernel of the new state: a step and every output in one call."""
+    step_kernel(x, loads, k, yj, h, x_new, acc)
+    output_kernel(x_new, acc, k, kin, out)
+
+
 @njit(cache=True)
 def fairlead_acceleration_kernel(x, d, k, acc):
     """Inertial acceleration of the fairlead (m/s2) into acc, in state x with state derivative d:
@@ -364,6 +393,20 @@ class PlatformModel:
         step_kernel(np.asarray(state, dtype=float), np.asarray(loads_inertial, dtype=float),
                     self.kernel_parameters, self.strips, float(h), x_new, acc)
         return x_new, acc
+
+    def step_into(self, state: np.ndarray, loads_inertial: np.ndarray, h: float, x_new: np.ndarray,
+                  acc: np.ndarray, out: np.ndarray) -> None:
+        """step(), into x_new (12,) and acc (3,), and every output of the new state into out
+        (OUTPUTS' order, 33) (step_outputs_kernel)."""
+        step_outputs_kernel(state, loads_inertial, self.kernel_parameters, self.strips, float(h), x_new, acc,
+                            np.empty((len(KINEMATICS), 3)), out)
+
+    def output_vector(self, state: np.ndarray, acc: np.ndarray) -> np.ndarray:
+        """Every output of a state with fairlead acceleration acc (OUTPUTS' order, 33)."""
+        out = np.empty(len(OUTPUTS))
+        output_kernel(np.asarray(state, dtype=float), np.asarray(acc, dtype=float), self.kernel_parameters,
+                      np.empty((len(KINEMATICS), 3)), out)
+        return out
 
     def fairlead_acceleration(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Inertial acceleration of the fairlead (m/s2) in state with state derivative d:

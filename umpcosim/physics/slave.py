@@ -439,23 +439,27 @@ class ComponentSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: input {bad[0][0]} = {bad[0][1]!r} at t = {current_time:g} s "
                      f"is not finite; step refused", Fmi2Status.discard)
             return False
+        inputs = self._in if self.array_inputs else self._vector_inputs()
         try:
-            state = self.advance(self._model, self._state, self._in if self.array_inputs else self._vector_inputs(),
-                                 current_time, step_size)
             if self.outputs_from_state:           # every output, now (a step that fails leaves them as they were)
                 out = self._out.copy()
-                self.write_outputs(self._model, state, self._in if self.array_inputs else self._vector_inputs(),
-                                   False, out)
+                if self.advance_with_outputs is not None:
+                    state = self.advance_with_outputs(self._model, self._state, inputs, current_time, step_size, out)
+                else:
+                    state = self.advance(self._model, self._state, inputs, current_time, step_size)
+                    self.write_outputs(self._model, state, inputs, False, out)
                 if not ((self.checks_finite or _finite_floats(state)) and _finite_values({"": out})):
                     raise ArithmeticError(f"{_first_non_finite(state, {'an output': out})} became non-finite")
                 self._state, self._out = state, out
             elif self.write_step_outputs is not None:
+                state = self.advance(self._model, self._state, inputs, current_time, step_size)
                 out = self._out.copy()            # a step that fails leaves the outputs as they were
                 self.write_step_outputs(self._model, state, out)
                 if not self.checks_finite and not (_finite_floats(state) and _finite_values({"": out})):
                     raise ArithmeticError(f"{_first_non_finite(state, {'an output': out})} became non-finite")
                 self._state, self._out = state, out
             else:
+                state = self.advance(self._model, self._state, inputs, current_time, step_size)
                 published = self.step_outputs(self._model, state) if self.step_output_keys else None
                 if not self.checks_finite and (not _finite_floats(state) or (published and not _finite_values(published))):
                     raise ArithmeticError(f"{_first_non_finite(state, published or {})} became non-finite")
@@ -599,6 +603,10 @@ class ComponentSlave(Fmi2Slave):
     # True for a component without direct feedthrough whose write_outputs() reads the state alone:
     # every output is written at the end of each step, and setting inputs recomputes nothing
     outputs_from_state = False
+    # Optional, with outputs_from_state: advance_with_outputs(model, state, inputs, t, h, out) -> state,
+    # the step and every output of its new state written into `out` in one (instead of advance()
+    # and write_outputs()). None: advance() then write_outputs().
+    advance_with_outputs = None
     checks_finite = False     # advance() refuses (ArithmeticError) a non-finite state or step output itself
 
     def output_positions(self, names) -> slice | np.ndarray:
