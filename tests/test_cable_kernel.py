@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+import cable_ros2_oracle as oracle
 from umpcosim.physics import interface
 from umpcosim.physics.cable import CableDivergence, CableModel
 
@@ -21,21 +22,63 @@ def test_internal_damping_as_fraction_of_critical():
 
 def test_tension_only_when_stretched_and_damping_also_in_slack():
     m = model(internal_damping=0.0)
-    lo, vz = np.zeros((1, 3)), np.zeros((1, 3))
-    slack = np.array([[0.0, 0.9 * m.l0, 0.0]])
-    taut = np.array([[0.0, 1.01 * m.l0, 0.0]])
-    assert m.segment_loads(lo, slack, vz, vz)[0][0] == 0.0
-    assert m.segment_loads(lo, taut, vz, vz)[0][0] == pytest.approx(m.ea * 0.01, rel=1e-12)
+    lo, vz = np.zeros(3), np.zeros(3)
+    slack = np.array([0.0, 0.9 * m.l0, 0.0])
+    taut = np.array([0.0, 1.01 * m.l0, 0.0])
+    assert m.segment_loads(np.vstack((lo, slack)), np.vstack((vz, vz))).tension[0] == 0.0
+    assert m.segment_loads(np.vstack((lo, taut)), np.vstack((vz, vz))).tension[0] == pytest.approx(m.ea * 0.01,
+                                                                                                   rel=1e-12)
     md = model(internal_damping=100.0)
-    v_hi = np.array([[0.0, 0.5, 0.0]])
-    assert md.segment_loads(lo, slack, vz, v_hi)[0][0] == pytest.approx(100.0 * 0.5 / md.l0, rel=1e-12)
+    v_hi = np.array([0.0, 0.5, 0.0])
+    assert md.segment_loads(np.vstack((lo, slack)), np.vstack((vz, v_hi))).tension[0] == pytest.approx(
+        100.0 * 0.5 / md.l0, rel=1e-12)
 
 
-def test_compiled_end_loads_agree_with_the_vector_law():
-    """The outputs' end forces (cable_ros2.end_loads, the law the compiled ROS2 loop uses) against
-    segment_loads, the NumPy formulation: the force on the top node is segment 0's tension force
-    plus its share of drag and weight, the force on the anchor the last segment's share minus its
-    tension force."""
+@pytest.mark.parametrize("along", [False, True])
+def test_segment_law_by_hand(along):
+    """One segment at rest, 1 % stretched, in a current across it or along it: each end node gets
+    the tension EA*0.01 along the segment (toward the other node), half the wet weight, and half
+    the drag, 1/2 rho d Cd_n l U^2 across or 1/2 rho pi d Cd_t l U^2 along (l the stretched
+    length), written out here from the parameters (docs/physics.md section 7)."""
+    p = dict(interface.parameters(interface.CABLE), current_speed=0.7)
+    m = CableModel.from_parameters(p)
+    length = 1.01 * m.l0
+    axis = np.array([1.0, 0.0, 0.0]) if along else np.array([0.0, 0.0, 1.0])   # the current is along x
+    rr = np.array([[0.0, -10.0, 0.0], [0.0, -10.0, 0.0] + length * axis])
+    loads = m.segment_loads(rr, np.zeros((2, 3)))
+    area = np.pi * p["diameter"] ** 2 / 4
+    tension = p["youngs_modulus"] * area * 0.01
+    coefficient = np.pi * p["cd_tangential"] if along else p["cd_normal"]
+    drag = 0.5 * p["water_density"] * p["diameter"] * coefficient * length * 0.7 ** 2
+    half_weight = 0.5 * (p["mass_per_length"] - p["water_density"] * area) * p["gravity"] * p["length"] / p["segments"]
+    share = np.array([0.5 * drag, -half_weight, 0.0])
+    assert loads.tension[0] == pytest.approx(tension, rel=1e-9)
+    np.testing.assert_allclose(loads.tangent[0], axis, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(loads.force[0], tension * axis + share, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(loads.force[1], -tension * axis + share, rtol=1e-9, atol=1e-9)
+
+
+def test_seabed_contact_by_hand():
+    """A free node 1 cm into the seabed, sinking at 2 cm/s, gets MoorDyn's upward contact force
+    kBot d l0 depth - cBot d l0 v_y (kBot 3e6 Pa/m, cBot 3e5 Pa.s/m) on top of its segment loads;
+    the end nodes, prescribed, get none."""
+    m = model()
+    rr = np.array([[0.0, -13.0, 0.0], [0.0, -13.0 - m.l0, 0.0], [0.0, -13.0 - 2.0 * m.l0, 0.0]])
+    vv = np.array([[0.0, 0.0, 0.0], [0.0, -0.02, 0.0], [0.0, 0.0, 0.0]])
+    floor = dataclasses.replace(m, seabed_depth=13.0 + m.l0 - 0.01)      # node 1 is 1 cm below it
+    deep = dataclasses.replace(m, seabed_depth=1e3)
+    extra = floor.segment_loads(rr, vv).force - deep.segment_loads(rr, vv).force
+    expected = 3e6 * m.diameter * m.l0 * 0.01 - 3e5 * m.diameter * m.l0 * (-0.02)
+    assert extra[1, 1] == pytest.approx(expected, rel=1e-9)
+    extra[1, 1] = 0.0
+    assert np.abs(extra).max() == 0.0
+
+
+def test_compiled_end_loads_agree_with_the_node_forces():
+    """The outputs' end forces (cable_ros2.end_loads, cable_ros2._end_force) against the node
+    forces of the ROS2 loop (cable_ros2._segments): the force on the top node is row 0 of the net
+    node forces, the force on the anchor (the last segment seen from the anchor) row n; the two sum
+    the same law's terms in different orders, so they agree to rounding."""
     m = model()
     rng = np.random.default_rng(7)
     for _ in range(20):
@@ -44,15 +87,29 @@ def test_compiled_end_loads_agree_with_the_vector_law():
         v, v_top = rng.normal(size=(m.n - 1, 3)), rng.normal(size=3)
         rr = np.vstack((top, r, m.anchor))
         vv = np.vstack((v_top, v, np.zeros(3)))
-        T, _, ft, share, _ = m.segment_loads(rr[:-1], rr[1:], vv[:-1], vv[1:])
+        f = m.node_forces(rr, vv)
         force, tension, anchor = m.fairlead_force(top, v_top, r, v)
-        np.testing.assert_allclose(force, ft[0] + share[0], rtol=1e-12, atol=1e-9)
-        assert tension == pytest.approx(np.linalg.norm(ft[0] + share[0]), rel=1e-12, abs=1e-9)
-        np.testing.assert_allclose(anchor, share[-1] - ft[-1], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(force, f[0], rtol=1e-12, atol=1e-9)
+        assert tension == pytest.approx(np.linalg.norm(f[0]), rel=1e-12, abs=1e-9)
+        np.testing.assert_allclose(anchor, f[-1], rtol=1e-12, atol=1e-9)
         shape = m.outputs(top, v_top, r, v, 21)["shape"]
         np.testing.assert_allclose(shape[0], top, rtol=0, atol=1e-12)
         np.testing.assert_allclose(shape[-1], m.anchor, rtol=0, atol=1e-12)
         np.testing.assert_allclose(shape, m.shape(top, r, 21), rtol=1e-12, atol=1e-12)
+
+
+def test_acceleration_is_the_mass_matrix_solve_of_the_node_forces():
+    """CableModel.acceleration (compiled) against NumPy's solve of each free node's 3x3 mass and
+    added-mass matrix (tests/cable_ros2_oracle.py) with the node forces."""
+    m = model(current_speed=0.5)
+    rng = np.random.default_rng(5)
+    top, vtop = np.array([0.5, -13.0, 0.2]), np.array([0.1, -0.2, 0.05])
+    r = m.straight_line(top) + rng.normal(scale=0.05, size=(m.n - 1, 3))
+    v = rng.normal(scale=0.2, size=r.shape)
+    loads = m.segment_loads(*oracle.full(m, top, vtop, r, v))
+    expected = oracle.mass_solve(m, oracle.node_tangents(loads.tangent), loads.force[1:-1])
+    np.testing.assert_allclose(m.acceleration(top, vtop, r, v), expected, rtol=1e-12,
+                               atol=1e-12 * np.abs(expected).max())
 
 
 def _dense(diag_lo, diag_hi, off):
@@ -72,7 +129,7 @@ def _fd_jacobians(m, top, vtop, r, v, eps=1e-6):
     nf = m.n - 1
 
     def F(r_, v_):
-        return m.node_forces(*m._full(top, vtop, r_, v_))[0][1:-1].reshape(-1)
+        return m.node_forces(*m._full(top, vtop, r_, v_))[1:-1].reshape(-1)
     Jr, Jv = np.zeros((3 * nf, 3 * nf)), np.zeros((3 * nf, 3 * nf))
     for k in range(3 * nf):
         d = np.zeros(3 * nf)
@@ -95,13 +152,13 @@ def test_jacobian_blocks_match_finite_differences():
     v = rng.normal(scale=0.2, size=r.shape)
     seg = np.linalg.norm(np.diff(m._full(top, vtop, r, v)[0], axis=0), axis=1)
     assert seg.min() > m.l0          # taut: in slack segments K keeps EA/l0 on purpose (W-method)
-    _, (_, _, _, _, (K, C, D)) = m.node_forces(*m._full(top, vtop, r, v), jacobian=True)
+    _, _, _, K, C, D = m.segment_loads(*m._full(top, vtop, r, v), jacobian=True)
     _, Jv = _fd_jacobians(m, top, vtop, r, v)
     ours_v = _dense(D[:-1] - C[:-1], D[1:] - C[1:], C[1:-1] + D[1:-1])
     np.testing.assert_allclose(ours_v, Jv, atol=1e-6 * np.abs(Jv).max())
 
     m0 = model(current_speed=0.0, internal_damping=0.0, cd_normal=0.0, cd_tangential=0.0)
-    _, (_, _, _, _, (K0, _, _)) = m0.node_forces(*m0._full(top, vtop, r, v), jacobian=True)
+    K0 = m0.segment_loads(*m0._full(top, vtop, r, v), jacobian=True).K
     Jr, _ = _fd_jacobians(m0, top, vtop, r, v)
     ours_r = _dense(-K0[:-1], -K0[1:], K0[1:-1])
     np.testing.assert_allclose(ours_r, Jr, atol=1e-6 * np.abs(Jr).max())
@@ -223,9 +280,9 @@ def _states(m):
 
 @pytest.mark.parametrize("case", range(3))
 def test_compiled_step_equals_numpy_step(case):
-    """cable_ros2.step (compiled, block-tridiagonal elimination) and CableModel.step (NumPy,
-    banded LU) are the same ROS2 step: new state, top-node impulse and error estimate agree to
-    rounding."""
+    """cable_ros2.step (compiled, block-tridiagonal elimination) and the oracle's step
+    (tests/cable_ros2_oracle.py: NumPy, SciPy's banded LU, the same force law) are the same ROS2
+    step: new state, top-node impulse and error estimate agree to rounding."""
     from umpcosim.physics import cable_ros2
     # the seabed 2 m above the anchor, so that the straight line digs in: a state for the contact
     # branch, from a parameter set from_parameters refuses (anchor below the seabed)
@@ -233,7 +290,7 @@ def test_compiled_step_equals_numpy_step(case):
     r, v = _states(m)[case]
     top, vt, at = np.array([0.25, -13.0, 0.0]), np.array([0.3, -0.1, 0.05]), np.array([0.5, 0.2, -0.1])
     for h in (0.001, 0.02, 0.05):
-        rn, vn, imp, err = m.step(top, vt, r, v, h, at, want_error=True)
+        rn, vn, imp, err = oracle.step(m, top, vt, r, v, h, at)
         r1, v1, imp1 = np.empty_like(r), np.empty_like(v), np.empty(3)
         status, err1 = cable_ros2.step(m.kernel_parameters, m.anchor, top, vt, at, r, v, h, r1, v1, imp1)
         assert status == cable_ros2.OK

@@ -88,3 +88,89 @@ def test_breaking_load_warning_is_logged(built):
         warnings = [m for m in f.messages if m.startswith("[warning]")]
     assert warnings and "breaking_load" in warnings[0] and "exceeds" in warnings[0]
     assert len(warnings) < 20                      # once per crossing, not every step
+
+
+# Run in a fresh Python: a finder first on sys.meta_path refuses (ModuleNotFoundError) and records,
+# with the module asking, every import of scipy or a scipy submodule. argv: mode ("refuse" or
+# "allow"), what to run ("cable": Cable.fmu alone through fmpy; "system": the default run's system
+# through the master), the FMU or .ssp, a working folder.
+_WITHOUT_SCIPY = r'''
+import json, sys
+
+attempts = []
+
+
+class RefuseScipy:
+    def find_spec(self, name, path=None, target=None):
+        if name != "scipy" and not name.startswith("scipy."):
+            return None
+        frame = sys._getframe(1)
+        while frame is not None and frame.f_globals.get("__name__", "").startswith(("importlib", "_frozen_importlib")):
+            frame = frame.f_back
+        attempts.append([name, frame.f_globals.get("__name__", "?") if frame is not None else "?"])
+        if sys.argv[1] == "refuse":
+            raise ModuleNotFoundError(f"No module named {name!r} (refused)", name=name)
+        return None
+
+
+sys.meta_path.insert(0, RefuseScipy())
+import numpy as np
+from umpcosim.fmu import FmuInstance, exit_process
+
+if sys.argv[2] == "cable":
+    values = []
+    with FmuInstance(sys.argv[3], "cable") as f:
+        f.initialise(inputs={"fairlead.x": 0.25, "fairlead.y": -13.5})
+        for k in range(40):
+            f.set("fairlead.x", 0.25 + 0.01 * k)
+            f.set("fairlead_velocity.x", 0.2)
+            f.fmu.doStep(0.05 * k, 0.05)
+            values.append([f.get(n) for n in f.outputs])
+        problem = f.problem()
+else:
+    from umpcosim.master import Simulation, load_system
+    from umpcosim.runner import DEFAULT_CASE, overrides
+    system = load_system(sys.argv[3], workdir=sys.argv[4])
+    result = Simulation(system, overrides(system, DEFAULT_CASE, None)).run(stop_time=1.0, progress=False)
+    values, problem = np.asarray(result["data"]).tolist(), None
+print(json.dumps({"values": values, "problem": problem, "attempts": attempts,
+                  "scipy_loaded": sorted(m for m in sys.modules if m == "scipy" or m.startswith("scipy."))}))
+exit_process(0)
+'''
+
+
+def _run_without_scipy(mode, what, path, workdir):
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run([sys.executable, "-c", _WITHOUT_SCIPY, mode, what, str(path), str(workdir)],
+                          capture_output=True, text=True, timeout=600, env=env, cwd=workdir)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("what", ["cable", "system"])
+def test_runs_without_scipy(built, tmp_path, what):
+    """Cable.fmu (and the default run's whole system, Cable.fmu with the others, through the
+    master) run in a Python where every import of scipy fails; scipy is needed only by the static
+    start (umpcosim/physics/statics.py). The only module that asks for scipy at all is numba's own,
+    which takes it when it is there, for BLAS, and does without it (docs/speed.md); the results are
+    the same bit for bit as with scipy."""
+    path = built["Cable"] if what == "cable" else built["ssp"]
+    refused = _run_without_scipy("refuse", what, path, tmp_path)
+    assert refused["problem"] is None and refused["scipy_loaded"] == []
+    values = np.array(refused["values"])
+    assert values.shape[0] >= 20 and np.isfinite(values).all()
+    assert _askers(refused) <= {"numba", "numba.np.linalg"}, refused["attempts"]
+    allowed = _run_without_scipy("allow", what, path, tmp_path)
+    assert _askers(allowed) <= {"numba", "numba.np.linalg"}, allowed["attempts"]
+    np.testing.assert_array_equal(np.array(allowed["values"]), values)
+
+
+def _askers(run):
+    """The modules outside scipy that imported scipy or one of its modules."""
+    return {module for _, module in run["attempts"] if module != "scipy" and not module.startswith("scipy.")}

@@ -43,11 +43,9 @@ from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from . import cable_ros2
 
-GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
 SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
 SEABED_DAMPING = 3.0e5     # Pa.s/m (MoorDyn's default cBot)
 EPS_MAX = 1.0      # strain beyond which the state is called divergent
@@ -56,6 +54,7 @@ MAX_SEGMENT_STEPS = 400_000  # internal steps x segments of one advance beyond w
 
 
 _ZERO3 = np.zeros(3)
+_NO_BLOCKS = np.empty((0, 3, 3))      # K, C, D of segment_loads without the Jacobian
 
 
 class CableDivergence(RuntimeError):
@@ -74,6 +73,17 @@ class CableStep(NamedTuple):
     top: np.ndarray            # the top node at the end of the step (m): r_top0 + h v_top + h^2/2 a_top
     top_v: np.ndarray          # its velocity (m/s): v_top + h a_top
     force_next: np.ndarray     # mean fairlead force predicted for the next step (N): 2 force_end - force_mean
+
+
+class SegmentLoads(NamedTuple):
+    """What CableModel.segment_loads gives (k segments)."""
+
+    force: np.ndarray          # net force on every node (k+1, 3) (N), seabed contact included
+    tangent: np.ndarray        # unit tangent of every segment (k, 3), from its upper node to its lower
+    tension: np.ndarray        # tension of every segment (k,) (N)
+    K: np.ndarray | None       # d(f_j)/d(r_j+1 - r_j) (k, 3, 3) (N/m), f_j segment j's tension force on node j
+    C: np.ndarray | None       # d(f_j)/d(v_j+1 - v_j) (k, 3, 3) (N.s/m)
+    D: np.ndarray | None       # d(share_j)/d(v_j) = d(share_j)/d(v_j+1) (k, 3, 3) (N.s/m), share_j the drag share
 
 
 @dataclass(frozen=True)
@@ -189,63 +199,24 @@ class CableModel:
         return fairlead + s * (self.anchor - fairlead)
 
     # ------------------------------------------------------------------------------------------
-    def segment_loads(self, r_lo, r_hi, v_lo, v_hi, jacobian: bool = False):
-        """Loads on segments from nodes r_lo to r_hi (k, 3) moving at v_lo, v_hi (m, m/s).
+    def segment_loads(self, rr: np.ndarray, vv: np.ndarray, jacobian: bool = False) -> "SegmentLoads":
+        """The loads of a line through the nodes rr moving at vv (k+1, 3; m, m/s; k >= 1
+        segments), by the compiled law (cable_ros2._segment and _segments, the one statement of it):
+        net node forces (k+1, 3) N with seabed contact on the inner nodes, segment tangents
+        (k, 3), tensions (k,) N and, with jacobian, the 3x3 blocks K, C, D (k, 3, 3) the ROS2
+        step uses. CableDivergence if two nodes coincide."""
+        rr, vv = np.asarray(rr, dtype=float), np.asarray(vv, dtype=float)
+        k = rr.shape[0] - 1
+        f, t, tension = np.empty((k + 1, 3)), np.empty((k, 3)), np.empty(k)
+        blocks = tuple(np.empty((k, 3, 3)) for _ in range(3)) if jacobian else (_NO_BLOCKS,) * 3
+        status = cable_ros2.loads(self.kernel_parameters, rr, vv, jacobian, f, t, tension, *blocks)
+        if status != cable_ros2.OK:
+            raise CableDivergence(cable_ros2.MESSAGES[status])
+        return SegmentLoads(f, t, tension, *(blocks if jacobian else (None, None, None)))
 
-        Returns (tension (n,) N, tangents (n, 3), end-node force f (n, 3) N: the force segment
-        j puts on its upper node j from tension alone, drag+weight share (n, 3) N per end node)
-        and, with jacobian=True, the 3x3 blocks K_j = d(f_j)/d(r_j+1 - r_j), C_j = d(f_j)/d(v_j+1 - v_j)
-        and D_j = d(share_j)/d(v_j) = d(share_j)/d(v_j+1).
-        """
-        d, dv, vm = r_hi - r_lo, v_hi - v_lo, v_hi + v_lo
-        length = np.sqrt(np.einsum("ij,ij->i", d, d))
-        if length.min() <= 1e-9 * self.l0:
-            raise CableDivergence("two cable nodes coincide")
-        t = d / length[:, None]
-        stretch = np.maximum(length - self.l0, 0.0)
-        tension = (self.ea / self.l0) * stretch + (self.ba / self.l0) * np.einsum("ij,ij->i", t, dv)
-        f_tension = tension[:, None] * t
-        u = self.current - 0.5 * vm
-        ut_s = np.einsum("ij,ij->i", u, t)
-        un = u - ut_s[:, None] * t
-        un_mag = np.sqrt(np.einsum("ij,ij->i", un, un))
-        cn = self._cn * length
-        ct = self._ct * length
-        share = (0.5 * cn * un_mag)[:, None] * un + (0.5 * ct * np.abs(ut_s) * ut_s)[:, None] * t
-        share[:, 1] -= 0.5 * self.wet_weight * self.l0
-        if not jacobian:
-            return tension, t, f_tension, share, None
-        tt = t[:, :, None] * t[:, None, :]
-        eye = np.eye(3)
-        # W-matrix stiffness: EA/l0 in slack segments too. A segment slack at the step start but
-        # taut in stage 2 would otherwise be integrated explicitly (h*omega ~ 13) and can lock
-        # into a spurious compressed state; ROS2 stays second order for any W.
-        K = (self.ea / self.l0) * tt + (tension / length)[:, None, None] * (eye - tt)
-        C = (self.ba / self.l0) * tt
-        safe = np.where(un_mag > 1e-12, un_mag, 1.0)
-        dn = cn[:, None, None] * (un_mag[:, None, None] * (eye - tt)
-                                  + un[:, :, None] * un[:, None, :] / safe[:, None, None])
-        dd = dn + (2.0 * ct * np.abs(ut_s))[:, None, None] * tt
-        # share = drag/2 with u = current - (v_j + v_j+1)/2: d share / d v_end = -dd/4
-        D = -0.25 * dd
-        return tension, t, f_tension, share, (K, C, D)
-
-    def node_forces(self, r, v, jacobian=False):
-        """Net force (n+1, 3) on every node (N), plus the segment results of segment_loads."""
-        tension, t, ft, share, jac = self.segment_loads(r[:-1], r[1:], v[:-1], v[1:], jacobian)
-        f = np.zeros_like(r)
-        f[:-1] += ft + share
-        f[1:] += -ft + share
-        # seabed contact (MoorDyn's): a vertical spring-damper on the free nodes below the seabed
-        depth = -self.seabed_depth - r[1:-1, 1]
-        if depth.max() > 0.0:
-            touching = depth > 0.0
-            f[1:-1, 1] += np.where(touching, self._kb * depth - self._cb * v[1:-1, 1], 0.0)
-        return f, (tension, t, ft, share, jac)
-
-    def contact(self, r: np.ndarray) -> np.ndarray:
-        """Seabed contact stiffness -dF_y/dy (N/m) of each free node (0 where not touching)."""
-        return np.where(-self.seabed_depth - r[:, 1] > 0.0, self._kb, 0.0)
+    def node_forces(self, rr: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        """Net force (n+1, 3) on every node of the full line rr, vv (n+1, 3) (N; segment_loads)."""
+        return self.segment_loads(rr, vv).force
 
     @cached_property
     def _kb(self) -> float:
@@ -257,35 +228,12 @@ class CableModel:
         """Seabed damping per node (N.s/m): MoorDyn's cBot 3e5 Pa.s/m on d * l0."""
         return SEABED_DAMPING * self.diameter * self.l0
 
-    def node_tangents(self, t: np.ndarray) -> np.ndarray:
-        """Unit mean tangents (n-1, 3) of the free nodes from the segment tangents t (n, 3)."""
-        tm = t[:-1] + t[1:]
-        norm = np.sqrt(np.einsum("ij,ij->i", tm, tm))
-        folded = norm < 1e-6                      # the line folds back on itself at this node
-        if folded.any():
-            tm[folded], norm[folded] = t[1:][folded], 1.0
-        return tm / norm[:, None]
-
     @cached_property
     def mass_coefficients(self) -> tuple[float, float]:
-        """(alpha, beta) of the free-node mass matrix M = alpha*I + beta*t t^T (kg)."""
+        """(alpha, beta) of the free-node mass matrix M = alpha*I + beta*t t^T (kg), t the node's
+        unit mean tangent (cable_ros2._tangents)."""
         added = self.rho * self.area * self.l0
         return self.mu * self.l0 + added * self.ca_n, added * (self.ca_t - self.ca_n)
-
-    def mass_blocks(self, tm: np.ndarray) -> np.ndarray:
-        """3x3 mass + added-mass matrices (n-1, 3, 3) of the free nodes (kg) from node tangents tm."""
-        alpha, beta = self.mass_coefficients
-        return alpha * np.eye(3) + beta * tm[:, :, None] * tm[:, None, :]
-
-    def mass_times(self, tm: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """M x per node (n-1, 3)."""
-        alpha, beta = self.mass_coefficients
-        return alpha * x + beta * np.einsum("ij,ij->i", tm, x)[:, None] * tm
-
-    def mass_solve(self, tm: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """M^-1 f per node (n-1, 3): (f - beta/(alpha+beta) (t.f) t)/alpha."""
-        alpha, beta = self.mass_coefficients
-        return (f - (beta / (alpha + beta)) * np.einsum("ij,ij->i", tm, f)[:, None] * tm) / alpha
 
     def fairlead_force(self, r_top: np.ndarray, v_top: np.ndarray, r: np.ndarray, v: np.ndarray):
         """Cable force on the platform at the fairlead (N, inertial), fairlead tension |force| (N), anchor force (N).
@@ -323,118 +271,16 @@ class CableModel:
         return rr, vv
 
     # ------------------------------------------------------------------------------------------
-    def acceleration(self, r_top, v_top, r, v):
-        """Free-node accelerations (n-1, 3) (m/s2)."""
-        rr, vv = self._full(r_top, v_top, r, v)
-        f, (_, t, *_rest) = self.node_forces(rr, vv)
-        return self.mass_solve(self.node_tangents(t), f[1:-1])
-
-    def _banded_w(self, M, K, C, D, hg, kb=None):
-        """Banded storage (LAPACK gbtrf, 5 sub- and 5 super-diagonals) of
-        M - hg*dF/dv - hg^2*dF/dr over the free nodes, from the segment blocks K, C, D.
-
-        dF_i/dr_i = -(K_i-1 + K_i), dF_i/dr_i+1 = K_i; dF_i/dv_i = -(C_i-1 + C_i) + D_i-1 + D_i,
-        dF_i/dv_i+1 = C_i + D_i (full node and segment indices; all blocks symmetric).
-        """
-        a = (hg * hg) * K + hg * C
-        g = a - hg * D
-        diag = M + g[:-1] + g[1:]
-        if kb is not None:                       # seabed contact: vertical stiffness and damping
-            diag[:, 1, 1] += (hg * hg + hg * self._cb / self._kb) * kb
-        off = -(a[1:-1] + hg * D[1:-1])
-        rows, cols = self.band_index
-        ab = np.zeros((16, 3 * (self.n - 1)))   # LAPACK gbtrf layout: 5 extra rows for the fill-in
-        ab[rows, cols] = np.concatenate((diag.reshape(-1), off.reshape(-1), off.transpose(0, 2, 1).reshape(-1)))
-        return ab
-
-    @cached_property
-    def band_index(self):
-        """Row and column indices in banded storage of the diagonal, upper and lower 3x3 blocks."""
-        nf = self.n - 1
-        a, b = np.meshgrid(np.arange(3), np.arange(3), indexing="ij")
-        k = np.arange(nf)[:, None, None]
-        ku = np.arange(nf - 1)[:, None, None]
-        i_d, j_d = 3 * k + a, 3 * k + b
-        i_u, j_u = 3 * ku + a, 3 * (ku + 1) + b
-        i_l, j_l = 3 * (ku + 1) + a, 3 * ku + b
-        i = np.concatenate([x.reshape(-1) for x in (i_d, i_u, i_l)])
-        j = np.concatenate([x.reshape(-1) for x in (j_d, j_u, j_l)])
-        return 10 + i - j, j
-
-    def step(self, r_top0, v_top, r, v, h, a_top=None, want_error=False):
-        """One ROS2 step of length h (s) with the top node on the path
-        r_top0 + v_top*tau + a_top*tau^2/2 (a_top = 0 if None).
-
-        r, v: free-node positions (m) and velocities (m/s), (n-1, 3). Returns the new (r, v) and
-        the impulse of the force on the top node over the step (N s), and with want_error the
-        error estimate (N) after them.
-        With y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
-            a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
-        plus the top node's own stage increments through segment 0 (the top node is a state with
-        d(r_top)/dt = v_top, d(v_top)/dt = a_top, integrated exactly); M frozen at the step start.
-        The impulse I is one more state, I' = F_top(y), integrated by the same two stages:
-            k_i = F_top(stage i) [- 2 k_1 for i = 2] + gamma h dF_top/dy (stage increments i),
-        so a stiff transient of segment 0 that ROS2 damps out adds nothing to it, as in the exact
-        solution (the trapezoidal rule over the internal step would add h/2 of its initial value).
-        """
-        nf = self.n - 1
-        hg = GAMMA * h
-        a_top = np.zeros(3) if a_top is None else a_top
-        rr, vv = self._full(r_top0, v_top, r, v)
-        f, (_, t, _, _, (K, C, D)) = self.node_forces(rr, vv, jacobian=True)
-        tm = self.node_tangents(t)
-        kb = self.contact(r)
-        kb = kb if kb.any() else None
-        lu, piv, info = dgbtrf(self._banded_w(self.mass_blocks(tm), K, C, D, hg, kb), 5, 5)
-        if info != 0:
-            raise CableDivergence("singular implicit-step matrix")
-
-        def solve(p_r, mq, top_dr):
-            kp = self._k_times(K, p_r, top_dr)   # node 1 follows the moving top node through segment 0
-            if kb is not None:
-                kp[:, 1] -= kb * p_r[:, 1]
-            b, _ = dgbtrs(lu, 5, 5, (mq + hg * kp).reshape(-1), piv)
-            b = b.reshape(nf, 3)
-            return p_r + hg * b, b
-
-        top1 = v_top + hg * a_top                              # stage-1 increment of the top position
-        a1, b1 = solve(v, f[1:-1], top1)                       # stage 1: f(y_n)
-        r2, v2 = r + h * a1, v + h * b1                        # stage 2: f(y_n + h k1) - 2 k1
-        rr2, vv2 = self._full(r_top0 + h * top1, v_top + h * a_top, r2, v2)
-        f2, (_, t2, *_unused) = self.node_forces(rr2, vv2)
-        acc2 = self.mass_solve(self.node_tangents(t2), f2[1:-1])
-        top2 = -v_top + (h - 3.0 * hg) * a_top
-        a2, b2 = solve(v2 - 2.0 * a1, self.mass_times(tm, acc2 - 2.0 * b1), top2)
-        r_new = r + h * (1.5 * a1 + 0.5 * a2)
-        v_new = v + h * (1.5 * b1 + 0.5 * b2)
-        if not math.isfinite(r_new.sum() + v_new.sum()):
-            raise CableDivergence("non-finite cable state")
-
-        def top_rate(stage_force, a, b, dr_top, dv_top):     # F_top + gamma h dF_top/dy k
-            return stage_force + hg * (K[0] @ (a[0] - dr_top) + C[0] @ (b[0] - dv_top) + D[0] @ (b[0] + dv_top))
-
-        i1 = top_rate(f[0], a1, b1, top1, a_top)
-        i2 = top_rate(f2[0] - 2.0 * i1, a2, b2, top2, -a_top)
-        impulse = h * (1.5 * i1 + 0.5 * i2)
-        if want_error:
-            # embedded first-order solution y + h k1 (linearly implicit Euler): the state error is
-            # ~ h (k1 + k2)/2; measured as a force on the line (N): each free node's position error
-            # times the line's axial stiffness EA/L plus its velocity error times BA/L, L = n l0;
-            # the largest over the nodes. (Not per segment: a segment's stiffness EA/l0 grows with
-            # n, and so would the steps; the fairlead force error at a fixed step does not.)
-            er, ev = a1 + a2, b1 + b2
-            force = (np.linalg.norm(er, axis=1) * (self.ea / self.l0)
-                     + np.linalg.norm(ev, axis=1) * (self.ba / self.l0)) / self.n
-            return r_new, v_new, impulse, 0.5 * h * force.max()
-        return r_new, v_new, impulse
-
-    @staticmethod
-    def _k_times(K, p, p_top):
-        """dF/dr applied to free-node displacements p (n-1, 3) with the top node displaced by p_top."""
-        full = np.zeros((p.shape[0] + 2, 3))
-        full[0], full[1:-1] = p_top, p
-        kd = np.einsum("nij,nj->ni", K, full[1:] - full[:-1])   # per segment, on its upper node
-        return kd[1:] - kd[:-1]
+    def acceleration(self, r_top, v_top, r, v) -> np.ndarray:
+        """Free-node accelerations M^-1 F (n-1, 3) (m/s2), the top node at r_top moving at v_top
+        (cable_ros2.acceleration: the compiled law and mass matrix of the ROS2 loop)."""
+        out = np.empty((self.n - 1, 3))
+        status = cable_ros2.acceleration(self.kernel_parameters, self.anchor, np.asarray(r_top, dtype=float),
+                                         np.asarray(v_top, dtype=float), np.asarray(r, dtype=float),
+                                         np.asarray(v, dtype=float), out)
+        if status != cable_ros2.OK:
+            raise CableDivergence(cable_ros2.MESSAGES[status])
+        return out
 
     @cached_property
     def kernel_parameters(self) -> np.ndarray:
@@ -452,10 +298,10 @@ class CableModel:
         `tolerance` (N); no step is longer than max_step
         and the last one ends exactly at h. dt is the step to try first (the last accepted one).
         Returns a CableStep: r, v, the mean fairlead force over the step (N, inertial: the
-        impulse integrated by ROS2 with the state, see `step`), the step to try next time, the
-        fairlead force at the end of the step, the internal steps taken, the top node's position
-        and velocity at the end of the step and the mean force predicted for the next step.
-        The loop runs compiled (cable_ros2.advance); `step` is the same method in NumPy.
+        impulse integrated by ROS2 with the state, see cable_ros2.step), the step to try next time,
+        the fairlead force at the end of the step, the internal steps taken, the top node's
+        position and velocity at the end of the step and the mean force predicted for the next step.
+        The loop runs compiled (cable_ros2.advance).
         """
         a_top = _ZERO3 if a_top is None else a_top
         dt = min(self.max_step, h) if dt is None else min(dt, self.max_step)

@@ -31,34 +31,52 @@ P_EA, P_BA, P_L0, P_CN, P_CT, P_WL, P_UX, P_UY, P_UZ, P_ALPHA, P_BETA, P_KB, P_C
 
 
 @njit(cache=True)
-def _segments(rr, vv, p, jac, t, tension, length, f, K, C, D):
-    """Segment loads of the full node arrays rr, vv (n+1, 3): tangents t, tension and length
-    per segment, net node forces f (n+1, 3) with seabed contact, and with jac the 3x3 blocks
-    K, C, D of segment_loads. Returns a status code."""
-    n = rr.shape[0] - 1
+def _segment(rr, vv, j, p):
+    """The force law of segment j, from node j to node j+1 of rr, vv (the line's one statement of
+    it: the ROS2 step, the end forces, node_forces and acceleration all use it).
+
+    Returns (ok, length, tx, ty, tz, tension, nx, ny, nz, |u_n|, u_t, kn, kt): ok False if the
+    two nodes coincide; t the unit tangent; tension EA/l0 max(l - l0, 0) + BA/l0 t.(v_j+1 - v_j);
+    u = current - mean node velocity, u_n its part normal to t (components n), u_t its tangential
+    part; the drag share on each end node is kn u_n + kt t (kn = 1/2 * 1/2 rho d Cd_n l |u_n|,
+    kt = 1/2 * 1/2 rho pi d Cd_t l |u_t| u_t), to which the half wet weight -wl/2 along y adds."""
     l0 = p[P_L0]
+    dx = rr[j + 1, 0] - rr[j, 0]
+    dy = rr[j + 1, 1] - rr[j, 1]
+    dz = rr[j + 1, 2] - rr[j, 2]
+    ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not ln > 1e-9 * l0:
+        return False, ln, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    tx, ty, tz = dx / ln, dy / ln, dz / ln
+    rate = (tx * (vv[j + 1, 0] - vv[j, 0]) + ty * (vv[j + 1, 1] - vv[j, 1])
+            + tz * (vv[j + 1, 2] - vv[j, 2]))
+    ten = p[P_EA] * max(ln - l0, 0.0) + p[P_BA] * rate
+    ux = p[P_UX] - 0.5 * (vv[j + 1, 0] + vv[j, 0])
+    uy = p[P_UY] - 0.5 * (vv[j + 1, 1] + vv[j, 1])
+    uz = p[P_UZ] - 0.5 * (vv[j + 1, 2] + vv[j, 2])
+    ut = ux * tx + uy * ty + uz * tz
+    nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
+    un = math.sqrt(nx * nx + ny * ny + nz * nz)
+    cn = p[P_CN] * ln
+    ct = p[P_CT] * ln
+    kn = 0.5 * cn * un
+    kt = 0.5 * ct * abs(ut) * ut
+    return True, ln, tx, ty, tz, ten, nx, ny, nz, un, ut, kn, kt
+
+
+@njit(cache=True)
+def _segments(rr, vv, p, jac, t, tension, length, f, K, C, D):
+    """Segment loads of the full node arrays rr, vv (n+1, 3) by _segment: tangents t, tension and
+    length per segment, net node forces f (n+1, 3) with MoorDyn's seabed contact on the free
+    nodes, and with jac the 3x3 blocks K_j = d(f_j)/d(r_j+1 - r_j), C_j = d(f_j)/d(v_j+1 - v_j)
+    (f_j the tension force of segment j on node j) and D_j = d(share_j)/d(v_j) = d(share_j)/d(v_j+1)
+    (share_j its drag share on each end node). Returns a status code."""
+    n = rr.shape[0] - 1
     f[:, :] = 0.0
     for j in range(n):
-        dx = rr[j + 1, 0] - rr[j, 0]
-        dy = rr[j + 1, 1] - rr[j, 1]
-        dz = rr[j + 1, 2] - rr[j, 2]
-        ln = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if not ln > 1e-9 * l0:
+        ok, ln, tx, ty, tz, ten, nx, ny, nz, un, ut, kn, kt = _segment(rr, vv, j, p)
+        if not ok:
             return COINCIDENT
-        tx, ty, tz = dx / ln, dy / ln, dz / ln
-        rate = (tx * (vv[j + 1, 0] - vv[j, 0]) + ty * (vv[j + 1, 1] - vv[j, 1])
-                + tz * (vv[j + 1, 2] - vv[j, 2]))
-        ten = p[P_EA] * max(ln - l0, 0.0) + p[P_BA] * rate
-        ux = p[P_UX] - 0.5 * (vv[j + 1, 0] + vv[j, 0])
-        uy = p[P_UY] - 0.5 * (vv[j + 1, 1] + vv[j, 1])
-        uz = p[P_UZ] - 0.5 * (vv[j + 1, 2] + vv[j, 2])
-        ut = ux * tx + uy * ty + uz * tz
-        nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
-        un = math.sqrt(nx * nx + ny * ny + nz * nz)
-        cn = p[P_CN] * ln
-        ct = p[P_CT] * ln
-        kn = 0.5 * cn * un
-        kt = 0.5 * ct * abs(ut) * ut
         sx = kn * nx + kt * tx
         sy = kn * ny + kt * ty - 0.5 * p[P_WL]
         sz = kn * nz + kt * tz
@@ -73,11 +91,17 @@ def _segments(rr, vv, p, jac, t, tension, length, f, K, C, D):
         tension[j] = ten
         length[j] = ln
         if jac:
+            # W-matrix stiffness: EA/l0 in slack segments too. A segment slack at the step start
+            # but taut in stage 2 would otherwise be integrated explicitly (h*omega ~ 13) and can
+            # lock into a spurious compressed state; ROS2 stays second order for any W.
+            # The drag's blocks: share = drag/2 with u = current - (v_j + v_j+1)/2, so
+            # d share / d v_end = -d(drag)/du / 4; its dependence on positions is left out.
             tt = (tx, ty, tz)
             nn = (nx, ny, nz)
             geo = ten / ln
             inv = 1.0 / un if un > 1e-12 else 1.0
-            ax = 2.0 * ct * abs(ut)
+            cn = p[P_CN] * ln
+            ax = 2.0 * (p[P_CT] * ln) * abs(ut)
             for a in range(3):
                 for b in range(3):
                     ttab = tt[a] * tt[b]
@@ -237,23 +261,41 @@ def _mass_solve(p, tm, f, out):
 
 
 @njit(cache=True)
+def loads(p, rr, vv, jac, f, t, tension, K, C, D):
+    """_segments for callers outside the ROS2 loop (CableModel.node_forces, segment_loads): the
+    full node arrays rr, vv (n+1, 3) of a line of n >= 1 segments; f (n+1, 3), t (n, 3),
+    tension (n,) and, with jac, K, C, D (n, 3, 3) are written (without jac, K, C, D may be empty).
+    Returns a status code."""
+    return _segments(rr, vv, p, jac, t, tension, np.empty(rr.shape[0] - 1), f, K, C, D)
+
+
+@njit(cache=True)
+def acceleration(p, anchor, top, vtop, r, v, out):
+    """Free-node accelerations M^-1 F (n-1, 3) into out (m/s2), the top node at top moving at
+    vtop and the anchor fixed (CableModel.acceleration; the reference's ODE). Returns a status code."""
+    n = r.shape[0] + 1
+    rr, vv = np.empty((n + 1, 3)), np.empty((n + 1, 3))
+    for a in range(3):
+        rr[n, a] = anchor[a]
+    _fill(rr, vv, top, vtop, r, v)
+    f, t, tm = np.empty((n + 1, 3)), np.empty((n, 3)), np.empty((n - 1, 3))
+    none = np.empty((0, 3, 3))
+    status = _segments(rr, vv, p, False, t, np.empty(n), np.empty(n), f, none, none, none)
+    if status != OK:
+        return status
+    _tangents(t, tm)
+    _mass_solve(p, tm, f, out)
+    return OK
+
+
+@njit(cache=True)
 def _end_force(rr, vv, p, out):
-    """Force of the line on the top node (segment 0's tension, its drag and wet-weight share)."""
-    l0 = p[P_L0]
-    dx, dy, dz = rr[1, 0] - rr[0, 0], rr[1, 1] - rr[0, 1], rr[1, 2] - rr[0, 2]
-    ln = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if not ln > 1e-9 * l0:
+    """Force of the line on the top node (segment 0's tension, its drag and wet-weight share;
+    _segment's law, summed in this order since the first release: _segments adds the same terms
+    as tension force + share, which can differ in the last bit)."""
+    ok, ln, tx, ty, tz, ten, nx, ny, nz, un, ut, kn, kt = _segment(rr, vv, 0, p)
+    if not ok:
         return False
-    tx, ty, tz = dx / ln, dy / ln, dz / ln
-    rate = tx * (vv[1, 0] - vv[0, 0]) + ty * (vv[1, 1] - vv[0, 1]) + tz * (vv[1, 2] - vv[0, 2])
-    ten = p[P_EA] * max(ln - l0, 0.0) + p[P_BA] * rate
-    ux = p[P_UX] - 0.5 * (vv[1, 0] + vv[0, 0])
-    uy = p[P_UY] - 0.5 * (vv[1, 1] + vv[0, 1])
-    uz = p[P_UZ] - 0.5 * (vv[1, 2] + vv[0, 2])
-    ut = ux * tx + uy * ty + uz * tz
-    nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
-    kn = 0.5 * p[P_CN] * ln * math.sqrt(nx * nx + ny * ny + nz * nz)
-    kt = 0.5 * p[P_CT] * ln * abs(ut) * ut
     out[0] = ten * tx + kn * nx + kt * tx
     out[1] = ten * ty + kn * ny + kt * ty - 0.5 * p[P_WL]
     out[2] = ten * tz + kn * nz + kt * tz

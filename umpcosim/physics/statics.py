@@ -36,8 +36,7 @@ class StaticsError(ValueError):
 def node_residual(model, fairlead: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Net force (n-1, 3) on the free nodes at rest at positions r (N)."""
     rr, vv = model._full(np.asarray(fairlead, dtype=float), np.zeros(3), r, np.zeros_like(r))
-    f, _ = model.node_forces(rr, vv)
-    return f[1:-1]
+    return model.node_forces(rr, vv)[1:-1]
 
 
 def _sparsity(nf: int):

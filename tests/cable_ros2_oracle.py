@@ -1,0 +1,156 @@
+"""The cable's ROS2 step in NumPy and SciPy: the oracle the compiled step (umpcosim/physics/cable_ros2.py)
+is tested against (tests/test_cable_kernel.py); not used by the package.
+
+Its forces and Jacobian blocks are the package's one force law (CableModel.segment_loads, the
+compiled cable_ros2._segments); everything else is its own: the node tangents and mass matrix,
+the W matrix assembled in LAPACK's banded storage and factored by dgbtrf/dgbtrs (instead of the
+compiled block-tridiagonal elimination), the stage right-hand sides, the impulse and the error
+estimate, all in vector form.
+
+One ROS2 step of length h (Verwer et al. 1999), the top node on r_top0 + v_top tau + a_top tau^2/2:
+with y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
+    a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
+plus the top node's own stage increments through segment 0 (the top node is a state with
+d(r_top)/dt = v_top, d(v_top)/dt = a_top, integrated exactly); M frozen at the step start.
+The impulse I is one more state, I' = F_top(y), integrated by the same two stages:
+    k_i = F_top(stage i) [- 2 k_1 for i = 2] + gamma h dF_top/dy (stage increments i).
+"""
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+
+from umpcosim.physics.cable import CableDivergence
+
+GAMMA = 1.0 + 1.0 / np.sqrt(2.0)
+
+
+def full(m, r_top, v_top, r, v):
+    """The full node arrays (n+1, 3): top node, free nodes, anchor (at rest)."""
+    rr = np.vstack((r_top, r, m.anchor))
+    vv = np.vstack((v_top, v, np.zeros(3)))
+    return rr, vv
+
+
+def node_tangents(t):
+    """Unit mean tangents (n-1, 3) of the free nodes from the segment tangents t (n, 3)."""
+    tm = t[:-1] + t[1:]
+    norm = np.sqrt(np.einsum("ij,ij->i", tm, tm))
+    folded = norm < 1e-6                      # the line folds back on itself at this node
+    if folded.any():
+        tm[folded], norm[folded] = t[1:][folded], 1.0
+    return tm / norm[:, None]
+
+
+def mass_blocks(m, tm):
+    """3x3 mass + added-mass matrices (n-1, 3, 3) of the free nodes (kg) from node tangents tm."""
+    alpha, beta = m.mass_coefficients
+    return alpha * np.eye(3) + beta * tm[:, :, None] * tm[:, None, :]
+
+
+def mass_times(m, tm, x):
+    """M x per node (n-1, 3)."""
+    alpha, beta = m.mass_coefficients
+    return alpha * x + beta * np.einsum("ij,ij->i", tm, x)[:, None] * tm
+
+
+def mass_solve(m, tm, f):
+    """M^-1 f per node (n-1, 3), by NumPy's dense solve of each 3x3 block."""
+    return np.linalg.solve(mass_blocks(m, tm), f[:, :, None])[:, :, 0]
+
+
+def contact(m, r):
+    """Seabed contact stiffness -dF_y/dy (N/m) of each free node (0 where not touching)."""
+    return np.where(-m.seabed_depth - r[:, 1] > 0.0, m._kb, 0.0)
+
+
+@lru_cache(maxsize=8)
+def band_index(nf):
+    """Row and column indices in banded storage of the diagonal, upper and lower 3x3 blocks."""
+    a, b = np.meshgrid(np.arange(3), np.arange(3), indexing="ij")
+    k = np.arange(nf)[:, None, None]
+    ku = np.arange(nf - 1)[:, None, None]
+    i_d, j_d = 3 * k + a, 3 * k + b
+    i_u, j_u = 3 * ku + a, 3 * (ku + 1) + b
+    i_l, j_l = 3 * (ku + 1) + a, 3 * ku + b
+    i = np.concatenate([x.reshape(-1) for x in (i_d, i_u, i_l)])
+    j = np.concatenate([x.reshape(-1) for x in (j_d, j_u, j_l)])
+    return 10 + i - j, j
+
+
+def banded_w(m, M, K, C, D, hg, kb=None):
+    """Banded storage (LAPACK gbtrf, 5 sub- and 5 super-diagonals) of
+    M - hg*dF/dv - hg^2*dF/dr over the free nodes, from the segment blocks K, C, D.
+
+    dF_i/dr_i = -(K_i-1 + K_i), dF_i/dr_i+1 = K_i; dF_i/dv_i = -(C_i-1 + C_i) + D_i-1 + D_i,
+    dF_i/dv_i+1 = C_i + D_i (full node and segment indices; all blocks symmetric).
+    """
+    a = (hg * hg) * K + hg * C
+    g = a - hg * D
+    diag = M + g[:-1] + g[1:]
+    if kb is not None:                       # seabed contact: vertical stiffness and damping
+        diag[:, 1, 1] += (hg * hg + hg * m._cb / m._kb) * kb
+    off = -(a[1:-1] + hg * D[1:-1])
+    rows, cols = band_index(m.n - 1)
+    ab = np.zeros((16, 3 * (m.n - 1)))   # LAPACK gbtrf layout: 5 extra rows for the fill-in
+    ab[rows, cols] = np.concatenate((diag.reshape(-1), off.reshape(-1), off.transpose(0, 2, 1).reshape(-1)))
+    return ab
+
+
+def k_times(K, p, p_top):
+    """dF/dr applied to free-node displacements p (n-1, 3) with the top node displaced by p_top."""
+    whole = np.zeros((p.shape[0] + 2, 3))
+    whole[0], whole[1:-1] = p_top, p
+    kd = np.einsum("nij,nj->ni", K, whole[1:] - whole[:-1])   # per segment, on its upper node
+    return kd[1:] - kd[:-1]
+
+
+def step(m, r_top0, v_top, r, v, h, a_top=None):
+    """One ROS2 step of the CableModel m: (new r, new v, impulse of the top-node force (N s),
+    error estimate as a force on the line (N)), as cable_ros2.step computes them."""
+    nf = m.n - 1
+    hg = GAMMA * h
+    a_top = np.zeros(3) if a_top is None else a_top
+    s1 = m.segment_loads(*full(m, r_top0, v_top, r, v), jacobian=True)
+    f, K, C, D = s1.force, s1.K, s1.C, s1.D
+    tm = node_tangents(s1.tangent)
+    kb = contact(m, r)
+    kb = kb if kb.any() else None
+    lu, piv, info = dgbtrf(banded_w(m, mass_blocks(m, tm), K, C, D, hg, kb), 5, 5)
+    if info != 0:
+        raise CableDivergence("singular implicit-step matrix")
+
+    def solve(p_r, mq, top_dr):
+        kp = k_times(K, p_r, top_dr)   # node 1 follows the moving top node through segment 0
+        if kb is not None:
+            kp[:, 1] -= kb * p_r[:, 1]
+        b, _ = dgbtrs(lu, 5, 5, (mq + hg * kp).reshape(-1), piv)
+        b = b.reshape(nf, 3)
+        return p_r + hg * b, b
+
+    top1 = v_top + hg * a_top                              # stage-1 increment of the top position
+    a1, b1 = solve(v, f[1:-1], top1)                       # stage 1: f(y_n)
+    r2, v2 = r + h * a1, v + h * b1                        # stage 2: f(y_n + h k1) - 2 k1
+    s2 = m.segment_loads(*full(m, r_top0 + h * top1, v_top + h * a_top, r2, v2))
+    f2 = s2.force
+    acc2 = mass_solve(m, node_tangents(s2.tangent), f2[1:-1])
+    top2 = -v_top + (h - 3.0 * hg) * a_top
+    a2, b2 = solve(v2 - 2.0 * a1, mass_times(m, tm, acc2 - 2.0 * b1), top2)
+    r_new = r + h * (1.5 * a1 + 0.5 * a2)
+    v_new = v + h * (1.5 * b1 + 0.5 * b2)
+    if not math.isfinite(r_new.sum() + v_new.sum()):
+        raise CableDivergence("non-finite cable state")
+
+    def top_rate(stage_force, a, b, dr_top, dv_top):     # F_top + gamma h dF_top/dy k
+        return stage_force + hg * (K[0] @ (a[0] - dr_top) + C[0] @ (b[0] - dv_top) + D[0] @ (b[0] + dv_top))
+
+    i1 = top_rate(f[0], a1, b1, top1, a_top)
+    i2 = top_rate(f2[0] - 2.0 * i1, a2, b2, top2, -a_top)
+    impulse = h * (1.5 * i1 + 0.5 * i2)
+    # embedded first-order solution y + h k1 (linearly implicit Euler): the state error is
+    # ~ h (k1 + k2)/2, as a force on the line: the largest over the free nodes of the position
+    # error times EA/L plus the velocity error times BA/L, L = n l0
+    er, ev = a1 + a2, b1 + b2
+    force = (np.linalg.norm(er, axis=1) * (m.ea / m.l0) + np.linalg.norm(ev, axis=1) * (m.ba / m.l0)) / m.n
+    return r_new, v_new, impulse, 0.5 * h * force.max()
