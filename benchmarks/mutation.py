@@ -37,6 +37,8 @@ MUTATIONS = [
      "hull drag moment about z with the wrong sign"),
     ("umpcosim/physics/cable_ros2.py", "    out[1] = ten * ty + kn * ny + kt * ty - 0.5 * p[P_WL]",
      "    out[1] = ten * ty + kn * ny + kt * ty", "top-node force without its share of the wet weight"),
+    ("umpcosim/physics/cable_ros2.py", "            f[i, 1] += p[P_KB] * depth - p[P_CB] * vv[i, 1]",
+     "            f[i, 1] += p[P_KB] * depth + p[P_CB] * vv[i, 1]", "seabed damping that pushes along the motion"),
     ("umpcosim/physics/rotor.py", "    tau = travel / k[K_UREF]",
      "    tau = travel",
      "ripple phase not scaled by the reference speed"),

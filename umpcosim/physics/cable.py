@@ -13,12 +13,17 @@ rho*A*(Ca_n (I - t t^T) + Ca_t t t^T)*l0 with t the mean tangent of its segments
 below the seabed (Y < -seabed_depth) meet MoorDyn's contact law: an upward force
 kBot*d*l0*depth - cBot*d*l0*v_y (kBot = 3e6 Pa/m, cBot = 3e5 Pa.s/m).
 
+The law is written once, compiled by numba (cable_ros2._segment, summed over the line with the
+seabed contact by cable_ros2._segments): the ROS2 loop, the outputs, node_forces /
+segment_loads (the static shape, statics.py) and acceleration (the reference's ODE) all call it.
+
 The free nodes 1..n-1 are integrated with the two-stage linearly implicit Rosenbrock method
 ROS2 (Verwer et al. 1999; L-stable, second order for any Jacobian approximation). Its W
 matrix is block-tridiagonal (3x3 blocks), so one step costs two force evaluations, one
 Jacobian and one block elimination, linear in the segment count. The internal-step loop runs
-compiled by numba (cable_ros2.py; CableModel.step is the same step in NumPy, with a banded LU,
-and the tests hold the two equal). The
+compiled by numba (cable_ros2.py; the tests hold its step equal to an independent NumPy/SciPy
+one with a banded LU, tests/cable_ros2_oracle.py). This module imports no SciPy (Cable.fmu runs
+without it; only the static start, statics.py, needs it). The
 internal step is chosen from ROS2's embedded first-order solution, its local error measured as
 a force on the line (`tolerance`, N: a node's position error times the line's axial stiffness
 EA/L plus its velocity error times BA/L), never longer than `max_internal_step`. Within a step the top

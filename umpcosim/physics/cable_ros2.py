@@ -1,11 +1,18 @@
-"""The cable's adaptive ROS2 integration, compiled with numba (the hot loop of Cable.fmu).
+"""The cable's force law and its adaptive ROS2 integration, compiled with numba (the hot loop of Cable.fmu).
 
-The same method as CableModel.step (cable.py, the NumPy formulation, which the tests compare
-it with to rounding): two linearly implicit stages with W = M - gamma h dF/dv - (gamma h)^2
-dF/dr, here factored by block-tridiagonal (3x3) Gaussian elimination instead of a banded LU,
-and the whole internal-step loop of CableModel.advance (error control, impulse, end force) in
-one call, so that a macro step costs one Python call rather than about a hundred NumPy calls
-per internal step.
+`_segment` is the line's one statement of the segment force law (tension, drag, and with the
+wet weight the loads on both end nodes; cable.py's docstring gives it); `_segments` sums it over
+the line with the seabed contact and gives the Jacobian blocks, `_end_force` the force on the
+top node. Besides the ROS2 loop, `loads` (CableModel.segment_loads, node_forces: the static shape)
+and `acceleration` (CableModel.acceleration: the reference's ODE) are its entry points for NumPy
+callers, and `end_loads` gives the outputs.
+
+The ROS2 step (`step`, `_step`): two linearly implicit stages with W = M - gamma h dF/dv -
+(gamma h)^2 dF/dr, factored by block-tridiagonal (3x3) Gaussian elimination, and the whole
+internal-step loop of CableModel.advance (error control, impulse, end force) in one call
+(`advance`), so that a macro step costs one Python call rather than about a hundred NumPy calls
+per internal step. The tests hold `step` equal, to rounding, to an independent NumPy/SciPy
+formulation with a banded LU (tests/cable_ros2_oracle.py, which states the stages).
 
 Without numba the same functions run as plain Python (correct, about 100x slower).
 Status codes returned by `advance` (the caller raises): 0 ok, 1 two nodes coincide,
@@ -349,7 +356,21 @@ def workspace(n):
 def step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, impulse):
     """One ROS2 step of length h (s) from free-node state r, v (n-1, 3) into r_new, v_new, the top
     node on top0 + vtop tau + atop tau^2/2; impulse (3,) gets the top-node force's impulse over
-    the step (N s). Returns (status, error estimate as a force on the line (N))."""
+    the step (N s). Returns (status, error estimate as a force on the line (N)).
+
+    With y = (r, v), f(y) = (v, M^-1 F) and W = I - gamma h J, each stage solves
+        a - gamma h b = p,   (M - gamma h dF/dv - (gamma h)^2 dF/dr) b = M q + gamma h dF/dr p
+    plus the top node's own stage increments through segment 0 (the top node is a state with
+    d(r_top)/dt = v_top, d(v_top)/dt = a_top, integrated exactly); M frozen at the step start.
+    The impulse I is one more state, I' = F_top(y), integrated by the same two stages:
+        k_i = F_top(stage i) [- 2 k_1 for i = 2] + gamma h dF_top/dy (stage increments i),
+    so a stiff transient of segment 0 that ROS2 damps out adds nothing to it, as in the exact
+    solution (the trapezoidal rule over the internal step would add h/2 of its initial value).
+    The error estimate is that of the embedded first-order solution y + h k1 (linearly implicit
+    Euler), ~ h (k1 + k2)/2, as a force on the line: the largest over the free nodes of the
+    position error times EA/L plus the velocity error times BA/L, L = n l0 (not per segment: a
+    segment's stiffness EA/l0 grows with n, and so would the steps; the fairlead force error at a
+    fixed step does not)."""
     return _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, workspace(r.shape[0] + 1), impulse)
 
 
@@ -422,7 +443,7 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws, impulse):
     if not math.isfinite(finite):
         return NON_FINITE, 0.0
     # the top-node force's impulse, integrated by the same ROS2 step as one more state
-    # (I' = F(y), dF/dy from segment 0's blocks; see CableModel.step)
+    # (I' = F(y), dF/dy from segment 0's blocks; see step)
     for a in range(3):
         g1 = 0.0
         g2 = 0.0
@@ -434,7 +455,7 @@ def _step(p, anchor, top0, vtop, atop, r, v, h, r_new, v_new, ws, impulse):
         k1 = f[0, a] + hg * g1
         k2 = f2[0, a] - 2.0 * k1 + hg * g2
         impulse[a] = h * (1.5 * k1 + 0.5 * k2)
-    # error of the embedded first-order solution, as a force on the line (see CableModel.step)
+    # error of the embedded first-order solution, as a force on the line (see step)
     err = 0.0
     for i in range(nf):
         d0, d1, d2 = a1[i, 0] + a2[i, 0], a1[i, 1] + a2[i, 1], a1[i, 2] + a2[i, 2]
