@@ -158,13 +158,19 @@ def solve(system: CoupledSystem) -> Equilibrium:
         _, loads, _ = system.loads(x, r, zero_v, rotor0)
         return mass @ platform.derivative(x, loads)[6:12]
 
+    known = {}                       # the last Jacobian, by its pose
+
     def jacobian(pose):              # central differences, steps of 1e-6 m and 1e-6 rad
-        jac = np.empty((6, 6))
-        for j in range(6):
-            step = np.zeros(6)
-            step[j] = 1e-6 * (max(1.0, abs(pose[j])) if j < 3 else 1.0)
-            jac[:, j] = (generalised_force(pose + step) - generalised_force(pose - step)) / (2.0 * step[j])
-        return jac
+        key = pose.tobytes()         # the guess's is asked for twice: for the free pose, then by hybr
+        if key not in known:
+            jac = np.empty((6, 6))
+            for j in range(6):
+                step = np.zeros(6)
+                step[j] = 1e-6 * (max(1.0, abs(pose[j])) if j < 3 else 1.0)
+                jac[:, j] = (generalised_force(pose + step) - generalised_force(pose - step)) / (2.0 * step[j])
+            known.clear()
+            known[key] = jac
+        return known[key]
 
     guess = _first_guess(system)
     try:

@@ -281,8 +281,7 @@ class Simulation:
                 raise SimulationError(f"{source}: the checkpoint holds a coupling value {key[0]}.{key[1]}, "
                                       "which this system does not have")
             self._vec[self._key_index[key]] = value
-        self._sent = {u.name: -1 for u in self.order}     # every input is set again before its unit steps
-        self._whole = {u.name: False for u in self.order}
+        self._forget_sent()
 
     # -- pieces of a run -----------------------------------------------------------------------
     def _connect(self):
@@ -332,6 +331,10 @@ class Simulation:
         self._sources = {u.name: sorted({k[0] for k, _f, _o in self._src[u.name]}) for u in self.order}
         self._tick = 0
         self._changed = {u.name: 0 for u in self.order}
+        self._forget_sent()
+
+    def _forget_sent(self):
+        """Every unit's inputs to be set again before it steps, and its outputs read again."""
         self._sent = {u.name: -1 for u in self.order}
         self._whole = {u.name: False for u in self.order}   # all outputs read since its last step
 
