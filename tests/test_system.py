@@ -192,3 +192,17 @@ def test_every_recorded_row_is_one_consistent_snapshot(tmp_path, algorithm):
     col = {name: data[:, header.index(name)] for name in header}
     for a in "xyz":
         np.testing.assert_array_equal(col[f"cable.shape[0].{a}"], col[f"platform.fairlead.{a}"], err_msg=a)
+
+
+def test_the_reference_refuses_an_overstretched_line_as_the_cable_fmu_does(tmp_path):
+    """A thrust far beyond the line's strength stretches it past the strain limit: the reference
+    stops there with the strain and the time, as Cable.fmu refuses that step, and keeps the rows
+    before it (summary status "failed")."""
+    from umpcosim.errors import StepFailure
+    from umpcosim.reference import run_reference
+    with pytest.raises(StepFailure, match=r"cable strain [0-9.]+ exceeds 1 at t = ") as err:
+        run_reference("paper_n1000_u0514", ["rotor.mean_thrust=1e6"], stop_time=2.0, out=tmp_path / "ref",
+                      plots=False, progress=False)
+    summary = json.loads((tmp_path / "ref" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "strain" in summary["error"]
+    assert 0.0 < summary["stopped_at"] < 2.0 and err.value.result is not None

@@ -27,7 +27,7 @@ from .ump import SUMMARY_COLUMNS
 from .design import DesignAccumulator
 from .recording import Recorder, TimeGrid
 from .physics import interface
-from .physics.cable import CableModel
+from .physics.cable import EPS_MAX, CableModel
 from .physics.platform import PlatformModel
 from .physics.rotor import RotorModel
 from .physics.turbine import TurbineModel
@@ -152,6 +152,12 @@ class CoupledSystem:
         S[vel(0):vel(0) + 3, 0:12] = True     # node 1 feels the moving fairlead
         return S.tocsr()
 
+    def strain(self, y) -> float:
+        """The largest segment strain of the line at state y (Cable.fmu refuses a step beyond EPS_MAX)."""
+        x, r, _v, _z = self.split(y)
+        nodes = np.vstack((self.platform.kinematics(x)["fairlead"], r, self.cable.anchor))
+        return float(np.sqrt((np.diff(nodes, axis=0) ** 2).sum(axis=1)).max() / self.cable.l0 - 1.0)
+
     def output_row(self, y) -> dict:
         """Every FMU output at state y, keyed instance.variable, as the co-simulation records it."""
         x, r, v, z = self.split(y)
@@ -200,6 +206,10 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                         raise StepFailure(f"reference integration failed between t = {times[k]:g} and "
                                           f"{times[k_end]:g} s: {sol.message}")
                     for j in range(1, sol.y.shape[1]):
+                        strain = system.strain(sol.y[:, j])
+                        if strain > EPS_MAX:           # as Cable.fmu: the line has left the model's range
+                            raise StepFailure(f"reference: cable strain {strain:.3g} exceeds {EPS_MAX:g} at "
+                                              f"t = {times[k + j]:g} s")
                         row = system.output_row(sol.y[:, j])
                         rec.add(times[k + j], np.array([row[c] for c in columns]))
                     y = sol.y[:, -1]
