@@ -29,11 +29,11 @@ from umpcosim import ssp  # noqa: E402
 from umpcosim.runner import SSP_DIR, case_parameters, distribute  # noqa: E402
 from umpcosim.ump import WIRING  # noqa: E402
 
-SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
 
 
 def slave_class(model: str):
-    spec = importlib.util.spec_from_file_location(f"_bench_{model}", ROOT / "fmu_src" / SCRIPTS[model])
+    from umpcosim.physics.interface import DECLARATIONS
+    spec = importlib.util.spec_from_file_location(f"_bench_{model}", ROOT / "fmu_src" / DECLARATIONS[model].script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return getattr(module, model)

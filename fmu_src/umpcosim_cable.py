@@ -20,11 +20,7 @@ _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
-class Cable(_slave.ComponentSlave):
-    description = _interface.DESCRIPTIONS["Cable"]
-    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Cable"])
-    variables = _interface.CABLE
-    step_output_keys = _interface.STEP_OUTPUTS["Cable"]
+class Cable(_slave.ComponentSlave, component="Cable"):
     array_inputs = True   # advance and write_outputs take the input array: fairlead, its velocity, its acceleration
     checks_finite = True  # the compiled step refuses a non-finite line; advance checks the forces it publishes
 

@@ -12,16 +12,10 @@ import math
 import numpy as np
 
 _platform = physics.load("platform")
-_fmi = physics.load("fmi")
-_interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
-class Platform(_slave.ComponentSlave):
-    description = _interface.DESCRIPTIONS["Platform"]
-    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Platform"])
-    step_output_keys = _interface.STEP_OUTPUTS["Platform"]
-    variables = _interface.PLATFORM
+class Platform(_slave.ComponentSlave, component="Platform"):
     array_inputs = True         # the input array is the loads [cable_force, rotor_force, rotor_moment] (9,), inertial
     checks_finite = True        # advance refuses a non-finite state
     outputs_from_state = True   # no direct feedthrough: every output written at the end of each step

@@ -11,7 +11,6 @@ if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has
 import numpy as np
 
 _rotor = physics.load("rotor")
-_fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
@@ -22,11 +21,7 @@ _STEP = {"force_mean": slice(1, 4), "moment_mean": slice(4, 7), "force_next": sl
          "moment_next": slice(10, 13)}
 
 
-class Rotor(_slave.ComponentSlave):
-    description = _interface.DESCRIPTIONS["Rotor"]
-    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Rotor"])
-    variables = _interface.ROTOR
-    step_output_keys = _interface.STEP_OUTPUTS["Rotor"]
+class Rotor(_slave.ComponentSlave, component="Rotor"):
     array_inputs = True      # advance and write_outputs take the input array: shaft_axis, hub_velocity, angular_velocity
     checks_finite = True     # advance_kernel says whether its results are finite
 

@@ -10,7 +10,7 @@ import pytest
 from umpcosim.physics import interface
 
 ROOT = Path(__file__).resolve().parent.parent
-SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py"}
+SCRIPTS = {m: interface.DECLARATIONS[m].script for m in ("Platform", "Cable", "Rotor")}
 START = {"Cable": {"fairlead.y": -13.5, "fairlead.x": 0.25}, "Rotor": {"shaft_axis.x": 1.0}, "Platform": {}}
 
 

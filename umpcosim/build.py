@@ -35,13 +35,12 @@ from . import paths, ssp
 from .physics import interface
 
 PHYSICS = paths.PACKAGE / "physics"
-SCRIPTS = {"Platform": "umpcosim_platform.py", "Cable": "umpcosim_cable.py", "Rotor": "umpcosim_rotor.py",
-           "Turbine": "umpcosim_turbine.py"}
+SCRIPTS = {m: c.script for m, c in interface.DECLARATIONS.items()}   # each FMU's slave in fmu_src/
 BOOTSTRAP = "umpcosim_boot.py"   # the slave module of every FMU (fmu_src/umpcosim_boot.py explains why)
 # pythonfmu's Python modules a slave needs, packed with the kernels (umpcosim/physics/fmi.py)
 PYTHONFMU_MODULES = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
 ENVIRONMENT_VARIABLE = "UMPCOSIM_FMU_PYTHONPATH"   # read by the bootstrap: folders instead of the recorded ones
-KERNEL = {"Platform": "platform", "Cable": "cable", "Rotor": "rotor", "Turbine": "turbine"}
+KERNEL = {m: c.kernel for m, c in interface.DECLARATIONS.items()}     # and its physics module
 
 
 def sources_digest() -> str:

@@ -284,30 +284,49 @@ TURBINE_DEPENDENCIES: dict[str, tuple[str, ...]] = {
     **dict.fromkeys(("thrust", "torque", "power", "inflow_speed", "tip_speed_ratio"), _AXIAL),
 }
 
-# Platform: no direct feedthrough (its outputs are its state and the loads it last stepped with).
-DEPENDENCIES: dict[str, dict[str, tuple[str, ...]]] = {
-    "Platform": {}, "Cable": CABLE_DEPENDENCIES, "Rotor": ROTOR_DEPENDENCIES, "Turbine": TURBINE_DEPENDENCIES,
+@dataclass(frozen=True)
+class Component:
+    """Everything an FMU is declared by, in one place: its variables, the outputs that depend
+    on inputs (direct feedthrough, for the ModelStructure), the outputs a step publishes from the
+    state alone, its default experiment and description, the slave script in fmu_src/ and its
+    kernel module in umpcosim/physics/."""
+
+    variables: list[Var]
+    description: str
+    dependencies: dict[str, tuple[str, ...]]   # output -> the inputs it depends on (none listed: state only)
+    step_outputs: tuple[str, ...]              # vector outputs a step publishes from the state alone: reading
+                                               # only those after a step needs no recomputation
+    experiment: tuple[float, float, float]     # default experiment: start, stop, step (s)
+    script: str                                # the slave class's file in fmu_src/
+    kernel: str                                # its physics module (umpcosim/physics/KERNEL.py)
+
+
+_MEANS = ("force_mean", "moment_mean", "force_next", "moment_next")
+DECLARATIONS: dict[str, Component] = {
+    # Platform: no direct feedthrough (its outputs are its state and the loads it last stepped with)
+    "Platform": Component(
+        PLATFORM, "6-DOF Newton-Euler underwater moored platform (Tian, Mao & Song 2018), added mass, strip "
+        "hydrodynamics, gravity and buoyancy", {}, (), (0.0, 20.0, 0.05), "umpcosim_platform.py", "platform"),
+    "Cable": Component(
+        CABLE, "Lumped-mass mooring cable with fixed anchor and prescribed fairlead; linearly implicit internal "
+        "integration", CABLE_DEPENDENCIES, ("fairlead_force_mean", "fairlead_force_next"), (0.0, 100.0, 0.05),
+        "umpcosim_cable.py", "cable"),
+    "Rotor": Component(
+        ROTOR, "Periodic rotor thrust and torque of a horizontal-axis current turbine along its shaft, scaled "
+        "with the square of the inflow along the shaft", ROTOR_DEPENDENCIES, _MEANS, (0.0, 20.0, 0.05),
+        "umpcosim_rotor.py", "rotor"),
+    "Turbine": Component(
+        TURBINE, "Horizontal-axis current turbine with its rotor speed as a state: thrust and power coefficients "
+        "against tip-speed ratio, a generator holding the optimal tip-speed ratio below rated power and "
+        "rated power above", TURBINE_DEPENDENCIES, _MEANS, (0.0, 20.0, 0.05), "umpcosim_turbine.py", "turbine"),
 }
 
-COMPONENTS = {"Platform": PLATFORM, "Cable": CABLE, "Rotor": ROTOR, "Turbine": TURBINE}
-DESCRIPTIONS = {
-    "Platform": "6-DOF Newton-Euler underwater moored platform (Tian, Mao & Song 2018), added mass, strip hydrodynamics, gravity and buoyancy",
-    "Cable": "Lumped-mass mooring cable with fixed anchor and prescribed fairlead; linearly implicit internal integration",
-    "Rotor": "Periodic rotor thrust and torque of a horizontal-axis current turbine along its shaft, scaled with the square of the inflow along the shaft",
-    "Turbine": "Horizontal-axis current turbine with its rotor speed as a state: thrust and power coefficients "
-               "against tip-speed ratio, a generator holding the optimal tip-speed ratio below rated power and "
-               "rated power above",
-}
-
-
-# Each FMU's default experiment (start, stop, step in s), written into its model description
-EXPERIMENTS = {"Platform": (0.0, 20.0, 0.05), "Cable": (0.0, 100.0, 0.05), "Rotor": (0.0, 20.0, 0.05),
-               "Turbine": (0.0, 20.0, 0.05)}
-# Outputs (vector names) that a step publishes from the state alone (its means over the step and
-# its predictions of the next): reading only those after a step needs no recomputation
-STEP_OUTPUTS = {"Platform": (), "Cable": ("fairlead_force_mean", "fairlead_force_next"),
-                "Rotor": ("force_mean", "moment_mean", "force_next", "moment_next"),
-                "Turbine": ("force_mean", "moment_mean", "force_next", "moment_next")}
+# The declarations by aspect, for the code that reads one of them
+COMPONENTS = {m: c.variables for m, c in DECLARATIONS.items()}
+DESCRIPTIONS = {m: c.description for m, c in DECLARATIONS.items()}
+DEPENDENCIES = {m: c.dependencies for m, c in DECLARATIONS.items()}
+EXPERIMENTS = {m: c.experiment for m, c in DECLARATIONS.items()}
+STEP_OUTPUTS = {m: c.step_outputs for m, c in DECLARATIONS.items()}
 
 
 def flat_names(key: str, value) -> list[str]:

@@ -46,8 +46,8 @@ from pathlib import Path
 import numpy as np
 
 from . import datafile
-from .fmi import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Status, Fmi2Variability, Integer, Real, String
-from .interface import Var, flat_names
+from .fmi import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Status, Fmi2Variability, Integer, Real, String
+from .interface import DECLARATIONS, Var, flat_names
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -152,13 +152,23 @@ def _mismatch(saved, template, where: str) -> str | None:
 
 
 class ComponentSlave(Fmi2Slave):
-    """Base class of the three FMU slaves; subclasses set `variables` and the four hooks."""
+    """Base class of the FMU slaves; a subclass names its declaration (interface.DECLARATIONS),
+    `class Cable(ComponentSlave, component="Cable")`, which gives it its variables, description,
+    default experiment and step outputs, and supplies the hooks."""
 
     variables: list[Var] = []
     step_output_keys: tuple = ()   # vector outputs that step_outputs() gives from the state alone
     author = "umpcosim"
     license = "MIT"
     version = "0.1.0"
+
+    def __init_subclass__(cls, component: str | None = None, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if component is not None:
+            decl = DECLARATIONS[component]
+            cls.variables, cls.description = decl.variables, decl.description
+            cls.default_experiment = DefaultExperiment(*decl.experiment)
+            cls.step_output_keys = decl.step_outputs
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
