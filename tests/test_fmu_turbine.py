@@ -112,3 +112,108 @@ def test_a_bad_table_is_refused_at_initialisation_naming_file_and_row(built, tmp
         with pytest.raises(FMICallException) as err:
             f.fmu.doStep(0.0, 0.05)
         assert err.value.status in (2, 3)
+
+
+# -- the turning shaft --------------------------------------------------------------------------
+H = 0.05
+OUT_STEP = ("force_mean", "moment_mean", "force_next", "moment_next")
+
+
+def about_y(angle: float) -> np.ndarray:
+    """e_x turned about +Y by angle (rad): the shaft of a pitching platform."""
+    return np.array([math.cos(angle), 0.0, -math.sin(angle)])
+
+
+def exact(model, omega: float, inflow, t0: float, t1: float) -> np.ndarray:
+    """The rotor speed at t1 and the integrals from t0 of the thrust and the generator torque:
+    the turbine's speed ODE solved by SciPy (DOP853, 1e-12) at the inflow(t) given."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(t, y):
+        rate, _, thrust, qg, _ = model.rates(y[0], inflow(t))
+        return [rate, thrust, qg]
+    return solve_ivp(rhs, (t0, t1), [omega, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+
+
+def _axis(f, e):
+    for a, c in zip("xyz", e):
+        f.set(f"shaft_axis.{a}", float(c))
+
+
+def test_the_loads_turn_with_the_shaft_within_and_across_steps(built):
+    """Turbine.fmu on a shaft pitching at 3 rad/s (the shaft_axis input turned as the platform
+    turns it, the angular velocity held), from 2 rad/s (spinning up): after each step the means
+    over it are along the axis at its start and those of the next step along the axis turned by
+    3h, their magnitudes those of the speed ODE at the inflow U cos(3t) within 1e-4 (the kernel's
+    test measures 3e-5); the first step's mean with the inflow of its start alone, as the turbine
+    took it, is 5e-3 below."""
+    from umpcosim.physics.turbine import TurbineModel
+    model = TurbineModel.from_parameters(dict(P, initial_rotor_speed=2.0))
+    w = 3.0
+    inflow = lambda t: U * math.cos(w * t)          # noqa: E731
+    with FmuInstance(built["Turbine"], "turbine") as f:
+        f.initialise({"initial_rotor_speed": 2.0}, inputs={"angular_velocity.y": w})
+        omega = 2.0
+        for k in range(3):
+            t = k * H
+            _axis(f, about_y(w * t))
+            f.fmu.doStep(t, H)
+            means = {key: f.get_vector(key) for key in OUT_STEP}
+            this = exact(model, omega, inflow, t, t + H)
+            ahead = exact(model, this[0], inflow, t + H, t + 2 * H)
+            assert f.get("rotor_speed") == pytest.approx(this[0], rel=1e-4)
+            for key, integral, e in (("force_mean", this[1], about_y(w * t)), ("moment_mean", this[2], about_y(w * t)),
+                                     ("force_next", ahead[1], about_y(w * (t + H))),
+                                     ("moment_next", ahead[2], about_y(w * (t + H)))):
+                np.testing.assert_allclose(means[key], integral / H * e, rtol=1e-4, atol=1e-4 * abs(integral) / H,
+                                           err_msg=f"{key} after step {k}")
+            if k == 0:
+                assert abs(model.integrate(2.0, U, H)[1] / this[1] - 1.0) > 3e-3
+            omega = f.get("rotor_speed")
+
+
+def test_the_predicted_axis_follows_an_accelerating_turn(built):
+    """The FMU keeps the last step's angular velocity in its state: a pitch rate of w0 - a h at
+    the first step and w0 at the second, and the second step's force_next and moment_next are
+    along the axis turned by w0 h + a h^2/2 (to 1e-14), as Rotor.fmu's; with the rate w0 from
+    the start (no change) by w0 h."""
+    w0, a = 0.4, 6.0
+    with FmuInstance(built["Turbine"], "turbine") as f, FmuInstance(built["Turbine"], "steady") as g:
+        f.initialise({"initial_rotor_speed": 2.0}, inputs={"angular_velocity.y": w0 - a * H})
+        g.initialise({"initial_rotor_speed": 2.0}, inputs={"angular_velocity.y": w0})
+        f.fmu.doStep(0.0, H)
+        g.fmu.doStep(0.0, H)
+        f.set("angular_velocity.y", w0)
+        f.fmu.doStep(H, H)
+        g.fmu.doStep(H, H)
+        for fmu, angle in ((f, w0 * H + 0.5 * a * H * H), (g, w0 * H)):
+            for key in ("force_next", "moment_next"):
+                v = fmu.get_vector(key)
+                np.testing.assert_allclose(v / np.linalg.norm(v), about_y(angle), rtol=0, atol=1e-14)
+
+
+def test_a_shaft_along_the_current_is_unchanged_bit_for_bit(built):
+    """The shaft along the current, hub moving: the platform rolling (turning about the shaft)
+    changes no output at all, bit for bit over 40 steps, and each step's means are the kernel's
+    integration at the inflow of the step's start (TurbineModel.integrate), bit for bit."""
+    from umpcosim.physics.turbine import TurbineModel
+    model = TurbineModel.from_parameters(P)
+    hub = {"hub_velocity.x": -0.05, "hub_velocity.y": 0.02}
+    names = [v.name for v in read_model_description(str(built["Turbine"])).modelVariables if v.causality == "output"]
+    rows = []
+    with FmuInstance(built["Turbine"], "still") as f, FmuInstance(built["Turbine"], "rolling") as g:
+        f.initialise({}, inputs=hub)
+        g.initialise({}, inputs=dict(hub, **{"angular_velocity.x": 0.7}))
+        for k in range(40):
+            omega = f.get("rotor_speed")
+            f.fmu.doStep(k * H, H)
+            g.fmu.doStep(k * H, H)
+            rows.append(([f.get(n) for n in names], [g.get(n) for n in names]))
+            w, thrust, torque, _ = model.integrate(omega, U + 0.05, H)
+            _, thrust_next, torque_next, _ = model.integrate(w, U + 0.05, H)
+            assert f.get("rotor_speed") == w
+            assert (f.get("force_mean.x"), f.get("moment_mean.x")) == (thrust / H, torque / H)
+            assert (f.get("force_next.x"), f.get("moment_next.x")) == (thrust_next / H, torque_next / H)
+    still, rolling = (np.array(r) for r in zip(*rows))
+    assert np.array_equal(still, rolling)
+    assert not np.array_equal(still[0], still[-1])

@@ -5,11 +5,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 
 from umpcosim.physics import interface
 from umpcosim.physics.rotor import RotorError, _rotated
-from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, TurbineModel, read_coefficient_table
+from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
 
 DEFAULTS = interface.parameters(interface.TURBINE)
 X = np.array([1.0, 0.0, 0.0])
@@ -229,17 +230,20 @@ def test_a_rotor_much_faster_than_the_step_is_quasi_steady():
     state = run(m, 0.5)
     out = m.outputs(state, X, ZERO)
     assert out["tip_speed_ratio"] == pytest.approx(5.8, rel=1e-6)
-    assert state["force_mean"][0] == pytest.approx(out["thrust"], rel=1e-6)
-    assert all(np.all(np.isfinite(state[k])) for k in STEP_OUTPUTS)
+    means = m.step_outputs(state)
+    assert set(means) == set(STEP_OUTPUTS) == set(interface.STEP_OUTPUTS["Turbine"])
+    assert means["force_mean"][0] == pytest.approx(out["thrust"], rel=1e-6)
+    assert all(np.all(np.isfinite(means[k])) for k in STEP_OUTPUTS)
 
 
 def test_step_means_and_the_prediction_of_the_next_step():
     m = model()
     state = run(m, 0.3)                                            # still spinning up
     nxt = m.advance(state, X, ZERO, ZERO, 0.05)
+    before, after = m.step_outputs(state), m.step_outputs(nxt)
     # held inputs, no rotation: the prediction of the next step is that step's mean, exactly
-    np.testing.assert_array_equal(state["force_next"], nxt["force_mean"])
-    np.testing.assert_array_equal(state["moment_next"], nxt["moment_mean"])
+    np.testing.assert_array_equal(before["force_next"], after["force_mean"])
+    np.testing.assert_array_equal(before["moment_next"], after["moment_mean"])
     # the mean is the time average of the thrust over the step: against fine steps and the
     # trapezoidal rule, 1e-6 (measured 3e-7, the fine reference's own error being of that order)
     fine, thrust = dict(state), []
@@ -247,20 +251,134 @@ def test_step_means_and_the_prediction_of_the_next_step():
         thrust.append(m.outputs(fine, X, ZERO)["thrust"])
         fine = m.advance(fine, X, ZERO, ZERO, 1e-4)
     thrust.append(m.outputs(fine, X, ZERO)["thrust"])
-    assert nxt["force_mean"][0] == pytest.approx(np.trapezoid(thrust, dx=1e-4) / 0.05, rel=1e-6)
-    # a turning platform: the next step's loads along the axis turned over the step
+    assert after["force_mean"][0] == pytest.approx(np.trapezoid(thrust, dx=1e-4) / 0.05, rel=1e-6)
+    # a platform turning at a steady rate (the state's rate of the last step the same): the next
+    # step's loads along the axis turned over the step (rotor._rotated, the Rotor's turning)
     omega = np.array([0.0, 0.3, 0.1])
-    turned = m.advance(state, X, ZERO, omega, 0.05)
+    steady = dict(state, x=state["x"].copy())
+    steady["x"][X_RATE] = omega
+    turned = m.step_outputs(m.advance(steady, X, ZERO, omega, 0.05))
     ahead = _rotated(X, omega, 0.05)
     np.testing.assert_allclose(turned["force_next"] / np.linalg.norm(turned["force_next"]), ahead, rtol=1e-12)
     np.testing.assert_allclose(turned["moment_next"] / np.linalg.norm(turned["moment_next"]), ahead, rtol=1e-12)
+
+
+# -- the turning shaft ----------------------------------------------------------------------------
+def about_y(angle: float) -> np.ndarray:
+    """e_x turned about +Y by angle (rad): the shaft of a platform pitching."""
+    return np.array([math.cos(angle), 0.0, -math.sin(angle)])
+
+
+def exact(m: TurbineModel, omega: float, inflow, t0: float, t1: float) -> np.ndarray:
+    """The rotor speed at t1 and the integrals from t0 of the thrust, the generator torque and
+    the electrical power, the speed ODE solved by SciPy (DOP853, 1e-12) at the inflow(t) given."""
+    def rhs(t, y):
+        rate, _, thrust, qg, electrical = m.rates(y[0], inflow(t))
+        return [rate, thrust, qg, electrical]
+    sol = solve_ivp(rhs, (t0, t1), [omega, 0.0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-12)
+    return sol.y[:, -1]
+
+
+def spinning_up(m: TurbineModel, rate=ZERO, h=0.05) -> dict:
+    """The state 0.3 s into the spin-up from rest (the speed still changing fast), with `rate` as
+    the angular velocity of the last step's start."""
+    state = run(m, 0.3, h=h)
+    state["x"][X_RATE] = rate
+    return state
+
+
+def test_the_loads_turn_with_the_shaft_within_and_across_steps():
+    """The shaft pitching steadily at 3 rad/s (0.15 rad a step: far faster than the platform, to
+    show the effect): the inflow along it, U cos(3 t), falls over the step and the next. The rotor
+    speed, the energy and the means over the step (along the axis at its start) and over the next
+    (along the axis turned by 3h) against the speed ODE solved at that inflow: within 1e-4
+    (measured: the thrust's 2.6e-5 and 3.1e-5, the generator torque's 1.1e-5 and 4e-7, the speed
+    9e-6, the energy 1.8e-5; the quadratic through the inflow at 0, h and 2h misses its cubic
+    terms); integrated at the inflow of the start (as the turbine did) the mean was 5.3e-3 off
+    and the prediction 2.4e-2."""
+    m, h, w = model(), 0.05, 3.0
+    state = spinning_up(m, np.array([0.0, w, 0.0]))
+    new = m.advance(state, X, ZERO, np.array([0.0, w, 0.0]), h)
+    means = m.step_outputs(new)
+    inflow = lambda t: U * math.cos(w * t)                       # noqa: E731
+    this = exact(m, state["omega"], inflow, 0.0, h)
+    ahead = exact(m, this[0], inflow, h, 2.0 * h)
+    assert new["omega"] == pytest.approx(this[0], rel=1e-4)
+    assert new["energy"] - state["energy"] == pytest.approx(this[3], rel=1e-4)
+    for key, integral, axis in (("force_mean", this[1], X), ("moment_mean", this[2], X),
+                                ("force_next", ahead[1], about_y(w * h)), ("moment_next", ahead[2], about_y(w * h))):
+        np.testing.assert_allclose(means[key], integral / h * axis, rtol=1e-4, atol=1e-12 * abs(integral), err_msg=key)
+    assert means["force_mean"][1:].tolist() == [0.0, 0.0]          # exactly along the axis at the start
+    # the shaft's turning matters at this rate: the inflow of the start alone is far off
+    held = m.integrate(state["omega"], U, h)
+    assert abs(held[1] / this[1] - 1.0) > 3e-3
+
+
+def test_the_predicted_axis_follows_an_accelerating_turn():
+    """As Rotor.fmu's: with the state's angular velocity of the last step, a pitch at the rate
+    w(t) = w0 + a t has turned the shaft by w0 h + a h^2/2 one step ahead: force_next and
+    moment_next along it (to 1e-14); with the rate held (the last step's rate the same) it lags
+    by a h^2/2. The prediction's mean against the speed ODE at the inflow U cos(w0 t + a t^2/2):
+    within 2e-4 (measured 8.7e-5; held, 1.1e-3)."""
+    m, h, w0, a = model(), 0.05, 0.4, 6.0
+    rate = np.array([0.0, w0, 0.0])
+    accelerating = m.advance(spinning_up(m, np.array([0.0, w0 - a * h, 0.0])), X, ZERO, rate, h)
+    held = m.advance(spinning_up(m, rate), X, ZERO, rate, h)
+    e1 = about_y(w0 * h + 0.5 * a * h * h)
+    for key in ("force_next", "moment_next"):
+        v = m.step_outputs(accelerating)[key]
+        np.testing.assert_allclose(v / np.linalg.norm(v), e1, rtol=0, atol=1e-14)
+    force = m.step_outputs(held)["force_next"]
+    lag = np.arccos(np.clip(force @ e1 / np.linalg.norm(force), -1, 1))
+    assert lag == pytest.approx(0.5 * a * h * h, rel=1e-6)
+    inflow = lambda t: U * math.cos(w0 * t + 0.5 * a * t * t)      # noqa: E731
+    start = spinning_up(m)["omega"]
+    ahead = exact(m, exact(m, start, inflow, 0.0, h)[0], inflow, h, 2.0 * h)
+    predicted = np.linalg.norm(m.step_outputs(accelerating)["force_next"]) * h
+    assert predicted == pytest.approx(ahead[1], rel=2e-4)
+    assert abs(np.linalg.norm(force) * h / ahead[1] - 1.0) > 5e-4   # the held rate's prediction is worse
+
+
+@pytest.mark.parametrize("hub", [ZERO, np.array([-0.1, 0.05, 0.02])], ids=["hub-at-rest", "hub-moving"])
+def test_a_shaft_along_the_current_is_unchanged_bit_for_bit(hub):
+    """A shaft along the current that does not turn, or turns about itself (the platform rolling):
+    the axis ahead is the axis exactly, the inflow constant, and each step is the integration at
+    the inflow of its start, as before the shaft turned within the step: bit for bit, this step
+    and the prediction of the next."""
+    m = model()
+    for rate in (ZERO, np.array([0.7, 0.0, 0.0])):
+        state = spinning_up(m, rate)
+        new = m.advance(state, X, hub, rate, 0.05)
+        u = m.inflow(X, hub)
+        omega, thrust, torque, energy = m.integrate(state["omega"], u, 0.05)
+        _, thrust_next, torque_next, _ = m.integrate(omega, u, 0.05)
+        assert (new["omega"], new["energy"]) == (omega, state["energy"] + energy)
+        expected = np.concatenate([v / 0.05 * X for v in (thrust, torque, thrust_next, torque_next)])
+        np.testing.assert_array_equal(new["x"][X_LOADS], expected)
+        np.testing.assert_array_equal(new["x"][X_RATE], rate)
+
+
+def test_a_fast_rotor_follows_the_turning_shaft_quasi_steadily():
+    """The quasi-steady rotor (test_a_rotor_much_faster_than_the_step_is_quasi_steady) on a shaft
+    pitching at 3 rad/s: it ends the step at lambda* of the inflow at its end (to 1e-9), and the
+    mean thrust is that of lambda* at the inflow over the step, 1/2 rho A C_T(lambda*) U^2
+    mean(cos^2 3t), within 1e-4 (Simpson's rule over three quasi-steady speeds; measured 3.6e-5,
+    the quadratic inflow's error at this rate)."""
+    m, h, w = model(rotor_diameter=100.0, rotor_inertia=1e-3, rated_power=1e9), 0.05, 3.0
+    state = run(m, 0.5)
+    state["x"][X_RATE] = (0.0, w, 0.0)
+    new = m.advance(state, X, ZERO, np.array([0.0, w, 0.0]), h)
+    assert new["omega"] * m.radius / (U * math.cos(w * h)) == pytest.approx(m.design_tsr, rel=1e-9)
+    mean_cos2 = 0.5 + math.sin(2 * w * h) / (4 * w * h)
+    thrust = 0.5 * RHO * m.area * m.thrust_coefficient(m.design_tsr) * U * U * mean_cos2
+    assert m.step_outputs(new)["force_mean"][0] == pytest.approx(thrust, rel=1e-4)
 
 
 def test_shaft_axis_refused_like_the_rotors():
     m = model()
     with pytest.raises(RotorError, match=r"input shaft_axis = \(2, 0, 0\) has length 2; it must be a unit vector"):
         m.outputs(m.initial_state(X, ZERO), np.array([2.0, 0.0, 0.0]), ZERO)
-    state = m.initial_state(np.zeros(3), ZERO)                     # refused later, at initialisation's end
+    state = m.step_outputs(m.initial_state(np.zeros(3), ZERO))     # refused later, at initialisation's end
     assert np.isnan(state["force_mean"]).all() and np.isnan(state["moment_next"]).all()
 
 
@@ -312,3 +430,26 @@ def test_missing_table_and_inconsistent_design_point_are_refused(tmp_path):
     path.write_text("0,0,0.1\n2,0.3,0.5\n4,0,0.6\n")
     with pytest.raises(RotorError, match="power_coefficient at the design tip-speed ratio 5 is 0"):
         model(coefficient_table=str(path), design_tip_speed_ratio=5.0)
+
+
+def test_one_reader_for_the_force_table_and_the_coefficient_table(tmp_path):
+    """rotor.read_csv_table reads both: # lines and blank lines skipped, a header allowed before
+    the first row (also after comments, for the force table too now), rows of three numbers
+    and nothing else, each refusal naming the parameter, the file and the row."""
+    from umpcosim.physics.rotor import read_csv_table, read_force_table
+    path = tmp_path / "loads.csv"
+    path.write_text("# one period\ntime,thrust,torque\n0,180,150\n\n1,200,140\n2,180,150\n")
+    np.testing.assert_array_equal(read_force_table(path), [[0, 180, 150], [1, 200, 140], [2, 180, 150]])
+    assert read_csv_table(path, "force_table", "time, thrust, torque")[1] == [3, 5, 6]
+    for text, problem in (("0,180,150\n1,x,140\n", "force_table {}: row 2 is not three numbers (time, thrust, torque)"),
+                          ("0,180,150,1\n1,200,140,1\n", "force_table {}: row 1 has 4 columns, not three"),
+                          ("0,180,150\n", "force_table {}: needs at least two rows of time, thrust, torque"),
+                          ("0,180,150\n0,190,150\n", "force_table {}: time must increase strictly"),
+                          ("0,180,150\n1,nan,150\n", "force_table {}: contains non-finite values")):
+        path.write_text(text)
+        with pytest.raises(RotorError) as err:
+            read_force_table(path)
+        assert str(err.value).startswith(problem.format(path)), str(err.value)
+    path.write_bytes(bytes(range(128, 256)))
+    with pytest.raises(RotorError, match="force_table .*: not a text"):
+        read_force_table(path)

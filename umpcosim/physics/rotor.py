@@ -38,22 +38,43 @@ class RotorError(ValueError):
     """Unusable rotor parameters or force table."""
 
 
+def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarray, list[int]]:
+    """The rows of three numbers of a CSV file, as (k, 3), and the file's line number of each:
+    blank lines and lines starting with # are skipped, the first other line may be a header.
+    RotorError naming the parameter (`name`), the file and the row for a file that is not a
+    text, a row that is not three numbers, or fewer than two rows (`columns` names the three
+    in the messages). The force table and the turbine's coefficient table are read by it;
+    each checks its values itself."""
+    rows, lines, first = [], [], True
+    try:
+        with open(path, newline="") as fh:
+            records = list(enumerate(csv.reader(fh)))
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise RotorError(f"{name} {path}: not a text (CSV) file ({e})") from None
+    for i, row in records:
+        if not row or not "".join(row).strip() or row[0].strip().startswith("#"):
+            continue
+        try:
+            values = [float(c) for c in row]
+        except ValueError:
+            if first:
+                first = False
+                continue                      # the header
+            raise RotorError(f"{name} {path}: row {i + 1} is not three numbers ({columns}): {row}") from None
+        first = False
+        if len(values) != 3:
+            raise RotorError(f"{name} {path}: row {i + 1} has {len(values)} columns, not three ({columns}): {row}")
+        rows.append(values)
+        lines.append(i + 1)
+    if len(rows) < 2:
+        raise RotorError(f"{name} {path}: needs at least two rows of {columns}")
+    return np.array(rows, dtype=float), lines
+
+
 def read_force_table(path: str | Path) -> np.ndarray:
-    """Read a CSV of time (s), thrust (N), torque (N.m) rows; a header row is allowed. Returns (k, 3)."""
-    rows = []
-    with open(path, newline="") as fh:
-        for i, row in enumerate(csv.reader(fh)):
-            if not row or row[0].strip().startswith("#"):
-                continue
-            try:
-                rows.append([float(c) for c in row[:3]])
-            except ValueError:
-                if i == 0 and not rows:
-                    continue  # header
-                raise RotorError(f"force_table {path}: row {i + 1} is not three numbers: {row}") from None
-    table = np.array(rows, dtype=float)
-    if table.ndim != 2 or table.shape[0] < 2 or table.shape[1] != 3:
-        raise RotorError(f"force_table {path}: needs at least two rows of time, thrust, torque")
+    """Read a CSV of time (s), thrust (N), torque (N.m) rows (read_csv_table: a header row and #
+    lines allowed); time increasing strictly. Returns (k, 3)."""
+    table, _ = read_csv_table(path, "force_table", "time, thrust, torque")
     if not np.all(np.isfinite(table)):
         raise RotorError(f"force_table {path}: contains non-finite values")
     if not np.all(np.diff(table[:, 0]) > 0):
@@ -123,6 +144,21 @@ def _turned_kernel(a0, a1, a2, w0, w1, w2, h):
 
 
 @njit(cache=True)
+def _ahead_kernel(a0, a1, a2, w, dw, h):
+    """The unit axis a one and two steps of h ahead, turning at the angular velocity w (rad/s)
+    that changes by dw over a step: turned (_turned_kernel) by the rotation vector
+    w tau + dw tau^2 / (2 h) at tau = h and 2 h, i.e. at the rates w + dw/2 over h and w + dw
+    over 2 h (exact for a turn about a fixed axis at a steadily changing rate; otherwise off by
+    O(h^3)). w NaN: no turning. Returns (b0, b1, b2, c0, c1, c2). The Rotor's step and the
+    Turbine's take the shaft ahead from it."""
+    if math.isnan(w[0]):
+        return a0, a1, a2, a0, a1, a2
+    b0, b1, b2 = _turned_kernel(a0, a1, a2, w[0] + 0.5 * dw[0], w[1] + 0.5 * dw[1], w[2] + 0.5 * dw[2], h)
+    c0, c1, c2 = _turned_kernel(a0, a1, a2, w[0] + dw[0], w[1] + dw[1], w[2] + dw[2], 2.0 * h)
+    return b0, b1, b2, c0, c1, c2
+
+
+@njit(cache=True)
 def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
     """RotorModel.step, compiled, into out (14,): [travel at the end, force_mean (3), moment_mean
     (3), force_next (3), moment_next (3), |axis|]; axis is normalised here (the caller refuses a
@@ -133,12 +169,7 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
         out[:13] = math.nan
         return
     a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
-    if math.isnan(w[0]):
-        b0, b1, b2 = a0, a1, a2
-        c0, c1, c2 = a0, a1, a2
-    else:
-        b0, b1, b2 = _turned_kernel(a0, a1, a2, w[0] + 0.5 * dw[0], w[1] + 0.5 * dw[1], w[2] + 0.5 * dw[2], h)
-        c0, c1, c2 = _turned_kernel(a0, a1, a2, w[0] + dw[0], w[1] + dw[1], w[2] + dw[2], 2.0 * h)
+    b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
     u, relative = k[K_U], k[K_REL] > 0.0
     u0 = _inflow_kernel(u, hub[0], hub[1], hub[2], a0, a1, a2, relative)
     u1 = _inflow_kernel(u, hub[0], hub[1], hub[2], b0, b1, b2, relative)

@@ -49,14 +49,14 @@ The shaft axis is normalised and refused like Rotor.fmu's (rotor.RotorModel.unit
 from __future__ import annotations
 
 import bisect
-import csv
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from .rotor import RotorError, RotorModel, _rotated, shaft_inflow
+from .jit import njit
+from .rotor import RotorError, RotorModel, _ahead_kernel, _inflow_kernel, read_csv_table, shaft_inflow
 
 # (tip-speed ratio, power coefficient, thrust coefficient): the default table (docs/physics.md section 15.2)
 BAHAJ_2007 = (
@@ -70,8 +70,11 @@ RK4_STEP = 0.25        # largest RK4 substep, in linearised time constants
 MAX_CHANGE = 0.02      # largest change of the rotor speed in a substep, relative to its scale
 MAX_SUBSTEPS = 200     # substeps of one step at most; beyond, the quasi-steady speed
 MIN_INFLOW = 1e-12     # m/s: an axial inflow below this is none (no loads, tip-speed ratio 0)
-# the state's step means, published by each step (interface.STEP_OUTPUTS["Turbine"])
+# the state's step means, published by each step (interface.STEP_OUTPUTS["Turbine"]), in the
+# state's array x (TurbineModel.advance): [force_mean, moment_mean, force_next, moment_next (3 each),
+# the angular velocity of the last step's start (3)]
 STEP_OUTPUTS = ("force_mean", "moment_mean", "force_next", "moment_next")
+X_LOADS, X_RATE, STATE_SIZE = slice(0, 12), slice(12, 15), 15
 TABLE_COLUMNS = "tip_speed_ratio, power_coefficient, thrust_coefficient"
 MAX_POWER_COEFFICIENT = 1.0   # a power coefficient above this is refused (more than the flow through the disk brings)
 MAX_THRUST_COEFFICIENT = 3.0  # likewise a thrust coefficient (momentum theory's turbulent-wake state stays below 2)
@@ -104,34 +107,11 @@ def _pchip(x: tuple, y: tuple) -> tuple:
 
 
 def read_coefficient_table(path: str | Path) -> np.ndarray:
-    """A CSV of tip-speed ratio, power coefficient, thrust coefficient rows (a header row and
-    lines starting with # are allowed); returns (k, 3). RotorError naming the file, the row and
-    what is wrong for a table the turbine cannot use."""
-    rows, lines, first = [], [], True
-    try:
-        with open(path, newline="") as fh:
-            records = list(enumerate(csv.reader(fh)))
-    except (UnicodeDecodeError, csv.Error) as e:
-        raise RotorError(f"coefficient_table {path}: not a text (CSV) file ({e})") from None
-    for i, row in records:
-        if not row or not "".join(row).strip() or row[0].strip().startswith("#"):
-            continue
-        try:
-            values = [float(c) for c in row]
-        except ValueError:
-            if first:
-                first = False
-                continue                      # the header
-            raise RotorError(f"coefficient_table {path}: row {i + 1} is not three numbers "
-                             f"({TABLE_COLUMNS}): {row}") from None
-        first = False
-        if len(values) != 3:
-            raise RotorError(f"coefficient_table {path}: row {i + 1} has {len(values)} columns, not three "
-                             f"({TABLE_COLUMNS}): {row}")
-        rows.append(values)
-        lines.append(i + 1)
-    if len(rows) < 2:
-        raise RotorError(f"coefficient_table {path}: needs at least two rows of {TABLE_COLUMNS}")
+    """A CSV of tip-speed ratio, power coefficient, thrust coefficient rows (rotor.read_csv_table:
+    a header row and lines starting with # are allowed); returns (k, 3). RotorError naming the
+    file, the row and what is wrong for a table the turbine cannot use."""
+    table, lines = read_csv_table(path, "coefficient_table", TABLE_COLUMNS)
+    rows = table.tolist()
     for line, (lam, cp, ct), before in zip(lines, rows, [None] + rows[:-1]):
         where = f"coefficient_table {path}: row {line}"
         if not all(math.isfinite(v) for v in (lam, cp, ct)):
@@ -145,11 +125,23 @@ def read_coefficient_table(path: str | Path) -> np.ndarray:
             raise RotorError(f"{where}: power_coefficient {cp:g} is above {MAX_POWER_COEFFICIENT:g}")
         if not 0.0 <= ct <= MAX_THRUST_COEFFICIENT:
             raise RotorError(f"{where}: thrust_coefficient {ct:g} is outside [0, {MAX_THRUST_COEFFICIENT:g}]")
-    table = np.array(rows, dtype=float)
     if not table[:, 1].max() > 0.0:
         raise RotorError(f"coefficient_table {path}: no row has a positive power_coefficient (the rotor would "
                          "take no power at any tip-speed ratio)")
     return table
+
+
+@njit(cache=True)
+def _inflows_kernel(current, relative, axis, hub, w, dw, h):
+    """TurbineModel.inflows_ahead, compiled: the inflow along the unit axis (rotor._inflow_kernel)
+    at the step's start and along the axis one and two steps ahead (rotor._ahead_kernel, the
+    Rotor's turning), and the axis one step ahead: (u0, u1, u2, e1x, e1y, e1z)."""
+    a0, a1, a2 = axis[0], axis[1], axis[2]
+    b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
+    u0 = _inflow_kernel(current, hub[0], hub[1], hub[2], a0, a1, a2, relative)
+    u1 = _inflow_kernel(current, hub[0], hub[1], hub[2], b0, b1, b2, relative)
+    u2 = _inflow_kernel(current, hub[0], hub[1], hub[2], c0, c1, c2, relative)
+    return u0, u1, u2, b0, b1, b2
 
 
 def _table_file(name: str, resources: str | Path | None) -> Path:
@@ -293,41 +285,69 @@ class TurbineModel:
         return ((qh - qg) / self.inertia, (dqh - dqg) / self.inertia, thrust, qg,
                 self.efficiency * qg * omega)
 
-    def integrate(self, omega: float, u: float, h: float) -> tuple[float, float, float, float]:
-        """The rotor speed after h (s) at a constant inflow u, and the integrals over h of the
-        thrust (N.s), the generator torque (N.m.s) and the electrical power (J).
+    def integrate(self, omega: float, u: float, h: float, slope: float = 0.0,
+                  curvature: float = 0.0) -> tuple[float, float, float, float]:
+        """The rotor speed after h (s), and the integrals over h of the thrust (N.s), the generator
+        torque (N.m.s) and the electrical power (J), at the inflow u + slope s + curvature s^2 at
+        the time s (s) into the step (constant when slope and curvature are 0; advance() makes
+        this quadratic from the inflow along the turning shaft).
 
-        Classical RK4 substeps, each at most RK4_STEP linearised time constants (1/|df/domega| at
-        its start) and changing omega by at most MAX_CHANGE of the speed scale (|omega| or the
-        design speed at this inflow), but not shorter than h / MAX_SUBSTEPS; once the time
-        constant alone would ask for shorter ones, the rest of the step is quasi-steady
-        (_quasi_steady)."""
+        Classical RK4 substeps, each stage at the inflow of its own time, each substep at most
+        RK4_STEP linearised time constants (1/|df/domega| at its start) and changing omega by at
+        most MAX_CHANGE of the speed scale (|omega| or the design speed at the inflow of its start),
+        but not shorter than h / MAX_SUBSTEPS; once the time constant alone would ask for shorter
+        ones, the rest of the step is quasi-steady (_quasi_steady)."""
+        varying = slope != 0.0 or curvature != 0.0
         w, thrust, torque, energy, elapsed = omega, 0.0, 0.0, 0.0, 0.0
-        scale = self.design_tsr * abs(u) / self.radius
         floor = h / MAX_SUBSTEPS
+        ua = um = ue = u
         while elapsed < h:
-            f, a, t0, q0, p0 = self.rates(w, u)
+            if varying:
+                ua = u + elapsed * (slope + elapsed * curvature)
+            f, a, t0, q0, p0 = self.rates(w, ua)
             if not (math.isfinite(f) and math.isfinite(a)):
                 raise ArithmeticError(f"the rotor's acceleration is not finite at omega = {w!r} rad/s")
             limit = RK4_STEP / abs(a) if a else math.inf
             if limit < floor:                 # a rotor much faster than the step
-                w1, t1, q1, p1 = self._quasi_steady(w, u, h - elapsed)
+                if varying:
+                    w1, t1, q1, p1 = self._quasi_steady_along(w, u, slope, curvature, elapsed, h)
+                else:
+                    w1, t1, q1, p1 = self._quasi_steady(w, u, h - elapsed)
                 return w1, thrust + t1, torque + q1, energy + p1
-            change = MAX_CHANGE * max(abs(w), scale)
+            change = MAX_CHANGE * max(abs(w), self.design_tsr * abs(ua) / self.radius)
             if f and change < limit * abs(f):
                 limit = max(change / abs(f), floor)
             dt = h - elapsed
-            if limit < dt * (1.0 - 1e-9):
-                dt = limit                    # else the last substep, which ends the step exactly
-            f2, _, t2, q2, p2 = self.rates(w + 0.5 * dt * f, u)
-            f3, _, t3, q3, p3 = self.rates(w + 0.5 * dt * f2, u)
-            f4, _, t4, q4, p4 = self.rates(w + dt * f3, u)
+            last = not limit < dt * (1.0 - 1e-9)   # the last substep, which ends the step exactly
+            if not last:
+                dt = limit
+            if varying:
+                mid, end = elapsed + 0.5 * dt, h if last else elapsed + dt
+                um = u + mid * (slope + mid * curvature)
+                ue = u + end * (slope + end * curvature)
+            f2, _, t2, q2, p2 = self.rates(w + 0.5 * dt * f, um)
+            f3, _, t3, q3, p3 = self.rates(w + 0.5 * dt * f2, um)
+            f4, _, t4, q4, p4 = self.rates(w + dt * f3, ue)
             w += dt / 6.0 * (f + 2.0 * (f2 + f3) + f4)
             thrust += dt / 6.0 * (t0 + 2.0 * (t2 + t3) + t4)
             torque += dt / 6.0 * (q0 + 2.0 * (q2 + q3) + q4)
             energy += dt / 6.0 * (p0 + 2.0 * (p2 + p3) + p4)
-            elapsed = h if dt == h - elapsed else elapsed + dt
+            elapsed = h if last else elapsed + dt
         return w, thrust, torque, energy
+
+    def _quasi_steady_along(self, omega: float, u: float, slope: float, curvature: float, start: float,
+                            h: float) -> tuple[float, float, float, float]:
+        """_quasi_steady from the time `start` to h into the step at the inflow u + slope s +
+        curvature s^2: the quasi-steady speed at the start, the middle and the end of that time
+        (each bracketed from the one before) and the integrals by Simpson's rule over it; the
+        speed at the end."""
+        rest, speed, parts = h - start, omega, []
+        for s in (start, start + 0.5 * (h - start), h):
+            speed, *loads = self._quasi_steady(speed, u + s * (slope + s * curvature), 1.0)
+            parts.append(loads)
+        (ta, qa, pa), (tm, qm, pm), (tb, qb, pb) = parts
+        return (speed, rest / 6.0 * (ta + 4.0 * tm + tb), rest / 6.0 * (qa + 4.0 * qm + qb),
+                rest / 6.0 * (pa + 4.0 * pm + pb))
 
     def _quasi_steady(self, omega: float, u: float, h: float) -> tuple[float, float, float, float]:
         """integrate() for a rotor much faster than h (a time constant below h / (MAX_SUBSTEPS /
@@ -364,34 +384,75 @@ class TurbineModel:
     # -- the FMU's state and outputs ----------------------------------------------------------
     unit_axis = staticmethod(RotorModel.unit_axis)
 
-    def initial_state(self, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
-        """The state at t0: the initial rotor speed, no energy, the step means the loads at t0.
-        An axis that is no direction (refused at the end of initialisation) gives NaN loads."""
+    def initial_state(self, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
+                      angular_velocity: np.ndarray | None = None) -> dict:
+        """The state at t0: the initial rotor speed, no energy, and x (STATE_SIZE): the step means
+        the loads at t0 and the angular velocity at t0 (zero if None; the first step takes the
+        rate as held). An axis that is no direction (refused at the end of initialisation) gives
+        NaN loads."""
         state = {"omega": float(self.initial_speed), "energy": 0.0}
         try:
             now = self.outputs(state, shaft_axis, hub_velocity, step_outputs=False)
             force, moment = now["force"], now["moment"]
         except RotorError:
             force = moment = np.full(3, np.nan)
-        return {**state, "force_mean": force, "moment_mean": moment, "force_next": force, "moment_next": moment}
+        x = np.empty(STATE_SIZE)
+        x[X_LOADS] = np.concatenate((force, moment, force, moment))
+        x[X_RATE] = 0.0 if angular_velocity is None else angular_velocity
+        return {**state, "x": x}
+
+    def inflows_ahead(self, axis: np.ndarray, hub_velocity: np.ndarray, angular_velocity: np.ndarray | None,
+                      previous_angular_velocity: np.ndarray | None, h: float) -> tuple[float, float, float, np.ndarray]:
+        """(u0, u1, u2, e1): the inflow along the unit shaft axis at a step's start, one step and
+        two steps of h ahead, and the axis one step ahead, as Rotor.fmu takes them (_inflows_kernel:
+        the axis turned by the angular velocity, its rate changing as it changed since the previous
+        step's, rotor._ahead_kernel; the hub velocity held). No turning when angular_velocity is
+        None; the rate held when previous_angular_velocity is None."""
+        w = np.full(3, np.nan) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
+        dw = np.zeros(3) if previous_angular_velocity is None else w - previous_angular_velocity
+        u0, u1, u2, e0, e1, e2 = _inflows_kernel(float(self.current), self.relative_inflow, axis,
+                                                 np.asarray(hub_velocity, dtype=float), w, dw, float(h))
+        return u0, u1, u2, np.array((e0, e1, e2))
 
     def advance(self, state: dict, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
-                angular_velocity: np.ndarray, h: float) -> dict:
-        """The state after a step of h (s) at the inputs of its start, with the loads' means over
-        it (about the axis at its start) and over the next step (about the axis turned by the
-        angular velocity over h, at the same hub velocity)."""
+                angular_velocity: np.ndarray | None, h: float) -> dict:
+        """The state after a step of h (s) from the inputs of its start, the shaft turning.
+
+        The inflow along the shaft over this step and the next is the quadratic in time through
+        its values at the step's start, one step and two steps ahead (inflows_ahead: the axis
+        turned by the platform's angular velocity, the rate changing at the rate it changed since
+        the previous step's, which the state keeps; the hub velocity held), and the rotor speed is
+        integrated at it (integrate), this step from the state's speed and the next from the end
+        of this one. The means over this step are along the axis at its start (the platform holds
+        them in its body frame), those of the next step along the axis one step ahead. With the
+        shaft not turning the inflow is constant, and the step is integrate()'s at the inflow of
+        its start, bit for bit. ArithmeticError for a state or a step mean that is not finite."""
         axis = self.unit_axis(shaft_axis)
-        omega, thrust, torque, energy = self.integrate(state["omega"], self.inflow(axis, hub_velocity), h)
-        ahead = _rotated(axis, angular_velocity, h)
-        _, thrust_next, torque_next, _ = self.integrate(omega, self.inflow(ahead, hub_velocity), h)
-        return {"omega": omega, "energy": state["energy"] + energy,
-                "force_mean": thrust / h * axis, "moment_mean": torque / h * axis,
-                "force_next": thrust_next / h * ahead, "moment_next": torque_next / h * ahead}
+        previous = state["x"][X_RATE]                # NaN after a step without turning: the rate held
+        u0, u1, u2, ahead = self.inflows_ahead(axis, hub_velocity, angular_velocity,
+                                               None if math.isnan(previous[0]) else previous, h)
+        d1, d2 = u1 - u0, u2 - u1                    # exactly 0 for a shaft that does not turn
+        slope, curvature = (3.0 * d1 - d2) / (2.0 * h), (d2 - d1) / (2.0 * h * h)
+        omega, thrust, torque, energy = self.integrate(state["omega"], u0, h, slope, curvature)
+        # the next step: the same quadratic from h on, through u1 and u2
+        _, thrust_next, torque_next, _ = self.integrate(omega, u1, h, slope + 2.0 * curvature * h, curvature)
+        new = np.empty(STATE_SIZE)
+        new[0:3], new[3:6] = thrust / h * axis, torque / h * axis
+        new[6:9], new[9:12] = thrust_next / h * ahead, torque_next / h * ahead
+        new[X_RATE] = np.nan if angular_velocity is None else angular_velocity
+        energy += state["energy"]
+        if not math.isfinite(omega + energy + float(new[X_LOADS].sum())):
+            bad = [n for n, v in (("rotor speed", omega), ("energy", energy)) if not math.isfinite(v)] + [
+                k for k, v in self.step_outputs({"x": new}).items() if not np.all(np.isfinite(v))]
+            if bad:
+                raise ArithmeticError(f"the turbine's {bad[0]} became non-finite")
+        return {"omega": omega, "energy": energy, "x": new}
 
     @staticmethod
     def step_outputs(state: dict) -> dict:
-        """The step means, from the state alone."""
-        return {k: state[k] for k in STEP_OUTPUTS}
+        """The step means, from the state alone (views of its x)."""
+        x = state["x"]
+        return {"force_mean": x[0:3], "moment_mean": x[3:6], "force_next": x[6:9], "moment_next": x[9:12]}
 
     def outputs(self, state: dict, shaft_axis: np.ndarray, hub_velocity: np.ndarray, step_outputs: bool = True) -> dict:
         """Every output at the state and the current inputs (the step means from the state)."""
