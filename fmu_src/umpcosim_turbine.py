@@ -4,8 +4,9 @@ Rotor.fmu's inputs and load outputs (the shaft axis, the hub velocity and the pl
 velocity in; the force and moment on the platform at the hub, their step means, thrust, torque,
 power and inflow speed out), so that it replaces the Rotor with one line of the SSD; also the
 rotor speed, tip-speed ratio, generator torque, electrical power and energy. The state is the
-rotor speed and the energy, and one array (turbine.X_LOADS, X_RATE): the step's load means and
-the platform's angular velocity at the last step's start (its change predicts the shaft's turning).
+rotor speed and the energy, and one array (turbine.X_LOADS, X_RATE, X_HUB): the step's load means,
+and the platform's angular velocity and the hub velocity at the last step's start (their changes
+predict the shaft's turning and the inflow's change over the coming step).
 """
 if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
     import umpcosim.physics as physics

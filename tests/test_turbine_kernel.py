@@ -10,7 +10,7 @@ from scipy.interpolate import PchipInterpolator
 
 from umpcosim.physics import interface
 from umpcosim.physics.rotor import RotorError, _rotated
-from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
+from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_HUB, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
 
 DEFAULTS = interface.parameters(interface.TURBINE)
 X = np.array([1.0, 0.0, 0.0])
@@ -279,11 +279,11 @@ def exact(m: TurbineModel, omega: float, inflow, t0: float, t1: float) -> np.nda
     return sol.y[:, -1]
 
 
-def spinning_up(m: TurbineModel, rate=ZERO, h=0.05) -> dict:
-    """The state 0.3 s into the spin-up from rest (the speed still changing fast), with `rate` as
-    the angular velocity of the last step's start."""
+def spinning_up(m: TurbineModel, rate=ZERO, h=0.05, hub=ZERO) -> dict:
+    """The state 0.3 s into the spin-up from rest (the speed still changing fast), with `rate` and
+    `hub` as the angular velocity and the hub velocity of the last step's start."""
     state = run(m, 0.3, h=h)
-    state["x"][X_RATE] = rate
+    state["x"][X_RATE], state["x"][X_HUB] = rate, hub
     return state
 
 
@@ -339,15 +339,40 @@ def test_the_predicted_axis_follows_an_accelerating_turn():
     assert abs(np.linalg.norm(force) * h / ahead[1] - 1.0) > 5e-4   # the held rate's prediction is worse
 
 
+def test_the_inflow_follows_an_accelerating_hub():
+    """The hub surging downstream at v(t) = 0.1 m/s + 0.05 m/s2 t (relative inflow, the default):
+    with the state's hub velocity of the last step (0.1 - 0.05 h) the inflow U - v(t) falls
+    over the step and the next as it does, and the rotor speed, the energy and the four means are
+    the speed ODE's at that inflow within 1e-6 (measured 2e-7 at most: the quadratic is exact for
+    a linear change, what is left is RK4's); with the hub velocity held (the last step's the
+    same) they were off by 1.5e-3 (the speed) to 1.4e-2 (the prediction's thrust)."""
+    m, h, v0, a = model(), 0.05, 0.1, 0.05
+    inflow = lambda t: U - v0 - a * t                              # noqa: E731
+    errors = []
+    for previous in (v0 - a * h, v0):
+        state = spinning_up(m, hub=np.array([previous, 0.0, 0.0]))
+        new = m.advance(state, X, np.array([v0, 0.0, 0.0]), ZERO, h)
+        this = exact(m, state["omega"], inflow, 0.0, h)
+        ahead = exact(m, this[0], inflow, h, 2.0 * h)
+        means = m.step_outputs(new)
+        errors.append(np.abs(np.array([new["omega"], new["energy"] - state["energy"], means["force_mean"][0] * h,
+                                       means["moment_mean"][0] * h, means["force_next"][0] * h,
+                                       means["moment_next"][0] * h])
+                             / np.array([this[0], this[3], this[1], this[2], ahead[1], ahead[2]]) - 1.0))
+    extrapolated, held = errors
+    assert extrapolated.max() < 1e-6, extrapolated
+    assert held.min() > 1e-3, held
+
+
 @pytest.mark.parametrize("hub", [ZERO, np.array([-0.1, 0.05, 0.02])], ids=["hub-at-rest", "hub-moving"])
 def test_a_shaft_along_the_current_is_unchanged_bit_for_bit(hub):
-    """A shaft along the current that does not turn, or turns about itself (the platform rolling):
-    the axis ahead is the axis exactly, the inflow constant, and each step is the integration at
-    the inflow of its start, as before the shaft turned within the step: bit for bit, this step
-    and the prediction of the next."""
+    """A shaft along the current that does not turn, or turns about itself (the platform rolling),
+    at a steady hub velocity: the axis ahead is the axis exactly, the inflow constant, and each
+    step is the integration at the inflow of its start, as before the inflow changed within the
+    step: bit for bit, this step and the prediction of the next."""
     m = model()
     for rate in (ZERO, np.array([0.7, 0.0, 0.0])):
-        state = spinning_up(m, rate)
+        state = spinning_up(m, rate, hub=hub)
         new = m.advance(state, X, hub, rate, 0.05)
         u = m.inflow(X, hub)
         omega, thrust, torque, energy = m.integrate(state["omega"], u, 0.05)
@@ -356,6 +381,7 @@ def test_a_shaft_along_the_current_is_unchanged_bit_for_bit(hub):
         expected = np.concatenate([v / 0.05 * X for v in (thrust, torque, thrust_next, torque_next)])
         np.testing.assert_array_equal(new["x"][X_LOADS], expected)
         np.testing.assert_array_equal(new["x"][X_RATE], rate)
+        np.testing.assert_array_equal(new["x"][X_HUB], hub)
 
 
 def test_a_fast_rotor_follows_the_turning_shaft_quasi_steadily():

@@ -80,18 +80,31 @@ def test_the_generator_holds_the_design_tip_speed_ratio_in_the_coupled_run(on_ax
 
 
 def test_the_reference_agrees(on_axis, tmp_path):
-    """`umpcosim reference --rotor turbine` (rotor speed and energy in the ODE's state) and the
-    co-simulation over 20 s: X within 1 cm, the energy within 1 % (measured over 30 s: 4.4 mm and
-    0.2 %, the turbine seeing the hub velocity of each step's start)."""
+    """`umpcosim reference --rotor turbine` (rotor speed and energy in the ODE's state, the shaft
+    axis and the hub velocity of each instant) and the co-simulation over 30 s: X within 1 mm,
+    pitch within 2e-4 rad, the energy within 5e-4, the rotor speed within 1e-2 rad/s (measured
+    0.15 mm, 6.5e-5 rad, 9e-5 and 2.8e-3 in the spin-up; with the turbine's inflow held over each
+    step at that of its start they were 4.1 mm, 2.8e-4 rad, 1.6e-3 and 1.8e-2). The error does not
+    grow: the rotor speed's over the last 10 s is below its spin-up's, the platform's over the last
+    10 s within twice that of the 10 s before (measured 1.35 for X, 1.6 for pitch; over 90 s they
+    level off at 1.7e-4 m and 7.5e-5 rad)."""
     out = tmp_path / "ref"
-    assert main(["reference", "--rotor", "turbine", "--stop-time", "20", "--out", str(out), "--no-plots",
+    assert main(["reference", "--rotor", "turbine", "--stop-time", "30", "--out", str(out), "--no-plots",
                  *ON_AXIS]) == 0
     ref, cosim = columns(out), columns(on_axis)
     n = len(ref["time"])
-    np.testing.assert_allclose(ref["time"], cosim["time"][:n], atol=1e-12)
-    assert np.abs(ref["platform.x"] - cosim["platform.x"][:n]).max() < 0.01
-    assert ref["rotor.energy"][-1] == pytest.approx(cosim["rotor.energy"][n - 1], rel=0.01)
-    assert ref["rotor.energy"][-1] > 200.0
+    t = ref["time"]
+    np.testing.assert_allclose(t, cosim["time"][:n], atol=1e-12)
+    error = {k: np.abs(ref[k] - cosim[k][:n]) for k in ("platform.x", "platform.pitch", "rotor.rotor_speed")}
+    assert error["platform.x"].max() < 1e-3
+    assert error["platform.pitch"].max() < 2e-4
+    assert error["rotor.rotor_speed"].max() < 1e-2
+    assert ref["rotor.energy"][-1] == pytest.approx(cosim["rotor.energy"][n - 1], rel=5e-4)
+    assert ref["rotor.energy"][-1] > 500.0
+    first, middle, last = (t <= 10.0), (t >= 10.0) & (t <= 20.0), (t >= 20.0)
+    assert error["rotor.rotor_speed"][last].max() < error["rotor.rotor_speed"][first].max()
+    for key in ("platform.x", "platform.pitch"):
+        assert error[key][last].max() < 2.0 * error[key][middle].max(), key
     summary = json.loads((out / "summary.json").read_text())
     assert summary["design"]["energy_J"] == pytest.approx(ref["rotor.energy"][-1], rel=0.01)
 

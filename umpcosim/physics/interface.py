@@ -184,17 +184,17 @@ ROTOR = [
 # The physical turbine: Rotor.fmu's inputs and load outputs (the same names, units and meaning, so
 # that it replaces the Rotor with one line of the SSD), its own parameters and a few more outputs.
 _TURBINE_TEXT = {   # where a connector of the Rotor's means more for the turbine
-    "angular_velocity": "Platform angular velocity, inertial: turns the shaft axis over the coming step for the "
-                        "predicted loads (force_next, moment_next)",
+    "angular_velocity": "Platform angular velocity, inertial: turns the shaft axis over the coming step and the "
+                        "next (the inflow the rotor speed is integrated at; the axis of force_next, moment_next)",
     "force": "Rotor force on the platform at the hub, inertial: the thrust along the shaft axis",
     "moment": "Rotor moment on the platform about the hub, inertial: the generator's reaction, "
               "generator_torque about the shaft axis",
     "force_mean": "Mean of force over the last step (integrated with the rotor speed); at t0 the initial force",
     "moment_mean": "Mean of moment over the last step (integrated with the rotor speed); at t0 the initial moment",
-    "force_next": "Mean of force over the next step of the same size, integrated ahead at the same hub velocity; "
-                  "at t0 the initial force",
-    "moment_next": "Mean of moment over the next step of the same size, integrated ahead at the same hub velocity; "
-                   "at t0 the initial moment",
+    "force_next": "Mean of force over the next step of the same size, integrated ahead (the shaft turning, the hub "
+                  "velocity changing as over the last step); at t0 the initial force",
+    "moment_next": "Mean of moment over the next step of the same size, integrated ahead (the shaft turning, the hub "
+                   "velocity changing as over the last step); at t0 the initial moment",
     "thrust": "Thrust along the shaft axis (negative for a flow from behind)",
     "torque": "Hydrodynamic torque of the water on the rotor, about the shaft",
     "power": "Hydrodynamic power taken from the flow, torque times rotor speed",

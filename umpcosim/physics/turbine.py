@@ -34,16 +34,21 @@ pitch: between lambda = 4 and 8 the least-squares quadratics of their measuremen
     C_P      0     0.04  0.11  0.30  0.4095 0.4312 0.4460 0.4538 0.4551 0.4546 0.4484 0.4353 0.4152 0.3881 0.313 0.210 0.079 0
     C_T      0.10  0.22  0.36  0.50  0.6289 0.6817 0.7289 0.7706 0.7930 0.8068 0.8375 0.8627 0.8823 0.8963 0.91  0.92  0.93  0.93
 
-The speed is integrated over each step at the inflow of its start, in classical RK4 substeps of
-at most a quarter of the linearised time constant 1/|d(dot omega)/d omega| (RK4_STEP) that change
-omega by at most 2 % of its scale (MAX_CHANGE: the table's cubics are only once differentiable at
-the rows), together with the step's integrals of T, Q_g and the electrical power (1e-5 of the
-step's values, 4e-4 in a step that crosses the rated speed, the kink of the generator law); a
-rotor whose time constant is below h / 50 (MAX_SUBSTEPS of those quarters) holds its
-quasi-steady speed, where the torques balance, instead. Like Rotor.fmu each step publishes the
-loads' means over it (force_mean, moment_mean, about the shaft axis at its start) and over the
-next step of the same length (force_next, moment_next: integrated ahead from the step's end at the
-same hub velocity, about the axis turned by the platform's angular velocity).
+The inflow over a step and the next is the quadratic in time through u_a at the step's start,
+one step and two steps ahead: the shaft axis turned as Rotor.fmu turns it (by the platform's
+angular velocity, its rate changing as it changed since the previous step's: rotor._ahead_kernel),
+the hub velocity changing as it changed since the previous step's (the state keeps both inputs of
+the last step). The speed is integrated at that inflow, in classical RK4 substeps (each stage at
+the inflow of its time) of at most a quarter of the linearised time constant 1/|d(dot omega)/d omega|
+(RK4_STEP) that change omega by at most 2 % of its scale (MAX_CHANGE: the table's cubics are only
+once differentiable at the rows), together with the step's integrals of T, Q_g and the electrical
+power (1e-5 of the step's values, 4e-4 in a step that crosses the rated speed, the kink of the
+generator law); a rotor whose time constant is below h / 50 (MAX_SUBSTEPS of those quarters)
+follows its quasi-steady speed, where the torques balance, instead. Like Rotor.fmu each step
+publishes the loads' means over it (force_mean, moment_mean, along the shaft axis at its start)
+and over the next step of the same length (force_next, moment_next: integrated on from the
+step's end, along the axis one step ahead). A shaft that does not turn (or turns about itself)
+at a steady hub velocity sees a constant inflow, the inflow of the step's start.
 The shaft axis is normalised and refused like Rotor.fmu's (rotor.RotorModel.unit_axis).
 """
 from __future__ import annotations
@@ -72,9 +77,9 @@ MAX_SUBSTEPS = 200     # substeps of one step at most; beyond, the quasi-steady 
 MIN_INFLOW = 1e-12     # m/s: an axial inflow below this is none (no loads, tip-speed ratio 0)
 # the state's step means, published by each step (interface.STEP_OUTPUTS["Turbine"]), in the
 # state's array x (TurbineModel.advance): [force_mean, moment_mean, force_next, moment_next (3 each),
-# the angular velocity of the last step's start (3)]
+# the angular velocity and the hub velocity of the last step's start (3 each)]
 STEP_OUTPUTS = ("force_mean", "moment_mean", "force_next", "moment_next")
-X_LOADS, X_RATE, STATE_SIZE = slice(0, 12), slice(12, 15), 15
+X_LOADS, X_RATE, X_HUB, STATE_SIZE = slice(0, 12), slice(12, 15), slice(15, 18), 18
 TABLE_COLUMNS = "tip_speed_ratio, power_coefficient, thrust_coefficient"
 MAX_POWER_COEFFICIENT = 1.0   # a power coefficient above this is refused (more than the flow through the disk brings)
 MAX_THRUST_COEFFICIENT = 3.0  # likewise a thrust coefficient (momentum theory's turbulent-wake state stays below 2)
@@ -132,15 +137,17 @@ def read_coefficient_table(path: str | Path) -> np.ndarray:
 
 
 @njit(cache=True)
-def _inflows_kernel(current, relative, axis, hub, w, dw, h):
-    """TurbineModel.inflows_ahead, compiled: the inflow along the unit axis (rotor._inflow_kernel)
-    at the step's start and along the axis one and two steps ahead (rotor._ahead_kernel, the
-    Rotor's turning), and the axis one step ahead: (u0, u1, u2, e1x, e1y, e1z)."""
+def _inflows_kernel(current, relative, axis, hub, dv, w, dw, h):
+    """TurbineModel.inflows_ahead, compiled: the inflow (rotor._inflow_kernel) along the unit axis
+    at the hub velocity of the step's start, and along the axis one and two steps ahead
+    (rotor._ahead_kernel, the Rotor's turning) at the hub velocity changed by dv and 2 dv; and
+    the axis one step ahead: (u0, u1, u2, e1x, e1y, e1z)."""
     a0, a1, a2 = axis[0], axis[1], axis[2]
     b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
     u0 = _inflow_kernel(current, hub[0], hub[1], hub[2], a0, a1, a2, relative)
-    u1 = _inflow_kernel(current, hub[0], hub[1], hub[2], b0, b1, b2, relative)
-    u2 = _inflow_kernel(current, hub[0], hub[1], hub[2], c0, c1, c2, relative)
+    u1 = _inflow_kernel(current, hub[0] + dv[0], hub[1] + dv[1], hub[2] + dv[2], b0, b1, b2, relative)
+    u2 = _inflow_kernel(current, hub[0] + 2.0 * dv[0], hub[1] + 2.0 * dv[1], hub[2] + 2.0 * dv[2],
+                        c0, c1, c2, relative)
     return u0, u1, u2, b0, b1, b2
 
 
@@ -387,9 +394,9 @@ class TurbineModel:
     def initial_state(self, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
                       angular_velocity: np.ndarray | None = None) -> dict:
         """The state at t0: the initial rotor speed, no energy, and x (STATE_SIZE): the step means
-        the loads at t0 and the angular velocity at t0 (zero if None; the first step takes the
-        rate as held). An axis that is no direction (refused at the end of initialisation) gives
-        NaN loads."""
+        the loads at t0, the angular velocity (zero if None) and the hub velocity at t0 (the first
+        step takes both as held). An axis that is no direction (refused at the end of
+        initialisation) gives NaN loads."""
         state = {"omega": float(self.initial_speed), "energy": 0.0}
         try:
             now = self.outputs(state, shaft_axis, hub_velocity, step_outputs=False)
@@ -399,19 +406,24 @@ class TurbineModel:
         x = np.empty(STATE_SIZE)
         x[X_LOADS] = np.concatenate((force, moment, force, moment))
         x[X_RATE] = 0.0 if angular_velocity is None else angular_velocity
+        x[X_HUB] = hub_velocity
         return {**state, "x": x}
 
     def inflows_ahead(self, axis: np.ndarray, hub_velocity: np.ndarray, angular_velocity: np.ndarray | None,
-                      previous_angular_velocity: np.ndarray | None, h: float) -> tuple[float, float, float, np.ndarray]:
+                      previous_angular_velocity: np.ndarray | None, h: float,
+                      previous_hub_velocity: np.ndarray | None = None) -> tuple[float, float, float, np.ndarray]:
         """(u0, u1, u2, e1): the inflow along the unit shaft axis at a step's start, one step and
-        two steps of h ahead, and the axis one step ahead, as Rotor.fmu takes them (_inflows_kernel:
-        the axis turned by the angular velocity, its rate changing as it changed since the previous
-        step's, rotor._ahead_kernel; the hub velocity held). No turning when angular_velocity is
-        None; the rate held when previous_angular_velocity is None."""
+        two steps of h ahead, and the axis one step ahead (_inflows_kernel): the axis turned as
+        Rotor.fmu turns it (by the angular velocity, its rate changing as it changed since the
+        previous step's, rotor._ahead_kernel), the hub velocity changing as it changed since the
+        previous step's (linearly; the Rotor holds it). No turning when angular_velocity is None;
+        the rate, or the hub velocity, held when the previous one is None."""
         w = np.full(3, np.nan) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
         dw = np.zeros(3) if previous_angular_velocity is None else w - previous_angular_velocity
-        u0, u1, u2, e0, e1, e2 = _inflows_kernel(float(self.current), self.relative_inflow, axis,
-                                                 np.asarray(hub_velocity, dtype=float), w, dw, float(h))
+        v = np.asarray(hub_velocity, dtype=float)
+        dv = np.zeros(3) if previous_hub_velocity is None else v - previous_hub_velocity
+        u0, u1, u2, e0, e1, e2 = _inflows_kernel(float(self.current), self.relative_inflow, axis, v, dv, w, dw,
+                                                 float(h))
         return u0, u1, u2, np.array((e0, e1, e2))
 
     def advance(self, state: dict, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
@@ -421,16 +433,19 @@ class TurbineModel:
         The inflow along the shaft over this step and the next is the quadratic in time through
         its values at the step's start, one step and two steps ahead (inflows_ahead: the axis
         turned by the platform's angular velocity, the rate changing at the rate it changed since
-        the previous step's, which the state keeps; the hub velocity held), and the rotor speed is
-        integrated at it (integrate), this step from the state's speed and the next from the end
-        of this one. The means over this step are along the axis at its start (the platform holds
-        them in its body frame), those of the next step along the axis one step ahead. With the
-        shaft not turning the inflow is constant, and the step is integrate()'s at the inflow of
-        its start, bit for bit. ArithmeticError for a state or a step mean that is not finite."""
+        the previous step's; the hub velocity changing as it changed since the previous step's;
+        the state keeps both), and the rotor speed is integrated at it (integrate), this step from
+        the state's speed and the next from the end of this one. The means over this step are
+        along the axis at its start (the platform holds them in its body frame), those of the next
+        step along the axis one step ahead. With the shaft not turning and the hub velocity not
+        changing the inflow is constant, and the step is integrate()'s at the inflow of its start,
+        bit for bit. ArithmeticError for a state or a step mean that is not finite."""
         axis = self.unit_axis(shaft_axis)
-        previous = state["x"][X_RATE]                # NaN after a step without turning: the rate held
+        x = state["x"]
+        rate, hub = x[X_RATE], x[X_HUB]              # NaN (a step without turning, a restored t0): held
         u0, u1, u2, ahead = self.inflows_ahead(axis, hub_velocity, angular_velocity,
-                                               None if math.isnan(previous[0]) else previous, h)
+                                               rate if math.isfinite(rate.sum()) else None, h,
+                                               hub if math.isfinite(hub.sum()) else None)
         d1, d2 = u1 - u0, u2 - u1                    # exactly 0 for a shaft that does not turn
         slope, curvature = (3.0 * d1 - d2) / (2.0 * h), (d2 - d1) / (2.0 * h * h)
         omega, thrust, torque, energy = self.integrate(state["omega"], u0, h, slope, curvature)
@@ -440,6 +455,7 @@ class TurbineModel:
         new[0:3], new[3:6] = thrust / h * axis, torque / h * axis
         new[6:9], new[9:12] = thrust_next / h * ahead, torque_next / h * ahead
         new[X_RATE] = np.nan if angular_velocity is None else angular_velocity
+        new[X_HUB] = hub_velocity
         energy += state["energy"]
         if not math.isfinite(omega + energy + float(new[X_LOADS].sum())):
             bad = [n for n, v in (("rotor speed", omega), ("energy", energy)) if not math.isfinite(v)] + [
