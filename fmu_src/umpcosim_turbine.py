@@ -13,16 +13,11 @@ if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has
 import numpy as np
 
 _turbine = physics.load("turbine")
-_fmi = physics.load("fmi")
 _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 
-class Turbine(_slave.ComponentSlave):
-    description = _interface.DESCRIPTIONS["Turbine"]
-    default_experiment = _fmi.DefaultExperiment(*_interface.EXPERIMENTS["Turbine"])
-    variables = _interface.TURBINE
-    step_output_keys = _interface.STEP_OUTPUTS["Turbine"]
+class Turbine(_slave.ComponentSlave, component="Turbine"):
     array_inputs = True      # advance takes the input array: shaft_axis, hub_velocity, angular_velocity
     checks_finite = True     # TurbineModel.advance refuses a rotor speed, energy or step mean that is not finite
 
