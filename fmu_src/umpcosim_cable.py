@@ -76,41 +76,33 @@ class Cable(_slave.ComponentSlave, component="Cable"):
         return out
 
     def _places(self):
-        """Where output_vector's parts and the step outputs go in the output array."""
+        """Where output_vector's values and the step outputs go in the output array."""
         places = self.__dict__.get("_output_places")
         if places is None:
             zero = np.zeros(3)
             names = [*_interface.flat_names("fairlead_force", zero), "top_tension",
                      *_interface.flat_names("anchor_force", zero),
                      *_interface.flat_names("shape", np.zeros((_interface.N_SHAPE, 3)))]
-            # output_vector's consecutive runs, each one slice assignment
-            runs, start = [], 0
-            for i in range(1, len(names) + 1):
-                if i == len(names) or self._out_pos[names[i]] != self._out_pos[names[i - 1]] + 1:
-                    runs.append((slice(start, i), self.output_positions(names[start:i])))
-                    start = i
             places = self._output_places = (
-                tuple(runs),
+                np.array([self._out_pos[n] for n in names], dtype=np.intp),
                 self.output_positions(_interface.flat_names("fairlead_force_mean", zero)),
                 self.output_positions(_interface.flat_names("fairlead_force_next", zero)),
                 self.output_positions(["top_node_mass"]).start)
         return places
 
     def write_step_outputs(self, model, state, out):
-        _runs, mean, nxt, _mass = self._places()
+        _loads, mean, nxt, _mass = self._places()
         out[mean] = state["force_mean"]
         out[nxt] = state["force_next"]
 
     def write_outputs(self, model, state, u, fresh_inputs, out):
         """outputs() written straight into the output array."""
-        runs, mean, nxt, mass = self._places()
+        loads, mean, nxt, mass = self._places()
         if fresh_inputs:
             top, top_v = u[0:3], u[3:6]
         else:
             top, top_v = state["top"], state["top_v"]
-        values = model.output_vector(top, top_v, state["r"], state["v"], _interface.N_SHAPE)
-        for part, place in runs:
-            out[place] = values[part]
+        model.write_end_loads(top, top_v, state["r"], state["v"], _interface.N_SHAPE, loads, out)
         out[mean] = state["force_mean"]
         out[nxt] = state["force_next"]
         out[mass] = model.top_node_mass

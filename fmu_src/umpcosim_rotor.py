@@ -63,15 +63,14 @@ class Rotor(_slave.ComponentSlave, component="Rotor"):
         if places is None:
             now = [n for k in _rotor.RotorModel.OUTPUTS for n in _interface.flat_names(k, np.zeros(3 if k in ("force", "moment") else ()))]
             step = [n for k in self.step_output_keys for n in _interface.flat_names(k, np.zeros(3))]
-            places = self._output_places = (self.output_positions(now), self.output_positions(step), np.empty(10))
+            places = self._output_places = tuple(np.array([self._out_pos[n] for n in names], dtype=np.intp)
+                                                 for names in (now, step))
         return places
 
     def write_step_outputs(self, model, state, out):
         out[self._places()[1]] = state["x"][_LOADS]
 
     def write_outputs(self, model, state, u, fresh_inputs, out):
-        """outputs() written straight into the output array."""
-        now, step, buffer = self._places()
-        model.write_output_vector(state["x"][_TRAVEL], u[0:3], u[3:6], buffer)
-        out[now] = buffer
-        out[step] = state["x"][_LOADS]
+        """outputs() written straight into the output array (one compiled call)."""
+        now, step = self._places()
+        model.write_outputs_at(state["x"], u, now, step, out)

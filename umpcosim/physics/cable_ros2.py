@@ -342,6 +342,17 @@ def end_loads(p, anchor, top, vtop, r, v, shape_matrix, out):
 
 
 @njit(cache=True)
+def end_loads_at(p, anchor, top, vtop, r, v, shape_matrix, pos, out):
+    """end_loads, its value i written to out[pos[i]] (an FMU's output array) instead."""
+    values = np.empty(pos.shape[0])
+    if not end_loads(p, anchor, top, vtop, r, v, shape_matrix, values):
+        return False
+    for i in range(pos.shape[0]):
+        out[pos[i]] = values[i]
+    return True
+
+
+@njit(cache=True)
 def workspace(n):
     """Scratch arrays of one ROS2 step for n segments (allocated once per macro step)."""
     nf = n - 1

@@ -220,6 +220,20 @@ def outputs_kernel(k, table, travel, axis, hub, speed0, out):
     return norm
 
 
+@njit(cache=True)
+def outputs_at_kernel(k, table, x, u, speed0, now, step, out):
+    """Every output of the Rotor FMU from its state x (advance_kernel's 17) and input array u
+    (9) into its output array: outputs_kernel's 10 values to out[now], x's four step means to
+    out[step] (12). Returns |axis| (see outputs_kernel)."""
+    values = np.empty(10)
+    norm = outputs_kernel(k, table, x[0], u[0:3], u[3:6], speed0, values)
+    for i in range(10):
+        out[now[i]] = values[i]
+    for i in range(12):
+        out[step[i]] = x[1 + i]
+    return norm
+
+
 @dataclass(frozen=True)
 class RotorModel:
     u_ref: float
@@ -317,6 +331,14 @@ class RotorModel:
         return torque * self.speed0 * inflow / self.u_ref
 
     OUTPUTS = ("force", "moment", "thrust", "torque", "power", "inflow_speed")   # output_vector's order
+
+    def write_outputs_at(self, x: np.ndarray, u: np.ndarray, now: np.ndarray, step: np.ndarray,
+                         out: np.ndarray) -> None:
+        """The Rotor FMU's outputs from its state x (17) and inputs u (9) into out[now] (the 10 of
+        OUTPUTS) and out[step] (the four step means); RotorError for an axis that is no unit vector."""
+        norm = outputs_at_kernel(self.kernel_parameters, self._table, x, u, self.speed0, now, step, out)
+        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
+            self.unit_axis(u[0:3])                               # RotorError naming the axis
 
     def output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> np.ndarray:
         """The loads now, as 10 floats in the order of OUTPUTS: force (3), moment (3), thrust,
