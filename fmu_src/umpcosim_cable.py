@@ -84,7 +84,7 @@ class Cable(_slave.ComponentSlave, component="Cable"):
                      *_interface.flat_names("anchor_force", zero),
                      *_interface.flat_names("shape", np.zeros((_interface.N_SHAPE, 3)))]
             places = self._output_places = (
-                np.array([self._out_pos[n] for n in names], dtype=np.intp),
+                self.output_indices(names),
                 self.output_positions(_interface.flat_names("fairlead_force_mean", zero)),
                 self.output_positions(_interface.flat_names("fairlead_force_next", zero)),
                 self.output_positions(["top_node_mass"]).start)

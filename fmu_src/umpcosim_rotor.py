@@ -63,8 +63,7 @@ class Rotor(_slave.ComponentSlave, component="Rotor"):
         if places is None:
             now = [n for k in _rotor.RotorModel.OUTPUTS for n in _interface.flat_names(k, np.zeros(3 if k in ("force", "moment") else ()))]
             step = [n for k in self.step_output_keys for n in _interface.flat_names(k, np.zeros(3))]
-            places = self._output_places = tuple(np.array([self._out_pos[n] for n in names], dtype=np.intp)
-                                                 for names in (now, step))
+            places = self._output_places = (self.output_indices(now), self.output_indices(step))
         return places
 
     def write_step_outputs(self, model, state, out):

@@ -14,10 +14,15 @@ A component declares its variables once (interface.py) and supplies four hooks:
     write_step_outputs(model, state, out)   (optional, instead of step_outputs(): the step outputs
                              written into the output array `out`)
 
-and, for the hot path, two flags: `array_inputs` (advance and write_outputs are given the input
-array itself, every Real input in declaration order, instead of the table of vectors) and
-`checks_finite` (advance raises ArithmeticError, naming it, for a state or step output that is
-not finite, so that the slave does not look at every number again).
+and, for the hot path, flags and one more hook:
+    array_inputs             advance and write_outputs are given the input array itself (every
+                             Real input in declaration order) instead of the table of vectors
+    checks_finite            advance raises ArithmeticError, naming it, for a state or step
+                             output that is not finite: the slave does not look at them again
+    outputs_from_state       no direct feedthrough (write_outputs reads the state alone): a step
+                             writes every output, and setting inputs recomputes none
+    advance_with_outputs(model, state, inputs, t, h, out) -> state   (optional, with
+                             outputs_from_state: the step and every output in one call)
 
 FMI statuses (pythonfmu 0.7 can return only OK or Discard from Python; a Python exception
 becomes Fatal and may take the importing process down, so nothing here lets one escape):
@@ -626,6 +631,10 @@ class ComponentSlave(Fmi2Slave):
         if pos == list(range(pos[0], pos[0] + len(pos))):
             return slice(pos[0], pos[0] + len(pos))
         return np.array(pos, dtype=np.intp)
+
+    def output_indices(self, names) -> np.ndarray:
+        """output_positions as an index array always (for a compiled kernel that writes there)."""
+        return np.array([self._out_pos[n] for n in names], dtype=np.intp)
 
     @property
     def input_values(self) -> np.ndarray:
