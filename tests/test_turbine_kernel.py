@@ -467,6 +467,11 @@ def test_one_reader_for_the_force_table_and_the_coefficient_table(tmp_path):
     path.write_text("# one period\ntime,thrust,torque\n0,180,150\n\n1,200,140\n2,180,150\n")
     np.testing.assert_array_equal(read_force_table(path), [[0, 180, 150], [1, 200, 140], [2, 180, 150]])
     assert read_csv_table(path, "force_table", "time, thrust, torque")[1] == [3, 5, 6]
+    # a spreadsheet's trailing commas are empty cells, not a fourth column (nor a header row)
+    path.write_text("time,thrust,torque,\n0,180,150,\n1,200,140,,\n2,180,150\n")
+    np.testing.assert_array_equal(read_force_table(path), [[0, 180, 150], [1, 200, 140], [2, 180, 150]])
+    path.write_text("0,180,150,\n1,200,140,\n")
+    np.testing.assert_array_equal(read_force_table(path), [[0, 180, 150], [1, 200, 140]])
     for text, problem in (("0,180,150\n1,x,140\n", "force_table {}: row 2 is not three numbers (time, thrust, torque)"),
                           ("0,180,150,1\n1,200,140,1\n", "force_table {}: row 1 has 4 columns, not three"),
                           ("0,180,150\n", "force_table {}: needs at least two rows of time, thrust, torque"),

@@ -54,6 +54,8 @@ def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarra
     for i, row in records:
         if not row or not "".join(row).strip() or row[0].strip().startswith("#"):
             continue
+        while not row[-1].strip():            # trailing empty cells (a spreadsheet's trailing commas)
+            row = row[:-1]
         try:
             values = [float(c) for c in row]
         except ValueError:
