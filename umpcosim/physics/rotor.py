@@ -73,6 +73,17 @@ def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarra
     return np.array(rows, dtype=float), lines
 
 
+def table_file(parameter: str, name: str, resources: str | Path | None) -> Path:
+    """A table parameter's file: as given, else in the FMU's resources folder; RotorError naming
+    the parameter if it is in neither (the force table and the turbine's coefficient table)."""
+    path = Path(name)
+    if not path.is_absolute() and not path.exists() and resources is not None:
+        path = Path(resources) / name
+    if not path.exists():
+        raise RotorError(f"{parameter} = {name!r}: file not found")
+    return path
+
+
 def read_force_table(path: str | Path) -> np.ndarray:
     """Read a CSV of time (s), thrust (N), torque (N.m) rows (read_csv_table: a header row and #
     lines allowed); time increasing strictly. Returns (k, 3)."""
@@ -255,12 +266,7 @@ class RotorModel:
         table = None
         name = str(p.get("force_table", "") or "").strip()
         if name:
-            path = Path(name)
-            if not path.is_absolute() and not path.exists() and resources is not None:
-                path = Path(resources) / name
-            if not path.exists():
-                raise RotorError(f"force_table = {name!r}: file not found")
-            table = read_force_table(path)
+            table = read_force_table(table_file("force_table", name, resources))
         return cls(u_ref=p["reference_speed"], thrust0=p["mean_thrust"], torque0=p["mean_torque"],
                    thrust_ripple=p["thrust_ripple"], torque_ripple=p["torque_ripple"],
                    frequency=p["ripple_frequency"], phase_q=p["ripple_phase"], speed0=p["rotor_speed"],

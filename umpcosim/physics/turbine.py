@@ -61,7 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from .jit import njit
-from .rotor import RotorError, RotorModel, _ahead_kernel, _inflow_kernel, read_csv_table, shaft_inflow
+from .rotor import RotorError, RotorModel, table_file, _ahead_kernel, _inflow_kernel, read_csv_table, shaft_inflow
 
 # (tip-speed ratio, power coefficient, thrust coefficient): the default table (docs/physics.md section 15.2)
 BAHAJ_2007 = (
@@ -151,16 +151,6 @@ def _inflows_kernel(current, relative, axis, hub, dv, w, dw, h):
     return u0, u1, u2, b0, b1, b2
 
 
-def _table_file(name: str, resources: str | Path | None) -> Path:
-    """The table's file: as given, else in the FMU's resources folder."""
-    path = Path(name)
-    if not path.is_absolute() and not path.exists() and resources is not None:
-        path = Path(resources) / name
-    if not path.exists():
-        raise RotorError(f"coefficient_table = {name!r}: file not found")
-    return path
-
-
 @dataclass(frozen=True)
 class TurbineModel:
     """The turbine's constants: rho (kg/m3), current U (m/s), radius R (m), swept area A (m2),
@@ -188,7 +178,7 @@ class TurbineModel:
     @classmethod
     def from_parameters(cls, p: dict, resources: str | Path | None = None) -> "TurbineModel":
         name = str(p.get("coefficient_table", "") or "").strip()
-        table = read_coefficient_table(_table_file(name, resources)) if name else np.array(BAHAJ_2007, dtype=float)
+        table = read_coefficient_table(table_file("coefficient_table", name, resources)) if name else np.array(BAHAJ_2007, dtype=float)
         knots = tuple(table[:, 0].tolist())
         cp_cubics = _pchip(knots, tuple(table[:, 1].tolist()))
         ct_cubics = _pchip(knots, tuple(table[:, 2].tolist()))
