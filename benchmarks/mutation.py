@@ -71,8 +71,8 @@ MUTATIONS = [
     ("umpcosim/physics/rotor.py", "    out[7], out[8], out[9] = fn * b0, fn * b1, fn * b2\n",
      "    out[7], out[8], out[9] = fn * a0, fn * a1, fn * a2\n",
      "the predicted thrust along the axis of the step's start, not the turned one"),
-    ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, out[:14])",
-     "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w, out[:14])",
+    ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])",
+     "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w, u[3:6] - v_prev, out[:14])",
      "the shaft's predicted turning without the angular acceleration"),
 ]
 

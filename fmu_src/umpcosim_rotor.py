@@ -4,7 +4,8 @@ Inputs are the shaft axis, the hub velocity and the platform's angular velocity 
 last turns the shaft axis over the coming step for the predicted moment); outputs the force and
 moment on the platform at the hub (inertial), thrust, torque, power and inflow speed. The state is the
 distance the water has travelled past the rotor, which sets the ripple phase, and the
-platform's angular velocity at the last step's start (its change predicts the shaft's turning).
+platform's angular velocity and the hub velocity at the last step's start (their changes predict
+the shaft's turning and, with relative_inflow, the inflow's change over the coming step).
 """
 if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
     import umpcosim.physics as physics
@@ -15,8 +16,8 @@ _interface = physics.load("interface")
 _slave = physics.load("slave")
 
 # The state is one array, rotor.advance_kernel's: [travel, force_mean (3), moment_mean (3),
-# force_next (3), moment_next (3), |axis|, angular_velocity (3)]
-_TRAVEL, _LOADS, _NORM, _RATE, _SIZE = 0, slice(1, 13), 13, slice(14, 17), 17
+# force_next (3), moment_next (3), |axis|, angular_velocity (3), hub_velocity (3)]
+_TRAVEL, _LOADS, _NORM, _RATE, _HUB, _SIZE = 0, slice(1, 13), 13, slice(14, 17), slice(17, 20), 20
 _STEP = {"force_mean": slice(1, 4), "moment_mean": slice(4, 7), "force_next": slice(7, 10),
          "moment_next": slice(10, 13)}
 
@@ -41,13 +42,13 @@ class Rotor(_slave.ComponentSlave, component="Rotor"):
             now = model.outputs(0.0, np.array([1.0, 0.0, 0.0]), inputs["hub_velocity"])
             now["moment"] = np.full(3, np.nan)
         x = np.empty(_SIZE)
-        x[_TRAVEL], x[_NORM], x[_RATE] = 0.0, 1.0, inputs["angular_velocity"]
+        x[_TRAVEL], x[_NORM], x[_RATE], x[_HUB] = 0.0, 1.0, inputs["angular_velocity"], inputs["hub_velocity"]
         x[_LOADS] = np.concatenate((now["force"], now["moment"], now["force"], now["moment"]))
         return {"x": x}
 
     def advance(self, model, state, u, t, h):
         x = np.empty(_SIZE)
-        model.advance_into(state["x"][_TRAVEL], u, state["x"][_RATE], h, x)
+        model.advance_into(state["x"][_TRAVEL], u, state["x"][_RATE], state["x"][_HUB], h, x)
         return {"x": x}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):

@@ -131,3 +131,30 @@ def test_the_predicted_axis_follows_an_accelerating_turn():
     assert np.linalg.norm(force) == pytest.approx(0.5 * 181.0 * (c1 ** 2 + c2 ** 2), rel=1e-13)
     lag = np.arccos(np.clip(held["force_next"] @ e1 / np.linalg.norm(held["force_next"]), -1, 1))
     assert lag == pytest.approx(0.5 * a * h * h, rel=1e-6)
+
+
+def test_with_relative_inflow_the_inflow_follows_an_accelerating_hub():
+    """With relative_inflow, the inflow one and two steps ahead is taken at the hub velocity
+    changed as it changed since the previous step's: for a hub surging at v(t) = v0 + a t the
+    means over this step and the next are the trapezoids of the loads at v0, v0 + a h and
+    v0 + 2 a h exactly; held (no previous hub velocity), they are off. Without relative_inflow
+    the hub's motion changes nothing."""
+    from umpcosim.physics import interface
+    from umpcosim.physics.rotor import RotorModel
+    p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0, relative_inflow=True)
+    m = RotorModel.from_parameters(p)
+    axis, h, v0, a = np.array([1.0, 0.0, 0.0]), 0.05, 0.08, 1.5          # a hub surging downstream
+    hub, before = np.array([v0, 0.0, 0.0]), np.array([v0 - a * h, 0.0, 0.0])
+    ahead = m.step(0.0, axis, hub, h, np.zeros(3), np.zeros(3), before)
+    held = m.step(0.0, axis, hub, h, np.zeros(3), np.zeros(3))
+    thrust = [181.0 * ((0.514 - v) / 0.514) ** 2 for v in (v0, v0 + a * h, v0 + 2 * a * h)]
+    assert ahead["force_mean"][0] == pytest.approx(0.5 * (thrust[0] + thrust[1]), rel=1e-14)
+    assert ahead["force_next"][0] == pytest.approx(0.5 * (thrust[1] + thrust[2]), rel=1e-14)
+    assert held["force_next"][0] == pytest.approx(thrust[0], rel=1e-14)
+    assert abs(held["force_next"][0] - ahead["force_next"][0]) > 0.5        # N: the change was seen
+    q = dict(p, relative_inflow=False)
+    still = RotorModel.from_parameters(q)
+    a1 = still.step(0.0, axis, hub, h, np.zeros(3), np.zeros(3), before)
+    a2 = still.step(0.0, axis, np.zeros(3), h, np.zeros(3), np.zeros(3))
+    for k in ("force_mean", "force_next", "moment_mean", "moment_next"):
+        np.testing.assert_array_equal(a1[k], a2[k])

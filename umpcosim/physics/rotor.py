@@ -172,21 +172,34 @@ def _ahead_kernel(a0, a1, a2, w, dw, h):
 
 
 @njit(cache=True)
-def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
+def _inflows_kernel(current, relative, axis, hub, dv, w, dw, h):
+    """The inflow (_inflow_kernel) along the unit axis at the hub velocity of the step's start,
+    and along the axis one and two steps ahead (_ahead_kernel) at the hub velocity changed by dv
+    and 2 dv (as it changed over the last step); and the axis one step ahead:
+    (u0, u1, u2, e1x, e1y, e1z). The Rotor's step and the Turbine's take their inflows from it."""
+    a0, a1, a2 = axis[0], axis[1], axis[2]
+    b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
+    u0 = _inflow_kernel(current, hub[0], hub[1], hub[2], a0, a1, a2, relative)
+    u1 = _inflow_kernel(current, hub[0] + dv[0], hub[1] + dv[1], hub[2] + dv[2], b0, b1, b2, relative)
+    u2 = _inflow_kernel(current, hub[0] + 2.0 * dv[0], hub[1] + 2.0 * dv[1], hub[2] + 2.0 * dv[2],
+                        c0, c1, c2, relative)
+    return u0, u1, u2, b0, b1, b2
+
+
+@njit(cache=True)
+def step_kernel(k, table, travel, axis, hub, h, w, dw, dv, out):
     """RotorModel.step, compiled, into out (14,): [travel at the end, force_mean (3), moment_mean
     (3), force_next (3), moment_next (3), |axis|]; axis is normalised here (the caller refuses a
-    length outside AXIS_TOLERANCE); w and dw (the rate's change over the last step) NaN: no turning."""
+    length outside AXIS_TOLERANCE); w and dw (the rate's change over the last step) NaN: no
+    turning; dv the hub velocity's change over the last step (the inflows ahead at hub + dv and
+    hub + 2 dv: with relative_inflow the hub's surge changes the inflow within the step)."""
     norm = math.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
     out[13] = norm
     if not norm > 0.0:                    # no direction at all (the caller refuses it)
         out[:13] = math.nan
         return
     a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
-    b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
-    u, relative = k[K_U], k[K_REL] > 0.0
-    u0 = _inflow_kernel(u, hub[0], hub[1], hub[2], a0, a1, a2, relative)
-    u1 = _inflow_kernel(u, hub[0], hub[1], hub[2], b0, b1, b2, relative)
-    u2 = _inflow_kernel(u, hub[0], hub[1], hub[2], c0, c1, c2, relative)
+    u0, u1, u2, b0, b1, b2 = _inflows_kernel(k[K_U], k[K_REL] > 0.0, (a0, a1, a2), hub, dv, w, dw, h)
     s1 = travel + 0.5 * (u0 + u1) * h
     s2 = s1 + 0.5 * (u1 + u2) * h
     t0, q0 = _loads_kernel(k, table, travel, u0)
@@ -201,13 +214,15 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, out):
 
 
 @njit(cache=True)
-def advance_kernel(k, table, travel, u, w_prev, h, out):
+def advance_kernel(k, table, travel, u, w_prev, v_prev, h, out):
     """The Rotor FMU's step on its input array u (9,: shaft_axis, hub_velocity, angular_velocity,
-    the declaration order) into out (17,): step_kernel's 14 values, then the angular velocity
-    (the next step's w_prev); w NaN: no turning. Returns whether step_kernel's values are finite."""
+    the declaration order) into out (20,): step_kernel's 14 values, then the angular velocity
+    and the hub velocity (the next step's w_prev and v_prev); w NaN: no turning. Returns
+    whether step_kernel's values are finite."""
     w = u[6:9]
-    step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, out[:14])
+    step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])
     out[14:17] = w
+    out[17:20] = u[3:6]
     total = 0.0
     for i in range(14):
         total += out[i]
@@ -302,7 +317,8 @@ class RotorModel:
         return shaft_axis / norm
 
     def step(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray, h: float,
-             angular_velocity: np.ndarray | None = None, previous_angular_velocity: np.ndarray | None = None) -> dict:
+             angular_velocity: np.ndarray | None = None, previous_angular_velocity: np.ndarray | None = None,
+             previous_hub_velocity: np.ndarray | None = None) -> dict:
         """One step of h (s) from `travel` (m): the travel at its end and the force and moment
         means (trapezoidal) over this step and over the next one of the same length.
 
@@ -311,24 +327,31 @@ class RotorModel:
         no turning when it is None), the rate changing at the rate it changed since the
         previous step's (previous_angular_velocity, the input one step before: the rotation
         vector w tau + dw/dt tau^2 / 2, so that the predicted axis is off by O(h^3), not
-        O(h^2); held constant when it is None), and the inflow along the shaft is
-        taken at each of the three instants (the hub velocity held). The travel integrates
-        that inflow (trapezoidal). The loads are along the shaft, which is fixed in the body:
-        the means over this step are along the axis at its start, the platform holding them in
-        its body frame; those of the next step along the axis one step ahead."""
+        O(h^2); held constant when it is None), and the inflow along the shaft is taken at
+        each of the three instants, at the hub velocity changing as it changed since the
+        previous step's (previous_hub_velocity; held when it is None; it matters only with
+        relative_inflow). The travel integrates that inflow (trapezoidal). The loads are along
+        the shaft, which is fixed in the body: the means over this step are along the axis at
+        its start, the platform holding them in its body frame; those of the next step along
+        the axis one step ahead."""
         w = np.full(3, np.nan) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
-        u = np.concatenate((np.asarray(shaft_axis, dtype=float), np.asarray(hub_velocity, dtype=float), w))
-        out = np.empty(17)
+        v = np.asarray(hub_velocity, dtype=float)
+        u = np.concatenate((np.asarray(shaft_axis, dtype=float), v, w))
+        out = np.empty(20)
         self.advance_into(travel, u, w if previous_angular_velocity is None
-                          else np.asarray(previous_angular_velocity, dtype=float), h, out)
+                          else np.asarray(previous_angular_velocity, dtype=float),
+                          v if previous_hub_velocity is None else np.asarray(previous_hub_velocity, dtype=float),
+                          h, out)
         return {"travel": float(out[0]), "force_mean": out[1:4], "moment_mean": out[4:7],
                 "force_next": out[7:10], "moment_next": out[10:13]}
 
-    def advance_into(self, travel: float, u: np.ndarray, w_prev: np.ndarray, h: float, out: np.ndarray) -> None:
+    def advance_into(self, travel: float, u: np.ndarray, w_prev: np.ndarray, v_prev: np.ndarray, h: float,
+                     out: np.ndarray) -> None:
         """The Rotor FMU's step (advance_kernel) from its input array u (shaft_axis, hub_velocity,
-        angular_velocity) into out (17,); RotorError for an axis that is not a unit vector,
-        ArithmeticError for loads that are not finite."""
-        finite = advance_kernel(self.kernel_parameters, self._table, float(travel), u, w_prev, float(h), out)
+        angular_velocity) and the angular and hub velocities of the step before into out (20,);
+        RotorError for an axis that is not a unit vector, ArithmeticError for loads that are
+        not finite."""
+        finite = advance_kernel(self.kernel_parameters, self._table, float(travel), u, w_prev, v_prev, float(h), out)
         if not abs(out[13] - 1.0) <= AXIS_TOLERANCE:
             self.unit_axis(u[0:3])                               # RotorError naming the axis
         if not finite:

@@ -60,8 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .jit import njit
-from .rotor import RotorError, RotorModel, table_file, _ahead_kernel, _inflow_kernel, read_csv_table, shaft_inflow
+from .rotor import RotorError, RotorModel, table_file, _inflows_kernel, read_csv_table, shaft_inflow
 
 # (tip-speed ratio, power coefficient, thrust coefficient): the default table (docs/physics.md section 15.2)
 BAHAJ_2007 = (
@@ -134,21 +133,6 @@ def read_coefficient_table(path: str | Path) -> np.ndarray:
         raise RotorError(f"coefficient_table {path}: no row has a positive power_coefficient (the rotor would "
                          "take no power at any tip-speed ratio)")
     return table
-
-
-@njit(cache=True)
-def _inflows_kernel(current, relative, axis, hub, dv, w, dw, h):
-    """TurbineModel.inflows_ahead, compiled: the inflow (rotor._inflow_kernel) along the unit axis
-    at the hub velocity of the step's start, and along the axis one and two steps ahead
-    (rotor._ahead_kernel, the Rotor's turning) at the hub velocity changed by dv and 2 dv; and
-    the axis one step ahead: (u0, u1, u2, e1x, e1y, e1z)."""
-    a0, a1, a2 = axis[0], axis[1], axis[2]
-    b0, b1, b2, c0, c1, c2 = _ahead_kernel(a0, a1, a2, w, dw, h)
-    u0 = _inflow_kernel(current, hub[0], hub[1], hub[2], a0, a1, a2, relative)
-    u1 = _inflow_kernel(current, hub[0] + dv[0], hub[1] + dv[1], hub[2] + dv[2], b0, b1, b2, relative)
-    u2 = _inflow_kernel(current, hub[0] + 2.0 * dv[0], hub[1] + 2.0 * dv[1], hub[2] + 2.0 * dv[2],
-                        c0, c1, c2, relative)
-    return u0, u1, u2, b0, b1, b2
 
 
 @dataclass(frozen=True)
