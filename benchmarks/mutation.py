@@ -74,6 +74,9 @@ MUTATIONS = [
     ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])",
      "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w, u[3:6] - v_prev, out[:14])",
      "the shaft's predicted turning without the angular acceleration"),
+    ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])",
+     "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - u[3:6], out[:14])",
+     "with relative inflow, the inflow ahead at the hub velocity held"),
 ]
 
 
