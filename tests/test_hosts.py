@@ -185,6 +185,24 @@ def test_c_host_runs_the_coupled_system(built, c_host, tmp_path, ssd):
     assert_same(c, ref, columns)
 
 
+@pytest.mark.slow
+def test_c_host_ends_cleanly_with_the_cable_started_static(built, c_host, tmp_path):
+    """Cable.fmu with static_start imports scipy.optimize; the final garbage collection of the
+    interpreter pythonfmu finalises when the C host unloads the FMUs crashed in SciPy's uarray
+    extension (SIGSEGV in most runs; statics._guard_the_exit). Now every run ends with status 0,
+    its results complete."""
+    system = ssp.read_ssd(ROOT / "ssp" / "SystemStructure.ssd")
+    models = {name: Path(comp.source).stem for name, comp in system.components.items()}
+    units = [Unit(name, built[models[name]], tmp_path / "c" / name,
+                  {**system.components[name].parameters, **({"static_start": True} if name == "cable" else {})})
+             for name in system.components]
+    plan = tmp_path / "plan.txt"
+    write_plan(plan, units, [(c.start, c.end) for c in system.connections], 1.0, STEP)
+    for _ in range(5):
+        c = run_c_host(c_host, plan, tmp_path / "out.csv")       # asserts the exit status 0
+        assert c.shape[0] == int(round(1.0 / STEP)) + 1
+
+
 # -- another pythonfmu in the host -------------------------------------------------------------
 HOST_SCRIPT = textwrap.dedent("""
     import os, sys

@@ -23,6 +23,10 @@ weight). StaticsError (a ValueError) if neither stage reaches it.
 """
 from __future__ import annotations
 
+import atexit
+import gc
+import sys
+
 import numpy as np
 
 RELATIVE_TOLERANCE = 1e-8      # of EA: the largest node force accepted as equilibrium (N)
@@ -37,6 +41,23 @@ def node_residual(model, fairlead: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Net force (n-1, 3) on the free nodes at rest at positions r (N)."""
     rr, vv = model._full(np.asarray(fairlead, dtype=float), np.zeros(3), r, np.zeros_like(r))
     return model.node_forces(rr, vv)[1:-1]
+
+
+_EXIT_GUARD = []
+
+
+def _guard_the_exit() -> None:
+    """Before SciPy's solvers are imported: in an interpreter that no Python command started (a
+    host that is not Python, where pythonfmu's binary starts the interpreter and finalises it
+    when the host unloads the FMU, in its own thread), move the objects alive at exit out of the
+    final garbage collection (gc.freeze, registered with atexit). That collection crashed the
+    process there, with a corrupted heap, in the tp_clear of SciPy's uarray extension, which
+    scipy.optimize and scipy.integrate import (docs/hosts.md); the process ends anyway, so
+    nothing is lost. A Python host's interpreter (its sys.orig_argv is its command line) is left
+    as it is. Once per process."""
+    if not _EXIT_GUARD and not getattr(sys, "orig_argv", None):
+        atexit.register(gc.freeze)
+        _EXIT_GUARD.append(True)
 
 
 def _sparsity(nf: int):
@@ -54,6 +75,7 @@ def static_shape(model, fairlead, guess: np.ndarray | None = None, tolerance: fl
 
     Returns (r, residual): residual is the largest net node force left (N). StaticsError if no
     shape with a residual below `tolerance` (N; default RELATIVE_TOLERANCE * EA) is found."""
+    _guard_the_exit()
     from scipy.optimize import root      # here, not at the import: Cable.fmu loads this module always
     fairlead = np.asarray(fairlead, dtype=float)
     nf = model.n - 1
