@@ -13,3 +13,10 @@ def euler_rate_matrix(roll: float, pitch: float) -> np.ndarray:
         [0.0, cf / ct, -sf / ct],
         [0.0, sf, cf],
     ])
+
+
+def rotated(axis, omega, h: float) -> np.ndarray:
+    """axis turned by the constant angular velocity omega (rad/s) for h (s): SciPy's rotation
+    of the rotation vector omega h."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_rotvec(np.asarray(omega, dtype=float) * h).apply(np.asarray(axis, dtype=float))

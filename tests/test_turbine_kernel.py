@@ -8,8 +8,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 
+from oracles import rotated
 from umpcosim.physics import interface
-from umpcosim.physics.rotor import RotorError, _rotated
+from umpcosim.physics.rotor import RotorError
 from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_HUB, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
 
 DEFAULTS = interface.parameters(interface.TURBINE)
@@ -253,12 +254,12 @@ def test_step_means_and_the_prediction_of_the_next_step():
     thrust.append(m.outputs(fine, X, ZERO)["thrust"])
     assert after["force_mean"][0] == pytest.approx(np.trapezoid(thrust, dx=1e-4) / 0.05, rel=1e-6)
     # a platform turning at a steady rate (the state's rate of the last step the same): the next
-    # step's loads along the axis turned over the step (rotor._rotated, the Rotor's turning)
+    # step's loads along the axis turned over the step (Rodrigues' rotation, as the Rotor turns it)
     omega = np.array([0.0, 0.3, 0.1])
     steady = dict(state, x=state["x"].copy())
     steady["x"][X_RATE] = omega
     turned = m.step_outputs(m.advance(steady, X, ZERO, omega, 0.05))
-    ahead = _rotated(X, omega, 0.05)
+    ahead = rotated(X, omega, 0.05)
     np.testing.assert_allclose(turned["force_next"] / np.linalg.norm(turned["force_next"]), ahead, rtol=1e-12)
     np.testing.assert_allclose(turned["moment_next"] / np.linalg.norm(turned["moment_next"]), ahead, rtol=1e-12)
 

@@ -104,12 +104,6 @@ def shaft_inflow(current: float, hub_velocity, axis, relative: bool) -> float:
                           float(axis[0]), float(axis[1]), float(axis[2]), bool(relative))
 
 
-def _rotated(axis: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
-    """axis turned by the constant angular velocity omega (rad/s) for h (s) (Rodrigues' rotation)."""
-    a, w = np.asarray(axis, dtype=float), np.asarray(omega, dtype=float)
-    return np.array(_turned_kernel(a[0], a[1], a[2], w[0], w[1], w[2], float(h)))
-
-
 # The rotor's constants, packed for the compiled step (RotorModel.kernel_parameters)
 K_U, K_UREF, K_T0, K_Q0, K_AT, K_AQ, K_F, K_PHQ, K_REL, K_TABLE, K_SIZE = range(11)
 
@@ -250,7 +244,7 @@ def outputs_kernel(k, table, travel, axis, hub, speed0, out):
 
 @njit(cache=True)
 def outputs_at_kernel(k, table, x, u, speed0, now, step, out):
-    """Every output of the Rotor FMU from its state x (advance_kernel's 17) and input array u
+    """Every output of the Rotor FMU from its state x (advance_kernel's 20) and input array u
     (9) into its output array: outputs_kernel's 10 values to out[now], x's four step means to
     out[step] (12). Returns |axis| (see outputs_kernel)."""
     values = np.empty(10)
@@ -352,39 +346,33 @@ class RotorModel:
         RotorError for an axis that is not a unit vector, ArithmeticError for loads that are
         not finite."""
         finite = advance_kernel(self.kernel_parameters, self._table, float(travel), u, w_prev, v_prev, float(h), out)
-        if not abs(out[13] - 1.0) <= AXIS_TOLERANCE:
-            self.unit_axis(u[0:3])                               # RotorError naming the axis
+        self._refuse_unless_unit(out[13], u[0:3])
         if not finite:
             raise ArithmeticError("the rotor's loads became non-finite")
 
-    def power(self, torque: float, inflow: float) -> float:
-        """Shaft power (W): torque times the rotor speed at this inflow along the shaft."""
-        return torque * self.speed0 * inflow / self.u_ref
+    def _refuse_unless_unit(self, norm: float, shaft_axis: np.ndarray) -> None:
+        """RotorError naming the axis (unit_axis) when a kernel found its length `norm` outside
+        AXIS_TOLERANCE of 1."""
+        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
+            self.unit_axis(shaft_axis)
 
     OUTPUTS = ("force", "moment", "thrust", "torque", "power", "inflow_speed")   # output_vector's order
 
     def write_outputs_at(self, x: np.ndarray, u: np.ndarray, now: np.ndarray, step: np.ndarray,
                          out: np.ndarray) -> None:
-        """The Rotor FMU's outputs from its state x (17) and inputs u (9) into out[now] (the 10 of
+        """The Rotor FMU's outputs from its state x (20) and inputs u (9) into out[now] (the 10 of
         OUTPUTS) and out[step] (the four step means); RotorError for an axis that is no unit vector."""
-        norm = outputs_at_kernel(self.kernel_parameters, self._table, x, u, self.speed0, now, step, out)
-        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
-            self.unit_axis(u[0:3])                               # RotorError naming the axis
+        self._refuse_unless_unit(outputs_at_kernel(self.kernel_parameters, self._table, x, u, self.speed0, now, step,
+                                                   out), u[0:3])
 
     def output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> np.ndarray:
         """The loads now, as 10 floats in the order of OUTPUTS: force (3), moment (3), thrust,
-        torque, power, inflow speed (outputs_kernel)."""
-        out = np.empty(10)
-        self.write_output_vector(travel, np.asarray(shaft_axis, dtype=float), np.asarray(hub_velocity, dtype=float), out)
+        torque, power (torque times the rotor speed at this inflow), inflow speed
+        (outputs_kernel); RotorError for an axis that is not a unit vector."""
+        out, axis = np.empty(10), np.asarray(shaft_axis, dtype=float)
+        self._refuse_unless_unit(outputs_kernel(self.kernel_parameters, self._table, float(travel), axis,
+                                                np.asarray(hub_velocity, dtype=float), self.speed0, out), axis)
         return out
-
-    def write_output_vector(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray,
-                            out: np.ndarray) -> None:
-        """output_vector into out (10,); RotorError for an axis that is not a unit vector."""
-        norm = outputs_kernel(self.kernel_parameters, self._table, float(travel), shaft_axis, hub_velocity,
-                              self.speed0, out)
-        if not abs(norm - 1.0) <= AXIS_TOLERANCE:
-            self.unit_axis(shaft_axis)                        # RotorError naming the axis
 
     def outputs(self, travel: float, shaft_axis: np.ndarray, hub_velocity: np.ndarray) -> dict:
         v = self.output_vector(travel, shaft_axis, hub_velocity)
