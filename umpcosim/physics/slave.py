@@ -245,14 +245,20 @@ class ComponentSlave(Fmi2Slave):
         if pos is not None:
             new = self._in.copy()
             new[pos] = float(value)
-            self._in = new
-            self._fresh_inputs = True
-            self._inputs_cache = self._inputs_finite = None
-            if self.outputs_from_state and not self._initialising:
-                return                     # the outputs do not depend on the inputs
+            self._take_inputs(new)
         else:
             self.values[name] = _CAST[self._decl[name].type](value)
-        self._stale = True
+            self._stale = True
+
+    def _take_inputs(self, new: np.ndarray) -> None:
+        """`new` (a new array: a hook may keep the one it was given) becomes the input array; the
+        outputs are stale unless they are the state's alone (outputs_from_state, after
+        initialisation)."""
+        self._in = new
+        self._fresh_inputs = True
+        self._inputs_cache = self._inputs_finite = None
+        if not (self.outputs_from_state and not self._initialising):
+            self._stale = True
 
     def _get_plan(self, key: tuple):
         """(index array into _out (a whole slice for all of them in order), or None unless all
@@ -294,11 +300,11 @@ class ComponentSlave(Fmi2Slave):
         if plan is False and key not in self._set_plans:
             plan = self._set_plan(key)
         if plan is None:
-            self._in = np.array(values, dtype=float)
+            self._take_inputs(np.array(values, dtype=float))
         elif plan is not False:
             new = self._in.copy()
             new[plan] = values
-            self._in = new
+            self._take_inputs(new)
         else:
             fresh = False
             new = self._in.copy()
@@ -312,13 +318,8 @@ class ComponentSlave(Fmi2Slave):
                     if name is not None:
                         self.values[name] = float(value)
             self._stale = True
-            if not fresh:
-                return
-            self._in = new
-        self._fresh_inputs = True
-        self._inputs_cache = self._inputs_finite = None
-        if not (self.outputs_from_state and not self._initialising):
-            self._stale = True
+            if fresh:
+                self._take_inputs(new)
 
     def _params(self) -> dict:
         return {v.name: self.values[v.name] for v in self.variables if v.causality == "parameter"}
