@@ -76,7 +76,7 @@ class Cable(_slave.ComponentSlave, component="Cable"):
         return out
 
     def _places(self):
-        """Where output_vector's values and the step outputs go in the output array."""
+        """Where write_end_loads's values and the step outputs go in the output array."""
         places = self.__dict__.get("_output_places")
         if places is None:
             zero = np.zeros(3)

@@ -258,15 +258,12 @@ class CableModel:
         return out
 
     def write_end_loads(self, r_top, v_top, r, v, stations: int, positions: np.ndarray, out: np.ndarray) -> None:
-        """output_vector's values written to out[positions] (positions: an int array of 7 + 3 stations)."""
+        """The end loads and the shape, fairlead_force (3), top_tension, anchor_force (3), shape
+        (stations x 3, station by station), written to out[positions] (an int array of 7 + 3
+        stations: an FMU's output array)."""
         if not cable_ros2.end_loads_at(self.kernel_parameters, self.anchor, r_top, v_top, r, v,
                                        self._shape_matrix(stations), positions, out):
             raise CableDivergence("two cable nodes coincide")
-
-    def output_vector(self, r_top, v_top, r, v, stations: int = 21) -> np.ndarray:
-        """outputs() but the step's means as one array: fairlead_force (3), top_tension,
-        anchor_force (3), shape (stations x 3, station by station)."""
-        return self._end_loads(r_top, v_top, r, v, stations)
 
     def outputs(self, r_top, v_top, r, v, stations: int = 21) -> dict:
         """Every output of Cable.fmu (interface.CABLE) with the top node at r_top, v_top."""
