@@ -53,9 +53,7 @@ class Cable(_slave.ComponentSlave, component="Cable"):
         step = model.advance(u[0:3], u[3:6], state["r"], state["v"], h, u[6:9], state["dt"])
         mean = step.force_mean
         m0, m1, m2 = mean.tolist()
-        forces = [m0, m1, m2, *step.force_next.tolist()]
-        # a sum overflows to inf for huge finite values too: then look at each
-        if not math.isfinite(sum(forces)) and not all(math.isfinite(f) for f in forces):
+        if not _slave.all_finite([m0, m1, m2, *step.force_next.tolist()]):
             raise ArithmeticError("the fairlead force became non-finite")
         tension = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
         over = tension > model.breaking_load
@@ -97,14 +95,13 @@ class Cable(_slave.ComponentSlave, component="Cable"):
 
     def write_outputs(self, model, state, u, fresh_inputs, out):
         """outputs() written straight into the output array."""
-        loads, mean, nxt, mass = self._places()
+        loads, _mean, _nxt, mass = self._places()
         if fresh_inputs:
             top, top_v = u[0:3], u[3:6]
         else:
             top, top_v = state["top"], state["top_v"]
         model.write_end_loads(top, top_v, state["r"], state["v"], _interface.N_SHAPE, loads, out)
-        out[mean] = state["force_mean"]
-        out[nxt] = state["force_next"]
+        self.write_step_outputs(model, state, out)
         out[mass] = model.top_node_mass
 
     def step_outputs(self, model, state):

@@ -7,8 +7,6 @@ feedthrough: every output is a function of the state (and the loads it last step
 """
 if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
     import umpcosim.physics as physics
-import math
-
 import numpy as np
 
 _platform = physics.load("platform")
@@ -36,9 +34,7 @@ class Platform(_slave.ComponentSlave, component="Platform"):
     def advance(self, model, state, loads, t, h):
         # the fairlead acceleration under the loads held over this step: an output without feedthrough
         x, acc = model.step(state["x"], loads, h)
-        # a sum overflows to inf for huge finite values too: then look at each
-        if not math.isfinite(sum(x.tolist()) + sum(acc.tolist())) and not (
-                np.all(np.isfinite(x)) and np.all(np.isfinite(acc))):
+        if not _slave.all_finite(x.tolist() + acc.tolist()):
             raise ArithmeticError("non-finite platform state")
         return {"x": x, "acc": acc}
 

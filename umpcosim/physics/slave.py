@@ -58,6 +58,12 @@ _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
 
+def all_finite(values: list) -> bool:
+    """Whether every float of the list is finite: one sum, and a look at each only where the sum
+    is not (it overflows to inf for huge finite values too)."""
+    return math.isfinite(sum(values)) or all(math.isfinite(x) for x in values)
+
+
 def _first_non_finite(state: dict, published: dict) -> str | None:
     """Name of the first float of a state, or of the step outputs about to be published, that
     is a NaN or an infinity. (The kernels check their own internal arrays.)"""
@@ -65,8 +71,7 @@ def _first_non_finite(state: dict, published: dict) -> str | None:
         if isinstance(value, float) and not math.isfinite(value):
             return key
     for key, value in published.items():
-        flat = value.ravel().tolist() if isinstance(value, np.ndarray) else [value]
-        if not math.isfinite(sum(flat)) and not all(math.isfinite(x) for x in flat):
+        if not all_finite(value.ravel().tolist() if isinstance(value, np.ndarray) else [value]):
             return key
     return None
 
@@ -335,9 +340,7 @@ class ComponentSlave(Fmi2Slave):
         """Whether every input is finite (looked at once after they changed)."""
         ok = self._inputs_finite
         if ok is None:
-            flat = self._in.tolist()
-            # a sum overflows to inf for huge finite values too: then look at each
-            ok = self._inputs_finite = math.isfinite(sum(flat)) or all(math.isfinite(x) for x in flat)
+            ok = self._inputs_finite = all_finite(self._in.tolist())
         return ok
 
     def _check_parameters(self) -> str | None:
