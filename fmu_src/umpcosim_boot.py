@@ -14,41 +14,98 @@ sys.path again and gives the namespace its reference back: nothing is executed, 
 leaked per instance.
 
 The import, before anything else:
-  1. checks the Python (the minor version the FMU was built with) and puts the folders of the
-     Python environment recorded at build time (umpcosim_physics/ENVIRONMENT: the interpreter's
-     own library and where NumPy, SciPy and numba are) on sys.path where missing, or instead the
-     folders listed in the environment variable UMPCOSIM_FMU_PYTHONPATH (os.pathsep-separated);
-  2. makes the Python library's symbols visible to extension modules when a host that is not
+  1. checks the Python (the minor version the FMU was built with, umpcosim_physics/ENVIRONMENT)
+     and, where UMPCOSIM_FMU_PYTHON names a Python executable other than the one running, adds
+     that Python's package folders after the running one's (in a host that is not Python the
+     FMU's binary, umpcosim/fmi2guard.c, has already started that Python itself);
+  2. checks that NumPy is there and notes a warning, logged by every instance, where numba is
+     not: one line each, naming the Python, the package and the fix (docs/hosts.md);
+  3. makes the Python library's symbols visible to extension modules when a host that is not
      Python loaded it privately (RTLD_LOCAL, as dlopen does by default);
-  3. loads the kernels and the pythonfmu Python modules packed with them under a package name
+  4. loads the kernels and the pythonfmu Python modules packed with them under a package name
      unique to this FMU and build, and runs the FMU's script with them.
 It never imports pythonfmu, umpcosim or anything else by a name another FMU or the host could
-hold: whatever those have imported is left alone and not used.
+hold: whatever those have imported is left alone and not used. An error of its own reaches the
+host as its message alone (pythonfmu's binary logs the repr of the exception).
 """
 import sys
 
 if "Slave" not in globals():         # the import: everything happens here, once
 
-    def _environment(here: str) -> list[str]:
-        """Folders to add to sys.path: UMPCOSIM_FMU_PYTHONPATH, else those recorded at build time."""
+    class _SetupError(ImportError):
+        """What the FMU cannot find: its repr, which pythonfmu's binary logs, is the message."""
+
+        def __repr__(self) -> str:
+            return str(self)
+
+    def _record(here: str) -> tuple[str | None, list[tuple[str, str, str]]]:
+        """umpcosim_physics/ENVIRONMENT: the Python version, and (module, kind, bound) of each requirement."""
         import os
-        record = os.path.join(here, "umpcosim_physics", "ENVIRONMENT")
-        version, folders = None, []
-        with open(record, encoding="utf-8") as fh:
+        version, needs = None, []
+        with open(os.path.join(here, "umpcosim_physics", "ENVIRONMENT"), encoding="utf-8") as fh:
             for line in fh:
                 key, _, value = line.strip().partition(" ")
                 if key == "python":
                     version = value
-                elif key == "path":
-                    folders.append(value)
+                elif key in ("requires", "optional"):
+                    module, _, bound = value.partition(" ")
+                    needs.append((module, key, bound))
+        return version, needs
+
+    def _where() -> str:
+        return "Python %s at %s" % (sys.version.split()[0], sys.executable or sys.prefix)
+
+    def _add_chosen_python(model: str, version: str) -> None:
+        """The package folders of the Python UMPCOSIM_FMU_PYTHON names, after the running one's."""
+        import os
+        chosen = os.environ.get("UMPCOSIM_FMU_PYTHON")
+        if not chosen:
+            return
+        if sys.executable and os.path.realpath(chosen) == os.path.realpath(sys.executable):
+            return          # the one running (a host that is not Python: the FMU's binary started it)
+        if not (os.path.isfile(chosen) and os.access(chosen, os.X_OK)):
+            raise _SetupError(f"{model}.fmu: UMPCOSIM_FMU_PYTHON = {chosen} is not an executable file: set it to "
+                              f"a Python {version} executable (a virtual environment's bin/python), or unset it")
+        import json
+        import subprocess
+        try:
+            done = subprocess.run([chosen, "-E", "-c", "import sys, json; print(json.dumps("
+                                   "[list(sys.version_info[:2]), sys.path[1:]]))"],
+                                  capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+            (major, minor), folders = json.loads(done.stdout)
+        except (OSError, ValueError, subprocess.SubprocessError) as e:
+            raise _SetupError(f"{model}.fmu: UMPCOSIM_FMU_PYTHON = {chosen} did not run as a Python ({e}); "
+                              "set it to a Python executable, or unset it") from None
+        if "%d.%d" % (major, minor) != version:
+            raise _SetupError(f"{model}.fmu: UMPCOSIM_FMU_PYTHON = {chosen} is Python {major}.{minor}, and the "
+                              f"FMU (and the host) run Python {version}: name a Python {version}, or unset it")
+        for folder in folders:
+            if folder and folder not in sys.path:
+                sys.path.append(folder)
+
+    def _environment(here: str, model: str) -> list[str]:
+        """Check the Python and its packages (1, 2 of the docstring); the warnings to log."""
+        version, needs = _record(here)
         running = "%d.%d" % sys.version_info[:2]
         if version is not None and version != running:
-            raise ImportError(f"this FMU was built for Python {version} and is loaded into Python {running}; "
-                              f"build it with Python {running} (python build_fmu.py)")
-        override = os.environ.get("UMPCOSIM_FMU_PYTHONPATH")
-        if override is not None:
-            folders = [f for f in override.split(os.pathsep) if f]
-        return folders
+            raise _SetupError(f"{model}.fmu was built for Python {version} and is loaded into {_where()}: load it "
+                              f"into a Python {version} host, or rebuild it with this Python (python build_fmu.py)")
+        _add_chosen_python(model, version or running)
+        import importlib.util
+        pip = (f"{sys.executable} -m pip install " if sys.executable else "pip install ") + " ".join(
+            f"'{m}{b}'" for m, _, b in needs)
+        warnings = []
+        for module, kind, bound in needs:
+            if importlib.util.find_spec(module) is not None:
+                continue
+            if kind == "requires":
+                raise _SetupError(f"{model}.fmu needs {module}{bound}, which the {_where()} does not have: "
+                                  f"install it there ({pip}), or set UMPCOSIM_FMU_PYTHON to a Python {running} "
+                                  "executable that has it")
+            if module == "numba":
+                warnings.append(f"{model}.fmu: numba is not installed in the {_where()}, so the kernels run "
+                                f"uncompiled, {_SLOWER.get(model, 'much')} slower (same results): {pip}")
+        return warnings
 
     def _promote_libpython() -> None:
         """Make an already loaded libpython global (RTLD_GLOBAL) so extension modules find it.
@@ -84,16 +141,14 @@ if "Slave" not in globals():         # the import: everything happens here, once
 
     def _load() -> type:
         here = _RESOURCES
-        for folder in _environment(here):
-            if folder not in sys.path:
-                sys.path.append(folder)
-        _promote_libpython()
         import importlib.util
         import os
         packed = os.path.join(here, "umpcosim_physics")
         with open(os.path.join(packed, "BUILD_ID"), encoding="utf-8") as fh:
             build_id = fh.read().strip()                 # "<Model>_<digest>"
         model = build_id.partition("_")[0]
+        warnings = _environment(here, model)
+        _promote_libpython()
         global _MODEL, _PYSTATE_OFFSET
         _MODEL, _PYSTATE_OFFSET = model, None
         if os.path.isfile(os.path.join(packed, "PYSTATE")):
@@ -112,9 +167,16 @@ if "Slave" not in globals():         # the import: everything happens here, once
                 raise
             return module
 
-        physics = load("_umpcosim_physics_" + build_id, os.path.join(packed, "__init__.py"), [packed])
-        for kernel in ("interface", "datafile", "fmi", "slave"):   # everything, while the files exist
-            physics.load(kernel)
+        try:
+            physics = load("_umpcosim_physics_" + build_id, os.path.join(packed, "__init__.py"), [packed])
+            for kernel in ("interface", "datafile", "fmi", "slave"):   # everything, while the files exist
+                physics.load(kernel)
+        except ImportError as e:
+            if isinstance(e, _SetupError) or not e.name or e.name.startswith("_umpcosim"):
+                raise
+            first = (str(e).strip().splitlines() or [""])[0]
+            raise _SetupError(f"{model}.fmu cannot import {e.name} in the {_where()}: {first}") from None
+        physics.slave.STARTUP_WARNINGS[:] = warnings
         script = load(f"_umpcosim_{model.lower()}_{build_id.partition('_')[2]}",
                       os.path.join(here, f"umpcosim_{model.lower()}.py"), physics=physics)
         return getattr(script, model)
@@ -153,7 +215,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
         import os
         if _PYSTATE_OFFSET is None or not os.path.exists("/proc/self/maps"):
             return
-        binary = os.path.realpath(os.path.join(resources, os.pardir, "binaries", "linux64", _MODEL + ".so"))
+        binary = os.path.realpath(os.path.join(resources, os.pardir, "binaries", "linux64", _MODEL + "_pythonfmu.so"))
         base, end = None, 0
         with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
             for line in fh:
@@ -199,6 +261,9 @@ if "Slave" not in globals():         # the import: everything happens here, once
         class Slave(Fmi2Slave):
             __module__ = "u"
 
+    # how much slower each FMU's step is without numba (benchmarks/bench_slaves.py --no-numba)
+    _SLOWER = {"Cable": "about 400 times", "Platform": "about 10 times", "Rotor": "about 10 times",
+               "Turbine": "about 10 times"}
     _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
     _HELD_STATES: set = set()
     Slave = _load()

@@ -94,6 +94,8 @@ def _finite_values(published: dict) -> bool:
 
 
 # -- serialised FMU states ------------------------------------------------------------------------
+# warnings every instance logs when it is made: set by the FMU's bootstrap (fmu_src/umpcosim_boot.py)
+STARTUP_WARNINGS: list[str] = []
 STATE_MAGIC = b"UMPSTATE"
 STATE_VERSION = 1
 _STATE_KEYS = {"values", "state", "error", "initialising", "fresh_inputs"}
@@ -182,6 +184,8 @@ class ComponentSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        for warning in STARTUP_WARNINGS:     # what the FMU's bootstrap found missing (numba)
+            self.log(warning, Fmi2Status.warning)
         self.values: dict = {v.name: _CAST[v.type](v.start) for v in self.variables}
         self._decl = {v.name: v for v in self.variables}
         self._inputs = [v.name for v in self.variables if v.causality == "input"]
