@@ -20,6 +20,19 @@ def test_internal_damping_as_fraction_of_critical():
     assert model(internal_damping=50.0).ba == 50.0
 
 
+def test_internal_damping_declares_both_readings_and_keeps_its_default():
+    """internal_damping is N.s when >= 0 and a fraction of critical damping when negative, so it
+    declares no unit and its description gives both readings; the default -0.8 is 0.8 of critical,
+    the same BA to the bit as given in N.s (122.7 N.s, as the description says)."""
+    decl = interface.by_name(interface.CABLE)["internal_damping"]
+    assert decl.unit == "" and decl.start == -0.8
+    assert "a value >= 0 is BA in N.s" in decl.description and "-z is z of critical" in decl.description
+    m = model()
+    assert m.ba == 0.8 * m.l0 * np.sqrt(m.ea * m.mu) == 122.7009262624021
+    assert f"{m.ba:.1f} N.s for the default line" in decl.description
+    assert model(internal_damping=m.ba).ba == m.ba
+
+
 def test_tension_only_when_stretched_and_damping_also_in_slack():
     m = model(internal_damping=0.0)
     lo, vz = np.zeros(3), np.zeros(3)

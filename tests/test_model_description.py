@@ -1,4 +1,5 @@
-"""The model descriptions: validator-clean, a unit on every Real, complete model structure."""
+"""The model descriptions: validator-clean, a unit on every Real (but the one declared without),
+angles and angular rates shown in degrees, complete model structure."""
 import zipfile
 import xml.etree.ElementTree as ET
 
@@ -10,6 +11,9 @@ from umpcosim.physics import interface
 
 pytestmark = pytest.mark.fmu
 MODELS = list(SCRIPTS)
+# the one Real declared without a unit: N.s or a fraction of critical damping by its sign
+UNITLESS = {"Cable": ("internal_damping",)}
+DEG = 57.29577951308232     # 180/pi as a double
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -30,9 +34,11 @@ def test_units_descriptions_and_structure(built, model):
     for sv in variables:
         assert sv.get("description")
         real = sv.find("Real")
-        if real is not None:
+        if real is not None and sv.get("name") not in UNITLESS.get(model, ()):
             assert real.get("unit") == decl[sv.get("name")].unit
             assert real.get("unit") in units
+        elif real is not None:
+            assert real.get("unit") is None and real.get("displayUnit") is None
     outputs = [i + 1 for i, v in enumerate(variables) if v.get("causality") == "output"]
     structure = root.find("ModelStructure")
     assert [int(u.get("index")) for u in structure.find("Outputs")] == outputs
@@ -47,3 +53,35 @@ def test_units_descriptions_and_structure(built, model):
     cs = root.find("CoSimulation")
     assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
     assert root.find("DefaultExperiment").get("stepSize") == "0.05"
+
+
+def test_the_unitless_reals_are_only_those_meant():
+    """A Real without a unit is a declaration that says so, not a forgotten unit."""
+    found = {m: tuple(v.name for v in interface.COMPONENTS[m] if v.type == "Real" and not v.unit) for m in MODELS}
+    assert {m: names for m, names in found.items() if names} == UNITLESS
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_angles_and_angular_rates_are_shown_in_degrees(built, model):
+    """Every rad Real has displayUnit deg, every rad/s Real deg/s, and their Units define them
+    with the factor 180/pi; no other Real has a display unit."""
+    with zipfile.ZipFile(built[model]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    displays = {u.get("name"): [(d.get("name"), float(d.get("factor")), d.get("offset"))
+                                for d in u.findall("DisplayUnit")]
+                for u in root.find("UnitDefinitions")}
+    expected = {"rad": "deg", "rad/s": "deg/s"}
+    for unit, shown in displays.items():
+        assert shown == ([(expected[unit], DEG, None)] if unit in expected else []), unit
+    angles = 0
+    for sv in root.find("ModelVariables"):
+        real = sv.find("Real")
+        if real is None:
+            continue
+        assert real.get("displayUnit") == expected.get(real.get("unit")), sv.get("name")
+        angles += real.get("unit") in expected
+    assert angles == {"Platform": 12, "Cable": 0, "Rotor": 5, "Turbine": 5}[model]
+    if model == "Platform":
+        for name in ("roll", "yaw", "pitch", "initial.roll", "angular_velocity.y", "angular_velocity_inertial.z"):
+            real = root.find(f"ModelVariables/ScalarVariable[@name='{name}']/Real")
+            assert real.get("displayUnit") == ("deg/s" if "velocity" in name else "deg"), name

@@ -16,7 +16,8 @@ that are not Python run it without any environment variable (docs/hosts.md).
 
 pythonfmu writes no units and an incomplete ModelStructure; this script completes the model
 description from the one declaration of each variable (umpcosim/physics/interface.py):
-UnitDefinitions and a unit on every Real, descriptions, Outputs and InitialUnknowns with
+UnitDefinitions and the unit of every Real that declares one (and the display unit of angles
+and angular rates, degrees: interface.DISPLAY_UNITS), descriptions, Outputs and InitialUnknowns with
 their dependencies, and a documentation/ folder with the equations and the variable table.
 """
 from __future__ import annotations
@@ -71,6 +72,9 @@ def _unit_definitions(units: set[str]) -> ET.Element:
     for name in sorted(units):
         u = ET.SubElement(el, "Unit", name=name)
         ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in interface.UNITS[name].items()})
+        if name in interface.DISPLAY_UNITS:
+            display, factor = interface.DISPLAY_UNITS[name]
+            ET.SubElement(u, "DisplayUnit", name=display, factor=repr(factor))
     return el
 
 
@@ -87,6 +91,8 @@ def complete_model_description(xml_bytes: bytes, model: str) -> bytes:
         typed = sv[0]
         if var.type == "Real" and var.unit:
             typed.set("unit", var.unit)
+            if var.unit in interface.DISPLAY_UNITS:
+                typed.set("displayUnit", interface.DISPLAY_UNITS[var.unit][0])
             units.add(var.unit)
         if var.causality == "parameter":
             sv.set("initial", "exact")

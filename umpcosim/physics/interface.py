@@ -127,7 +127,11 @@ CABLE = [
     P("mass_per_length", "kg/m", "Cable mass per unit length (in air)", 1.2, minimum=0.0, maximum=1e4, positive=True),
     P("diameter", "m", "Cable diameter (drag, buoyancy and added mass)", 0.008, minimum=0.0, maximum=10.0, positive=True),
     P("youngs_modulus", "Pa", "Extensional modulus E; EA = E*pi*d^2/4", 3.9e8, minimum=0.0, maximum=1e12, positive=True),
-    P("internal_damping", "N.s", "Axial internal damping BA (MoorDyn convention); a negative value -z means z of critical per segment", -0.8, minimum=-100.0, maximum=1e7),
+    # N.s or a fraction by its sign, so no unit is declared (MoorDyn's BA/-zeta column, read the same way)
+    P("internal_damping", "", "Axial internal damping, read by its sign as MoorDyn reads BA: a value >= 0 is BA "
+      "in N.s (the tension's damping part is BA times the strain rate); a negative value -z is z of critical "
+      "damping per segment, BA = z*l0*sqrt(EA*mass_per_length) with l0 = length/segments (the default -0.8: "
+      "0.8 of critical, 122.7 N.s for the default line)", -0.8, minimum=-100.0, maximum=1e7),
     P("cd_normal", "1", "Normal drag coefficient on the diameter", 1.2, minimum=0.0, maximum=10.0),
     P("cd_tangential", "1", "Tangential drag coefficient on the circumference", 0.01, minimum=0.0, maximum=10.0),
     P("ca_normal", "1", "Normal added-mass coefficient", 1.0, minimum=0.0, maximum=10.0),
@@ -354,7 +358,12 @@ UNITS: dict[str, dict[str, int]] = {
     "1": {}, "rad": {"rad": 1}, "m": {"m": 1}, "m2": {"m": 2}, "m3": {"m": 3}, "s": {"s": 1},
     "Hz": {"s": -1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "rad/s": {"rad": 1, "s": -1},
     "kg": {"kg": 1}, "kg/m": {"kg": 1, "m": -1}, "kg/m3": {"kg": 1, "m": -3}, "kg.m2": {"kg": 1, "m": 2},
-    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "N.s": {"kg": 1, "m": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1}, "Pa": {"kg": 1, "m": -1, "s": -2},
     "W": {"kg": 1, "m": 2, "s": -3}, "J": {"kg": 1, "m": 2, "s": -2},
 }
+
+# What a tool shows the values of a unit in (FMI DisplayUnit: shown = factor * value): degrees
+# for every angle, degrees per second for every angular rate (the rotor's phase and speeds too).
+# One rule per unit, not per variable, so that no angle is left showing radians; the values stay SI.
+DISPLAY_UNITS: dict[str, tuple[str, float]] = {"rad": ("deg", 180.0 / math.pi), "rad/s": ("deg/s", 180.0 / math.pi)}
