@@ -206,3 +206,21 @@ def test_the_reference_refuses_an_overstretched_line_as_the_cable_fmu_does(tmp_p
     summary = json.loads((tmp_path / "ref" / "summary.json").read_text())
     assert summary["status"] == "failed" and "strain" in summary["error"]
     assert 0.0 < summary["stopped_at"] < 2.0 and err.value.result is not None
+
+
+def test_results_csv_is_written_as_docs_outputs_md_says(tmp_path):
+    """results.csv (the recorder of the master and of the reference): a header line of the names,
+    then every value, time too, as %.12g: 12 significant digits, no trailing zeros, exponent form
+    below 1e-4 and from 1e12."""
+    from umpcosim.recording import Recorder, TimeGrid
+    rec = Recorder(TimeGrid.make(0.0, 0.1, 0.05), ["platform.x", "cable.top_tension"], ["platform.x"],
+                   tmp_path / "results.csv")
+    rec.open()
+    with rec.session(0.0):
+        rec.add(0.0, np.array([1.0 / 3.0, -2.0]))
+        rec.add(0.05, np.array([1e-5, 1.5e12]))
+        rec.add(0.1, np.array([123456789.0123456, 0.0]))
+    assert (tmp_path / "results.csv").read_text() == ("time,platform.x,cable.top_tension\n"
+                                                      "0,0.333333333333,-2\n"
+                                                      "0.05,1e-05,1.5e+12\n"
+                                                      "0.1,123456789.012,0\n")
