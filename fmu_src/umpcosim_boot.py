@@ -261,9 +261,10 @@ if "Slave" not in globals():         # the import: everything happens here, once
         class Slave(Fmi2Slave):
             __module__ = "u"
 
-    # how much slower each FMU's step is without numba (benchmarks/bench_slaves.py --no-numba)
-    _SLOWER = {"Cable": "about 400 times", "Platform": "about 10 times", "Rotor": "about 10 times",
-               "Turbine": "about 10 times"}
+    # how much slower each FMU's step is without numba (python benchmarks/bench_no_numba.py: 97 ms
+    # against 0.23 ms a step for the Cable, 0.16 against 0.006 ms for the Platform)
+    _SLOWER = {"Cable": "about 400 times", "Platform": "about 30 times", "Rotor": "about 3 times",
+               "Turbine": "about 2 times"}
     _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
     _HELD_STATES: set = set()
     Slave = _load()

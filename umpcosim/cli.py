@@ -116,7 +116,7 @@ def parser() -> argparse.ArgumentParser:
                  epilog="exit status: 0 done; 1 the run could not finish (physics, a full disk; the results so far "
                         "are kept); 2 a usage error (nothing was run); 130 interrupted (Ctrl-C)")
     ap.add_argument("--version", action="version", version=f"umpcosim {_version()}")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="{run,reference,modes,sweep,build}",
+    sub = ap.add_subparsers(dest="command", required=True, metavar="{run,reference,modes,sweep,build,check-fmu}",
                             parser_class=_Parser)
 
     def case_options(p, step_help="macro step in s (default: the SSD's, 0.05)"):
@@ -212,7 +212,24 @@ def parser() -> argparse.ArgumentParser:
                       help="also write the FMI Cross-Check layout of the FMUs under DIR: "
                            "fmus/2.0/cs/PLATFORM/umpcosim/VERSION/MODEL/ with MODEL.fmu, MODEL_in.csv, "
                            "MODEL_ref.csv (fmpy's run), MODEL_ref.opt and ReadMe.md")
+    check = sub.add_parser("check-fmu", help="tell whether this machine can run an FMU, in a Python host and in "
+                           "others, and why not (docs/hosts.md)")
+    check.add_argument("fmu", nargs="+", metavar="FMU", help="an FMU file built by umpcosim")
     return ap
+
+
+def _check_fmu(args) -> int:
+    """Exit status 0 if every FMU runs in both kinds of host here, else 1 (2: not an FMU of ours)."""
+    from .guard import CheckError, check_fmu
+    status = 0
+    for path in args.fmu:
+        try:
+            ok, lines = check_fmu(Path(path))
+        except CheckError as e:
+            raise SimulationError(str(e)) from None      # exit status 2
+        _say("\n".join(lines))
+        status = status or (0 if ok else 1)
+    return status
 
 
 def _say(text: str, err: bool = False) -> None:
@@ -280,6 +297,8 @@ def main(argv=None) -> int:
     try:
         if args.command == "build":
             return _build(args)
+        if args.command == "check-fmu":
+            return _check_fmu(args)
         if args.command == "reference":
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,

@@ -133,3 +133,180 @@ def runtime_rule(python: str) -> list[str]:
         "whether or not the host turned debug logging on. `umpcosim check-fmu FMU` tells whether a machine "
         "can run the FMU, and why not.",
     ]
+
+
+# --- `umpcosim check-fmu FMU`: whether this machine can run an FMU, by the rule above -----------
+PROBE = """
+import importlib.util, json, sys
+found = {}
+for name in sys.argv[1:]:
+    spec = importlib.util.find_spec(name)
+    version = None
+    if spec is not None:
+        try:
+            import importlib.metadata
+            version = importlib.metadata.version(name)
+        except Exception:
+            version = "?"
+    found[name] = version
+print(json.dumps({"version": "%d.%d" % sys.version_info[:2], "full": sys.version.split()[0],
+                  "executable": sys.executable, "path": sys.path[1:], "found": found}))
+"""
+
+
+class CheckError(RuntimeError):
+    """The file is not an FMU this module can check."""
+
+
+def read_fmu_record(fmu: Path) -> dict:
+    """The guard's record of an FMU file: model, python, executable."""
+    import zipfile
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            text = z.read(f"resources/{RECORD}").decode("utf-8")
+    except FileNotFoundError:
+        raise CheckError(f"{fmu}: no such file") from None
+    except IsADirectoryError:
+        raise CheckError(f"{fmu}: is a folder, not an FMU") from None
+    except PermissionError:
+        raise CheckError(f"{fmu}: cannot be read (permission denied)") from None
+    except zipfile.BadZipFile:
+        raise CheckError(f"{fmu}: not an FMU (not a zip archive)") from None
+    except KeyError:
+        raise CheckError(f"{fmu}: not an FMU built by umpcosim (no resources/{RECORD})") from None
+    record = {}
+    for line in text.splitlines():
+        key, _, value = line.partition(" ")
+        if key in ("model", "python", "executable", "guid"):
+            record[key] = value
+    if not {"model", "python"} <= set(record):
+        raise CheckError(f"{fmu}: its resources/{RECORD} is incomplete; rebuild it (python build_fmu.py)")
+    return record
+
+
+def _probe(executable: str) -> dict | None:
+    try:
+        done = subprocess.run([executable, "-E", "-c", PROBE, *(m for m, *_ in REQUIREMENTS)], capture_output=True,
+                              text=True, timeout=120, stdin=subprocess.DEVNULL)
+        import json
+        return json.loads(done.stdout.strip().splitlines()[-1])
+    except (OSError, ValueError, IndexError, subprocess.SubprocessError):
+        return None
+
+
+def _venv_base(executable: str) -> Path:
+    """The installation a Python executable belongs to (pyvenv.cfg's home for a virtual environment)."""
+    folder = Path(executable).parent
+    for cfg in (folder / "pyvenv.cfg", folder.parent / "pyvenv.cfg"):
+        if cfg.is_file():
+            for line in cfg.read_text(errors="replace").splitlines():
+                key, _, value = line.partition("=")
+                if key.strip() == "home" and value.strip():
+                    return Path(os.path.realpath(value.strip())).parent
+    return Path(os.path.realpath(executable)).parent.parent
+
+
+def _libpython_of(prefix: Path, soname: str) -> Path | None:
+    for pattern in (f"lib/{soname}", f"lib64/{soname}", f"lib/*/{soname}"):
+        for hit in sorted(prefix.glob(pattern)):
+            return hit
+    return None
+
+
+def _loader_libpython(soname: str) -> Path | None:
+    """Where the dynamic loader finds soname: LD_LIBRARY_PATH, then its cache."""
+    for folder in filter(None, os.environ.get("LD_LIBRARY_PATH", "").split(":")):
+        if (Path(folder) / soname).is_file():
+            return Path(folder) / soname
+    try:
+        listing = subprocess.run(["ldconfig", "-p"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        listing = ""
+    for line in listing.splitlines():
+        name, _, where = line.strip().partition(" => ")
+        if name.split(" ")[0] == soname and "x86-64" in name and Path(where).is_file():
+            return Path(where)
+    return None
+
+
+def _verdict(probe: dict | None, python: str, where: str) -> tuple[bool, str]:
+    if probe is None:
+        return False, f"{where} does not run as a Python"
+    if probe["version"] != python:
+        return False, f"{where} is Python {probe['full']}, and the FMU needs Python {python}"
+    have = probe["found"]
+    missing = [f"{n}{b}" for m, n, b, kind in REQUIREMENTS if m == "numpy" and have.get(m) is None]
+    if missing:
+        return False, (f"{where} (Python {probe['full']}) has no NumPy; install the requirements there: "
+                       f"{probe['executable'] or where} -m {pip_line()}")
+    notes = ", ".join(f"{m} {have[m]}" if have.get(m) else f"no {m} ({why})" for m, _, _, why in REQUIREMENTS)
+    return True, f"runs in {where} (Python {probe['full']}: {notes})"
+
+
+def check_fmu(fmu: Path) -> tuple[bool, list[str]]:
+    """Whether this machine runs the FMU, in this Python and in a host that is not Python, and why not."""
+    record = read_fmu_record(Path(fmu))
+    python = record["python"]
+    lines = [f"{fmu}: the {record['model']} FMU, built for Python {python} by {record.get('executable', '?')}"]
+    ok = True
+    # a Python host: this one, plus UMPCOSIM_FMU_PYTHON's folders
+    this = {"version": "%d.%d" % sys.version_info[:2], "full": sys.version.split()[0], "executable": sys.executable,
+            "found": {}}
+    import importlib.util
+    import importlib.metadata
+    for module, *_ in REQUIREMENTS:
+        if importlib.util.find_spec(module) is not None:
+            try:
+                this["found"][module] = importlib.metadata.version(module)
+            except importlib.metadata.PackageNotFoundError:
+                this["found"][module] = "?"
+    chosen = os.environ.get(PYTHON_VARIABLE)
+    if chosen and os.path.realpath(chosen) != os.path.realpath(sys.executable):
+        extra = _probe(chosen) if os.access(chosen, os.X_OK) and os.path.isfile(chosen) else None
+        if extra is None or extra["version"] != python:
+            good, text = False, f"{PYTHON_VARIABLE} = {chosen} is not a Python {python} executable"
+        else:
+            for m, v in extra["found"].items():
+                this["found"].setdefault(m, v) if v else None
+            good, text = _verdict(this, python, f"this Python ({sys.executable}) with {chosen}'s packages")
+    else:
+        good, text = _verdict(this, python, f"this Python ({sys.executable})")
+    ok &= good
+    lines.append(f"  in a Python host like this one: {text if good else 'cannot run: ' + text}")
+    # any other host: the rule's choice
+    soname = f"libpython{python}.so.1.0"
+    if chosen:
+        how, executable = PYTHON_VARIABLE, chosen
+    elif record.get("executable") and os.path.isfile(record["executable"]) and os.access(record["executable"], os.X_OK):
+        how, executable = "the Python that built the FMU", record["executable"]
+    else:
+        how, executable = "the system's", None
+    if executable is not None:
+        if not (os.path.isfile(executable) and os.access(executable, os.X_OK)):
+            good, text = False, f"{PYTHON_VARIABLE} = {executable} is not an executable file"
+        elif _libpython_of(_venv_base(executable), soname) is None:
+            good, text = False, (f"{executable} ({how}) has no {soname} under {_venv_base(executable)}/lib: a host "
+                                 f"that is not Python needs a Python built with its shared library; set "
+                                 f"{PYTHON_VARIABLE} to one")
+        else:
+            good, text = _verdict(_probe(executable), python, f"{executable} ({how})")
+    else:
+        library = _loader_libpython(soname)
+        home = None
+        if library is not None:
+            for up in Path(os.path.realpath(library)).parents:
+                if (up / "lib" / f"python{python}" / "os.py").is_file():
+                    home = up
+                    break
+        if library is None:
+            good, text = False, (f"no {soname} where the dynamic loader looks, and the Python that built the FMU "
+                                 f"({record.get('executable', '?')}) is not here: set {PYTHON_VARIABLE} to a "
+                                 f"Python {python} executable that has the requirements")
+        elif home is None:
+            good, text = False, f"{library} has no standard library of Python {python} above it"
+        else:
+            program = home / "bin" / f"python{python}"
+            good, text = _verdict(_probe(str(program)), python, f"{program} ({how}, {library})")
+    ok &= good
+    lines.append(f"  in a host that is not Python: {text if good else 'cannot run: ' + text}")
+    return ok, lines

@@ -176,7 +176,8 @@ int main(int argc, char **argv) {
         char uri[8192];
         load(u);
         snprintf(uri, sizeof uri, "file://%s/resources", u->dir);
-        u->c = u->instantiate(u->name, fmi2CoSimulation, u->guid, uri, &callbacks, fmi2False, fmi2False);
+        u->c = u->instantiate(u->name, fmi2CoSimulation, u->guid, uri, &callbacks, fmi2False,
+                              getenv("FMI2HOST_VERBOSE") ? fmi2True : fmi2False);   /* debug logging */
         if (!u->c) die(2, "%s: fmi2Instantiate failed", u->name);
         check(u->setupExperiment(u->c, fmi2False, 0.0, 0.0, fmi2True, stop), u, "fmi2SetupExperiment");
     }
