@@ -96,8 +96,13 @@ if "Slave" not in globals():         # the import: everything happens here, once
             f"'{m}{b}'" for m, _, b in needs)
         warnings = []
         for module, kind, bound in needs:
-            if importlib.util.find_spec(module) is not None:
-                continue
+            if kind != "requires" and module != "numba":
+                continue              # SciPy: looked for only where it is used (the Cable's static_start)
+            try:
+                if importlib.util.find_spec(module) is not None:
+                    continue
+            except (ImportError, ValueError):       # a finder that refuses it, a broken install
+                pass
             if kind == "requires":
                 raise _SetupError(f"{model}.fmu needs {module}{bound}, which the {_where()} does not have: "
                                   f"install it there ({pip}), or set UMPCOSIM_FMU_PYTHON to a Python {running} "

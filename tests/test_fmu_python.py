@@ -301,3 +301,40 @@ def test_fmus_copied_to_another_machine_run_there(c_host, tmp_path):
     if done.returncode != 0:
         errors = error_lines(done.stderr)
         assert len(errors) == 1 and "UMPCOSIM_FMU_PYTHON" in errors[0], done.stderr
+
+
+WITHOUT_SCIPY = textwrap.dedent("""
+    import json, os, sys
+    from fmpy import simulate_fmu
+    class Refuse:
+        def find_spec(self, name, path=None, target=None):
+            if name == "scipy" or name.startswith("scipy."):
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+    sys.meta_path.insert(0, Refuse())
+    for name in [m for m in sys.modules if m == "scipy" or m.startswith("scipy.")]:
+        del sys.modules[name]
+    log = []
+    try:
+        simulate_fmu(sys.argv[1], stop_time=0.1, start_values={"static_start": True},
+                     logger=lambda c, i, status, cat, msg: log.append([status, msg.decode()]))
+        ok = True
+    except Exception:
+        ok = False
+    print(json.dumps({"ok": ok, "log": log}))
+    sys.stdout.flush()
+    os._exit(0)
+""")
+
+
+def test_static_start_without_scipy_names_it_and_the_fix(built, tmp_path):
+    script = tmp_path / "host.py"
+    script.write_text(WITHOUT_SCIPY)
+    done = subprocess.run([sys.executable, str(script), str(built["Cable"])], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    # (fmpy ends the run at the first refused step; the log says why)
+    errors = {m for s, m in report["log"] if s >= ERROR}
+    first = next(iter(errors))
+    assert all(m.startswith(first.split(" (step at")[0]) for m in errors), errors   # one message (again at the step)
+    assert "static_start needs SciPy (scipy>=1.10)" in first and f"{sys.executable} -m pip install 'scipy>=1.10'" in first
+    assert "Traceback" not in " ".join(errors)

@@ -60,6 +60,14 @@ def _guard_the_exit() -> None:
         _EXIT_GUARD.append(True)
 
 
+def _without_scipy(e: ImportError) -> StaticsError:
+    """The error of a static start in a Python without SciPy: what to install, and where."""
+    python = f"the Python {sys.version.split()[0]} at {sys.executable or sys.prefix}"
+    return StaticsError(f"static_start needs SciPy (scipy>=1.10), which {python} cannot import ({e.name or e}): "
+                        f"install it there ({sys.executable or 'python'} -m pip install 'scipy>=1.10'), or start "
+                        "the line straight (static_start = false)")
+
+
 def _sparsity(nf: int):
     from scipy.sparse import lil_matrix
     s = lil_matrix((3 * nf, 3 * nf), dtype=bool)
@@ -76,7 +84,10 @@ def static_shape(model, fairlead, guess: np.ndarray | None = None, tolerance: fl
     Returns (r, residual): residual is the largest net node force left (N). StaticsError if no
     shape with a residual below `tolerance` (N; default RELATIVE_TOLERANCE * EA) is found."""
     _guard_the_exit()
-    from scipy.optimize import root      # here, not at the import: Cable.fmu loads this module always
+    try:                                 # here, not at the import: Cable.fmu loads this module always
+        from scipy.optimize import root
+    except ImportError as e:
+        raise _without_scipy(e) from None
     fairlead = np.asarray(fairlead, dtype=float)
     nf = model.n - 1
     tol = RELATIVE_TOLERANCE * model.ea if tolerance is None else float(tolerance)
@@ -100,7 +111,11 @@ def static_shape(model, fairlead, guess: np.ndarray | None = None, tolerance: fl
         q = newton(q0)
         if worst(q) <= tol:
             return q.reshape(nf, 3), worst(q)
-        from scipy.integrate import solve_ivp
+        try:
+            from scipy.integrate import solve_ivp
+            from scipy.sparse import lil_matrix  # noqa: F401 (for _sparsity)
+        except ImportError as e:
+            raise _without_scipy(e) from None
         c = model.ea / model.l0          # pseudo-time in seconds for the axial stiffness
         count = [0]
 
