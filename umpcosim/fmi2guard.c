@@ -830,7 +830,9 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     while (*p && *p != g) p = &(*p)->next;
     if (*p) *p = g->next;
     pthread_mutex_unlock(&lock);
-    inner.freeInstance(g->inner);
+    /* pythonfmu's binary released the Python objects of an instance that failed without forgetting
+     * them, and would release them again: such an instance's C++ shell is left, a few hundred bytes */
+    if (g->state != S_FAILED) inner.freeInstance(g->inner);
     g->inner = NULL;
     g->state = S_FREED;
     free_categories(g);
@@ -882,40 +884,34 @@ EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefi
     return result(g, inner.setupExperiment(g->inner, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime));
 }
 
+/* A call that moves the instance from one of the states `from` to `to`, if pythonfmu's binary accepts it. */
+static fmi2Status transition(fmi2Component c, const char* call, unsigned from, PlainF f, int to)
+{
+    Guard* g = instance(c, call);
+    if (!g || !allowed_in(g, call, from)) return fmi2Error;
+    fmi2Status s = result(g, f(g->inner));
+    if (s <= fmi2Warning && g->state != S_FAILED) g->state = to;
+    return s;
+}
+
 EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    Guard* g = instance(c, "fmi2EnterInitializationMode");
-    if (!g || !allowed_in(g, "fmi2EnterInitializationMode", IN(S_INSTANTIATED))) return fmi2Error;
-    fmi2Status s = result(g, inner.enterInit(g->inner));
-    if (s <= fmi2Warning) g->state = S_INITIALISATION;
-    return s;
+    return transition(c, "fmi2EnterInitializationMode", IN(S_INSTANTIATED), inner.enterInit, S_INITIALISATION);
 }
 
 EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    Guard* g = instance(c, "fmi2ExitInitializationMode");
-    if (!g || !allowed_in(g, "fmi2ExitInitializationMode", IN(S_INITIALISATION))) return fmi2Error;
-    fmi2Status s = result(g, inner.exitInit(g->inner));
-    if (s <= fmi2Warning) g->state = S_STEPPING;
-    return s;
+    return transition(c, "fmi2ExitInitializationMode", IN(S_INITIALISATION), inner.exitInit, S_STEPPING);
 }
 
 EXPORT fmi2Status fmi2Terminate(fmi2Component c)
 {
-    Guard* g = instance(c, "fmi2Terminate");
-    if (!g || !allowed_in(g, "fmi2Terminate", IN(S_STEPPING))) return fmi2Error;
-    fmi2Status s = result(g, inner.terminate(g->inner));
-    if (g->state != S_FAILED) g->state = S_TERMINATED;
-    return s;
+    return transition(c, "fmi2Terminate", IN(S_INITIALISATION) | IN(S_STEPPING), inner.terminate, S_TERMINATED);
 }
 
 EXPORT fmi2Status fmi2Reset(fmi2Component c)
 {
-    Guard* g = instance(c, "fmi2Reset");
-    if (!g || !allowed_in(g, "fmi2Reset", ANY_ALIVE)) return fmi2Error;
-    fmi2Status s = result(g, inner.reset(g->inner));
-    if (s <= fmi2Warning) g->state = S_INSTANTIATED;
-    return s;
+    return transition(c, "fmi2Reset", ANY_ALIVE, inner.reset, S_INSTANTIATED);
 }
 
 #define GET(fn, field, T, type)                                                                           \
