@@ -30,10 +30,12 @@ def simulate(fmu, tmp_path):
 
 
 def test_platform_alone_rises_at_its_net_buoyancy(built, tmp_path):
+    """No input set: the loads are their start values, the default system's at t0 (the line's
+    pull of 5.6 N, the rotor's thrust and torque), held."""
     d = simulate(built["Platform"], tmp_path)
     assert d["time"][-1] == pytest.approx(20.0)
-    assert d["y"][-1] > -13.5 + 10.0            # no cable: it floats up (axial drag limits the speed)
-    assert np.abs(d["z"]).max() < 1e-9
+    assert d["y"][-1] > -13.5 + 10.0            # no line holds it: it floats up (axial drag limits the speed)
+    assert d["x"][-1] > 1.0                     # the rotor's thrust pushes it downstream
 
 
 def test_cable_alone_hangs_from_its_fairlead(built, tmp_path):

@@ -1,4 +1,5 @@
-"""Platform.fmu alone, driven through fmpy with inputs set by the test (no cable, no rotor)."""
+"""Platform.fmu alone, driven through fmpy with inputs set by the test (no cable, no rotor: zero
+loads, set, since the inputs' start values are the default system's loads at t0)."""
 import numpy as np
 import pytest
 
@@ -7,11 +8,12 @@ from umpcosim.physics import interface
 
 pytestmark = pytest.mark.fmu
 P = interface.parameters(interface.PLATFORM)
+NO_LOADS = {v.name: 0.0 for v in interface.PLATFORM if v.causality == "input"}
 
 
 def run(path, params, t_end, h=0.05, names=("roll",)):
     with FmuInstance(path, "platform") as f:
-        f.initialise(params, stop_time=t_end)
+        f.initialise(params, stop_time=t_end, inputs=NO_LOADS)
         return f.record(names, int(round(t_end / h)), h)
 
 
@@ -51,7 +53,7 @@ def test_constant_force_at_fairlead_gives_outputs_in_inertial_frame(built):
     """A steady cable pull straight down at the on-axis fairlead balances the net buoyancy."""
     with FmuInstance(built["Platform"], "platform") as f:
         f.initialise({"current_speed": 0.0, "fairlead_location.x": 0.0},
-                     inputs={"cable_force.y": -1000.0})
+                     inputs={**NO_LOADS, "cable_force.y": -1000.0})
         for k in range(100):
             f.fmu.doStep(k * 0.05, 0.05)
         np.testing.assert_allclose(f.get_vector("velocity"), 0.0, atol=1e-9)

@@ -8,6 +8,9 @@
   unchanged.
 * 1000 instantiate/free cycles of each FMU in one process grow its resident memory by less
   than 2 MB, sys.path not at all.
+* A host that sets no input before initialisation ends (fmpy, as fmu-manipulation-toolbox's
+  container 1.9.2.2 does) starts the paper's case as our master does: the inputs' start values
+  are the outputs connected to them at t0.
 """
 import os
 import shutil
@@ -94,8 +97,10 @@ def run_c_host(exe: Path, plan: Path, out: Path) -> np.ndarray:
     return np.loadtxt(out, delimiter=",", ndmin=2)
 
 
-def run_fmpy(units: list[Unit], connections: list[tuple], stop: float, step: float) -> np.ndarray:
-    """fmpy's run of the C host's algorithm, call for call."""
+def run_fmpy(units: list[Unit], connections: list[tuple], stop: float, step: float,
+             initial_exchanges: int = 3) -> np.ndarray:
+    """fmpy's run of the C host's algorithm, call for call (with initial_exchanges=0: no input set
+    before initialisation ends)."""
     index = {u.name: u for u in units}
     fmus = {}
     for u in units:
@@ -122,7 +127,7 @@ def run_fmpy(units: list[Unit], connections: list[tuple], stop: float, step: flo
 
     for f in fmus.values():
         f.enterInitializationMode()
-    for _ in range(3):
+    for _ in range(initial_exchanges):
         exchange()
     for f in fmus.values():
         f.exitInitializationMode()
@@ -201,6 +206,53 @@ def test_c_host_ends_cleanly_with_the_cable_started_static(built, c_host, tmp_pa
     for _ in range(5):
         c = run_c_host(c_host, plan, tmp_path / "out.csv")       # asserts the exit status 0
         assert c.shape[0] == int(round(1.0 / STEP)) + 1
+
+
+# -- a host that sets no input at initialisation ---------------------------------------------
+def _coupled_units(built, folder: Path) -> tuple[list[Unit], list[tuple]]:
+    """The shipped system's units (with the SSD's parameter values) and connections."""
+    system = ssp.read_ssd(ROOT / "ssp" / "SystemStructure.ssd")
+    units = [Unit(name, built[Path(comp.source).stem], folder / name, comp.parameters)
+             for name, comp in system.components.items()]
+    return units, [(c.start, c.end) for c in system.connections]
+
+
+def test_a_host_that_sets_no_input_at_initialisation_starts_the_papers_case(built, tmp_path):
+    """Each FMU leaves initialisation with its inputs at their start values; the host then reads
+    the outputs and passes them on before the first step, and steps Jacobi (what
+    fmu-manipulation-toolbox's container 1.9.2.2 does). The start values being the outputs
+    connected to them at t0, the platform follows our master's Jacobi, which settles the inputs
+    at initialisation, to 1e-6 m over 60 s (measured: identical; 3.5e-6 m when the platform's
+    loads started at 0)."""
+    from umpcosim.master import Simulation, load_system
+    units, connections = _coupled_units(built, tmp_path / "fmpy")
+    rows = run_fmpy(units, connections, STOP, STEP, initial_exchanges=0)
+    columns = [(u.name, o) for u in units for o in u.outputs]
+    pose = rows[:, [columns.index(("platform", a)) + 1 for a in "xyz"]]
+    ours = Simulation(load_system(built["ssp"], workdir=tmp_path / "ssp")).run(
+        stop_time=STOP, algorithm="jacobi", keep=[f"platform.{a}" for a in "xyz"], progress=False)
+    assert pose[-1, 0] > 1.0, "the platform drifts metres downstream in the first minute"
+    diff = np.abs(pose - ours["data"]).max(axis=0)
+    assert diff.max() < 1e-6, f"max |host - master| = {diff} m (x, y, z)"
+
+
+def test_input_start_values_are_the_outputs_connected_to_them_at_t0(built, tmp_path):
+    """Every input's start value (model description) is the value our master gives it at t0, the
+    connected output's (to the 16 digits a model description holds); the cable's fairlead
+    acceleration starts at rest (umpcosim/start_values.py) while the platform's is not 0 at t0."""
+    from umpcosim.master import Simulation, load_system
+    units, connections = _coupled_units(built, tmp_path / "units")
+    start = {(u.name, n): float(v.start) for u in units for n, v in u.vars.items() if v.causality == "input"}
+    assert set(start) == {end for _, end in connections}             # every input is connected
+    run = Simulation(load_system(built["ssp"], workdir=tmp_path / "ssp")).run(
+        stop_time=STEP, algorithm="jacobi", keep=[f"{a}.{ac}" for (a, ac), _ in connections], progress=False)
+    at_t0 = dict(zip(((a, ac) for (a, ac), _ in connections), run["data"][0].tolist()))
+    for (a, ac), (b, bc) in connections:
+        if bc.startswith("fairlead_acceleration."):
+            assert start[(b, bc)] == 0.0
+        else:
+            assert start[(b, bc)] == float(f"{at_t0[(a, ac)]:.16g}"), f"{b}.{bc} <- {a}.{ac}"
+    assert at_t0[("platform", "fairlead_acceleration.y")] > 0.1     # the platform accelerates upwards at t0
 
 
 # -- another pythonfmu in the host -------------------------------------------------------------

@@ -47,3 +47,18 @@ def test_units_descriptions_and_structure(built, model):
     cs = root.find("CoSimulation")
     assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
     assert root.find("DefaultExperiment").get("stepSize") == "0.05"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_input_start_values_are_the_fmus_own(built, model):
+    """Every input's start value in the model description is the value the FMU holds for it before
+    anyone sets it (to the last bit: a host that reads the start values gets the FMU's), and the
+    declared one (umpcosim/physics/input_starts.py)."""
+    from fmpy import read_model_description
+    from umpcosim.fmu import FmuInstance
+    inputs = [v for v in read_model_description(str(built[model])).modelVariables if v.causality == "input"]
+    assert inputs
+    with FmuInstance(built[model], model.lower()) as f:
+        held = [f.get(v.name) for v in inputs]
+    decl = interface.by_name(interface.COMPONENTS[model])
+    assert [float(v.start) for v in inputs] == held == [decl[v.name].start for v in inputs]

@@ -128,3 +128,32 @@ def test_committed_fmu_documentation_is_up_to_date(build_fmu):
         committed = SSP_DIR.parent / "docs" / "fmus" / f"{model}.md"
         assert committed.read_text() == build_fmu.markdown_documentation(model), \
             f"{committed} is stale: run python build_fmu.py --ssp-only"
+
+
+def test_committed_input_start_values_are_up_to_date():
+    """umpcosim/physics/input_starts.py is what `build_fmu.py --ssp-only` derives (umpcosim/start_values.py):
+    the default system settled at t0 by the FMUs' own classes. The declarations use it for every
+    input, the Turbine's (the Rotor's connectors) too."""
+    from umpcosim import paths, start_values
+    from umpcosim.physics import interface
+    committed = paths.PACKAGE / start_values.MODULE
+    starts = start_values.input_starts()
+    assert committed.read_text() == start_values.module_text(starts), \
+        f"{committed} is stale: run python build_fmu.py --ssp-only"
+    for model, variables in interface.COMPONENTS.items():
+        source = starts["Rotor" if model == "Turbine" else model]
+        for v in (v for v in variables if v.causality == "input"):
+            base, _, axis = v.name.rpartition(".")
+            assert v.start == source[base]["xyz".index(axis)], f"{model}.{v.name}"
+    # what they are: the platform at its initial pose and at rest, the line straight and slack
+    # (its wet weight and drag at the fairlead), the rotor's mean loads along x at travel 0
+    p = interface.parameters(interface.PLATFORM)
+    assert starts["Cable"]["fairlead"] == tuple(p[f"initial.{a}"] for a in "xyz")
+    assert starts["Cable"]["fairlead_velocity"] == starts["Cable"]["fairlead_acceleration"] == (0.0, 0.0, 0.0)
+    assert starts["Rotor"] == {"shaft_axis": (1.0, 0.0, 0.0), "hub_velocity": (0.0, 0.0, 0.0),
+                               "angular_velocity": (0.0, 0.0, 0.0)}
+    r = interface.parameters(interface.ROTOR)
+    assert starts["Platform"]["rotor_force"] == (r["mean_thrust"], 0.0, 0.0)
+    assert starts["Platform"]["rotor_moment"] == (r["mean_torque"], 0.0, 0.0)
+    fx, fy, fz = starts["Platform"]["cable_force"]
+    assert fx > 0.0 and -10.0 < fy < 0.0 and fz == 0.0    # downstream and down, a few newtons

@@ -479,13 +479,16 @@ class BuildError(RuntimeError):
 
 
 def regenerate_sources() -> list[Path]:
-    """`--ssp-only`: ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md of the
+    """`--ssp-only`: umpcosim/physics/input_starts.py (the inputs' start values, first: the rest
+    shows them), ssp/SystemStructure.ssd, ssp/parameters/*.ssv and docs/fmus/*.md of the
     checkout, written again from the declarations (a test checks they are up to date)."""
     root = paths.checkout()
     if root is None:
         raise BuildError("--ssp-only rewrites the sources of a checkout, and this umpcosim is installed "
                          f"({paths.PACKAGE}); run it in a clone of the repository")
-    return ssp.write_ssp_sources(root / "ssp") + write_markdown_docs(root / "docs" / "fmus")
+    from . import start_values
+    starts = start_values.write_module(paths.PACKAGE)
+    return [starts] + ssp.write_ssp_sources(root / "ssp") + write_markdown_docs(root / "docs" / "fmus")
 
 
 # --- The FMI Cross-Check layout (`--cross-check DIR`) -----------------------------------------

@@ -4,12 +4,17 @@ The FMU classes register their variables from these lists, `build_fmu.py` writes
 descriptions and the model structure from them, the SSD connectors and the documentation
 tables are generated from them, and parameter checks use their ranges. The names are the FMU
 contract that the tests, the SSD and other tools rely on (each FMU's page in docs/fmus/ lists
-them); a dot is part of the FMI name (``cable_force.x``).
+them); a dot is part of the FMI name (``cable_force.x``). The inputs' start values are not typed in
+here: each is the value the input has at t0 in the default system (input_starts.py, derived by
+umpcosim/start_values.py from these defaults and the FMUs' code), what the FMU holds for an input
+that nobody has set.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+
+from .input_starts import INPUT_STARTS
 
 INF = math.inf
 
@@ -97,9 +102,12 @@ PLATFORM = [
     P("initial.roll", "rad", "Initial roll", 0.0, minimum=-1.5, maximum=1.5),
     P("initial.yaw", "rad", "Initial yaw", 0.0, minimum=-10.0, maximum=10.0),
     P("initial.pitch", "rad", "Initial pitch", 0.0, minimum=-1.5, maximum=1.5),
-    *vec3("cable_force", "input", "N", "Cable force on the platform at the fairlead, inertial"),
-    *vec3("rotor_force", "input", "N", "Rotor force on the platform at the hub, inertial"),
-    *vec3("rotor_moment", "input", "N.m", "Rotor moment on the platform about the hub, inertial"),
+    *vec3("cable_force", "input", "N", "Cable force on the platform at the fairlead, inertial",
+          INPUT_STARTS["Platform"]["cable_force"]),
+    *vec3("rotor_force", "input", "N", "Rotor force on the platform at the hub, inertial",
+          INPUT_STARTS["Platform"]["rotor_force"]),
+    *vec3("rotor_moment", "input", "N.m", "Rotor moment on the platform about the hub, inertial",
+          INPUT_STARTS["Platform"]["rotor_moment"]),
     Var("x", "output", "m", "X of the CB, inertial"),
     Var("y", "output", "m", "Y of the CB, inertial"),
     Var("z", "output", "m", "Z of the CB, inertial"),
@@ -139,9 +147,10 @@ CABLE = [
     P("tolerance", "N", "Local error allowed per internal step, as a force on the line (node position error x EA/L + velocity error x BA/L); sets the internal step", 0.01, minimum=0.0, maximum=1e9, positive=True),
     Var("static_start", "parameter", "", "Start the line at rest in its static shape for the initial fairlead (gravity, buoyancy, "
         "current drag, seabed contact) instead of the straight line fairlead-anchor", False, type="Boolean"),
-    *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", (0.0, -13.5, 0.0)),
-    *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial"),
-    *vec3("fairlead_acceleration", "input", "m/s2", "Fairlead acceleration, inertial; within a step the fairlead follows position + velocity*tau + acceleration*tau^2/2"),
+    *vec3("fairlead", "input", "m", "Fairlead (top node) position, inertial", INPUT_STARTS["Cable"]["fairlead"]),
+    *vec3("fairlead_velocity", "input", "m/s", "Fairlead velocity, inertial", INPUT_STARTS["Cable"]["fairlead_velocity"]),
+    *vec3("fairlead_acceleration", "input", "m/s2", "Fairlead acceleration, inertial; within a step the fairlead follows position + velocity*tau + acceleration*tau^2/2",
+          INPUT_STARTS["Cable"]["fairlead_acceleration"]),
     *vec3("fairlead_force", "output", "N", "Cable force on the platform at the fairlead, inertial (top-node inertia excluded)"),
     *vec3("fairlead_force_mean", "output", "N", "Mean of fairlead_force over the last step (impulse / step); at t0 the initial force"),
     *vec3("fairlead_force_next", "output", "N", "Mean of fairlead_force expected over the next step of the same size, extrapolated (2 end - mean); at t0 the initial force"),
@@ -164,10 +173,10 @@ ROTOR = [
     P("rotor_speed", "rad/s", "Rotor speed at the reference speed (scales with U)", 0.823, minimum=0.0, maximum=1e4),
     Var("force_table", "parameter", "", "CSV file of time, thrust, torque at the reference speed, played periodically; empty = parametric", "", type="String"),
     Var("relative_inflow", "parameter", "", "Use the current minus the hub velocity as inflow (the paper ignores the hub velocity)", False, type="Boolean"),
-    *vec3("shaft_axis", "input", "1", "Rotor shaft direction, unit vector, inertial", (1.0, 0.0, 0.0)),
-    *vec3("hub_velocity", "input", "m/s", "Hub velocity, inertial"),
+    *vec3("shaft_axis", "input", "1", "Rotor shaft direction, unit vector, inertial", INPUT_STARTS["Rotor"]["shaft_axis"]),
+    *vec3("hub_velocity", "input", "m/s", "Hub velocity, inertial", INPUT_STARTS["Rotor"]["hub_velocity"]),
     *vec3("angular_velocity", "input", "rad/s", "Platform angular velocity, inertial: turns the shaft axis "
-          "over the coming step for the predicted moment (moment_next)"),
+          "over the coming step for the predicted moment (moment_next)", INPUT_STARTS["Rotor"]["angular_velocity"]),
     *vec3("force", "output", "N", "Rotor force on the platform, thrust along the shaft axis, inertial"),
     *vec3("moment", "output", "N.m", "Rotor moment on the platform about the hub, torque about the shaft axis, inertial"),
     *vec3("force_mean", "output", "N", "Mean of force over the last step (trapezoidal); at t0 the initial force"),
