@@ -9,8 +9,10 @@ libcosim's algorithm) in this process, then each host in a fresh process with ea
 * fmpy: a plain Jacobi over the SSD's connections through fmpy's FMU2Slave (tests/test_hosts.py's);
 * c: the C host tests/hosts/fmi2host.c, compiled here, with the SSD's connections and parameters;
 * libcosim: libcosimpy on UMPSystem.ssp as it is; ecos: ecospy on cases/paper_n1000_u0514.ssp;
-* container: the FMU Manipulation Toolbox's container of UMPSystem.ssp (fmutool's `fmucontainer`),
-  run by fmpy, where the toolbox is installed.
+* container: the FMU Manipulation Toolbox's container of UMPSystem.ssp (its `fmucontainer`), run by
+  fmpy (tests/test_container.py's); container-primed: the same with its link variables set to the
+  start values of the inputs they feed before initialisation (the toolbox 2.0 sets the inputs it
+  finds behind a cut loop to 0 otherwise: docs/hosts.md).
 
 Environments: empty (no variable at all), debian (PATH=/usr/bin:/bin), fake-python3 (a python3 of
 another version first on PATH; for the C host also PYTHONHOME and PYTHONPATH at a fake standard
@@ -42,7 +44,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 STEP = 0.05
-HOSTS = ("fmpy", "c", "libcosim", "ecos", "container")
+HOSTS = ("fmpy", "c", "libcosim", "ecos", "container", "container-primed")
 ENVS = ("empty", "debian", "fake-python3", "other-venv", "relocated")
 PY = f"{sys.version_info[0]}.{sys.version_info[1]}"
 
@@ -102,23 +104,34 @@ np.save(out, pose)
 """
 
 CONTAINER_HOST = """
-import subprocess, sys, shutil
+import sys
+sys.path[:0] = [{tests!r}, {root!r}]
 from pathlib import Path
 import numpy as np
-from fmpy import simulate_fmu
-build, stop, out = Path(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+from fmpy import read_model_description
+from test_container import make_container, run_container
+from umpcosim import ssp
+build, stop, out, primed = Path(sys.argv[1]), float(sys.argv[2]), sys.argv[3], sys.argv[4:] == ["primed"]
+import test_container
+test_container.STOP, test_container.N_STEPS = stop, int(round(stop / {step!r}))
 work = Path(out + ".d")
-work.mkdir(parents=True, exist_ok=True)
-shutil.copy(build / "UMPSystem.ssp", work / "UMPSystem.ssp")
-tool = Path(sys.executable).with_name("fmucontainer")
-made = subprocess.run([str(tool), "-fmu-directory", str(work), "-container", "UMPSystem.ssp:{step!r}"],
-                      capture_output=True, text=True, cwd=work)
-assert made.returncode == 0, made.stdout[-2000:] + made.stderr[-2000:]
-fmu = next(work.glob("UMPSystem*.fmu"))
-names = ["platform.x", "platform.y", "platform.z"]
-result = simulate_fmu(str(fmu), stop_time=stop, step_size={step!r}, output_interval={step!r}, output=names)
-pose = np.array([[row[n] for n in names] for row in result])[1:]
-np.save(out, pose)
+import shutil
+shutil.rmtree(work, ignore_errors=True)
+container, log = make_container(build / "UMPSystem.ssp", work / "container")
+links = None
+if primed:          # the link variables set to the start values of the inputs they feed
+    system = ssp.read_ssd(Path({root!r}) / "ssp" / "SystemStructure.ssd")
+    starts = {{}}
+    for name, comp in system.components.items():
+        md = read_model_description(str(build / "fmu" / Path(comp.source).name))
+        starts.update({{(name, v.name): float(v.start) for v in md.modelVariables if v.causality == "input"}})
+    links = {{f"{{a}}.{{ac}}": starts[(b, bc)] for (a, ac), (b, bc) in ((c.start, c.end) for c in system.connections)}}
+try:
+    rows = run_container(container, work, links)
+except AssertionError as e:       # fewer rows: the child says where the container stopped
+    said = [line for line in str(e).splitlines() if "failed" in line] or str(e).splitlines()[-1:]
+    raise SystemExit(said[0][:200]) from None
+np.save(out, rows[1:])
 """
 
 
@@ -185,8 +198,8 @@ def _relocated(work: Path, hosts: list[str]) -> tuple[Path, Path]:
     venv.EnvBuilder(with_pip=True).create(fresh)
     packages = ["numpy>=1.24", "numba>=0.59", "scipy>=1.10", "fmpy", "pytest"]
     for host in hosts:
-        packages += {"libcosim": ["libcosimpy"], "ecos": ["ecospy"], "container": ["fmu-manipulation-toolbox"]}.get(
-            host, [])
+        packages += {"libcosim": ["libcosimpy"], "ecos": ["ecospy"], "container": ["fmu-manipulation-toolbox"],
+                     "container-primed": ["fmu-manipulation-toolbox"]}.get(host, [])
     subprocess.run([str(fresh / "bin" / "python"), "-m", "pip", "install", "-q", *packages], check=True,
                    capture_output=True)
     return work / "relocated_build", fresh
@@ -215,10 +228,11 @@ def _run_c(exe: Path, build: Path, stop: float, out: Path, env: dict) -> np.ndar
     return rows[1:, [1 + columns.index(("platform", a)) for a in "xyz"]]
 
 
-def _run_python(python: Path, script: str, build: Path, stop: float, out: Path, env: dict) -> np.ndarray:
+def _run_python(python: Path, script: str, build: Path, stop: float, out: Path, env: dict,
+                extra: list[str]) -> np.ndarray:
     path = out.with_suffix(".py")
     path.write_text(textwrap.dedent(script).format(root=str(ROOT), tests=str(ROOT / "tests"), step=STEP))
-    done = subprocess.run([str(python), str(path), str(build), repr(stop), str(out.with_suffix(".npy"))], env=env,
+    done = subprocess.run([str(python), str(path), str(build), repr(stop), str(out.with_suffix(".npy")), *extra], env=env,
                           capture_output=True, text=True, timeout=3600, cwd=out.parent)
     if done.returncode != 0:
         raise RuntimeError((done.stderr.strip().splitlines() or ["status %d" % done.returncode])[-1])
@@ -245,7 +259,8 @@ def main(argv=None) -> dict:
     fakes = _fakes(work)
     exe = _c_host(work) if "c" in hosts else None
     relocated = _relocated(work, hosts) if "relocated" in envs else (None, None)
-    scripts = {"fmpy": FMPY_HOST, "libcosim": LIBCOSIM_HOST, "ecos": ECOS_HOST, "container": CONTAINER_HOST}
+    scripts = {"fmpy": FMPY_HOST, "libcosim": LIBCOSIM_HOST, "ecos": ECOS_HOST, "container": CONTAINER_HOST,
+               "container-primed": CONTAINER_HOST}
     table = {}
     for host in hosts:
         for env_name in envs:
@@ -257,7 +272,8 @@ def main(argv=None) -> dict:
                 if host == "c":
                     pose = _run_c(exe, where, args.stop_time, out, env)
                 else:
-                    pose = _run_python(python, scripts[host], where, args.stop_time, out, env)
+                    pose = _run_python(python, scripts[host], where, args.stop_time, out, env,
+                                       ["primed"] if host == "container-primed" else [])
                 if pose.shape != ours.shape:
                     raise RuntimeError(f"{pose.shape[0]} steps, not {ours.shape[0]}")
                 table[host, env_name] = f"{np.abs(pose - ours).max():.1e} m"
