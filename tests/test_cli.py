@@ -44,10 +44,77 @@ def test_values_that_are_not_of_the_declared_type_are_refused(kind, text):
 
 def test_integers_and_reals():
     assert typed_value("Integer", "20", "x") == 20 and type(typed_value("Integer", "20", "x")) is int
-    assert typed_value("Integer", "2e1", "x") == 20
+    assert typed_value("Integer", "+20", "x") == 20
     assert typed_value("Real", "-0", "x") == 0.0 and math.copysign(1, typed_value("Real", "-0", "x")) < 0
     assert typed_value("Real", "1e-300", "x") == 1e-300
     assert typed_value("String", "a,b", "x") == "a,b"
+
+
+# what the SSP's text forms (xs:double, xs:int) refuse, whatever Python's float() and int() accept
+NOT_XS = [("Real", "1_200"), ("Real", "\u0661\u0662\u0660\u0660"), ("Real", "\u0967.5"), ("Real", "infinity"),
+          ("Real", "0x10"), ("Real", "1.5\u00a0"), ("Integer", "1_200"), ("Integer", "\u0661\u0662"),
+          ("Integer", "2e1"), ("Integer", "2.0"), ("Integer", "99999999999")]
+
+
+@pytest.mark.parametrize("kind, text", NOT_XS)
+def test_only_the_ssp_text_form_of_a_number_is_one(kind, text):
+    with pytest.raises(SimulationError, match="^x: "):
+        typed_value(kind, text, "x")
+
+
+@pytest.mark.parametrize("kind, text", NOT_XS[:3] + [("Integer", "2e1")])
+def test_the_ssv_reader_reads_numbers_as_the_command_line(tmp_path, kind, text):
+    from umpcosim import ssp
+    f = tmp_path / "p.ssv"
+    f.write_text('<?xml version="1.0" encoding="UTF-8"?><ssv:ParameterSet version="1.0" name="p" '
+                 'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"><ssv:Parameters>'
+                 f'<ssv:Parameter name="x"><ssv:{kind} value="{text}"/></ssv:Parameter></ssv:Parameters>'
+                 '</ssv:ParameterSet>', encoding="utf-8")
+    with pytest.raises(ssp.SSPError, match=f"is not a {kind}"):
+        ssp.read_ssv(f)
+
+
+@pytest.mark.parametrize("command", [["run"], ["reference"], ["modes"], ["sweep", "--workers", "0"]])
+@pytest.mark.parametrize("where, text", [("--set", "platform.net_buoyancy=1_200"),
+                                         ("--set", "cable.segments=\u0661\u0660"),
+                                         ("--grid", "platform.net_buoyancy=1000,\u0661\u0662\u0660\u0660"),
+                                         ("--stop-time", "1_0"), ("--step", "\u0660.\u0660\u0665")])
+def test_numbers_are_read_alike_by_every_command(tmp_path, capsys, command, where, text):
+    if where == "--grid" and command[0] != "sweep":
+        pytest.skip("only a sweep has --grid")
+    if where in ("--stop-time", "--step") and command[0] == "modes":
+        pytest.skip("modes has no time options")
+    argv = [*command, where, text, "--out", str(tmp_path / "o")]
+    if command[0] == "sweep" and where != "--grid":
+        argv += ["--grid", "platform.net_buoyancy=1000,1100"]
+    code = _exit_status(lambda: main(argv))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "not a" in err, err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("text, hint", [("0.5m/s", "write the number alone, in m/s: 0.5"),
+                                        ("0.5 m/s", "write the number alone, in m/s: 0.5"),
+                                        ("0,5", "the decimal separator is a point: 0.5"),
+                                        ("1_200", "without digit separators: 1200"),
+                                        ("\u0661\u0662\u0660\u0660", "digits 0-9: 1200")])
+def test_a_value_that_is_almost_a_number_says_what_to_write(capsys, text, hint):
+    code = _exit_status(lambda: main(["run", "--set", f"platform.current_speed={text}", "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and hint in err, err
+    code = _exit_status(lambda: main(["run", "--stop-time", text.replace("m/s", "s"), "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and hint.replace("m/s", "s") in err, err
+
+
+@pytest.mark.parametrize("name, nearest", [("platform.net_bouyancy", "did you mean platform.net_buoyancy?"),
+                                           ("net_bouyancy", "did you mean net_buoyancy?"),
+                                           ("platfrom.net_buoyancy", "did you mean platform.net_buoyancy"),
+                                           ("cable.lenght", "did you mean cable.length?")])
+def test_a_misspelt_name_gets_the_nearest_names_not_all(capsys, name, nearest):
+    code = _exit_status(lambda: main(["run", "--set", f"{name}=1200", "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and nearest in err and len(err) < 200, err
 
 
 def test_distribute_types_and_checks_by_the_declarations():
@@ -104,6 +171,8 @@ def test_the_last_row_is_the_stop_time(tmp_path, stop, interval, expected):
     (["--output-interval", "0.07", "--stop-time", "1"], ["--output-interval 0.07 s", "0.05 s and 0.1 s"]),
     (["--step", "0.07", "--stop-time", "1"], ["--stop-time 1 s", "0.07 s", "0.98 s and 1.05 s"]),
     (["--checkpoint-every", "0.3", "--output-interval", "0.2", "--stop-time", "1"], ["--checkpoint-every 0.3 s"]),
+    (["--checkpoint-every", "1.5", "--output-interval", "1", "--stop-time", "3"],
+     ["--checkpoint-every 1.5 s is not a whole number of output intervals of 1 s", "1 s and 2 s"]),
     (["--step", "0"], ["--step", "'0'", "positive"]),
     (["--step", "-0"], ["--step", "'-0'"]),
     (["--stop-time", "nan"], ["--stop-time", "'nan'"]),

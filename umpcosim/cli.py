@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .errors import OutputError
 from .master import ALGORITHMS, SimulationError
-from .ssp import SSPError
+from .ssp import SSPError, xs_double, xs_int
 
 
 def _fmt_summary(s: dict) -> str:
@@ -77,14 +77,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _argument(cast, noun: str, ok, need: str):
-    """An argparse type: text cast to a number (else "'x' is not NOUN") that ok() accepts (else
-    "'x' must be NEED")."""
+def _argument(cast, noun: str, ok, need: str, unit: str = ""):
+    """An argparse type: text cast to a number (else "'x' is not NOUN", with a hint: ssp.xs_double
+    and ssp.xs_int, as a --set value is read) that ok() accepts (else "'x' must be NEED")."""
     def parse(text: str):
         try:
             value = cast(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+            from .runner import number_hint
+            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}{number_hint(text, unit)}") from None
         if not ok(value):
             raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
         return value
@@ -92,11 +93,11 @@ def _argument(cast, noun: str, ok, need: str):
 
 
 # the time options: positive, finite seconds; --rtol in (0, 1); --workers 0 or more
-_seconds = _argument(float, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
-                     "a positive, finite number of seconds")
-_tolerance = _argument(float, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
+_seconds = _argument(xs_double, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
+                     "a positive, finite number of seconds", "s")
+_tolerance = _argument(xs_double, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
                        "a number between 0 and 1 (exclusive)")
-_count = _argument(int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
+_count = _argument(xs_int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
 
 
 def _version() -> str:

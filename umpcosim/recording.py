@@ -40,13 +40,22 @@ def positive_seconds(name: str, value) -> float:
     return v
 
 
-def whole_steps(name: str, interval: float, h: float) -> int:
-    """interval / h when it is a whole number (to 1e-9 relative), else GridError."""
-    m = round(interval / h)
+MAX_STEPS = 2 ** 53   # the steps a grid can count exactly (t_k = t0 + k h, k a float's integer)
+
+
+def whole_steps(name: str, interval: float, h: float, unit: str = "steps") -> int:
+    """interval / h when it is a whole number (to 1e-9 relative), else GridError; `unit` names
+    what h is in the message ("steps", "output intervals"). A ratio beyond MAX_STEPS (or one that
+    overflows) is a GridError too."""
+    ratio = interval / h
+    if not ratio <= MAX_STEPS:
+        raise GridError(f"{name} {interval:g} s is {ratio:.3g} {unit} of {h:g} s, more than a run can count "
+                        f"(at most 2^53 = {MAX_STEPS:.3g}): choose a shorter time or a longer step")
+    m = round(ratio)
     if m < 1 or not math.isclose(m * h, interval, rel_tol=1e-9, abs_tol=0.0):
-        below, above = max(1, math.floor(interval / h)), max(1, math.ceil(interval / h))
+        below, above = max(1, math.floor(ratio)), max(1, math.ceil(ratio))
         options = sorted({below * h, above * h})
-        raise GridError(f"{name} {interval:g} s is not a whole number of steps of {h:g} s "
+        raise GridError(f"{name} {interval:g} s is not a whole number of {unit} of {h:g} s "
                         f"(the nearest are {' and '.join(f'{o:g} s' for o in options)})")
     return int(m)
 
@@ -95,7 +104,8 @@ class TimeGrid:
     def interval_steps(self, name: str, interval) -> int:
         """Steps in `interval` (s), which must be a whole number of output intervals (GridError
         naming `name` otherwise): where a run can be checkpointed."""
-        return self.every * whole_steps(name, positive_seconds(name, interval), self.h * self.every)
+        unit = "output intervals" if self.every > 1 else "steps"
+        return self.every * whole_steps(name, positive_seconds(name, interval), self.h * self.every, unit)
 
 
 def _output_error(message: str, cause: OSError, path) -> OutputError:

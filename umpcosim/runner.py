@@ -7,9 +7,12 @@ An output folder holds the files of one run only (`prepare_out`).
 """
 from __future__ import annotations
 
+import difflib
 import json
 import math
+import re
 import time
+import unicodedata
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -61,9 +64,11 @@ def parse_value(text: str):
     return text
 
 
-def typed_value(kind: str, value, what: str):
+def typed_value(kind: str, value, what: str, unit: str = ""):
     """value (text from the command line, or a Python value) as the FMI type `kind`; a
-    SimulationError naming `what` if it is not one."""
+    SimulationError naming `what` if it is not one. A text is read as the SSP reads its type
+    (ssp.xs_double, ssp.xs_int; a Boolean also takes yes/no, on/off in any case); `unit`, the
+    variable's, goes into the hint for a text that is not a number (number_hint)."""
     if kind == "String":
         return value if isinstance(value, str) else str(value)
     text = value.strip() if isinstance(value, str) else None
@@ -75,11 +80,26 @@ def typed_value(kind: str, value, what: str):
         if isinstance(value, (int, np.integer)) and value in (0, 1):
             return bool(value)
         raise SimulationError(f"{what}: {value!r} is not a Boolean (true/false, yes/no, on/off or 1/0)")
+    if text is not None:                 # text: exactly the SSP's text form of the type (xs:int, xs:double)
+        try:
+            number = ssp.xs_int(value) if kind == "Integer" else ssp.xs_double(value)
+        except ValueError:
+            if kind == "Integer" and _XS_INT_DIGITS.fullmatch(value.strip(" \t\r\n")):
+                raise SimulationError(f"{what}: {value!r} is outside the range of an Integer "
+                                      f"({ssp.XS_INT_RANGE[0]} to {ssp.XS_INT_RANGE[1]})") from None
+            if kind == "Integer" and _is_double(value):
+                raise SimulationError(f"{what}: {value!r} is not an Integer (a whole number: digits 0-9 with an "
+                                      "optional sign, no point or exponent)") from None
+            raise SimulationError(f"{what}: {value!r} is not a number" + (" (an Integer is expected)" if kind == "Integer"
+                                  else "") + number_hint(value, unit)) from None
+        if not math.isfinite(number):
+            raise SimulationError(f"{what}: {value!r} is not a finite number")
+        return number
     try:
-        number = float(text if text is not None else value)
+        number = float(value)
     except (TypeError, ValueError):
         number = None
-    if isinstance(value, bool) or number is None or (text is not None and text == ""):
+    if isinstance(value, bool) or number is None:
         raise SimulationError(f"{what}: {value!r} is not a number (an {kind} is expected)"
                               if kind == "Integer" else f"{what}: {value!r} is not a number")
     if kind == "Integer":
@@ -89,6 +109,38 @@ def typed_value(kind: str, value, what: str):
     if not math.isfinite(number):
         raise SimulationError(f"{what}: {value!r} is not a finite number")
     return number
+
+
+_XS_INT_DIGITS = re.compile(r"[+-]?[0-9]+")
+
+
+def _is_double(text: str) -> bool:
+    try:
+        ssp.xs_double(text)
+        return True
+    except ValueError:
+        return False
+
+
+def number_hint(text: str, unit: str = "") -> str:
+    """What to write instead of a text that is not a number, as ' (...)', or '' when nothing
+    plausible was meant: a decimal comma, digit separators, other digits than 0-9, a unit
+    written after the number."""
+    t = text.strip()
+    if not t:
+        return ""
+    unit_text = f"in {unit}" if unit not in ("", "1") else "without a unit"
+    digits = "".join(str(unicodedata.digit(c)) if c.isdigit() and not c.isascii() else c for c in t)
+    if digits != t and _is_double(digits):
+        return f" (write the digits 0-9: {digits})"
+    if "," in t and _is_double(t.replace(",", ".", 1)):
+        return f" (the decimal separator is a point: {t.replace(',', '.', 1)})"
+    if "_" in t and _is_double(t.replace("_", "")):
+        return f" (write it without digit separators: {t.replace('_', '')})"
+    m = re.fullmatch(r"([+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*([^\s0-9].*)", t)
+    if m and not re.match(r"0[xXbBoO][0-9a-fA-F]", t):
+        return f" (write the number alone, {unit_text}: {m.group(1)}, not {m.group(2)!r})"
+    return ""
 
 
 def declarations(comp: ssp.Component) -> dict[str, interface.Var]:
@@ -101,8 +153,8 @@ def check_value(system: ssp.System, inst: str, name: str, value, origin: str):
     comp = system.components[inst]
     kind = comp.connectors.get(name, ("", "Real"))[1] or "Real"
     what = f"{origin} {inst}.{name}"
-    typed = typed_value(kind, value, what)
     decl = declarations(comp).get(name)
+    typed = typed_value(kind, value, what, comp.connectors.get(name, ("", "Real", ""))[2] if decl is None else decl.unit)
     problem = decl.check(typed) if decl is not None else None
     if problem:
         raise SimulationError(f"{origin} {inst}.{name}: {problem.removeprefix('parameter ')}")
@@ -131,8 +183,8 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
             if system.components[head].connectors.get(rest, ("",))[0] != "parameter":
                 valid = sorted(n for n, (kind, *_r) in system.components[head].connectors.items()
                                if kind == "parameter")
-                raise SimulationError(f"{origin}: {head} has no parameter {rest!r}; its parameters are: "
-                                      f"{', '.join(valid)}")
+                raise SimulationError(f"{origin}: {head} has no parameter {rest!r}"
+                                      + nearest_names(rest, valid, prefix=f"{head}."))
             name = rest
         else:
             targets = [c for c, comp in system.components.items()
@@ -140,11 +192,22 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
         if not targets:
             valid = sorted({f"{c}.{n}" for c, comp in system.components.items()
                             for n, (kind, *_r) in comp.connectors.items() if kind == "parameter"})
-            raise SimulationError(f"{origin}: unknown parameter {name!r}; valid names are "
-                                  f"{', '.join(valid)} (or a bare name shared by several FMUs)")
+            bare = sorted({n.split(".", 1)[1] for n in valid})
+            raise SimulationError(f"{origin}: unknown parameter {name!r}"
+                                  + nearest_names(name, valid if "." in name else bare))
         for c in targets:
             out.setdefault(c, {})[name] = check_value(system, c, name, value, origin)
     return out
+
+
+def nearest_names(name: str, valid: list[str], prefix: str = "") -> str:
+    """'; did you mean A or B?' with the valid names nearest to a misspelt one (difflib), else
+    where the valid ones are listed; `prefix` goes before each suggestion."""
+    near = difflib.get_close_matches(name, valid, n=3, cutoff=0.6)
+    if near:
+        return "; did you mean " + " or ".join(f"{prefix}{n}" for n in near) + "?"
+    return ("; no parameter has a name like it (each FMU's parameters are listed in docs/fmus/ and its "
+            "modelDescription.xml, and a run's in its summary.json)")
 
 
 def case_parameters(case: str) -> dict[str, object]:

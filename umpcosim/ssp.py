@@ -12,6 +12,7 @@ component that has it.
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +33,43 @@ INSTANCES = {"cable": "Cable", "rotor": "Rotor", "platform": "Platform"}  # Gaus
 # variants of the system: the instances whose FMU differs from INSTANCES' (same connections)
 VARIANTS = {"turbine": {"rotor": "Turbine"}}
 START_TIME, STOP_TIME, STEP_SIZE = 0.0, 600.0, 0.05
+
+
+# The text forms of the SSP's value types (XML Schema 1.0, part 2: xs:double, xs:int,
+# xs:boolean), the one reading of a number or Boolean given as text: an SSV attribute, a --set or
+# --grid value, a time option. ASCII digits only (no digit separators, no other scripts' digits);
+# the whitespace XML collapses (space, tab, CR, LF) may surround it.
+_XS_DOUBLE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?INF|NaN")
+_XS_INT = re.compile(r"[+-]?[0-9]+")
+XS_INT_RANGE = (-2**31, 2**31 - 1)
+_XML_SPACE = " \t\r\n"
+
+
+def xs_double(text: str) -> float:
+    """The value of an xs:double's text (ValueError if it is not one; INF, -INF, NaN allowed)."""
+    t = text.strip(_XML_SPACE) if isinstance(text, str) else None
+    if t is None or not _XS_DOUBLE.fullmatch(t):
+        raise ValueError(f"{text!r} is not an xs:double")
+    return float(t)
+
+
+def xs_int(text: str) -> int:
+    """The value of an xs:int's text: ASCII digits with an optional sign, within 32 bits (ValueError)."""
+    t = text.strip(_XML_SPACE) if isinstance(text, str) else None
+    if t is None or not _XS_INT.fullmatch(t):
+        raise ValueError(f"{text!r} is not an xs:int")
+    value = int(t)
+    if not XS_INT_RANGE[0] <= value <= XS_INT_RANGE[1]:
+        raise ValueError(f"{text!r} is outside xs:int's range")
+    return value
+
+
+def xs_boolean(text: str) -> bool:
+    """The value of an xs:boolean's text: true, false, 1 or 0 (ValueError)."""
+    t = text.strip(_XML_SPACE) if isinstance(text, str) else None
+    if t not in ("true", "false", "1", "0"):
+        raise ValueError(f"{text!r} is not an xs:boolean")
+    return t in ("true", "1")
 
 
 def _vec(src, dst):
@@ -211,13 +249,11 @@ def _value(el: ET.Element, path) -> object:
         raise SSPError(f"{_where(path, el)}: missing value")
     try:
         if tag == "Real":
-            return float(raw)
+            return xs_double(raw)
         if tag == "Integer":
-            return int(raw)
+            return xs_int(raw)
         if tag == "Boolean":
-            if raw not in ("true", "false", "1", "0"):
-                raise ValueError(raw)
-            return raw in ("true", "1")
+            return xs_boolean(raw)
         if tag == "String":
             return raw
     except ValueError:
