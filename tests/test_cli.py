@@ -182,6 +182,9 @@ def test_the_last_row_is_the_stop_time(tmp_path, stop, interval, expected):
     (["--output-interval", "-1"], ["--output-interval", "'-1'"]),
     (["--checkpoint-every", "-1"], ["--checkpoint-every", "'-1'"]),
     (["--stop-time", "abc"], ["--stop-time", "'abc'"]),
+    (["--step", "5e-324", "--stop-time", "1e-323"], ["--step 4.94066e-324 s is shorter", "1e-09 s"]),
+    (["--stop-time", "1e308", "--output-interval", "1e307"], ["--stop-time 1e+308 s", "more steps", "than a run can"]),
+    (["--step", "1e307", "--stop-time", "1e308"], ["--step 1e+307 s is longer", "1e+06 s"]),
 ])
 def test_time_options_refused_in_one_line(tmp_path, capsys, args, words):
     out = tmp_path / "r"
@@ -265,6 +268,22 @@ def test_out_that_is_a_file_or_cannot_be_written(tmp_path, capsys):
     assert main(["run", "--stop-time", "1", "--out", str(ro)]) == 2
     err = capsys.readouterr().err.strip()
     assert "cannot" in err and str(ro) in err and len(err.splitlines()) == 1
+
+
+def test_a_folder_name_too_long_for_any_file_system(tmp_path, capsys):
+    out = tmp_path / ("a" * 300) / "r"
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "300 bytes" in err and "255" in err and "internal" not in err, err
+
+
+def test_a_sweep_without_dask_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)      # as if it were not installed
+    code = _exit_status(lambda: main(["sweep", "--grid", "platform.net_buoyancy=1000,1100", "--stop-time", "1",
+                                      "--out", str(tmp_path / "s")]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "pip install 'umpcosim[sweep]'" in err, err
+    assert "--workers 0" in err and not (tmp_path / "s").exists()
 
 
 def _read_only_folder(tmp_path) -> Path:
@@ -405,6 +424,22 @@ def test_a_closed_pipe_is_not_an_error(tmp_path):
     assert "Traceback" not in res.stderr and "BrokenPipe" not in res.stderr, res.stderr
     assert res.returncode == 0, res.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+@pytest.mark.parametrize("closed", [">&-", "2>&-"])
+def test_a_closed_stdout_or_stderr_is_not_an_error(tmp_path, closed):
+    """`umpcosim run >&-` and `2>&-`: what would be said there goes nowhere (no traceback, no
+    line in a result file that took the descriptor), and the run is whole."""
+    out = tmp_path / "r"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    cmd = f"{sys.executable} -m umpcosim.cli run --stop-time 1 --out {out} {closed}"
+    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env, timeout=120)
+    assert res.returncode == 0 and "Traceback" not in res.stderr + res.stdout, res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+    rows = _whole_rows(out / "results.csv")
+    assert float(rows[-1][0]) == pytest.approx(1.0) and (out / "trajectory.png").is_file()
+    if closed == "2>&-":
+        assert "final X" in res.stdout
 
 
 def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):

@@ -35,6 +35,8 @@ def _sweep(args) -> int:
     a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C.
     Re-running the same command resumes."""
     from .sweep import UNFINISHED, SweepInterrupted, SweepStopped, parse_grid, run_sweep
+    if args.workers != 0:
+        _need_dask()
     code, stop = 0, None
     try:
         rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
@@ -68,6 +70,20 @@ def _sweep(args) -> int:
         _say(f"umpcosim: {stop}", err=True)
         return code
     return 1 if failed else 0
+
+
+def _need_dask() -> None:
+    """SimulationError naming the extra to install when Dask's distributed scheduler is missing
+    (a sweep on a cluster; --workers 0 runs the cases here without it)."""
+    try:
+        import dask  # noqa: F401
+        import distributed  # noqa: F401
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] not in ("dask", "distributed"):
+            raise
+        raise SimulationError(f"umpcosim sweep runs its cases on Dask, which this Python cannot import ({e.name}): "
+                              "install the sweep extra (pip install 'umpcosim[sweep]'), or pass --workers 0 to run "
+                              "them here, one after another") from None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -355,11 +371,33 @@ def _internal_error(e: BaseException) -> int:
     return 1
 
 
+def _open_standard_streams() -> None:
+    """A standard stream closed by the caller (`umpcosim run >&-`, `2>&-`) is not an error: its
+    descriptor is opened on the null device, so that what is said there goes nowhere (and no file
+    the run opens takes descriptor 1 or 2 and receives it), and Python's stream is one again."""
+    for fd, name, mode in ((0, "stdin", os.O_RDONLY), (1, "stdout", os.O_WRONLY), (2, "stderr", os.O_WRONLY)):
+        try:
+            os.fstat(fd)
+            continue
+        except OSError:
+            pass
+        try:
+            null = os.open(os.devnull, mode)
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+            if getattr(sys, name) is None:
+                setattr(sys, name, open(fd, "r" if fd == 0 else "w", closefd=False))
+        except OSError:
+            pass
+
+
 def entry(argv=None) -> None:
     """The `umpcosim` console script: main() with Ctrl-C between steps (umpcosim.interrupt),
     then exit_process (see umpcosim.fmu.exit_process). No traceback reaches the terminal."""
     from . import interrupt
     from .fmu import exit_process
+    _open_standard_streams()
     interrupt.install()
     try:
         code = main(argv)

@@ -48,7 +48,7 @@ def end_now(code: int) -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
-        except (OSError, ValueError):
+        except (OSError, ValueError, AttributeError):    # AttributeError: None, a stream closed at the start
             pass
     os._exit(code)
 

@@ -40,6 +40,10 @@ def positive_seconds(name: str, value) -> float:
     return v
 
 
+# the macro steps a run takes: below MIN_STEP the grid's times run out of digits (and the rows of
+# 100 s out of an integer); MAX_STEP (11.6 days) is far above any step the FMUs take (the cable
+# refuses a step of more than 20000 internal steps) and far below where counting them overflows
+MIN_STEP, MAX_STEP = 1e-9, 1e6
 MAX_STEPS = 2 ** 53   # the steps a grid can count exactly (t_k = t0 + k h, k a float's integer)
 
 
@@ -49,7 +53,7 @@ def whole_steps(name: str, interval: float, h: float, unit: str = "steps") -> in
     overflows) is a GridError too."""
     ratio = interval / h
     if not ratio <= MAX_STEPS:
-        raise GridError(f"{name} {interval:g} s is {ratio:.3g} {unit} of {h:g} s, more than a run can count "
+        raise GridError(f"{name} {interval:g} s is more {unit} of {h:g} s than a run can count "
                         f"(at most 2^53 = {MAX_STEPS:.3g}): choose a shorter time or a longer step")
     m = round(ratio)
     if m < 1 or not math.isclose(m * h, interval, rel_tol=1e-9, abs_tol=0.0):
@@ -75,6 +79,9 @@ class TimeGrid:
         """Check the options and build the grid; GridError names the option that is wrong."""
         stop_name, step_name, interval_name = names
         h = positive_seconds(step_name, h)
+        if not MIN_STEP <= h <= MAX_STEP:
+            raise GridError(f"{step_name} {h:g} s is {'shorter' if h < MIN_STEP else 'longer'} than any step a run "
+                            f"takes (from {MIN_STEP:g} s to {MAX_STEP:g} s)")
         try:
             stop = float(stop)
         except (TypeError, ValueError):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
 import re
 import time
 import unicodedata
@@ -227,12 +228,19 @@ def ensure_built(quiet: bool = True) -> Path:
         raise SimulationError(str(e)) from None
 
 
+NAME_MAX = 255       # bytes in one name of a path (Linux, macOS, Windows file systems alike)
+
+
 def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
     """The output folder, made and checked writable; refused if it is a file or holds another
     run's files (RUN_FILES), unless overwrite, which removes those files first."""
     if not str(out).strip():
         raise SimulationError(f"{option} {str(out)!r}: an empty folder name")
     out = Path(out)
+    long = [part for part in out.parts if len(os.fsencode(part)) > NAME_MAX]
+    if long:
+        raise SimulationError(f"{option}: a folder name of {len(os.fsencode(long[0]))} bytes ({long[0][:20]}...); "
+                              f"a file system takes at most {NAME_MAX} per name")
     if out.exists() and not out.is_dir():
         raise SimulationError(f"{option} {out}: is a file, not a folder")
     try:
