@@ -204,6 +204,7 @@ def _exit_status(call):
 @pytest.mark.parametrize("args, words", [
     (["--set", "cable.length=-3"], ["cable.length", "-3.0", "(0, 100000] m"]),
     (["--set", "rotor.force_table=/nope.csv", "--stop-time", "1"], ["force_table", "/nope.csv"]),
+    (["--set", "rotor.force_table=/dev/zero", "--stop-time", "1"], ["force_table /dev/zero", "not a regular file"]),
     (["--rtol", "-1"], ["--rtol", "'-1'"]),
     (["--rtol", "nan"], ["--rtol", "'nan'"]),
     (["--stop-time", "0"], ["--stop-time", "'0'"]),
@@ -216,6 +217,21 @@ def test_reference_checks_like_run(tmp_path, capsys, args, words):
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and all(w in err for w in words), err
     assert time.perf_counter() - t < 10.0        # refused before it integrates (it used to run 6 s first)
+
+
+@pytest.mark.parametrize("rotor, name", [("paper", "force_table"), ("turbine", "coefficient_table")])
+def test_a_table_that_is_not_a_small_regular_file_is_refused_before_the_run(tmp_path, capsys, rotor, name):
+    """`--set rotor.force_table=/dev/zero` (or a file with a secret line): one line naming the
+    file and the row, exit 2, never a line of the file."""
+    secret = tmp_path / "secret.csv"
+    secret.write_text("0,1,2\n1,2,3\nroot:x:0:0:SECRET-LINE:/root:/bin/bash\n")
+    for path, problem in (("/dev/zero", "not a regular file"), (str(secret), "row 3 is not three numbers")):
+        out = tmp_path / f"r{len(path)}"
+        code = main(["run", "--rotor", rotor, "--set", f"rotor.{name}={path}", "--stop-time", "1", "--no-plots",
+                     "--out", str(out)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and len(err.splitlines()) == 1 and f"{name} {path}: " in err and problem in err, err
+        assert "SECRET" not in err and not (out / "results.csv").exists()
 
 
 # -- output folders --------------------------------------------------------------------------

@@ -72,3 +72,44 @@ def test_a_refused_step_leaves_the_state_as_it_was(built):
         f.set("fairlead_velocity.z", 0.0)
         assert (f.get_vector("shape[10]") == before).all()
         f.fmu.doStep(0.05, 0.05)                   # and it goes on once the input is good again
+
+
+# -- files named by parameters: regular files under a limit, errors that name the line, not its text --
+def _hostile_tables(tmp_path):
+    """(file, what the refusal says) for files no table reader may read whole or quote."""
+    import os
+    from umpcosim.physics.rotor import MAX_TABLE_BYTES
+    secret = tmp_path / "secret.csv"
+    secret.write_text("time,thrust,torque\n0,1,2\nroot:x:0:0:SECRET-LINE:/root:/bin/bash\n")
+    big = tmp_path / "big.csv"
+    with open(big, "wb") as fh:                  # sparse: no disk used, but more than the limit
+        fh.truncate(MAX_TABLE_BYTES + 1)
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)                              # opening it for reading would wait for a writer
+    return [(str(secret), "row 3 is not three numbers"), (str(big), f"{MAX_TABLE_BYTES + 1} bytes, more than"),
+            (str(fifo), "not a regular file"), ("/dev/zero", "not a regular file"), (str(tmp_path), "a folder")]
+
+
+@pytest.mark.parametrize("reader, name", [("force", "force_table"), ("coefficient", "coefficient_table")])
+def test_table_files_must_be_regular_and_small_and_are_never_quoted(tmp_path, reader, name):
+    from umpcosim.physics.rotor import RotorError, read_force_table
+    from umpcosim.physics.turbine import read_coefficient_table
+    read = read_force_table if reader == "force" else read_coefficient_table
+    for path, problem in _hostile_tables(tmp_path):
+        with pytest.raises(RotorError) as err:
+            read(path)
+        text = str(err.value)
+        assert text.startswith(f"{name} {path}: ") and problem in text and "SECRET" not in text, text
+
+
+@pytest.mark.parametrize("model, name", [("Rotor", "force_table"), ("Turbine", "coefficient_table")])
+def test_an_fmu_given_a_hostile_table_refuses_it_at_initialisation(built, tmp_path, model, name):
+    """What a host that sets the parameter sees: an error naming the file and the row, at once
+    (not a read of /dev/zero until the memory runs out), and every step refused."""
+    for path, problem in _hostile_tables(tmp_path):
+        with FmuInstance(built[model], model.lower()) as f:
+            f.initialise({name: path})
+            with pytest.raises(FMICallException):
+                f.fmu.doStep(0.0, 0.05)
+            text = f.problem()
+            assert text.startswith("[error]") and path in text and problem in text and "SECRET" not in text, f.messages

@@ -476,8 +476,8 @@ def test_one_reader_for_the_force_table_and_the_coefficient_table(tmp_path):
     for text, problem in (("0,180,150\n1,x,140\n", "force_table {}: row 2 is not three numbers (time, thrust, torque)"),
                           ("0,180,150,1\n1,200,140,1\n", "force_table {}: row 1 has 4 columns, not three"),
                           ("0,180,150\n", "force_table {}: needs at least two rows of time, thrust, torque"),
-                          ("0,180,150\n0,190,150\n", "force_table {}: time must increase strictly"),
-                          ("0,180,150\n1,nan,150\n", "force_table {}: contains non-finite values")):
+                          ("0,180,150\n0,190,150\n", "force_table {}: row 2: time must increase strictly"),
+                          ("0,180,150\n1,nan,150\n", "force_table {}: row 2 contains non-finite values")):
         path.write_text(text)
         with pytest.raises(RotorError) as err:
             read_force_table(path)

@@ -22,7 +22,10 @@ turned into a load in an arbitrary direction.
 from __future__ import annotations
 
 import csv
+import io
 import math
+import os
+import stat
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -38,19 +41,59 @@ class RotorError(ValueError):
     """Unusable rotor parameters or force table."""
 
 
+MAX_TABLE_BYTES = 16 << 20   # the largest table file read (16 MiB: a million rows of three short numbers)
+
+
+def _table_text(path: str | Path, name: str) -> str:
+    """The text of a table file, read only if it is a regular file of at most MAX_TABLE_BYTES
+    (a device, a FIFO, a folder or a larger file is refused before a byte is read, and at most
+    that many bytes are ever read); RotorError naming the parameter, the file and, for text that
+    is not UTF-8, the line. No message quotes the file's content."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    except OSError as e:
+        raise RotorError(f"{name} {path}: cannot open it ({e.strerror or e})") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            mode = info.st_mode
+            kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "a socket"
+                    if stat.S_ISSOCK(mode) else "a device")
+            raise RotorError(f"{name} {path}: {kind}, not a regular file")
+        if info.st_size > MAX_TABLE_BYTES:
+            raise RotorError(f"{name} {path}: {info.st_size} bytes, more than a table may have "
+                             f"({MAX_TABLE_BYTES} bytes, 16 MiB)")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(MAX_TABLE_BYTES + 1)
+    except OSError as e:
+        raise RotorError(f"{name} {path}: cannot read it ({e.strerror or e})") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_TABLE_BYTES:          # a file that grows, or one whose size the system does not tell
+        raise RotorError(f"{name} {path}: more than a table may have ({MAX_TABLE_BYTES} bytes, 16 MiB)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[:e.start].count(b"\n") + 1
+        raise RotorError(f"{name} {path}: not a text (CSV) file (line {line} is not UTF-8 text)") from None
+
+
 def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarray, list[int]]:
     """The rows of three numbers of a CSV file, as (k, 3), and the file's line number of each:
     blank lines and lines starting with # are skipped, the first other line may be a header.
-    RotorError naming the parameter (`name`), the file and the row for a file that is not a
-    text, a row that is not three numbers, or fewer than two rows (`columns` names the three
-    in the messages). The force table and the turbine's coefficient table are read by it;
+    RotorError naming the parameter (`name`), the file and the line ("row") for a file that is
+    not a regular text file of at most MAX_TABLE_BYTES (_table_text), a row that is not three
+    numbers, or fewer than two rows (`columns` names the three in the messages); no message
+    quotes the file. The force table and the turbine's coefficient table are read by it;
     each checks its values itself."""
     rows, lines, first = [], [], True
+    reader = csv.reader(io.StringIO(_table_text(path, name), newline=""))
+    records = []
     try:
-        with open(path, newline="") as fh:
-            records = list(enumerate(csv.reader(fh)))
-    except (UnicodeDecodeError, csv.Error) as e:
-        raise RotorError(f"{name} {path}: not a text (CSV) file ({e})") from None
+        for row in reader:
+            records.append((reader.line_num - 1, row))
+    except csv.Error as e:
+        raise RotorError(f"{name} {path}: not a text (CSV) file (line {reader.line_num}: {e})") from None
     for i, row in records:
         if not row or not "".join(row).strip() or row[0].strip().startswith("#"):
             continue
@@ -62,10 +105,10 @@ def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarra
             if first:
                 first = False
                 continue                      # the header
-            raise RotorError(f"{name} {path}: row {i + 1} is not three numbers ({columns}): {row}") from None
+            raise RotorError(f"{name} {path}: row {i + 1} is not three numbers ({columns})") from None
         first = False
         if len(values) != 3:
-            raise RotorError(f"{name} {path}: row {i + 1} has {len(values)} columns, not three ({columns}): {row}")
+            raise RotorError(f"{name} {path}: row {i + 1} has {len(values)} columns, not three ({columns})")
         rows.append(values)
         lines.append(i + 1)
     if len(rows) < 2:
@@ -76,22 +119,28 @@ def read_csv_table(path: str | Path, name: str, columns: str) -> tuple[np.ndarra
 def table_file(parameter: str, name: str, resources: str | Path | None) -> Path:
     """A table parameter's file: as given, else in the FMU's resources folder; RotorError naming
     the parameter if it is in neither (the force table and the turbine's coefficient table)."""
-    path = Path(name)
-    if not path.is_absolute() and not path.exists() and resources is not None:
-        path = Path(resources) / name
-    if not path.exists():
-        raise RotorError(f"{parameter} = {name!r}: file not found")
+    try:
+        path = Path(name)
+        if not path.is_absolute() and not path.exists() and resources is not None:
+            path = Path(resources) / name
+        if not path.exists():
+            raise RotorError(f"{parameter} = {name!r}: file not found")
+    except OSError as e:                      # a name too long for the system, ...
+        raise RotorError(f"{parameter} = {name[:80]!r}{'...' if len(name) > 80 else ''}: "
+                         f"{e.strerror or e}") from None
     return path
 
 
 def read_force_table(path: str | Path) -> np.ndarray:
     """Read a CSV of time (s), thrust (N), torque (N.m) rows (read_csv_table: a header row and #
     lines allowed); time increasing strictly. Returns (k, 3)."""
-    table, _ = read_csv_table(path, "force_table", "time, thrust, torque")
-    if not np.all(np.isfinite(table)):
-        raise RotorError(f"force_table {path}: contains non-finite values")
-    if not np.all(np.diff(table[:, 0]) > 0):
-        raise RotorError(f"force_table {path}: time must increase strictly")
+    table, lines = read_csv_table(path, "force_table", "time, thrust, torque")
+    bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
+    if len(bad):
+        raise RotorError(f"force_table {path}: row {lines[bad[0]]} contains non-finite values")
+    back = np.flatnonzero(~(np.diff(table[:, 0]) > 0))
+    if len(back):
+        raise RotorError(f"force_table {path}: row {lines[back[0] + 1]}: time must increase strictly")
     return table
 
 
