@@ -234,6 +234,54 @@ def test_a_table_that_is_not_a_small_regular_file_is_refused_before_the_run(tmp_
         assert "SECRET" not in err and not (out / "results.csv").exists()
 
 
+# -- how large, how long ---------------------------------------------------------------------
+@pytest.mark.parametrize("rotor", ["paper", "turbine"])
+def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor):
+    from umpcosim.runner import ROTORS, estimate, plan
+    out = tmp_path / "r"
+    assert main(["run", "--rotor", rotor, "--stop-time", "30", "--no-plots", "--out", str(out)]) == 0
+    system, params, grid = plan(stop_time=30.0, system_path=ROTORS[rotor])
+    est = estimate(system, params, grid)
+    assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
+    assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)
+
+
+def test_a_run_that_cannot_fit_its_folder_is_refused(tmp_path, capsys):
+    """--stop-time 1e9 at 0.05 s: 2e10 rows, tens of TB; refused before anything is written."""
+    out = tmp_path / "big"
+    assert main(["run", "--stop-time", "1e9", "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "TB to results.csv" in err and "--no-space-check" in err, err
+    assert "--output-interval" in err and not out.exists()
+
+
+def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeypatch):
+    import shutil
+    from collections import namedtuple
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**6, 10**6 - 5000, 5000))   # 5 kB free
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out)]) == 2
+    assert "more than the 5 kB free there" in capsys.readouterr().err
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out), "--no-space-check"]) == 0
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatch):
+    from umpcosim import runner
+    system, params, grid = runner.plan(stop_time=1e6, output_interval=1.0)
+    est = runner.estimate(system, params, grid)
+    assert est.large and est.rows == 1_000_001 and est.bytes > 1e9
+    assert est.text("runs/x").startswith("this run writes about ") and " GB to runs/x/results.csv (1,000,001 rows of " \
+        "133 values) and takes about " in est.text("runs/x")
+    system, params, grid = runner.plan(stop_time=600.0)
+    assert not runner.estimate(system, params, grid).large          # the baseline says nothing
+    monkeypatch.setattr(runner, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
+    assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"umpcosim: this run writes about ") and "11 rows of 133" in err[0], err
+
+
 # -- output folders --------------------------------------------------------------------------
 def test_default_output_is_under_the_current_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

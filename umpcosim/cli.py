@@ -173,6 +173,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time, a whole "
                           "number of output intervals (DIR/checkpoint.ump), so that --resume can continue a killed run")
+    run.add_argument("--no-space-check", action="store_true",
+                     help="run even if results.csv, as estimated before the run, would not fit the free space "
+                          "of --out's file system")
     run.add_argument("--resume", default=None, metavar="DIR",
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
@@ -339,7 +342,8 @@ def main(argv=None) -> int:
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
                            plots=not args.no_plots, overwrite=args.overwrite, start=args.start,
-                           system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor))
+                           system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
+                           space_check=not args.no_space_check, notify=lambda text: _say(f"umpcosim: {text}", err=True))
         _say(_fmt_summary(summary))
         return 0
     except SimulationError as e:
