@@ -234,6 +234,21 @@ def test_a_table_that_is_not_a_small_regular_file_is_refused_before_the_run(tmp_
         assert "SECRET" not in err and not (out / "results.csv").exists()
 
 
+@pytest.mark.parametrize("command", [["modes"], ["run", "--start", "equilibrium", "--stop-time", "1", "--no-plots"]])
+def test_a_buoyancy_too_small_for_the_line_is_said_so(tmp_path, capsys, command):
+    """`modes --set platform.net_buoyancy=0.5`: the platform holds up 4 cm of a 225 N line and
+    would sink onto the seabed; said so, and what works (not 'input fairlead.y ... at initialisation')."""
+    from umpcosim.physics.cable import CableModel
+    from umpcosim.physics.interface import COMPONENTS, parameters
+    cable = CableModel.from_parameters(parameters(COMPONENTS["Cable"]))
+    held, weight = 0.5 / cable.wet_weight, cable.wet_weight * cable.n * cable.l0
+    code = main([*command, "--set", "platform.net_buoyancy=0.5", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "no equilibrium clear of the seabed" in err and f"holds up only {held:.2g} m of the " in err, err
+    assert f"a net buoyancy nearer the line's wet weight ({weight:.3g} N) or more" in err and "fairlead.y" not in err, err
+
+
 # -- how large, how long ---------------------------------------------------------------------
 @pytest.mark.parametrize("rotor", ["paper", "turbine"])
 def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor):

@@ -95,9 +95,9 @@ def _mass_matrix(system: CoupledSystem) -> np.ndarray:
     return system.platform.m_body + system.platform.m_added
 
 
-def _first_guess(system: CoupledSystem) -> np.ndarray:
-    """The initial pose moved so that the fairlead sits on a straight line from the anchor along
-    the other loads' resultant, stretched by it; EquilibriumError if that resultant points down."""
+def _other_loads(system: CoupledSystem):
+    """(pose x, kinematics, force): the resultant (inertial, N) of every load on the platform
+    but the cable's, at its initial pose at rest."""
     x = system.platform.initial.copy()
     x[6:] = 0.0
     k, loads, _ = system.loads(x, system.cable.straight_line(system.platform.kinematics(x)["fairlead"]),
@@ -106,7 +106,39 @@ def _first_guess(system: CoupledSystem) -> np.ndarray:
     other = _mass_matrix(system) @ system.platform.derivative(x, loads)[6:12]
     from .physics.frames import rotation_entries
     r = np.array(rotation_entries(*x[3:6])).reshape(3, 3)
-    force = r @ other[:3]                             # inertial
+    return x, k, r @ other[:3]                        # inertial
+
+
+def _on_the_seabed(system: CoupledSystem, problem: str) -> str | None:
+    """Why the search for the equilibrium met the seabed, in the user's terms, when the platform's
+    lift cannot hold the whole line up (else None): how much of the line it holds, where the
+    fairlead would settle (a catenary touching down, docs/physics.md section 9.5) and what works."""
+    if "below the seabed" not in problem:
+        return None
+    _x, _k, force = _other_loads(system)
+    cable = system.cable
+    w = cable.wet_weight                              # N/m
+    length = cable.n * cable.l0
+    lift, pull = float(force[1]), float(math.hypot(force[0], force[2]))
+    if not (w > 0 and 0 < lift < w * length):
+        return None
+    held = lift / w                                   # m of line hanging from the fairlead
+    a = pull / w
+    height = math.sqrt(a * a + held * held) - a if a > 0 else held
+    radius = 0.5 * system.p["platform"]["diameter"]
+    where = (f"the hull (diameter {2 * radius:g} m) on it, and the model has no seabed contact for the platform"
+             if height < radius else "and the search for the equilibrium went below the seabed")
+    return (f"no equilibrium clear of the seabed: platform.net_buoyancy = {system.p['platform']['net_buoyancy']:g} N "
+            f"(with the rotor's mean loads, {lift:.3g} N up) holds up only {held:.2g} m of the {length:g} m line "
+            f"(wet weight {w:.3g} N/m, {w * length:.3g} N in all): the rest lies on the seabed and the fairlead would "
+            f"settle about {height:.2g} m above it, {where}; give the platform a net buoyancy nearer the line's "
+            f"wet weight ({w * length:.3g} N) or more")
+
+
+def _first_guess(system: CoupledSystem) -> np.ndarray:
+    """The initial pose moved so that the fairlead sits on a straight line from the anchor along
+    the other loads' resultant, stretched by it; EquilibriumError if that resultant points down."""
+    x, k, force = _other_loads(system)
     if not force[1] > 0.0:
         raise EquilibriumError(
             f"no equilibrium: the platform's net buoyancy with the rotor's mean loads is {force[1]:.6g} N "
@@ -189,8 +221,8 @@ def solve(system: CoupledSystem) -> Equilibrium:
         x = state(pose)
         r, cable_left = shape(x)
         left = float(np.abs(generalised_force(pose)).max())
-    except (ValueError, StaticsError) as e:           # out of the line's reach, no static shape
-        raise EquilibriumError(f"no equilibrium found: {e}") from None
+    except (ValueError, StaticsError) as e:           # out of the line's reach, no static shape, the seabed
+        raise EquilibriumError(_on_the_seabed(system, str(e)) or f"no equilibrium found: {e}") from None
     except (ArithmeticError, RuntimeError) as e:      # a divergent cable state on the way
         raise EquilibriumError(f"no equilibrium found: {e}") from None
     if not left <= FORCE_TOLERANCE:
