@@ -249,6 +249,25 @@ def test_a_buoyancy_too_small_for_the_line_is_said_so(tmp_path, capsys, command)
     assert f"a net buoyancy nearer the line's wet weight ({weight:.3g} N) or more" in err and "fairlead.y" not in err, err
 
 
+def test_a_rotor_too_stiff_for_the_step_is_said_so_with_a_step_that_works(tmp_path, capsys):
+    """`--rotor turbine --set rotor.rotor_diameter=30` at 0.05 s: the cable fails ("singular
+    implicit-step matrix") because the thrust follows the hub's motion too steeply for the step;
+    the line says so and suggests a step, and that step runs."""
+    import re
+    base = ["run", "--rotor", "turbine", "--set", "rotor.rotor_diameter=30", "--stop-time", "2", "--no-plots"]
+    assert main([*base, "--out", str(tmp_path / "a")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "the likely cause: the rotor's thrust" in err and "relative_inflow" in err, err
+    step = re.search(r"try --step ([0-9.e+-]+) or less", err).group(1)
+    assert float(step) < 0.05
+    assert main([*base, "--step", step, "--out", str(tmp_path / "b")]) == 0
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["status"] == "ok"
+    # a failure of the paper's rotor, whose loads barely follow the hub, gets no such hint
+    assert main(["run", "--stop-time", "2", "--set", "cable.youngs_modulus=1e6", "--no-plots",
+                 "--out", str(tmp_path / "c")]) == 1
+    assert "likely cause" not in capsys.readouterr().err
+
+
 # -- how large, how long ---------------------------------------------------------------------
 @pytest.mark.parametrize("rotor", ["paper", "turbine"])
 def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor):

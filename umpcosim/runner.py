@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import design, paths, ssp
-from .errors import SimulationError
+from .errors import SimulationError, StepFailure
 from .master import Simulation, load_system, time_grid
 from .physics import interface
 
@@ -583,16 +583,64 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
     return summary
 
 
+def coupling_hint(parameters: dict[str, dict], rotor: str, h: float) -> str | None:
+    """Why a run whose step failed probably failed, when its rotor's loads follow the hub's motion
+    (relative_inflow) too steeply for the platform's mass at the macro step h, and what works
+    (else None). The thrust T = T_max (u/U)^2 at most changes by c = 2 T_max / U per m/s of the
+    hub's surge; the loads are held over a step (an explicit coupling), which the platform's surge
+    mass m follows only for steps below about 2 m / c. (Seen with `--rotor turbine --set
+    rotor.rotor_diameter=30`: at 0.05 s the hub reaches 2 m/s in one step and the cable fails in
+    the next; at 0.01 s the run goes through, as at 0.002 s.)"""
+    try:
+        from .reference import CoupledSystem
+        system = CoupledSystem(parameters, rotor)
+        p = system.p["rotor"]
+        if not p.get("relative_inflow"):
+            return None
+        model = system.rotor
+        if rotor == "Turbine":
+            speed = model.current
+            thrust = 0.5 * model.rho * model.area * float(np.max(model.table[:, 2])) * speed ** 2
+            what = f"rotor_diameter {p['rotor_diameter']:g} m"
+        else:
+            speed = model.current
+            thrust = model.thrust0 * (1.0 + abs(model.thrust_ripple)) * (speed / model.u_ref) ** 2
+            what = f"mean_thrust {model.thrust0:g} N"
+        mass = float(system.platform.m_body[0, 0] + system.platform.m_added[0, 0])
+        stiffness = 2.0 * thrust / abs(speed)
+        limit = 2.0 * mass / stiffness
+    except (ValueError, ArithmeticError, KeyError, TypeError, ZeroDivisionError):
+        return None
+    if not (math.isfinite(limit) and h > limit):
+        return None
+    smaller = h / math.ceil(h / limit)
+    return (f"the likely cause: the rotor's thrust, up to about {_force_text(thrust)} ({what}), changes by about "
+            f"{_force_text(stiffness)} per m/s of the hub's motion (relative_inflow), too steeply for the platform's "
+            f"{mass:.4g} kg at --step {h:g} s (loads held over a step follow it below about {limit:.2g} s): "
+            f"try --step {smaller:.3g} or less, or a smaller rotor")
+
+
+def _force_text(n: float) -> str:
+    return f"{n / 1e3:.3g} kN" if abs(n) >= 1e3 else f"{n:.3g} N"
+
+
 def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
     system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
     sim = Simulation(system, overrides(system, st.case, st.sets))
     _write_record(out, st, "running")
 
     def run():
-        return sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
-                       results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
-                       checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
-                       checkpoint_every=st.checkpoint_every, resume=resume)
+        try:
+            return sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
+                           results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
+                           checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
+                           checkpoint_every=st.checkpoint_every, resume=resume)
+        except StepFailure as e:          # in the user's terms, when the coupling is the likely cause
+            hint = coupling_hint(sim.parameters, Path(system.components["rotor"].source).stem,
+                                 sim.time_grid(st.stop_time, st.step, st.output_interval).h)
+            if hint:
+                e.args = (f"{e.args[0] if e.args else e}; {hint}",)
+            raise
     try:
         return finish_run(out, st.case, run, sim.parameters, sim.time_grid(st.stop_time, st.step, st.output_interval),
                           st.algorithm, plots, units_of(system),
