@@ -482,7 +482,10 @@ def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option:
     try:
         while not where.exists() and where != where.parent:
             where = where.parent
-        free = shutil.disk_usage(where).free
+        usage = shutil.disk_usage(where)
+        if usage.total == 0:
+            return                       # a pseudo file system (sysfs, procfs): prepare_out refuses it
+        free = usage.free
         if overwrite and (out / "results.csv").is_file():
             free += (out / "results.csv").stat().st_size
     except OSError:
