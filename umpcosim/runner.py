@@ -186,7 +186,7 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
                 valid = sorted(n for n, (kind, *_r) in system.components[head].connectors.items()
                                if kind == "parameter")
                 raise SimulationError(f"{origin}: {head} has no parameter {rest!r}"
-                                      + nearest_names(rest, valid, prefix=f"{head}."))
+                                      + nearest_names(rest, valid, prefix=f"{head}.", listed=True))
             name = rest
         else:
             targets = [c for c, comp in system.components.items()
@@ -202,12 +202,15 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
     return out
 
 
-def nearest_names(name: str, valid: list[str], prefix: str = "") -> str:
+def nearest_names(name: str, valid: list[str], prefix: str = "", listed: bool = False) -> str:
     """'; did you mean A or B?' with the valid names nearest to a misspelt one (difflib), else
-    where the valid ones are listed; `prefix` goes before each suggestion."""
+    the valid ones (listed: one instance's parameters) or where they are listed; `prefix` goes
+    before each suggestion."""
     near = difflib.get_close_matches(name, valid, n=3, cutoff=0.6)
     if near:
         return "; did you mean " + " or ".join(f"{prefix}{n}" for n in near) + "?"
+    if listed:
+        return f"; its parameters are: {', '.join(valid)}"
     return ("; no parameter has a name like it (each FMU's parameters are listed in docs/fmus/ and its "
             "modelDescription.xml, and a run's in its summary.json)")
 
