@@ -411,7 +411,8 @@ def test_version(capsys):
 
 
 NASTY = ["", " ", "nan", "NaN", "inf", "-inf", "-0", "0", "-1", "1e400", "1e-400", "abc", "ü", "💥", "1,2", "=",
-         "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1"]
+         "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1", "\u0661\u0662", "0,5", "0.5m/s", "5e-324",
+         "1e308", "/dev/zero"]
 
 
 def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory, monkeypatch):
