@@ -289,6 +289,22 @@ def test_a_run_that_cannot_fit_its_folder_is_refused(tmp_path, capsys):
     assert "--output-interval" in err and not out.exists()
 
 
+def test_the_reference_estimates_and_checks_alike(tmp_path, capsys):
+    from umpcosim.reference import CoupledSystem, reference_estimate
+    from umpcosim.runner import parameter_values, plan
+    out = tmp_path / "ref"
+    assert main(["reference", "--stop-time", "5", "--no-plots", "--out", str(out)]) == 0
+    system, params, grid = plan(stop_time=5.0)
+    est = reference_estimate(CoupledSystem(parameter_values(system, params)), grid)
+    assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
+    assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)
+    capsys.readouterr()
+    assert main(["reference", "--stop-time", "1e9", "--no-plots", "--out", str(tmp_path / "big")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "TB to results.csv" in err and "--no-space-check" in err, err
+    assert not (tmp_path / "big").exists()
+
+
 def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeypatch):
     import shutil
     from collections import namedtuple

@@ -182,6 +182,9 @@ def parser() -> argparse.ArgumentParser:
                          "integrated at tight tolerance; same outputs as run")
     case_options(ref, step_help="output interval in s (default 0.05)")
     ref.add_argument("--rtol", type=_tolerance, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
+    ref.add_argument("--no-space-check", action="store_true",
+                     help="integrate even if results.csv, as estimated, would not fit the free space of --out's "
+                          "file system")
     out_options(ref, "runs/CASE_reference")
     start_option(ref)
     md = sub.add_parser("modes", help="natural periods and damping ratios about the equilibrium (modes.json)")
@@ -323,7 +326,8 @@ def main(argv=None) -> int:
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
                                     plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite,
-                                    start=args.start, rotor=args.rotor)
+                                    start=args.start, rotor=args.rotor, space_check=not args.no_space_check,
+                                    notify=lambda text: _say(f"umpcosim: {text}", err=True))
             _say(_fmt_summary(summary))
             return 0
         if args.command == "modes":

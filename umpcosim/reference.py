@@ -222,15 +222,32 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                 bar.close()
 
 
+# wall seconds of Radau: a start (the snap at t = 0 is the costly part) and a rate per simulated
+# second, measured on the baseline (60 s in 14.9 s, 600 s in 32.5 s on a 2-core machine); the
+# rows take runner.BYTES_PER_VALUE a value, as the co-simulation's
+REFERENCE_WALL = (13.0, 0.033)
+
+
+def reference_estimate(system: CoupledSystem, grid: TimeGrid):
+    """results.csv's size and the wall time of `umpcosim reference` on grid (runner.Estimate)."""
+    from .runner import BYTES_PER_VALUE, Estimate
+    names = list(system.output_row(system.initial_state()))
+    columns = 1 + len(names)
+    header = sum(len(c) + 1 for c in names) + 5
+    return Estimate(grid.n_rows, columns, header + grid.n_rows * columns * BYTES_PER_VALUE,
+                    REFERENCE_WALL[0] + (grid.stop - grid.t0) * REFERENCE_WALL[1])
+
+
 def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
                   step: float | None = None, out: str | Path | None = None, plots: bool = True,
                   rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
-                  start: str = "paper", rotor: str = "paper") -> dict:
+                  start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None) -> dict:
     """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
     (default folder runs/CASE_reference under the current folder). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
-    start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS)."""
-    from .runner import finish_run, parameter_values, plan, prepare_out, rotor_system, start_sets, units_of
+    start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS);
+    space_check and notify as in runner.run_case (reference_estimate)."""
+    from .runner import check_space, finish_run, parameter_values, plan, prepare_out, rotor_system, start_sets, units_of
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
     sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
@@ -241,7 +258,13 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
-    out = prepare_out(out if out is not None else Path("runs") / f"{case}_reference", overwrite)
+    out = out if out is not None else Path("runs") / f"{case}_reference"
+    est = reference_estimate(coupled, grid)
+    if space_check:
+        check_space(out, est, overwrite)
+    out = prepare_out(out, overwrite)
+    if notify is not None and est.large:
+        notify(est.text(out))
     algorithm = f"reference (Radau, rtol {rtol:g})"
     return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv",
                                                    progress=progress),
