@@ -35,6 +35,8 @@ def _sweep(args) -> int:
     a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C.
     Re-running the same command resumes."""
     from .sweep import UNFINISHED, SweepInterrupted, SweepStopped, parse_grid, run_sweep
+    from .runner import check_names
+    check_names(args.out)
     if args.workers != 0:
         _need_dask()
     code, stop = 0, None

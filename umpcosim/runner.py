@@ -235,16 +235,21 @@ def ensure_built(quiet: bool = True) -> Path:
 NAME_MAX = 255       # bytes in one name of a path (Linux, macOS, Windows file systems alike)
 
 
+def check_names(out: str | Path, option: str = "--out") -> None:
+    """SimulationError for a path with a name longer than a file system takes (NAME_MAX bytes)."""
+    long = [part for part in Path(out).parts if len(os.fsencode(part)) > NAME_MAX]
+    if long:
+        raise SimulationError(f"{option}: a folder name of {len(os.fsencode(long[0]))} bytes ({long[0][:20]}...); "
+                              f"a file system takes at most {NAME_MAX} per name")
+
+
 def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
     """The output folder, made and checked writable; refused if it is a file or holds another
     run's files (RUN_FILES), unless overwrite, which removes those files first."""
     if not str(out).strip():
         raise SimulationError(f"{option} {str(out)!r}: an empty folder name")
     out = Path(out)
-    long = [part for part in out.parts if len(os.fsencode(part)) > NAME_MAX]
-    if long:
-        raise SimulationError(f"{option}: a folder name of {len(os.fsencode(long[0]))} bytes ({long[0][:20]}...); "
-                              f"a file system takes at most {NAME_MAX} per name")
+    check_names(out, option)
     if out.exists() and not out.is_dir():
         raise SimulationError(f"{option} {out}: is a file, not a folder")
     try:
