@@ -44,10 +44,77 @@ def test_values_that_are_not_of_the_declared_type_are_refused(kind, text):
 
 def test_integers_and_reals():
     assert typed_value("Integer", "20", "x") == 20 and type(typed_value("Integer", "20", "x")) is int
-    assert typed_value("Integer", "2e1", "x") == 20
+    assert typed_value("Integer", "+20", "x") == 20
     assert typed_value("Real", "-0", "x") == 0.0 and math.copysign(1, typed_value("Real", "-0", "x")) < 0
     assert typed_value("Real", "1e-300", "x") == 1e-300
     assert typed_value("String", "a,b", "x") == "a,b"
+
+
+# what the SSP's text forms (xs:double, xs:int) refuse, whatever Python's float() and int() accept
+NOT_XS = [("Real", "1_200"), ("Real", "\u0661\u0662\u0660\u0660"), ("Real", "\u0967.5"), ("Real", "infinity"),
+          ("Real", "0x10"), ("Real", "1.5\u00a0"), ("Integer", "1_200"), ("Integer", "\u0661\u0662"),
+          ("Integer", "2e1"), ("Integer", "2.0"), ("Integer", "99999999999")]
+
+
+@pytest.mark.parametrize("kind, text", NOT_XS)
+def test_only_the_ssp_text_form_of_a_number_is_one(kind, text):
+    with pytest.raises(SimulationError, match="^x: "):
+        typed_value(kind, text, "x")
+
+
+@pytest.mark.parametrize("kind, text", NOT_XS[:3] + [("Integer", "2e1")])
+def test_the_ssv_reader_reads_numbers_as_the_command_line(tmp_path, kind, text):
+    from umpcosim import ssp
+    f = tmp_path / "p.ssv"
+    f.write_text('<?xml version="1.0" encoding="UTF-8"?><ssv:ParameterSet version="1.0" name="p" '
+                 'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"><ssv:Parameters>'
+                 f'<ssv:Parameter name="x"><ssv:{kind} value="{text}"/></ssv:Parameter></ssv:Parameters>'
+                 '</ssv:ParameterSet>', encoding="utf-8")
+    with pytest.raises(ssp.SSPError, match=f"is not a {kind}"):
+        ssp.read_ssv(f)
+
+
+@pytest.mark.parametrize("command", [["run"], ["reference"], ["modes"], ["sweep", "--workers", "0"]])
+@pytest.mark.parametrize("where, text", [("--set", "platform.net_buoyancy=1_200"),
+                                         ("--set", "cable.segments=\u0661\u0660"),
+                                         ("--grid", "platform.net_buoyancy=1000,\u0661\u0662\u0660\u0660"),
+                                         ("--stop-time", "1_0"), ("--step", "\u0660.\u0660\u0665")])
+def test_numbers_are_read_alike_by_every_command(tmp_path, capsys, command, where, text):
+    if where == "--grid" and command[0] != "sweep":
+        pytest.skip("only a sweep has --grid")
+    if where in ("--stop-time", "--step") and command[0] == "modes":
+        pytest.skip("modes has no time options")
+    argv = [*command, where, text, "--out", str(tmp_path / "o")]
+    if command[0] == "sweep" and where != "--grid":
+        argv += ["--grid", "platform.net_buoyancy=1000,1100"]
+    code = _exit_status(lambda: main(argv))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "not a" in err, err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("text, hint", [("0.5m/s", "write the number alone, in m/s: 0.5"),
+                                        ("0.5 m/s", "write the number alone, in m/s: 0.5"),
+                                        ("0,5", "the decimal separator is a point: 0.5"),
+                                        ("1_200", "without digit separators: 1200"),
+                                        ("\u0661\u0662\u0660\u0660", "digits 0-9: 1200")])
+def test_a_value_that_is_almost_a_number_says_what_to_write(capsys, text, hint):
+    code = _exit_status(lambda: main(["run", "--set", f"platform.current_speed={text}", "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and hint in err, err
+    code = _exit_status(lambda: main(["run", "--stop-time", text.replace("m/s", "s"), "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and hint.replace("m/s", "s") in err, err
+
+
+@pytest.mark.parametrize("name, nearest", [("platform.net_bouyancy", "did you mean platform.net_buoyancy?"),
+                                           ("net_bouyancy", "did you mean net_buoyancy?"),
+                                           ("platfrom.net_buoyancy", "did you mean platform.net_buoyancy"),
+                                           ("cable.lenght", "did you mean cable.length?")])
+def test_a_misspelt_name_gets_the_nearest_names_not_all(capsys, name, nearest):
+    code = _exit_status(lambda: main(["run", "--set", f"{name}=1200", "--no-plots"]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and nearest in err and len(err) < 200, err
 
 
 def test_distribute_types_and_checks_by_the_declarations():
@@ -104,6 +171,8 @@ def test_the_last_row_is_the_stop_time(tmp_path, stop, interval, expected):
     (["--output-interval", "0.07", "--stop-time", "1"], ["--output-interval 0.07 s", "0.05 s and 0.1 s"]),
     (["--step", "0.07", "--stop-time", "1"], ["--stop-time 1 s", "0.07 s", "0.98 s and 1.05 s"]),
     (["--checkpoint-every", "0.3", "--output-interval", "0.2", "--stop-time", "1"], ["--checkpoint-every 0.3 s"]),
+    (["--checkpoint-every", "1.5", "--output-interval", "1", "--stop-time", "3"],
+     ["--checkpoint-every 1.5 s is not a whole number of output intervals of 1 s", "1 s and 2 s"]),
     (["--step", "0"], ["--step", "'0'", "positive"]),
     (["--step", "-0"], ["--step", "'-0'"]),
     (["--stop-time", "nan"], ["--stop-time", "'nan'"]),
@@ -113,6 +182,9 @@ def test_the_last_row_is_the_stop_time(tmp_path, stop, interval, expected):
     (["--output-interval", "-1"], ["--output-interval", "'-1'"]),
     (["--checkpoint-every", "-1"], ["--checkpoint-every", "'-1'"]),
     (["--stop-time", "abc"], ["--stop-time", "'abc'"]),
+    (["--step", "5e-324", "--stop-time", "1e-323"], ["--step 4.94066e-324 s is shorter", "1e-09 s"]),
+    (["--stop-time", "1e308", "--output-interval", "1e307"], ["--stop-time 1e+308 s", "more steps", "than a run can"]),
+    (["--step", "1e307", "--stop-time", "1e308"], ["--step 1e+307 s is longer", "1e+06 s"]),
 ])
 def test_time_options_refused_in_one_line(tmp_path, capsys, args, words):
     out = tmp_path / "r"
@@ -132,6 +204,7 @@ def _exit_status(call):
 @pytest.mark.parametrize("args, words", [
     (["--set", "cable.length=-3"], ["cable.length", "-3.0", "(0, 100000] m"]),
     (["--set", "rotor.force_table=/nope.csv", "--stop-time", "1"], ["force_table", "/nope.csv"]),
+    (["--set", "rotor.force_table=/dev/zero", "--stop-time", "1"], ["force_table /dev/zero", "not a regular file"]),
     (["--rtol", "-1"], ["--rtol", "'-1'"]),
     (["--rtol", "nan"], ["--rtol", "'nan'"]),
     (["--stop-time", "0"], ["--stop-time", "'0'"]),
@@ -144,6 +217,119 @@ def test_reference_checks_like_run(tmp_path, capsys, args, words):
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and all(w in err for w in words), err
     assert time.perf_counter() - t < 10.0        # refused before it integrates (it used to run 6 s first)
+
+
+@pytest.mark.parametrize("rotor, name", [("paper", "force_table"), ("turbine", "coefficient_table")])
+def test_a_table_that_is_not_a_small_regular_file_is_refused_before_the_run(tmp_path, capsys, rotor, name):
+    """`--set rotor.force_table=/dev/zero` (or a file with a secret line): one line naming the
+    file and the row, exit 2, never a line of the file."""
+    secret = tmp_path / "secret.csv"
+    secret.write_text("0,1,2\n1,2,3\nroot:x:0:0:SECRET-LINE:/root:/bin/bash\n")
+    for path, problem in (("/dev/zero", "not a regular file"), (str(secret), "row 3 is not three numbers")):
+        out = tmp_path / f"r{len(path)}"
+        code = main(["run", "--rotor", rotor, "--set", f"rotor.{name}={path}", "--stop-time", "1", "--no-plots",
+                     "--out", str(out)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and len(err.splitlines()) == 1 and f"{name} {path}: " in err and problem in err, err
+        assert "SECRET" not in err and not (out / "results.csv").exists()
+
+
+@pytest.mark.parametrize("command", [["modes"], ["run", "--start", "equilibrium", "--stop-time", "1", "--no-plots"]])
+def test_a_buoyancy_too_small_for_the_line_is_said_so(tmp_path, capsys, command):
+    """`modes --set platform.net_buoyancy=0.5`: the platform holds up 4 cm of a 225 N line and
+    would sink onto the seabed; said so, and what works (not 'input fairlead.y ... at initialisation')."""
+    from umpcosim.physics.cable import CableModel
+    from umpcosim.physics.interface import COMPONENTS, parameters
+    cable = CableModel.from_parameters(parameters(COMPONENTS["Cable"]))
+    held, weight = 0.5 / cable.wet_weight, cable.wet_weight * cable.n * cable.l0
+    code = main([*command, "--set", "platform.net_buoyancy=0.5", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "no equilibrium clear of the seabed" in err and f"holds up only {held:.2g} m of the " in err, err
+    assert f"a net buoyancy nearer the line's wet weight ({weight:.3g} N) or more" in err and "fairlead.y" not in err, err
+
+
+def test_a_rotor_too_stiff_for_the_step_is_said_so_with_a_step_that_works(tmp_path, capsys):
+    """`--rotor turbine --set rotor.rotor_diameter=30` at 0.05 s: the cable fails ("singular
+    implicit-step matrix") because the thrust follows the hub's motion too steeply for the step;
+    the line says so and suggests a step, and that step runs."""
+    import re
+    base = ["run", "--rotor", "turbine", "--set", "rotor.rotor_diameter=30", "--stop-time", "2", "--no-plots"]
+    assert main([*base, "--out", str(tmp_path / "a")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "the likely cause: the rotor's thrust" in err and "relative_inflow" in err, err
+    step = re.search(r"try --step ([0-9.e+-]+) or less", err).group(1)
+    assert float(step) < 0.05
+    assert main([*base, "--step", step, "--out", str(tmp_path / "b")]) == 0
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["status"] == "ok"
+    # a failure of the paper's rotor, whose loads barely follow the hub, gets no such hint
+    assert main(["run", "--stop-time", "2", "--set", "cable.youngs_modulus=1e6", "--no-plots",
+                 "--out", str(tmp_path / "c")]) == 1
+    assert "likely cause" not in capsys.readouterr().err
+
+
+# -- how large, how long ---------------------------------------------------------------------
+@pytest.mark.parametrize("rotor", ["paper", "turbine"])
+def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor):
+    from umpcosim.runner import ROTORS, estimate, plan
+    out = tmp_path / "r"
+    assert main(["run", "--rotor", rotor, "--stop-time", "30", "--no-plots", "--out", str(out)]) == 0
+    system, params, grid = plan(stop_time=30.0, system_path=ROTORS[rotor])
+    est = estimate(system, params, grid)
+    assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
+    assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)
+
+
+def test_a_run_that_cannot_fit_its_folder_is_refused(tmp_path, capsys):
+    """--stop-time 1e9 at 0.05 s: 2e10 rows, tens of TB; refused before anything is written."""
+    out = tmp_path / "big"
+    assert main(["run", "--stop-time", "1e9", "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "TB to results.csv" in err and "--no-space-check" in err, err
+    assert "--output-interval" in err and not out.exists()
+
+
+def test_the_reference_estimates_and_checks_alike(tmp_path, capsys):
+    from umpcosim.reference import CoupledSystem, reference_estimate
+    from umpcosim.runner import parameter_values, plan
+    out = tmp_path / "ref"
+    assert main(["reference", "--stop-time", "5", "--no-plots", "--out", str(out)]) == 0
+    system, params, grid = plan(stop_time=5.0)
+    est = reference_estimate(CoupledSystem(parameter_values(system, params)), grid)
+    assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
+    assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)
+    capsys.readouterr()
+    assert main(["reference", "--stop-time", "1e9", "--no-plots", "--out", str(tmp_path / "big")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "TB to results.csv" in err and "--no-space-check" in err, err
+    assert not (tmp_path / "big").exists()
+
+
+def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeypatch):
+    import shutil
+    from collections import namedtuple
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**6, 10**6 - 5000, 5000))   # 5 kB free
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out)]) == 2
+    assert "more than the 5 kB free there" in capsys.readouterr().err
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out), "--no-space-check"]) == 0
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatch):
+    from umpcosim import runner
+    system, params, grid = runner.plan(stop_time=1e6, output_interval=1.0)
+    est = runner.estimate(system, params, grid)
+    assert est.large and est.rows == 1_000_001 and est.bytes > 1e9
+    assert est.text("runs/x").startswith("this run writes about ") and " GB to runs/x/results.csv (1,000,001 rows of " \
+        "133 values) and takes about " in est.text("runs/x")
+    system, params, grid = runner.plan(stop_time=600.0)
+    assert not runner.estimate(system, params, grid).large          # the baseline says nothing
+    monkeypatch.setattr(runner, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
+    assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"umpcosim: this run writes about ") and "11 rows of 133" in err[0], err
 
 
 # -- output folders --------------------------------------------------------------------------
@@ -198,6 +384,24 @@ def test_out_that_is_a_file_or_cannot_be_written(tmp_path, capsys):
     assert "cannot" in err and str(ro) in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.parametrize("command", [["run"], ["reference"], ["modes"],
+                                     ["sweep", "--grid", "platform.net_buoyancy=1000,1100", "--workers", "0"]])
+def test_a_folder_name_too_long_for_any_file_system(tmp_path, capsys, command):
+    out = tmp_path / ("a" * 300) / "r"
+    code = _exit_status(lambda: main([*command, "--out", str(out)] + (["--stop-time", "1"] if command[0] != "modes" else [])))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "300 bytes" in err and "255" in err, err
+
+
+def test_a_sweep_without_dask_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)      # as if it were not installed
+    code = _exit_status(lambda: main(["sweep", "--grid", "platform.net_buoyancy=1000,1100", "--stop-time", "1",
+                                      "--out", str(tmp_path / "s")]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "pip install 'umpcosim[sweep]'" in err, err
+    assert "--workers 0" in err and not (tmp_path / "s").exists()
+
+
 def _read_only_folder(tmp_path) -> Path:
     """A folder this process cannot write into: a chmod 555 one, or (as root, whom permission
     bits do not stop) a folder of the kernel's sysfs."""
@@ -225,7 +429,8 @@ def test_version(capsys):
 
 
 NASTY = ["", " ", "nan", "NaN", "inf", "-inf", "-0", "0", "-1", "1e400", "1e-400", "abc", "ü", "💥", "1,2", "=",
-         "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1"]
+         "0x10", "1_000", "\t", "--", "-", "None", "true", "0.05", "0.1", "1", "\u0661\u0662", "0,5", "0.5m/s", "5e-324",
+         "1e308", "/dev/zero"]
 
 
 def test_nasty_command_lines_give_a_status_and_at_most_one_line(tmp_path_factory, monkeypatch):
@@ -336,6 +541,22 @@ def test_a_closed_pipe_is_not_an_error(tmp_path):
     assert "Traceback" not in res.stderr and "BrokenPipe" not in res.stderr, res.stderr
     assert res.returncode == 0, res.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+@pytest.mark.parametrize("closed", [">&-", "2>&-"])
+def test_a_closed_stdout_or_stderr_is_not_an_error(tmp_path, closed):
+    """`umpcosim run >&-` and `2>&-`: what would be said there goes nowhere (no traceback, no
+    line in a result file that took the descriptor), and the run is whole."""
+    out = tmp_path / "r"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    cmd = f"{sys.executable} -m umpcosim.cli run --stop-time 1 --out {out} {closed}"
+    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env, timeout=120)
+    assert res.returncode == 0 and "Traceback" not in res.stderr + res.stdout, res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+    rows = _whole_rows(out / "results.csv")
+    assert float(rows[-1][0]) == pytest.approx(1.0) and (out / "trajectory.png").is_file()
+    if closed == "2>&-":
+        assert "final X" in res.stdout
 
 
 def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .errors import OutputError
 from .master import ALGORITHMS, SimulationError
-from .ssp import SSPError
+from .ssp import SSPError, xs_double, xs_int
 
 
 def _fmt_summary(s: dict) -> str:
@@ -35,6 +35,10 @@ def _sweep(args) -> int:
     a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C.
     Re-running the same command resumes."""
     from .sweep import UNFINISHED, SweepInterrupted, SweepStopped, parse_grid, run_sweep
+    from .runner import check_names
+    check_names(args.out)
+    if args.workers != 0:
+        _need_dask()
     code, stop = 0, None
     try:
         rows = run_sweep(parse_grid(args.grid), out=args.out, case=args.case, sets=args.set, stop_time=args.stop_time,
@@ -70,6 +74,20 @@ def _sweep(args) -> int:
     return 1 if failed else 0
 
 
+def _need_dask() -> None:
+    """SimulationError naming the extra to install when Dask's distributed scheduler is missing
+    (a sweep on a cluster; --workers 0 runs the cases here without it)."""
+    try:
+        import dask  # noqa: F401
+        import distributed  # noqa: F401
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] not in ("dask", "distributed"):
+            raise
+        raise SimulationError(f"umpcosim sweep runs its cases on Dask, which this Python cannot import ({e.name}): "
+                              "install the sweep extra (pip install 'umpcosim[sweep]'), or pass --workers 0 to run "
+                              "them here, one after another") from None
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error in one line (and exit status 2)."""
 
@@ -77,14 +95,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _argument(cast, noun: str, ok, need: str):
-    """An argparse type: text cast to a number (else "'x' is not NOUN") that ok() accepts (else
-    "'x' must be NEED")."""
+def _argument(cast, noun: str, ok, need: str, unit: str = ""):
+    """An argparse type: text cast to a number (else "'x' is not NOUN", with a hint: ssp.xs_double
+    and ssp.xs_int, as a --set value is read) that ok() accepts (else "'x' must be NEED")."""
     def parse(text: str):
         try:
             value = cast(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+            from .runner import number_hint
+            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}{number_hint(text, unit)}") from None
         if not ok(value):
             raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
         return value
@@ -92,11 +111,11 @@ def _argument(cast, noun: str, ok, need: str):
 
 
 # the time options: positive, finite seconds; --rtol in (0, 1); --workers 0 or more
-_seconds = _argument(float, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
-                     "a positive, finite number of seconds")
-_tolerance = _argument(float, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
+_seconds = _argument(xs_double, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
+                     "a positive, finite number of seconds", "s")
+_tolerance = _argument(xs_double, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
                        "a number between 0 and 1 (exclusive)")
-_count = _argument(int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
+_count = _argument(xs_int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
 
 
 def _version() -> str:
@@ -156,12 +175,18 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time, a whole "
                           "number of output intervals (DIR/checkpoint.ump), so that --resume can continue a killed run")
+    run.add_argument("--no-space-check", action="store_true",
+                     help="run even if results.csv, as estimated before the run, would not fit the free space "
+                          "of --out's file system")
     run.add_argument("--resume", default=None, metavar="DIR",
                      help="continue the checkpointed run in DIR (its own settings; other options ignored)")
     ref = sub.add_parser("reference", help="the same case as one ODE in one process (no FMI), "
                          "integrated at tight tolerance; same outputs as run")
     case_options(ref, step_help="output interval in s (default 0.05)")
     ref.add_argument("--rtol", type=_tolerance, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
+    ref.add_argument("--no-space-check", action="store_true",
+                     help="integrate even if results.csv, as estimated, would not fit the free space of --out's "
+                          "file system")
     out_options(ref, "runs/CASE_reference")
     start_option(ref)
     md = sub.add_parser("modes", help="natural periods and damping ratios about the equilibrium (modes.json)")
@@ -303,7 +328,8 @@ def main(argv=None) -> int:
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
                                     plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite,
-                                    start=args.start, rotor=args.rotor)
+                                    start=args.start, rotor=args.rotor, space_check=not args.no_space_check,
+                                    notify=lambda text: _say(f"umpcosim: {text}", err=True))
             _say(_fmt_summary(summary))
             return 0
         if args.command == "modes":
@@ -322,7 +348,8 @@ def main(argv=None) -> int:
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
                            plots=not args.no_plots, overwrite=args.overwrite, start=args.start,
-                           system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor))
+                           system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
+                           space_check=not args.no_space_check, notify=lambda text: _say(f"umpcosim: {text}", err=True))
         _say(_fmt_summary(summary))
         return 0
     except SimulationError as e:
@@ -354,11 +381,33 @@ def _internal_error(e: BaseException) -> int:
     return 1
 
 
+def _open_standard_streams() -> None:
+    """A standard stream closed by the caller (`umpcosim run >&-`, `2>&-`) is not an error: its
+    descriptor is opened on the null device, so that what is said there goes nowhere (and no file
+    the run opens takes descriptor 1 or 2 and receives it), and Python's stream is one again."""
+    for fd, name, mode in ((0, "stdin", os.O_RDONLY), (1, "stdout", os.O_WRONLY), (2, "stderr", os.O_WRONLY)):
+        try:
+            os.fstat(fd)
+            continue
+        except OSError:
+            pass
+        try:
+            null = os.open(os.devnull, mode)
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+            if getattr(sys, name) is None:
+                setattr(sys, name, open(fd, "r" if fd == 0 else "w", closefd=False))
+        except OSError:
+            pass
+
+
 def entry(argv=None) -> None:
     """The `umpcosim` console script: main() with Ctrl-C between steps (umpcosim.interrupt),
     then exit_process (see umpcosim.fmu.exit_process). No traceback reaches the terminal."""
     from . import interrupt
     from .fmu import exit_process
+    _open_standard_streams()
     interrupt.install()
     try:
         code = main(argv)

@@ -7,16 +7,21 @@ An output folder holds the files of one run only (`prepare_out`).
 """
 from __future__ import annotations
 
+import difflib
 import json
 import math
+import os
+import re
+import shutil
 import time
+import unicodedata
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from . import design, paths, ssp
-from .errors import SimulationError
+from .errors import SimulationError, StepFailure
 from .master import Simulation, load_system, time_grid
 from .physics import interface
 
@@ -61,9 +66,11 @@ def parse_value(text: str):
     return text
 
 
-def typed_value(kind: str, value, what: str):
+def typed_value(kind: str, value, what: str, unit: str = ""):
     """value (text from the command line, or a Python value) as the FMI type `kind`; a
-    SimulationError naming `what` if it is not one."""
+    SimulationError naming `what` if it is not one. A text is read as the SSP reads its type
+    (ssp.xs_double, ssp.xs_int; a Boolean also takes yes/no, on/off in any case); `unit`, the
+    variable's, goes into the hint for a text that is not a number (number_hint)."""
     if kind == "String":
         return value if isinstance(value, str) else str(value)
     text = value.strip() if isinstance(value, str) else None
@@ -75,11 +82,26 @@ def typed_value(kind: str, value, what: str):
         if isinstance(value, (int, np.integer)) and value in (0, 1):
             return bool(value)
         raise SimulationError(f"{what}: {value!r} is not a Boolean (true/false, yes/no, on/off or 1/0)")
+    if text is not None:                 # text: exactly the SSP's text form of the type (xs:int, xs:double)
+        try:
+            number = ssp.xs_int(value) if kind == "Integer" else ssp.xs_double(value)
+        except ValueError:
+            if kind == "Integer" and _XS_INT_DIGITS.fullmatch(value.strip(" \t\r\n")):
+                raise SimulationError(f"{what}: {value!r} is outside the range of an Integer "
+                                      f"({ssp.XS_INT_RANGE[0]} to {ssp.XS_INT_RANGE[1]})") from None
+            if kind == "Integer" and _is_double(value):
+                raise SimulationError(f"{what}: {value!r} is not an Integer (a whole number: digits 0-9 with an "
+                                      "optional sign, no point or exponent)") from None
+            raise SimulationError(f"{what}: {value!r} is not a number" + (" (an Integer is expected)" if kind == "Integer"
+                                  else "") + number_hint(value, unit)) from None
+        if not math.isfinite(number):
+            raise SimulationError(f"{what}: {value!r} is not a finite number")
+        return number
     try:
-        number = float(text if text is not None else value)
+        number = float(value)
     except (TypeError, ValueError):
         number = None
-    if isinstance(value, bool) or number is None or (text is not None and text == ""):
+    if isinstance(value, bool) or number is None:
         raise SimulationError(f"{what}: {value!r} is not a number (an {kind} is expected)"
                               if kind == "Integer" else f"{what}: {value!r} is not a number")
     if kind == "Integer":
@@ -89,6 +111,38 @@ def typed_value(kind: str, value, what: str):
     if not math.isfinite(number):
         raise SimulationError(f"{what}: {value!r} is not a finite number")
     return number
+
+
+_XS_INT_DIGITS = re.compile(r"[+-]?[0-9]+")
+
+
+def _is_double(text: str) -> bool:
+    try:
+        ssp.xs_double(text)
+        return True
+    except ValueError:
+        return False
+
+
+def number_hint(text: str, unit: str = "") -> str:
+    """What to write instead of a text that is not a number, as ' (...)', or '' when nothing
+    plausible was meant: a decimal comma, digit separators, other digits than 0-9, a unit
+    written after the number."""
+    t = text.strip()
+    if not t:
+        return ""
+    unit_text = f"in {unit}" if unit not in ("", "1") else "without a unit"
+    digits = "".join(str(unicodedata.digit(c)) if c.isdigit() and not c.isascii() else c for c in t)
+    if digits != t and _is_double(digits):
+        return f" (write the digits 0-9: {digits})"
+    if "," in t and _is_double(t.replace(",", ".", 1)):
+        return f" (the decimal separator is a point: {t.replace(',', '.', 1)})"
+    if "_" in t and _is_double(t.replace("_", "")):
+        return f" (write it without digit separators: {t.replace('_', '')})"
+    m = re.fullmatch(r"([+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*([^\s0-9].*)", t)
+    if m and not re.match(r"0[xXbBoO][0-9a-fA-F]", t):
+        return f" (write the number alone, {unit_text}: {m.group(1)}, not {m.group(2)!r})"
+    return ""
 
 
 def declarations(comp: ssp.Component) -> dict[str, interface.Var]:
@@ -101,8 +155,8 @@ def check_value(system: ssp.System, inst: str, name: str, value, origin: str):
     comp = system.components[inst]
     kind = comp.connectors.get(name, ("", "Real"))[1] or "Real"
     what = f"{origin} {inst}.{name}"
-    typed = typed_value(kind, value, what)
     decl = declarations(comp).get(name)
+    typed = typed_value(kind, value, what, comp.connectors.get(name, ("", "Real", ""))[2] if decl is None else decl.unit)
     problem = decl.check(typed) if decl is not None else None
     if problem:
         raise SimulationError(f"{origin} {inst}.{name}: {problem.removeprefix('parameter ')}")
@@ -131,8 +185,8 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
             if system.components[head].connectors.get(rest, ("",))[0] != "parameter":
                 valid = sorted(n for n, (kind, *_r) in system.components[head].connectors.items()
                                if kind == "parameter")
-                raise SimulationError(f"{origin}: {head} has no parameter {rest!r}; its parameters are: "
-                                      f"{', '.join(valid)}")
+                raise SimulationError(f"{origin}: {head} has no parameter {rest!r}"
+                                      + nearest_names(rest, valid, prefix=f"{head}.", listed=True))
             name = rest
         else:
             targets = [c for c, comp in system.components.items()
@@ -140,11 +194,25 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
         if not targets:
             valid = sorted({f"{c}.{n}" for c, comp in system.components.items()
                             for n, (kind, *_r) in comp.connectors.items() if kind == "parameter"})
-            raise SimulationError(f"{origin}: unknown parameter {name!r}; valid names are "
-                                  f"{', '.join(valid)} (or a bare name shared by several FMUs)")
+            bare = sorted({n.split(".", 1)[1] for n in valid})
+            raise SimulationError(f"{origin}: unknown parameter {name!r}"
+                                  + nearest_names(name, valid if "." in name else bare))
         for c in targets:
             out.setdefault(c, {})[name] = check_value(system, c, name, value, origin)
     return out
+
+
+def nearest_names(name: str, valid: list[str], prefix: str = "", listed: bool = False) -> str:
+    """'; did you mean A or B?' with the valid names nearest to a misspelt one (difflib), else
+    the valid ones (listed: one instance's parameters) or where they are listed; `prefix` goes
+    before each suggestion."""
+    near = difflib.get_close_matches(name, valid, n=3, cutoff=0.6)
+    if near:
+        return "; did you mean " + " or ".join(f"{prefix}{n}" for n in near) + "?"
+    if listed:
+        return f"; its parameters are: {', '.join(valid)}"
+    return ("; no parameter has a name like it (each FMU's parameters are listed in docs/fmus/ and its "
+            "modelDescription.xml, and a run's in its summary.json)")
 
 
 def case_parameters(case: str) -> dict[str, object]:
@@ -164,12 +232,24 @@ def ensure_built(quiet: bool = True) -> Path:
         raise SimulationError(str(e)) from None
 
 
+NAME_MAX = 255       # bytes in one name of a path (Linux, macOS, Windows file systems alike)
+
+
+def check_names(out: str | Path, option: str = "--out") -> None:
+    """SimulationError for a path with a name longer than a file system takes (NAME_MAX bytes)."""
+    long = [part for part in Path(out).parts if len(os.fsencode(part)) > NAME_MAX]
+    if long:
+        raise SimulationError(f"{option}: a folder name of {len(os.fsencode(long[0]))} bytes ({long[0][:20]}...); "
+                              f"a file system takes at most {NAME_MAX} per name")
+
+
 def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
     """The output folder, made and checked writable; refused if it is a file or holds another
     run's files (RUN_FILES), unless overwrite, which removes those files first."""
     if not str(out).strip():
         raise SimulationError(f"{option} {str(out)!r}: an empty folder name")
     out = Path(out)
+    check_names(out, option)
     if out.exists() and not out.is_dir():
         raise SimulationError(f"{option} {out}: is a file, not a folder")
     try:
@@ -343,11 +423,93 @@ class RunSettings:
         return cls(**{**data, "sets": tuple(data.get("sets") or ())})
 
 
+# What a run costs, to say before it starts (docs/outputs.md, "How large, how long"). Measured on
+# full 600 s runs at 0.05 s (12001 rows) on a 2-core machine: results.csv's values (C's %.12g, a
+# comma or newline each) take 15.25 bytes on average (the baseline, 133 columns: 24.35 MB;
+# the turbine, 138: 15.6; 100 cable segments: 15.25; a row a second: 15.2); a step takes
+# 0.17-0.19 ms of wall time (the baseline), 0.28 ms with the turbine, 0.40 ms with 100 segments.
+BYTES_PER_VALUE = 15.3
+STEP_SECONDS = (1.5e-4, 2.5e-6)      # wall seconds a step: fixed, and per cable segment (the paper's rotor)
+TURBINE_STEP_FACTOR = 1.5
+LARGE_BYTES, LARGE_SECONDS = 1e9, 600.0   # an estimate above either is said before the run
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will write and take, estimated before it starts (estimate())."""
+
+    rows: int
+    columns: int          # of results.csv, time included
+    bytes: float          # results.csv
+    seconds: float        # wall time of the steps
+
+    @property
+    def large(self) -> bool:
+        return self.bytes >= LARGE_BYTES or self.seconds >= LARGE_SECONDS
+
+    def text(self, out) -> str:
+        return (f"this run writes about {_size_text(self.bytes)} to {Path(out) / 'results.csv'} ({self.rows:,} rows "
+                f"of {self.columns} values) and takes about {_duration_text(self.seconds)} "
+                "(--output-interval writes fewer rows)")
+
+
+def _size_text(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} bytes"
+
+
+def _duration_text(s: float) -> str:
+    for unit, size in (("years", 365.25 * 86400), ("days", 86400), ("h", 3600), ("min", 60)):
+        if s >= size:
+            return f"{s / size:.3g} {unit}"
+    return f"{s:.2g} s"
+
+
+def estimate(system: ssp.System, params: dict[str, dict], grid) -> Estimate:
+    """results.csv's size and the steps' wall time of a run of `system` with the overrides
+    `params` on `grid`, from the measured BYTES_PER_VALUE and STEP_SECONDS."""
+    columns = 1 + len(units_of(system))
+    header = sum(len(c) + 1 for c in units_of(system)) + 5
+    rows = grid.n_rows
+    segments = params.get("cable", {}).get("segments", system.components["cable"].parameters.get("segments", 20)) \
+        if "cable" in system.components else 20
+    per_step = STEP_SECONDS[0] + STEP_SECONDS[1] * float(segments)
+    if "rotor" in system.components and Path(system.components["rotor"].source).stem == "Turbine":
+        per_step *= TURBINE_STEP_FACTOR
+    return Estimate(rows, columns, header + rows * columns * BYTES_PER_VALUE, grid.n_steps * per_step)
+
+
+def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option: str = "--out") -> None:
+    """SimulationError when results.csv as estimated cannot fit the free space of the file
+    system that will hold `out` (the folder or its nearest existing parent; with overwrite, the
+    results.csv it replaces counts as free)."""
+    out = Path(out)
+    where = out
+    try:
+        while not where.exists() and where != where.parent:
+            where = where.parent
+        usage = shutil.disk_usage(where)
+        if usage.total == 0:
+            return                       # a pseudo file system (sysfs, procfs): prepare_out refuses it
+        free = usage.free
+        if overwrite and (out / "results.csv").is_file():
+            free += (out / "results.csv").stat().st_size
+    except OSError:
+        return                           # prepare_out says what is wrong with the folder
+    if est.bytes > free:
+        raise SimulationError(f"{option} {out}: this run would write about {_size_text(est.bytes)} to results.csv "
+                              f"({est.rows:,} rows of {est.columns} values), more than the {_size_text(free)} free "
+                              "there; write fewer rows (--output-interval), shorten it (--stop-time), or pass "
+                              "--no-space-check")
+
+
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
              system_path: str | Path | None = None, checkpoint_every: float | None = None,
-             overwrite: bool = False, start: str = "paper") -> dict:
+             overwrite: bool = False, start: str = "paper", space_check: bool = True, notify=None) -> dict:
     """Run a named case with overrides; write results.csv, summary.json and the plots into out
     (default runs/CASE under the current folder).
 
@@ -356,10 +518,19 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     and with checkpoint_every (s) out/checkpoint.ump is kept up to date, so that resume(out)
     can continue a killed run. A run that fails or is interrupted still writes summary.json
     (status, error, the time it stopped at) before its error is raised again.
-    start="equilibrium": the run starts at the quasi-static equilibrium (start_sets)."""
-    plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
+    start="equilibrium": the run starts at the quasi-static equilibrium (start_sets).
+    A run whose results.csv would not fit the free space of its folder is refused unless not
+    space_check (check_space); notify(text), if given, is told the estimate of a large run
+    (Estimate.large) before it starts."""
+    system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
+    out = out if out is not None else Path("runs") / case
+    est = estimate(system, params, grid)
+    if space_check:
+        check_space(out, est, overwrite)
     sets = start_sets(start, case, sets, stop_time, step, system_path)
-    out = prepare_out(out if out is not None else Path("runs") / case, overwrite)
+    out = prepare_out(out, overwrite)
+    if notify is not None and est.large:
+        notify(est.text(out))
     settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
                            str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start)
     return _run(out, settings, ensure_built(), plots, progress, resume=None)
@@ -423,16 +594,64 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
     return summary
 
 
+def coupling_hint(parameters: dict[str, dict], rotor: str, h: float) -> str | None:
+    """Why a run whose step failed probably failed, when its rotor's loads follow the hub's motion
+    (relative_inflow) too steeply for the platform's mass at the macro step h, and what works
+    (else None). The thrust T = T_max (u/U)^2 at most changes by c = 2 T_max / U per m/s of the
+    hub's surge; the loads are held over a step (an explicit coupling), which the platform's surge
+    mass m follows only for steps below about 2 m / c. (Seen with `--rotor turbine --set
+    rotor.rotor_diameter=30`: at 0.05 s the hub reaches 2 m/s in one step and the cable fails in
+    the next; at 0.01 s the run goes through, as at 0.002 s.)"""
+    try:
+        from .reference import CoupledSystem
+        system = CoupledSystem(parameters, rotor)
+        p = system.p["rotor"]
+        if not p.get("relative_inflow"):
+            return None
+        model = system.rotor
+        if rotor == "Turbine":
+            speed = model.current
+            thrust = 0.5 * model.rho * model.area * float(np.max(model.table[:, 2])) * speed ** 2
+            what = f"rotor_diameter {p['rotor_diameter']:g} m"
+        else:
+            speed = model.current
+            thrust = model.thrust0 * (1.0 + abs(model.thrust_ripple)) * (speed / model.u_ref) ** 2
+            what = f"mean_thrust {model.thrust0:g} N"
+        mass = float(system.platform.m_body[0, 0] + system.platform.m_added[0, 0])
+        stiffness = 2.0 * thrust / abs(speed)
+        limit = 2.0 * mass / stiffness
+    except (ValueError, ArithmeticError, KeyError, TypeError, ZeroDivisionError):
+        return None
+    if not (math.isfinite(limit) and h > limit):
+        return None
+    smaller = h / math.ceil(h / limit)
+    return (f"the likely cause: the rotor's thrust, up to about {_force_text(thrust)} ({what}), changes by about "
+            f"{_force_text(stiffness)} per m/s of the hub's motion (relative_inflow), too steeply for the platform's "
+            f"{mass:.4g} kg at --step {h:g} s (loads held over a step follow it below about {limit:.2g} s): "
+            f"try --step {smaller:.3g} or less, or a smaller rotor")
+
+
+def _force_text(n: float) -> str:
+    return f"{n / 1e3:.3g} kN" if abs(n) >= 1e3 else f"{n:.3g} N"
+
+
 def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
     system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
     sim = Simulation(system, overrides(system, st.case, st.sets))
     _write_record(out, st, "running")
 
     def run():
-        return sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
-                       results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
-                       checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
-                       checkpoint_every=st.checkpoint_every, resume=resume)
+        try:
+            return sim.run(stop_time=st.stop_time, step_size=st.step, algorithm=st.algorithm,
+                           results_csv=out / "results.csv", output_interval=st.output_interval, progress=progress,
+                           checkpoint=out / CHECKPOINT_FILE if st.checkpoint_every else None,
+                           checkpoint_every=st.checkpoint_every, resume=resume)
+        except StepFailure as e:          # in the user's terms, when the coupling is the likely cause
+            hint = coupling_hint(sim.parameters, Path(system.components["rotor"].source).stem,
+                                 sim.time_grid(st.stop_time, st.step, st.output_interval).h)
+            if hint:
+                e.args = (f"{e.args[0] if e.args else e}; {hint}",)
+            raise
     try:
         return finish_run(out, st.case, run, sim.parameters, sim.time_grid(st.stop_time, st.step, st.output_interval),
                           st.algorithm, plots, units_of(system),
