@@ -384,3 +384,54 @@ def test_printed_angles_are_wrapped_with_their_turns():
     assert _angle_text(math.radians(-361.99)) == "-1.990 deg (-1 turns)"
     assert _angle_text(math.radians(725.0)) == "5.000 deg (+2 turns)"
     assert _angle_text(math.radians(0.463)) == "0.463 deg"
+
+
+# -- settings that contradict each other ---------------------------------------------------------
+CONTRADICTIONS = [
+    (["--set", "current_speed=0.3", "--set", "platform.current_speed=0.5"],
+     ["--set current_speed=0.3", "--set platform.current_speed=0.5", "platform.current_speed"]),
+    (["--set", "platform.current_speed=0.5", "--set", "current_speed=0.3"],
+     ["--set platform.current_speed=0.5", "--set current_speed=0.3", "platform.current_speed"]),
+    (["--set", "platform.net_buoyancy=1000", "--set", "platform.net_buoyancy=1100"],
+     ["--set platform.net_buoyancy=1000", "--set platform.net_buoyancy=1100"]),
+    (["--set", "current_speed=0.3", "--set", "current_speed=0.5"],
+     ["--set current_speed=0.3", "--set current_speed=0.5", "cable.current_speed", "rotor.current_speed"]),
+]
+
+
+@pytest.mark.parametrize("command", ["run", "reference", "modes"])
+@pytest.mark.parametrize("sets, words", CONTRADICTIONS)
+def test_two_settings_of_one_parameter_are_refused_naming_both(tmp_path, capsys, command, sets, words):
+    """The same parameter of the same FMU set twice to different values (the same name twice, or
+    a bare name and an instance's name): no value wins unseen, the command refuses in one line
+    naming both settings, exit status 2, nothing written."""
+    out = tmp_path / "r"
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    code = _exit_status(lambda: main([command, *sets, *extra, "--out", str(out)]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and err.startswith("umpcosim: error: "), err
+    assert all(w in err for w in words), err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_same_value_given_twice_is_not_a_contradiction():
+    from umpcosim import ssp
+    from umpcosim.runner import checked_sets
+    system = ssp.read_ssd(SSP_DIR)
+    got = checked_sets(system, ["current_speed=0.5", "platform.current_speed=0.50", "rotor.relative_inflow=yes",
+                                "relative_inflow=true"])
+    assert all(got[i]["current_speed"] == 0.5 for i in ("platform", "cable", "rotor"))
+    assert got["rotor"]["relative_inflow"] is True
+    with pytest.raises(SimulationError, match="both set platform.current_speed"):
+        checked_sets(system, ["current_speed=0.5", "platform.current_speed=0.25", "cable.current_speed=0.5"])
+
+
+def test_equilibrium_start_refuses_a_static_start_of_the_users(tmp_path, capsys):
+    """--start equilibrium sets cable.static_start=true itself: a --set of it is refused, not
+    silently overridden."""
+    out = tmp_path / "r"
+    for item in ("cable.static_start=false", "static_start=no"):
+        assert main(["run", "--start", "equilibrium", "--set", item, "--stop-time", "0.1", "--no-plots",
+                     "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "static_start" in err and "--start equilibrium" in err, err

@@ -148,6 +148,41 @@ def test_sweep_checks_every_value_before_anything_runs(tmp_path, capsys, grid, w
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args, words", [
+    (["--set", "current_speed=0.3", "--grid", "platform.current_speed=0.4,0.5"],
+     ["--set current_speed=0.3", "--grid platform.current_speed=0.4,0.5", "platform.current_speed"]),
+    (["--set", "platform.net_buoyancy=1100", "--grid", "platform.net_buoyancy=1000,1200"],
+     ["--set platform.net_buoyancy=1100", "--grid platform.net_buoyancy=1000,1200"]),
+    (["--grid", "current_speed=0.4,0.5", "--grid", "cable.current_speed=0.3,0.6"],
+     ["--grid current_speed=0.4,0.5", "--grid cable.current_speed=0.3,0.6", "cable.current_speed"]),
+    (["--set", "current_speed=0.3", "--set", "rotor.current_speed=0.4", "--grid", "platform.net_buoyancy=1000,1200"],
+     ["--set current_speed=0.3", "--set rotor.current_speed=0.4"]),
+])
+def test_a_parameter_set_by_two_settings_of_a_sweep_is_refused(tmp_path, capsys, args, words):
+    """A --set of what a --grid sweeps (or two grids, or two --sets, reaching one parameter of
+    one FMU): refused in one line naming both, before anything runs."""
+    out = tmp_path / "s"
+    assert main(["sweep", *args, "--stop-time", "1", "--workers", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("umpcosim: error: ") and all(w in err for w in words), err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("grid, same", [
+    ("current_speed=0.5,0.50", ("0.5", "0.50")),
+    ("platform.net_buoyancy=1000,1200,1e3", ("1000", "1e3")),
+    ("cable.segments=10,20,1e1", ("10", "1e1")),
+    ("rotor.relative_inflow=yes,true", ("yes", "true")),
+])
+def test_a_grid_value_repeated_in_another_spelling_is_refused(tmp_path, capsys, grid, same):
+    """Values are compared, not their spelling: 0.5 and 0.50 would run the same case twice."""
+    out = tmp_path / "s"
+    assert main(["sweep", "--grid", grid, "--stop-time", "1", "--workers", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "same value" in err and all(v in err for v in same), err
+    assert not out.exists()
+
+
 def test_plot_envelope_keeps_every_peak_in_order():
     """Long runs are drawn through their envelope: no more than about MAX_POINTS points, the
     extremes of every bucket kept, time still increasing; short runs untouched."""
@@ -317,3 +352,90 @@ def test_rotor_and_start_on_dask_workers(turbine_sweep, tmp_path, capsys):
     ok, bad = read_table(eq / "sweep.csv")
     assert ok["status"] == "ok" and bad["status"] == "error"
     assert first_row(eq / ok["folder"], "cable.top_tension") == pytest.approx(static_tension(1000), rel=1e-6)
+
+
+def _many_runs(n):
+    import numpy as np
+
+    from umpcosim.plots import N_SHAPE, PANELS
+    t = np.linspace(0.0, 10.0, 21)
+    columns = [name for name, _, _ in PANELS]
+    runs, shapes = [], []
+    for k in range(n):
+        data = np.column_stack([np.sin(t + 0.01 * k + j) for j in range(len(columns))])
+        runs.append((f"current_speed={0.2 + 0.001 * k:g}", t, data, columns))
+        shapes.append((runs[-1][0], {f"cable.shape[{i}].{a}": v for i in range(N_SHAPE)
+                                     for a, v in zip("xyz", (0.2 * i + 0.001 * k, -13.5 - i, 0.0))}))
+    return runs, shapes
+
+
+def _legend_entries(fig):
+    return sum(len(ax.get_legend().get_texts()) for ax in fig.axes if ax.get_legend() is not None)
+
+
+def test_many_overlaid_cases_get_a_colour_bar_not_a_legend_of_each(tmp_path, monkeypatch, capfd):
+    """A 300-case sweep's overlays: no legend of 300 entries but a colour bar of the swept value,
+    and nothing from matplotlib on stderr; a few cases keep their legend."""
+    import warnings
+
+    from umpcosim import plots
+    figures = []
+    real_close = plots.plt.close
+    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    runs, shapes = _many_runs(300)
+    speeds = [0.2 + 0.001 * k for k in range(300)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plots.plot_trajectory(runs, tmp_path / "t.png")
+        plots.plot_cable_shape(shapes, tmp_path / "s.png")
+        plots.plot_trajectory(runs[:3], tmp_path / "t3.png")
+    for fig in figures[:2]:
+        assert _legend_entries(fig) <= 10, _legend_entries(fig)
+    assert _legend_entries(figures[2]) == 3
+    figures.clear()
+    plots.plot_trajectory(runs, tmp_path / "t.png", ("current_speed (m/s)", speeds))
+    plots.plot_cable_shape(shapes, tmp_path / "s.png", ("current_speed (m/s)", speeds))
+    for fig in figures:
+        assert _legend_entries(fig) == 0
+        bars = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+        assert len(bars) == 1 and bars[0].get_ylabel() == "current_speed (m/s)"
+        assert bars[0].get_ylim() == pytest.approx((0.2, 0.499))
+    assert capfd.readouterr().err == ""
+    assert (tmp_path / "t.png").stat().st_size > 10_000 and (tmp_path / "s.png").stat().st_size > 10_000
+
+
+def test_parameter_plots_label_at_most_a_few_lines(tmp_path, monkeypatch):
+    """offset_roll_vs_<x>.png with 40 combinations of the other parameter: at most MAX_LEGEND
+    labelled lines per panel, the legend saying how many there are."""
+    import math
+
+    from umpcosim import plots
+    from umpcosim.sweep import plot_parameters
+    figures = []
+    real_close = plots.plt.close
+    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    grid = [("platform.net_buoyancy", ["1000", "1200"]), ("current_speed", [f"{0.2 + 0.01 * k:g}" for k in range(40)])]
+    specs, rows = [], []
+    for n in grid[0][1]:
+        for u in grid[1][1]:
+            specs.append({"values": {"platform.net_buoyancy": n, "current_speed": u}, "stop_time": 50.0})
+            rows.append({"status": "ok", "platform.net_buoyancy": float(n), "current_speed": float(u),
+                         "final.platform.x": float(u) * 9, "mean.platform.roll": math.radians(float(u))})
+    plot_parameters(rows, grid, specs, tmp_path)
+    by_n = figures[0]                    # against net buoyancy: one line per current speed
+    for ax in by_n.axes:
+        legend = ax.get_legend()
+        assert len(legend.get_texts()) == plots.MAX_LEGEND and legend.get_title().get_text() == \
+            f"{plots.MAX_LEGEND} of 40 shown"
+    assert (tmp_path / "offset_roll_vs_platform.net_buoyancy.png").is_file()
+
+
+def test_a_drawing_warning_is_one_line_on_stderr(tmp_path, capfd):
+    import warnings
+
+    from umpcosim.plots import one_line_warnings
+    with one_line_warnings(tmp_path / "x.png"):
+        warnings.warn("first line\nsecond line", UserWarning)
+        warnings.warn("first line\nsecond line", UserWarning)
+    err = capfd.readouterr().err
+    assert err == f"umpcosim: warning: drawing {tmp_path / 'x.png'}: first line second line\n"

@@ -213,11 +213,48 @@ def summarise(result, window: float = 100.0) -> dict:
             "summary_window_s": float(t[-1] - t[mask][0])}
 
 
+def targets(system: ssp.System, name: str, value, origin: str) -> dict[tuple[str, str], object]:
+    """{(instance, variable): typed value} of one setting `name=value` (a bare name reaches every
+    FMU that has it; distribute's checks and messages)."""
+    return {(inst, var): v for inst, values in distribute(system, {name: value}, origin).items()
+            for var, v in values.items()}
+
+
+def same_value(a, b) -> bool:
+    """Two typed values that are the same value (0.5 and 0.50; -0.0 and 0.0 are not)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+    return type(a) is type(b) and a == b
+
+
+def checked_sets(system: ssp.System, items: list[str] | None, option: str = "--set") -> dict[str, dict]:
+    """{instance: {variable: typed value}} of `option` items, each checked (distribute). Two
+    items that reach the same variable of the same FMU (the same name twice; a bare name and
+    an instance's name) must give it the same value: else a SimulationError naming both, so
+    that no FMU runs at a value the user did not see win."""
+    parse_sets(items, option)                       # the syntax of every item first
+    seen: list[tuple[str, dict]] = []
+    out: dict[str, dict] = {}
+    for item in items or []:
+        name, _, value = item.partition("=")
+        these = targets(system, name.strip(), value.strip(), option)
+        for earlier, those in seen:
+            clash = sorted(f"{i}.{v}" for (i, v), x in these.items()
+                           if (i, v) in those and not same_value(those[(i, v)], x))
+            if clash:
+                raise SimulationError(f"{option} {earlier} and {option} {item.strip()} both set "
+                                      f"{', '.join(clash)}, to different values: give it one value")
+        seen.append((item.strip(), these))
+        for (inst, var), typed in these.items():
+            out.setdefault(inst, {})[var] = typed
+    return out
+
+
 def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str, dict]:
     """{instance: {variable: typed value}} of a named case plus --set items (which win), names
-    and values checked."""
+    and values checked; --set items that contradict each other are refused (checked_sets)."""
     params = distribute(system, case_parameters(case), f"case {case}")
-    for inst, values in distribute(system, parse_sets(sets), "--set").items():
+    for inst, values in checked_sets(system, sets).items():
         params.setdefault(inst, {}).update(values)
     return params
 
@@ -258,6 +295,8 @@ def check_start(start: str, system: ssp.System, sets: list[str] | None, option: 
     for item in parse_sets(sets, option):
         if item.startswith(("initial.", "platform.initial.")):
             raise SimulationError(f"{option} {item}: --start equilibrium sets the platform's initial pose itself")
+        if item in ("static_start", "cable.static_start"):
+            raise SimulationError(f"{option} {item}: --start equilibrium sets cable.static_start=true itself")
     from .equilibrium import check_rotor
     check_rotor(Path(system.components["rotor"].source).stem, "--start equilibrium")
 

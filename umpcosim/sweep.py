@@ -180,11 +180,27 @@ def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop
     for --start equilibrium, what runner.check_start refuses (an initial pose set or swept, a
     rotor without an equilibrium). SimulationError with one line. Whether each case has an
     equilibrium is found when it runs (a case without one fails alone)."""
-    from .runner import check_start, distribute, plan, rotor_system
+    from .runner import check_start, plan, rotor_system, same_value, targets
     system, _params, _grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
+    owner: dict[tuple[str, str], str] = {}          # (instance, variable) -> the --set or --grid that sets it
+    for item in sets or []:
+        name, _, value = item.partition("=")
+        for key in targets(system, name.strip(), value.strip(), "--set"):
+            owner.setdefault(key, f"--set {item.strip()}")
     for name, texts in grid:
+        item = f"--grid {name}={','.join(texts)}"
+        seen: list[tuple[str, dict]] = []
         for text in texts:
-            distribute(system, {name: text}, "--grid")
+            typed = targets(system, name, text, "--grid")
+            for earlier, values in seen:           # compare values, not their spelling
+                if all(same_value(values[k], typed[k]) for k in typed):
+                    raise SimulationError(f"{item}: {earlier} and {text} are the same value; give each value once")
+            seen.append((text, typed))
+        for key in typed:
+            if key in owner:
+                raise SimulationError(f"{owner[key]} and {item} both set {key[0]}.{key[1]}: "
+                                      "set it in one of them only")
+            owner[key] = item
     check_start(start, system, sets)
     check_start(start, system, [f"{name}={texts[0]}" for name, texts in grid], "--grid")
 
@@ -1081,19 +1097,36 @@ def _axis_values(values: list):
 def plot_overlays(rows: list[dict], specs: list[dict], out: Path) -> list[Path]:
     """trajectories.png and cable_shapes.png: the finished cases overlaid."""
     from .plots import plot_cable_shape, plot_trajectory
-    ok = [s for s, r in zip(specs, rows) if r["status"] == "ok"]
+    ok = [(s, r) for s, r in zip(specs, rows) if r["status"] == "ok"]
     if not ok:
         return []
     runs, shapes = [], []
-    for spec in ok:
+    for spec, _row in ok:
         t, data, columns, last = read_series(spec["out"])
         runs.append((label(spec["values"]), t, data, columns))
         shapes.append((label(spec["values"]), last))
+    colour_by = _colour_by([r for _s, r in ok], list(ok[0][0]["values"]))
     with _replacing(out / "trajectories.png") as tmp:
-        plot_trajectory(runs, tmp)
+        plot_trajectory(runs, tmp, colour_by)
     with _replacing(out / "cable_shapes.png") as tmp:
-        plot_cable_shape(shapes, tmp)
+        plot_cable_shape(shapes, tmp, colour_by)
     return [out / "trajectories.png", out / "cable_shapes.png"]
+
+
+def _colour_by(rows: list[dict], names: list[str]):
+    """What overlaid cases are coloured by when there are too many for a legend (plots.MAX_LEGEND):
+    (axis label, value per row) of the numeric swept parameter with the most distinct values,
+    or None (the cases' order)."""
+    best = None
+    for name in names:
+        values = [r[name] for r in rows]
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            if best is None or len(set(values)) > len(set(best[1])):
+                best = (name, values)
+    if best is None:
+        return None
+    rest = " (other swept parameters not shown)" if len(names) > 1 else ""
+    return _axis_label(best[0]) + rest, best[1]
 
 
 def _axis_label(name: str) -> str:
@@ -1117,45 +1150,56 @@ def _window_text(specs: list[dict]) -> str:
 
 def plot_parameters(rows: list[dict], grid, specs: list[dict], out: Path) -> list[Path]:
     """offset_roll_vs_<name>.png: final X offset and mean roll against each swept parameter."""
-    from .plots import plt        # pyplot with the non-interactive backend plots.py selects
+    from .plots import one_line_warnings
     ok = [(s, r) for s, r in zip(specs, rows) if r["status"] == "ok"]
     written = []
     if not ok:
         return written
-    names = [n for n, _ in grid]
-    for name in names:
-        others = [n for n in names if n != name]
-        groups: dict[tuple, list] = {}
-        for spec, row in ok:
-            groups.setdefault(tuple(spec["values"][n] for n in others), []).append(row)
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-        ticks = None
-        for key, group in groups.items():
-            xs, ticks_g = _axis_values([r[name] for r in group])
-            ticks = ticks or ticks_g
-            order = np.argsort(xs)
-            text = ", ".join(f"{n.split('.', 1)[-1]}={v}" for n, v in zip(others, key)) or None
-            x = np.asarray(xs)[order]
-            axes[0].plot(x, np.asarray([r["final.platform.x"] for r in group])[order], "-o", label=text)
-            axes[1].plot(x, np.degrees([r["mean.platform.roll"] for r in group])[order], "-o", label=text)
-        for ax, what in zip(axes, ("final X offset (m)", f"mean roll, {_window_text(specs)} (deg)")):
-            ax.set_xlabel(_axis_label(name))
-            ax.set_ylabel(what)
-            ax.grid(alpha=0.3)
-            if ticks is not None:
-                ax.set_xticks(range(len(ticks)), ticks)
-            if others:
-                ax.legend(fontsize=8)
-        fig.suptitle(f"Final offset and mean roll against {name}")
-        fig.tight_layout()
+    for name in [n for n, _ in grid]:
         path = out / f"offset_roll_vs_{re.sub(r'[^A-Za-z0-9._+-]', '_', name)}.png"
-        try:
-            with _replacing(path) as tmp:
-                fig.savefig(tmp, dpi=110)
-        finally:
-            plt.close(fig)
+        with one_line_warnings(path):
+            _plot_parameter(name, grid, specs, ok, path)
         written.append(path)
     return written
+
+
+def _plot_parameter(name: str, grid, specs: list[dict], ok: list, path: Path) -> None:
+    """offset_roll_vs_<name>.png: one line per combination of the other swept parameters, at
+    most MAX_LEGEND of them labelled (the legend says how many there are)."""
+    from .plots import MAX_LEGEND, plt        # pyplot with the non-interactive backend plots.py selects
+    names = [n for n, _ in grid]
+    others = [n for n in names if n != name]
+    groups: dict[tuple, list] = {}
+    for spec, row in ok:
+        groups.setdefault(tuple(spec["values"][n] for n in others), []).append(row)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    ticks = None
+    for key, group in groups.items():
+        xs, ticks_g = _axis_values([r[name] for r in group])
+        ticks = ticks or ticks_g
+        order = np.argsort(xs)
+        text = ", ".join(f"{n.split('.', 1)[-1]}={v}" for n, v in zip(others, key)) or None
+        x = np.asarray(xs)[order]
+        axes[0].plot(x, np.asarray([r["final.platform.x"] for r in group])[order], "-o", label=text)
+        axes[1].plot(x, np.degrees([r["mean.platform.roll"] for r in group])[order], "-o", label=text)
+    for ax, what in zip(axes, ("final X offset (m)", f"mean roll, {_window_text(specs)} (deg)")):
+        ax.set_xlabel(_axis_label(name))
+        ax.set_ylabel(what)
+        ax.grid(alpha=0.3)
+        if ticks is not None:
+            ax.set_xticks(range(len(ticks)), ticks)
+        if others:
+            handles, texts = ax.get_legend_handles_labels()
+            more = len(handles) > MAX_LEGEND
+            ax.legend(handles[:MAX_LEGEND], texts[:MAX_LEGEND], fontsize=8,
+                      title=f"{MAX_LEGEND} of {len(handles)} shown" if more else None, title_fontsize=8)
+    fig.suptitle(f"Final offset and mean roll against {name}")
+    fig.tight_layout()
+    try:
+        with _replacing(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 __all__ = ["parse_grid", "expand", "case_name", "validate", "run_one", "run_sweep", "write_table", "read_table",
