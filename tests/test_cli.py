@@ -435,3 +435,63 @@ def test_equilibrium_start_refuses_a_static_start_of_the_users(tmp_path, capsys)
                      "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "static_start" in err and "--start equilibrium" in err, err
+
+
+# -- a case file given by path ---------------------------------------------------------------------
+def _case_file(folder: Path, name: str = "stiff") -> Path:
+    """A case file of the user's: the paper's N = 1200 N case under another name."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.ssv"
+    path.write_text((SSP_DIR / "cases" / "paper_n1200_u0514.ssv").read_text())
+    return path
+
+
+@pytest.mark.parametrize("command, folder", [("run", "stiff"), ("reference", "stiff_reference"),
+                                             ("modes", "stiff_modes")])
+@pytest.mark.parametrize("absolute", [False, True])
+def test_a_case_file_given_by_path_writes_under_runs(tmp_path, monkeypatch, capsys, command, folder, absolute):
+    """--case PATH/NAME.ssv reads that parameter file; with no --out the results go to
+    ./runs/NAME (not beside the file, wherever it is), and what is recorded names the file by its
+    absolute path (so that --resume and a sweep's workers read it from any folder)."""
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    path = _case_file(tmp_path / "studies")
+    given = str(path) if absolute else os.path.relpath(path, work)
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    assert main([command, "--case", given, *extra]) == 0, capsys.readouterr().err
+    out = work / "runs" / folder
+    assert sorted(p.name for p in (tmp_path / "studies").iterdir()) == ["stiff.ssv"]
+    if command == "modes":
+        record = json.loads((out / "modes.json").read_text())
+        assert record["case"] == str(path.resolve())
+    else:
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["case"] == str(path.resolve()) and summary["parameters"]["platform.net_buoyancy"] == 1200.0
+    if command == "run":
+        assert json.loads((out / "run.json").read_text())["settings"]["case"] == str(path.resolve())
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda d: _case_file(d).with_suffix(""), ["ending in .ssv"]),        # --case /any/folder/x, x.ssv there
+    (lambda d: d / "missing.ssv", ["No such file"]),
+    (lambda d: (d / "folder.ssv").mkdir() or d / "folder.ssv", ["not a regular file"]),
+    (lambda d: os.mkfifo(d / "pipe.ssv") or d / "pipe.ssv", ["not a regular file"]),
+    (lambda d: ((d / "big.ssv").write_bytes(b" " * 1_000_001), d / "big.ssv")[1], ["1000001 bytes"]),
+])
+@pytest.mark.parametrize("command", ["run", "reference", "modes"])
+def test_a_case_path_that_is_no_parameter_file_is_refused(tmp_path, monkeypatch, capsys, make, words, command):
+    """Refused in one line (exit 2) before anything is read or written: a path without .ssv (the
+    old reading of `--case /any/folder/x` as /any/folder/x.ssv, results in /any/folder/x/), a
+    missing file, a folder, a FIFO (never opened), a file too large for a parameter file."""
+    studies = tmp_path / "studies"
+    studies.mkdir()
+    given = make(studies)
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in studies.iterdir())
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    code = _exit_status(lambda: main([command, "--case", str(given), *extra]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and f"--case {given}" in err, err
+    assert all(w in err for w in words), err
+    assert sorted(p.name for p in studies.iterdir()) == before and not (tmp_path / "runs").exists()

@@ -439,3 +439,29 @@ def test_a_drawing_warning_is_one_line_on_stderr(tmp_path, capfd):
         warnings.warn("first line\nsecond line", UserWarning)
     err = capfd.readouterr().err
     assert err == f"umpcosim: warning: drawing {tmp_path / 'x.png'}: first line second line\n"
+
+
+def test_a_sweep_over_a_case_file_given_by_path(tmp_path, monkeypatch, capsys):
+    """--case PATH.ssv as the base case: every case reads it (recorded by its absolute path, for
+    workers in other folders), and a re-run from another folder with another spelling of the
+    same path resumes the same sweep."""
+    from pathlib import Path
+
+    from umpcosim.runner import SSP_DIR
+    studies = tmp_path / "studies"
+    studies.mkdir()
+    case = studies / "stiff.ssv"
+    case.write_text((Path(SSP_DIR) / "cases" / "paper_n1200_u0514.ssv").read_text())
+    monkeypatch.chdir(studies)
+    out = tmp_path / "s"
+    args = ["--grid", "current_speed=0.386,0.514", "--stop-time", "0.1", "--workers", "0", "--no-case-plots",
+            "--out", str(out)]
+    assert main(["sweep", "--case", "stiff.ssv", *args]) == 0, capsys.readouterr().err
+    assert json.loads((out / "sweep.json").read_text())["settings"]["case"] == str(case.resolve())
+    for row in read_table(out / "sweep.csv"):
+        summary = json.loads((out / row["folder"] / "summary.json").read_text())
+        assert summary["parameters"]["platform.net_buoyancy"] == 1200.0
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "--case", "studies/stiff.ssv", *args]) == 0
+    assert all(r["reused"] for r in read_table(out / "sweep.csv"))
+    assert sorted(p.name for p in studies.iterdir()) == ["stiff.ssv"]

@@ -121,7 +121,8 @@ def parser() -> argparse.ArgumentParser:
 
     def case_options(p, step_help="macro step in s (default: the SSD's, 0.05)"):
         p.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}; "
-                       f"one of {', '.join(case_names())})")
+                       f"one of {', '.join(case_names())}), or the path of an .ssv parameter file (PATH/NAME.ssv: "
+                       "results in runs/NAME)")
         p.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                        help="override a parameter; a bare name (current_speed=0.386) sets it on every FMU that has "
                             "it; the value is read as the variable's type (Boolean: true/false, yes/no, on/off, 1/0)")
@@ -165,7 +166,8 @@ def parser() -> argparse.ArgumentParser:
     out_options(ref, "runs/CASE_reference")
     start_option(ref)
     md = sub.add_parser("modes", help="natural periods and damping ratios about the equilibrium (modes.json)")
-    md.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE})")
+    md.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}), "
+                    "or the path of an .ssv parameter file, as for run")
     md.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                     help="override a parameter, as for run")
     md.add_argument("--out", default=None, metavar="DIR", help="folder for modes.json (default runs/CASE_modes "
@@ -175,7 +177,8 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--grid", action="append", default=[], required=True, metavar="INSTANCE.VARIABLE=V1,V2,...",
                     help="swept values of one parameter; repeatable (the grid is their Cartesian product); "
                     "a bare name (current_speed=0.257,0.386) sets it on every FMU that has it")
-    sw.add_argument("--case", default=DEFAULT_CASE, help=f"base case in ssp/cases (default {DEFAULT_CASE})")
+    sw.add_argument("--case", default=DEFAULT_CASE, help=f"base case in ssp/cases (default {DEFAULT_CASE}), "
+                    "or the path of an .ssv parameter file, as for run")
     sw.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                     help="a fixed override for every case; repeatable")
     sw.add_argument("--stop-time", type=_seconds, default=None, metavar="S", help="end time in s (default: the SSD's, 600)")

@@ -230,9 +230,11 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
     (default folder runs/CASE_reference under the current folder). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
     start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS)."""
-    from .runner import finish_run, parameter_values, plan, prepare_out, rotor_system, start_sets, units_of
+    from .runner import (case_label, finish_run, parameter_values, plan, prepare_out, resolve_case, rotor_system,
+                         start_sets, units_of)
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
+    case = resolve_case(case)
     sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
     system_desc, overrides, grid = plan(case, sets, stop_time, step, system_path=rotor_system(rotor))
     params = parameter_values(system_desc, overrides)
@@ -241,7 +243,7 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
-    out = prepare_out(out if out is not None else Path("runs") / f"{case}_reference", overwrite)
+    out = prepare_out(out if out is not None else Path("runs") / f"{case_label(case)}_reference", overwrite)
     algorithm = f"reference (Radau, rtol {rtol:g})"
     return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv",
                                                    progress=progress),

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 import time
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -147,10 +149,52 @@ def distribute(system: ssp.System, flat: dict[str, object], origin: str) -> dict
     return out
 
 
+MAX_CASE_BYTES = 1_000_000      # a case file given by path: ours are a few kB
+
+
+def is_case_file(case: str) -> bool:
+    """Whether `--case` names a parameter file of the user's (a path: it has a folder part or ends
+    in .ssv) rather than one of the named cases in ssp/cases (case_names)."""
+    return "/" in case or os.sep in case or case.endswith(".ssv")
+
+
+def resolve_case(case: str) -> str:
+    """A named case as it is; a case file (is_case_file) as its absolute path, checked: a regular
+    .ssv file of at most MAX_CASE_BYTES (else a SimulationError). What the run, its run.json and
+    a sweep's workers then read, whatever their current folder."""
+    if not is_case_file(case):
+        return case
+    path = Path(case).expanduser()
+    what = (f"--case {case}: a case is one of the named cases ({', '.join(case_names())}) or the path of an "
+            ".ssv parameter file")
+    if path.suffix != ".ssv":
+        raise SimulationError(f"{what}, ending in .ssv")
+    try:
+        st = path.stat()
+    except OSError as e:
+        raise SimulationError(f"{what}; {e.strerror or e}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise SimulationError(f"{what}; this is not a regular file")
+    if st.st_size > MAX_CASE_BYTES:
+        raise SimulationError(f"--case {case}: {st.st_size} bytes, more than a parameter file's "
+                              f"{MAX_CASE_BYTES} bytes")
+    return str(path.resolve())
+
+
+def case_label(case: str) -> str:
+    """The name a case gives the default output folders (runs/NAME): a named case's name, a case
+    file's stem (`--case studies/stiff.ssv` writes runs/stiff/)."""
+    return Path(case).stem if is_case_file(case) else case
+
+
 def case_parameters(case: str) -> dict[str, object]:
+    """The parameters of a named case (ssp/cases/NAME.ssv) or of a case file (resolve_case)."""
+    if is_case_file(case):
+        return ssp.read_ssv(resolve_case(case))
     path = CASES_DIR / f"{case}.ssv"
     if not path.is_file():
-        raise SimulationError(f"unknown case {case!r}; cases are: {', '.join(case_names())}")
+        raise SimulationError(f"unknown case {case!r}; cases are: {', '.join(case_names())} (or the path of an "
+                              ".ssv parameter file)")
     return ssp.read_ssv(path)
 
 
@@ -396,9 +440,10 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     can continue a killed run. A run that fails or is interrupted still writes summary.json
     (status, error, the time it stopped at) before its error is raised again.
     start="equilibrium": the run starts at the quasi-static equilibrium (start_sets)."""
+    case = resolve_case(case)
     plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     sets = start_sets(start, case, sets, stop_time, step, system_path)
-    out = prepare_out(out if out is not None else Path("runs") / case, overwrite)
+    out = prepare_out(out if out is not None else Path("runs") / case_label(case), overwrite)
     settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
                            str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start)
     return _run(out, settings, ensure_built(), plots, progress, resume=None)

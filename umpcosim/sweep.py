@@ -791,7 +791,8 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     the system of every case (runner.ROTORS, as `run --rotor`); start: "paper" or "equilibrium"
     (each case from its own equilibrium, runner.start_sets; a case without one fails alone).
     """
-    from .runner import ensure_built
+    from .runner import ensure_built, resolve_case
+    case = resolve_case(case)                # a case file: its absolute path, for every worker
     validate(grid, case, sets, stop_time, step, output_interval, rotor, start)
     out = Path(out)
     with _interrupts():
