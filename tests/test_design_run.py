@@ -3,6 +3,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from umpcosim import design
 from umpcosim.cli import main
@@ -71,3 +72,19 @@ def test_sweep_table_has_the_design_columns(tmp_path):
             want = summary["design"][key]
             got = row[f"design.{key}"]
             assert (want is None and math.isnan(got)) or got == want, key
+
+
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_a_top_tension_above_the_breaking_load_is_said_in_the_summary(tmp_path, capsys, command):
+    """The Cable FMU's warning goes to its host's logger; the command itself says it, in the
+    printed summary, from the design block (safety factor below 1), and only then."""
+    out = tmp_path / "weak"
+    assert main([command, "--stop-time", "5", "--set", "cable.breaking_load=1500", "--no-plots", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    d = json.loads((out / "summary.json").read_text())["design"]
+    assert d["top_tension_max_N"] > 1500 and d["safety_factor"] < 1
+    warnings = [line.strip() for line in printed.splitlines() if "warning" in line]
+    assert warnings == [f"warning: the top tension reached {d['top_tension_max_N']:.0f} N, above cable.breaking_load "
+                        f"= 1500 N (safety factor {d['safety_factor']:.2f}): the line would break"], printed
+    assert main([command, "--stop-time", "5", "--no-plots", "--out", str(tmp_path / "strong")]) == 0
+    assert "warning" not in capsys.readouterr().out

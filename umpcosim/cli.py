@@ -24,7 +24,8 @@ def _fmt_summary(s: dict) -> str:
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
-        *(f"  {line}" for line in (format_design(s["design"]) if s.get("design") else [])),
+        *(f"  {line}" for line in (format_design(s["design"], s.get("parameters", {}).get("cable.breaking_load"))
+                                   if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
 

@@ -167,8 +167,10 @@ def design_summary(totals: dict, breaking_load: float | None) -> dict:
     return {k: out[k] for k in KEYS}
 
 
-def format_design(design: dict) -> list[str]:
-    """One or two lines of the CLI summary."""
+def format_design(design: dict, breaking_load: float | None = None) -> list[str]:
+    """Two lines of the CLI summary, and a third, a warning, when the top tension went above the
+    cable's breaking load (a safety factor below 1): the Cable FMU's own warning goes to its host's
+    logger, which `umpcosim run` does not print."""
     def f(key, fmt, unit=""):
         x = design.get(key)
         return "-" if x is None else (fmt % x) + unit
@@ -179,4 +181,9 @@ def format_design(design: dict) -> list[str]:
              f"        max |roll| {f('roll_max_deg', '%.2f')}, |pitch| {f('pitch_max_deg', '%.2f')}, "
              f"|yaw| {f('yaw_max_deg', '%.1f')}, misalignment {f('misalignment_max_deg', '%.1f')} deg; "
              f"mean power {f('power_mean_W', '%.1f', ' W')}, energy {f('energy_J', '%.0f', ' J')}"]
+    factor = design.get("safety_factor")
+    if factor is not None and factor < 1.0:
+        load = f" = {breaking_load:g} N" if breaking_load is not None else ""
+        lines.append(f"warning: the top tension reached {f('top_tension_max_N', '%.0f')} N, above cable.breaking_load"
+                     f"{load} (safety factor {factor:.2f}): the line would break")
     return lines
