@@ -260,3 +260,39 @@ def test_fmu_documentation_pages_resolve(build_fmu, tmp_path):
         if "docs/physics.md" not in page:
             problems.append(f"{model}: does not point at docs/physics.md")
     assert not problems, problems
+
+
+def test_errors_md_lists_every_exit_status_the_program_gives():
+    """docs/errors.md's table of exit statuses holds each one a command can end with: the run's
+    errors (umpcosim.errors), the sweep's (SweepStopped, SweepInterrupted), 0 and argparse's 2."""
+    from umpcosim import errors
+    from umpcosim.sweep import SweepInterrupted, SweepStopped
+    given = {0, 2, SweepStopped.code, SweepInterrupted.code}
+    given |= {c.exit_status for c in vars(errors).values() if isinstance(c, type) and issubclass(c, errors.SimulationError)}
+    text = (ROOT / "docs" / "errors.md").read_text(encoding="utf-8")
+    table = text.split("| status | meaning |", 1)[1].split("\n\n", 1)[0]
+    listed = {int(m) for m in re.findall(r"^\| (\d+) \|", table, re.M)}
+    assert listed == given, f"errors.md lists exit statuses {sorted(listed)}; the program gives {sorted(given)}"
+
+
+def test_errors_md_says_where_the_internal_error_traceback_goes(tmp_path, monkeypatch, capsys):
+    """The traceback of an internal error goes to $UMPCOSIM_CACHE_DIR/last_error.txt, or to the
+    system's temporary folder when that cannot be written; the line names the file; errors.md
+    says both."""
+    import tempfile
+
+    from umpcosim.cli import _internal_error
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache"))
+    assert _internal_error(RuntimeError("boom")) == 1
+    line = capsys.readouterr().err.strip()
+    assert str(tmp_path / "cache" / "last_error.txt") in line and "boom" in (tmp_path / "cache" / "last_error.txt").read_text()
+    (tmp_path / "a_file").write_text("")
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "a_file"))   # a cache that cannot be made
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    assert _internal_error(RuntimeError("bang")) == 1
+    line = capsys.readouterr().err.strip()
+    assert str(tmp_path / "tmp" / "last_error.txt") in line and len(line.splitlines()) == 1
+    text = " ".join((ROOT / "docs" / "errors.md").read_text(encoding="utf-8").split())
+    said = text.split("internal error", 1)[1][:600]
+    assert "`$UMPCOSIM_CACHE_DIR`" in said and "temporary folder" in said and "last_error.txt" in said, said
