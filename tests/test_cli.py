@@ -495,3 +495,20 @@ def test_a_case_path_that_is_no_parameter_file_is_refused(tmp_path, monkeypatch,
     assert code == 2 and len(err.splitlines()) == 1 and f"--case {given}" in err, err
     assert all(w in err for w in words), err
     assert sorted(p.name for p in studies.iterdir()) == before and not (tmp_path / "runs").exists()
+
+
+def test_a_case_file_that_contradicts_itself_is_refused(tmp_path, capsys):
+    """A case file of the user's that sets one FMU's parameter twice (a bare name and an
+    instance's) to different values: refused like two such --sets, naming the file and both."""
+    text = (SSP_DIR / "cases" / "paper_n1200_u0514.ssv").read_text()
+    assert text.count("</ssv:Parameters>") == 1
+    extra = ('<ssv:Parameter name="current_speed"><ssv:Real value="0.3"/></ssv:Parameter>'
+             '<ssv:Parameter name="rotor.current_speed"><ssv:Real value="0.5"/></ssv:Parameter>')
+    path = tmp_path / "odd.ssv"
+    path.write_text(text.replace("</ssv:Parameters>", extra + "</ssv:Parameters>"))
+    out = tmp_path / "r"
+    assert main(["run", "--case", str(path), "--stop-time", "0.1", "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and "current_speed=0.3" in err, err
+    assert "rotor.current_speed=0.5" in err and "both set rotor.current_speed" in err, err
+    assert not out.exists() or not any(out.iterdir())

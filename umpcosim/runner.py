@@ -271,36 +271,55 @@ def same_value(a, b) -> bool:
     return type(a) is type(b) and a == b
 
 
-def checked_sets(system: ssp.System, items: list[str] | None, option: str = "--set") -> dict[str, dict]:
-    """{instance: {variable: typed value}} of `option` items, each checked (distribute). Two
-    items that reach the same variable of the same FMU (the same name twice; a bare name and
-    an instance's name) must give it the same value: else a SimulationError naming both, so
-    that no FMU runs at a value the user did not see win."""
-    parse_sets(items, option)                       # the syntax of every item first
+def _consistent(system: ssp.System, settings: list[tuple[str, str, object]], origin: str,
+                label: str = "", prefix: str = "") -> dict[str, dict]:
+    """{instance: {variable: typed value}} of settings [(as written, name, value)], each checked
+    (distribute, naming `origin`). Two that reach the same variable of the same FMU (the same
+    name twice; a bare name and an instance's name) must give it the same value: else a
+    SimulationError naming both (`label` before each, `prefix` before the message), so that no FMU runs at a value the user
+    did not see win."""
     seen: list[tuple[str, dict]] = []
     out: dict[str, dict] = {}
-    for item in items or []:
-        name, _, value = item.partition("=")
-        these = targets(system, name.strip(), value.strip(), option)
+    for written, name, value in settings:
+        these = targets(system, name, value, origin)
         for earlier, those in seen:
             clash = sorted(f"{i}.{v}" for (i, v), x in these.items()
                            if (i, v) in those and not same_value(those[(i, v)], x))
             if clash:
-                raise SimulationError(f"{option} {earlier} and {option} {item.strip()} both set "
+                raise SimulationError(f"{prefix}{label}{earlier} and {label}{written} both set "
                                       f"{', '.join(clash)}, to different values: give it one value")
-        seen.append((item.strip(), these))
+        seen.append((written, these))
         for (inst, var), typed in these.items():
             out.setdefault(inst, {})[var] = typed
     return out
 
 
+def checked_sets(system: ssp.System, items: list[str] | None, option: str = "--set") -> dict[str, dict]:
+    """{instance: {variable: typed value}} of `option` items, checked, contradictions refused
+    (_consistent)."""
+    parse_sets(items, option)                       # the syntax of every item first
+    settings = []
+    for item in items or []:
+        name, _, value = item.partition("=")
+        settings.append((item.strip(), name.strip(), value.strip()))
+    return _consistent(system, settings, option, label=f"{option} ")
+
+
 def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str, dict]:
     """{instance: {variable: typed value}} of a named case plus --set items (which win), names
-    and values checked; --set items that contradict each other are refused (checked_sets)."""
-    params = distribute(system, case_parameters(case), f"case {case}")
+    and values checked; settings of the case, or of the --set items, that contradict each other
+    are refused (_consistent)."""
+    values = case_parameters(case)
+    params = _consistent(system, [(f"{n}={_text(v)}", n, v) for n, v in values.items()], f"case {case}",
+                         prefix=f"case {case}: ")
     for inst, values in checked_sets(system, sets).items():
         params.setdefault(inst, {}).update(values)
     return params
+
+
+def _text(value) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else repr(value) if isinstance(value, float) \
+        else str(value)
 
 
 def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, dict]:
