@@ -265,9 +265,8 @@ def targets(system: ssp.System, name: str, value, origin: str) -> dict[tuple[str
 
 
 def same_value(a, b) -> bool:
-    """Two typed values that are the same value (0.5 and 0.50; -0.0 and 0.0 are not)."""
-    if isinstance(a, float) and isinstance(b, float):
-        return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+    """Two typed values (of one declared type) that are the same value: 0.5 and 0.50, 1000 and
+    1e3, yes and true."""
     return type(a) is type(b) and a == b
 
 
