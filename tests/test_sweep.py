@@ -439,6 +439,9 @@ def test_a_drawing_warning_is_one_line_on_stderr(tmp_path, capfd):
         warnings.warn("first line\nsecond line", UserWarning)
     err = capfd.readouterr().err
     assert err == f"umpcosim: warning: drawing {tmp_path / 'x.png'}: first line second line\n"
+    with one_line_warnings(tmp_path / ".trajectories.123-4.tmp.png"):     # a sweep's temporary name
+        warnings.warn("late", UserWarning)
+    assert capfd.readouterr().err == f"umpcosim: warning: drawing {tmp_path / 'trajectories.png'}: late\n"
 
 
 def test_a_sweep_over_a_case_file_given_by_path(tmp_path, monkeypatch, capsys):

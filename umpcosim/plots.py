@@ -39,6 +39,9 @@ def one_line_warnings(path):
             yield
         finally:
             said = set()
+            if caught:
+                from .sweep import _user_path       # a sweep draws into a temporary name beside the file
+                path = _user_path(path)
             for w in caught:
                 text = " ".join(str(w.message).split())
                 if text not in said:
