@@ -605,3 +605,131 @@ def test_printed_angles_are_wrapped_with_their_turns():
     assert _angle_text(math.radians(-361.99)) == "-1.990 deg (-1 turns)"
     assert _angle_text(math.radians(725.0)) == "5.000 deg (+2 turns)"
     assert _angle_text(math.radians(0.463)) == "0.463 deg"
+
+
+# -- settings that contradict each other ---------------------------------------------------------
+CONTRADICTIONS = [
+    (["--set", "current_speed=0.3", "--set", "platform.current_speed=0.5"],
+     ["--set current_speed=0.3", "--set platform.current_speed=0.5", "platform.current_speed"]),
+    (["--set", "platform.current_speed=0.5", "--set", "current_speed=0.3"],
+     ["--set platform.current_speed=0.5", "--set current_speed=0.3", "platform.current_speed"]),
+    (["--set", "platform.net_buoyancy=1000", "--set", "platform.net_buoyancy=1100"],
+     ["--set platform.net_buoyancy=1000", "--set platform.net_buoyancy=1100"]),
+    (["--set", "current_speed=0.3", "--set", "current_speed=0.5"],
+     ["--set current_speed=0.3", "--set current_speed=0.5", "cable.current_speed", "rotor.current_speed"]),
+]
+
+
+@pytest.mark.parametrize("command", ["run", "reference", "modes"])
+@pytest.mark.parametrize("sets, words", CONTRADICTIONS)
+def test_two_settings_of_one_parameter_are_refused_naming_both(tmp_path, capsys, command, sets, words):
+    """The same parameter of the same FMU set twice to different values (the same name twice, or
+    a bare name and an instance's name): no value wins unseen, the command refuses in one line
+    naming both settings, exit status 2, nothing written."""
+    out = tmp_path / "r"
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    code = _exit_status(lambda: main([command, *sets, *extra, "--out", str(out)]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and err.startswith("umpcosim: error: "), err
+    assert all(w in err for w in words), err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_same_value_given_twice_is_not_a_contradiction():
+    from umpcosim import ssp
+    from umpcosim.runner import checked_sets
+    system = ssp.read_ssd(SSP_DIR)
+    got = checked_sets(system, ["current_speed=0.5", "platform.current_speed=0.50", "rotor.relative_inflow=yes",
+                                "relative_inflow=true"])
+    assert all(got[i]["current_speed"] == 0.5 for i in ("platform", "cable", "rotor"))
+    assert got["rotor"]["relative_inflow"] is True
+    with pytest.raises(SimulationError, match="both set platform.current_speed"):
+        checked_sets(system, ["current_speed=0.5", "platform.current_speed=0.25", "cable.current_speed=0.5"])
+
+
+def test_equilibrium_start_refuses_a_static_start_of_the_users(tmp_path, capsys):
+    """--start equilibrium sets cable.static_start=true itself: a --set of it is refused, not
+    silently overridden."""
+    out = tmp_path / "r"
+    for item in ("cable.static_start=false", "static_start=no"):
+        assert main(["run", "--start", "equilibrium", "--set", item, "--stop-time", "0.1", "--no-plots",
+                     "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "static_start" in err and "--start equilibrium" in err, err
+
+
+# -- a case file given by path ---------------------------------------------------------------------
+def _case_file(folder: Path, name: str = "stiff") -> Path:
+    """A case file of the user's: the paper's N = 1200 N case under another name."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.ssv"
+    path.write_text((SSP_DIR / "cases" / "paper_n1200_u0514.ssv").read_text())
+    return path
+
+
+@pytest.mark.parametrize("command, folder", [("run", "stiff"), ("reference", "stiff_reference"),
+                                             ("modes", "stiff_modes")])
+@pytest.mark.parametrize("absolute", [False, True])
+def test_a_case_file_given_by_path_writes_under_runs(tmp_path, monkeypatch, capsys, command, folder, absolute):
+    """--case PATH/NAME.ssv reads that parameter file; with no --out the results go to
+    ./runs/NAME (not beside the file, wherever it is), and what is recorded names the file by its
+    absolute path (so that --resume and a sweep's workers read it from any folder)."""
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    path = _case_file(tmp_path / "studies")
+    given = str(path) if absolute else os.path.relpath(path, work)
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    assert main([command, "--case", given, *extra]) == 0, capsys.readouterr().err
+    out = work / "runs" / folder
+    assert sorted(p.name for p in (tmp_path / "studies").iterdir()) == ["stiff.ssv"]
+    if command == "modes":
+        record = json.loads((out / "modes.json").read_text())
+        assert record["case"] == str(path.resolve())
+    else:
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["case"] == str(path.resolve()) and summary["parameters"]["platform.net_buoyancy"] == 1200.0
+    if command == "run":
+        assert json.loads((out / "run.json").read_text())["settings"]["case"] == str(path.resolve())
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda d: _case_file(d).with_suffix(""), ["ending in .ssv"]),        # --case /any/folder/x, x.ssv there
+    (lambda d: d / "missing.ssv", ["No such file"]),
+    (lambda d: (d / "folder.ssv").mkdir() or d / "folder.ssv", ["not a regular file"]),
+    (lambda d: os.mkfifo(d / "pipe.ssv") or d / "pipe.ssv", ["not a regular file"]),
+    (lambda d: ((d / "big.ssv").write_bytes(b" " * 1_000_001), d / "big.ssv")[1], ["1000001 bytes"]),
+])
+@pytest.mark.parametrize("command", ["run", "reference", "modes"])
+def test_a_case_path_that_is_no_parameter_file_is_refused(tmp_path, monkeypatch, capsys, make, words, command):
+    """Refused in one line (exit 2) before anything is read or written: a path without .ssv (the
+    old reading of `--case /any/folder/x` as /any/folder/x.ssv, results in /any/folder/x/), a
+    missing file, a folder, a FIFO (never opened), a file too large for a parameter file."""
+    studies = tmp_path / "studies"
+    studies.mkdir()
+    given = make(studies)
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in studies.iterdir())
+    extra = [] if command == "modes" else ["--stop-time", "0.1", "--no-plots"]
+    code = _exit_status(lambda: main([command, "--case", str(given), *extra]))
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and f"--case {given}" in err, err
+    assert all(w in err for w in words), err
+    assert sorted(p.name for p in studies.iterdir()) == before and not (tmp_path / "runs").exists()
+
+
+def test_a_case_file_that_contradicts_itself_is_refused(tmp_path, capsys):
+    """A case file of the user's that sets one FMU's parameter twice (a bare name and an
+    instance's) to different values: refused like two such --sets, naming the file and both."""
+    text = (SSP_DIR / "cases" / "paper_n1200_u0514.ssv").read_text()
+    assert text.count("</ssv:Parameters>") == 1
+    extra = ('<ssv:Parameter name="current_speed"><ssv:Real value="0.3"/></ssv:Parameter>'
+             '<ssv:Parameter name="rotor.current_speed"><ssv:Real value="0.5"/></ssv:Parameter>')
+    path = tmp_path / "odd.ssv"
+    path.write_text(text.replace("</ssv:Parameters>", extra + "</ssv:Parameters>"))
+    out = tmp_path / "r"
+    assert main(["run", "--case", str(path), "--stop-time", "0.1", "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and "current_speed=0.3" in err, err
+    assert "rotor.current_speed=0.5" in err and "both set rotor.current_speed" in err, err
+    assert not out.exists() or not any(out.iterdir())

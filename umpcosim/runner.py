@@ -13,6 +13,7 @@ import math
 import os
 import re
 import shutil
+import stat
 import time
 import unicodedata
 from dataclasses import asdict, dataclass, fields
@@ -215,10 +216,52 @@ def nearest_names(name: str, valid: list[str], prefix: str = "", listed: bool = 
             "modelDescription.xml, and a run's in its summary.json)")
 
 
+MAX_CASE_BYTES = 1_000_000      # a case file given by path: ours are a few kB
+
+
+def is_case_file(case: str) -> bool:
+    """Whether `--case` names a parameter file of the user's (a path: it has a folder part or ends
+    in .ssv) rather than one of the named cases in ssp/cases (case_names)."""
+    return "/" in case or os.sep in case or case.endswith(".ssv")
+
+
+def resolve_case(case: str) -> str:
+    """A named case as it is; a case file (is_case_file) as its absolute path, checked: a regular
+    .ssv file of at most MAX_CASE_BYTES (else a SimulationError). What the run, its run.json and
+    a sweep's workers then read, whatever their current folder."""
+    if not is_case_file(case):
+        return case
+    path = Path(case).expanduser()
+    what = (f"--case {case}: a case is one of the named cases ({', '.join(case_names())}) or the path of an "
+            ".ssv parameter file")
+    if path.suffix != ".ssv":
+        raise SimulationError(f"{what}, ending in .ssv")
+    try:
+        st = path.stat()
+    except OSError as e:
+        raise SimulationError(f"{what}; {e.strerror or e}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise SimulationError(f"{what}; this is not a regular file")
+    if st.st_size > MAX_CASE_BYTES:
+        raise SimulationError(f"--case {case}: {st.st_size} bytes, more than a parameter file's "
+                              f"{MAX_CASE_BYTES} bytes")
+    return str(path.resolve())
+
+
+def case_label(case: str) -> str:
+    """The name a case gives the default output folders (runs/NAME): a named case's name, a case
+    file's stem (`--case studies/stiff.ssv` writes runs/stiff/)."""
+    return Path(case).stem if is_case_file(case) else case
+
+
 def case_parameters(case: str) -> dict[str, object]:
+    """The parameters of a named case (ssp/cases/NAME.ssv) or of a case file (resolve_case)."""
+    if is_case_file(case):
+        return ssp.read_ssv(resolve_case(case))
     path = CASES_DIR / f"{case}.ssv"
     if not path.is_file():
-        raise SimulationError(f"unknown case {case!r}; cases are: {', '.join(case_names())}")
+        raise SimulationError(f"unknown case {case!r}; cases are: {', '.join(case_names())} (or the path of an "
+                              ".ssv parameter file)")
     return ssp.read_ssv(path)
 
 
@@ -293,13 +336,68 @@ def summarise(result, window: float = 100.0) -> dict:
             "summary_window_s": float(t[-1] - t[mask][0])}
 
 
+def targets(system: ssp.System, name: str, value, origin: str) -> dict[tuple[str, str], object]:
+    """{(instance, variable): typed value} of one setting `name=value` (a bare name reaches every
+    FMU that has it; distribute's checks and messages)."""
+    return {(inst, var): v for inst, values in distribute(system, {name: value}, origin).items()
+            for var, v in values.items()}
+
+
+def same_value(a, b) -> bool:
+    """Two typed values (of one declared type) that are the same value: 0.5 and 0.50, 1000 and
+    1e3, yes and true."""
+    return type(a) is type(b) and a == b
+
+
+def _consistent(system: ssp.System, settings: list[tuple[str, str, object]], origin: str,
+                label: str = "", prefix: str = "") -> dict[str, dict]:
+    """{instance: {variable: typed value}} of settings [(as written, name, value)], each checked
+    (distribute, naming `origin`). Two that reach the same variable of the same FMU (the same
+    name twice; a bare name and an instance's name) must give it the same value: else a
+    SimulationError naming both (`label` before each, `prefix` before the message), so that no FMU runs at a value the user
+    did not see win."""
+    seen: list[tuple[str, dict]] = []
+    out: dict[str, dict] = {}
+    for written, name, value in settings:
+        these = targets(system, name, value, origin)
+        for earlier, those in seen:
+            clash = sorted(f"{i}.{v}" for (i, v), x in these.items()
+                           if (i, v) in those and not same_value(those[(i, v)], x))
+            if clash:
+                raise SimulationError(f"{prefix}{label}{earlier} and {label}{written} both set "
+                                      f"{', '.join(clash)}, to different values: give it one value")
+        seen.append((written, these))
+        for (inst, var), typed in these.items():
+            out.setdefault(inst, {})[var] = typed
+    return out
+
+
+def checked_sets(system: ssp.System, items: list[str] | None, option: str = "--set") -> dict[str, dict]:
+    """{instance: {variable: typed value}} of `option` items, checked, contradictions refused
+    (_consistent)."""
+    parse_sets(items, option)                       # the syntax of every item first
+    settings = []
+    for item in items or []:
+        name, _, value = item.partition("=")
+        settings.append((item.strip(), name.strip(), value.strip()))
+    return _consistent(system, settings, option, label=f"{option} ")
+
+
 def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str, dict]:
     """{instance: {variable: typed value}} of a named case plus --set items (which win), names
-    and values checked."""
-    params = distribute(system, case_parameters(case), f"case {case}")
-    for inst, values in distribute(system, parse_sets(sets), "--set").items():
+    and values checked; settings of the case, or of the --set items, that contradict each other
+    are refused (_consistent)."""
+    values = case_parameters(case)
+    params = _consistent(system, [(f"{n}={_text(v)}", n, v) for n, v in values.items()], f"case {case}",
+                         prefix=f"case {case}: ")
+    for inst, values in checked_sets(system, sets).items():
         params.setdefault(inst, {}).update(values)
     return params
+
+
+def _text(value) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else repr(value) if isinstance(value, float) \
+        else str(value)
 
 
 def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, dict]:
@@ -338,6 +436,8 @@ def check_start(start: str, system: ssp.System, sets: list[str] | None, option: 
     for item in parse_sets(sets, option):
         if item.startswith(("initial.", "platform.initial.")):
             raise SimulationError(f"{option} {item}: --start equilibrium sets the platform's initial pose itself")
+        if item in ("static_start", "cable.static_start"):
+            raise SimulationError(f"{option} {item}: --start equilibrium sets cable.static_start=true itself")
     from .equilibrium import check_rotor
     check_rotor(Path(system.components["rotor"].source).stem, "--start equilibrium")
 
@@ -522,8 +622,9 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     A run whose results.csv would not fit the free space of its folder is refused unless not
     space_check (check_space); notify(text), if given, is told the estimate of a large run
     (Estimate.large) before it starts."""
+    case = resolve_case(case)
     system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
-    out = out if out is not None else Path("runs") / case
+    out = out if out is not None else Path("runs") / case_label(case)
     est = estimate(system, params, grid)
     if space_check:
         check_space(out, est, overwrite)
