@@ -326,6 +326,170 @@ def test_ctrl_c_stops_cleanly_between_steps(tmp_path, whole_group):
     assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(t_stop)
 
 
+def _wait_for_handler(proc, signum, timeout=60.0):
+    """Until the process catches signum (its SigCgt mask in /proc: the command line's handlers
+    are installed), so that the signal meets them and not the interpreter's start-up."""
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            mask = next(int(line.split()[1], 16) for line in Path(f"/proc/{proc.pid}/status").read_text().splitlines()
+                        if line.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            mask = 0
+        if mask >> (signum - 1) & 1:
+            return
+        time.sleep(0.01)
+
+
+@pytest.mark.parametrize("signum, status, name", [(signal.SIGTERM, 143, "SIGTERM"), (signal.SIGHUP, 129, "SIGHUP")])
+def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(tmp_path, signum, status, name):
+    """`kill PID` or a closed terminal during a run: the run stops between two steps as for
+    Ctrl-C, with the signal's conventional status (128 + its number) and one line naming it;
+    results.csv whole, summary.json and run.json say interrupted, and --resume continues it."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "r"
+    proc = _cli("run", "--stop-time", "600", "--no-plots", "--checkpoint-every", "10", "--out", str(out))
+    _wait_for_rows(out / "results.csv", 400, proc)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"umpcosim: interrupted by {name} at t = ") \
+        and str(out) in lines[0], err
+    t_stop = float(lines[0].split("t = ")[1].split(" s")[0])
+    rows = _whole_rows(out / "results.csv")
+    assert float(rows[-1][0]) == pytest.approx(t_stop) and t_stop < 600
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(t_stop)
+    assert name in summary["error"]
+    assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
+    assert not (out / ".umpcosim.lock").exists()
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_sigterm_and_sighup_stop_modes_in_one_line(tmp_path, signum, status):
+    """`umpcosim modes` (no step loop: the signal stops it where it is) ends with the signal's
+    status and one line, no traceback, and leaves no modes.json and no lock behind."""
+    out = tmp_path / "m"
+    proc = _cli("modes", "--out", str(out))
+    _wait_for_handler(proc, signum)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert err.strip() == f"umpcosim: interrupted by {signal.Signals(signum).name}", err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_an_ignored_sighup_stays_ignored(tmp_path):
+    """Under nohup (SIGHUP ignored when the process starts) a hang-up does not stop the run."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "r"
+    proc = _cli("run", "--stop-time", "20", "--no-plots", "--out", str(out),
+                preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    _wait_for_rows(out / "results.csv", 20, proc)
+    proc.send_signal(signal.SIGHUP)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+IN_USE = "is in use by another umpcosim command"
+
+
+def test_two_runs_started_together_into_one_folder(tmp_path):
+    """Two runs started at the same instant into one folder: one runs, the other is refused in
+    one line (by the folder's lock, or, once the first has finished, by its files); the folder
+    holds one run, whole."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "same"
+    a = _cli("run", "--stop-time", "300", "--no-plots", "--out", str(out))
+    b = _cli("run", "--stop-time", "120", "--set", "platform.net_buoyancy=1400", "--no-plots", "--out", str(out))
+    (_, err_a), (_, err_b) = a.communicate(timeout=300), b.communicate(timeout=300)
+    assert sorted([a.returncode, b.returncode]) == [0, 2], (err_a, err_b)
+    won, err = (300.0, err_b) if a.returncode == 0 else (120.0, err_a)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and (IN_USE in lines[0] or "holds the files of another run" in lines[0]), err
+    rows = _whole_rows(out / "results.csv")
+    assert float(rows[-1][0]) == pytest.approx(won)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop_time"] == won and summary["status"] == "ok"
+    assert json.loads((out / "run.json").read_text())["settings"]["stop_time"] == won
+    assert not (out / ".umpcosim.lock").exists()
+
+
+def test_a_folder_being_written_is_refused_by_every_command(tmp_path, capsys):
+    """While a run writes its folder (here: until it is interrupted) every other command into it
+    is refused in one line, --overwrite and --resume too, and nothing of the run is touched; the
+    lock goes with the run."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "busy"
+    proc = _cli("run", "--stop-time", "3000", "--no-plots", "--checkpoint-every", "50", "--out", str(out))
+    _wait_for_rows(out / "results.csv", 200, proc)
+    try:
+        for argv in (["run", "--stop-time", "1", "--no-plots"], ["run", "--stop-time", "1", "--no-plots", "--overwrite"],
+                     ["reference", "--stop-time", "1", "--no-plots", "--overwrite"], ["modes", "--overwrite"]):
+            assert main([*argv, "--out", str(out)]) == 2, argv
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1 and f"--out {out} {IN_USE} (pid {proc.pid}, run)" in err, (argv, err)
+        assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+        assert IN_USE in capsys.readouterr().err
+        assert proc.poll() is None                  # the run goes on
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    width = {len(r) for r in _whole_rows(out / "results.csv")}
+    assert len(width) == 1
+    assert not (out / ".umpcosim.lock").exists()
+
+
+def test_a_run_and_a_sweep_do_not_share_a_folder(tmp_path, capsys):
+    """A sweep into a folder a run is writing, or a run into a folder a sweep is writing, is
+    refused by the lock; once they have ended, by what the folder holds (a run's files, a
+    sweep's), --overwrite or not."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    sweep_dir = tmp_path / "sweep"
+    proc = _cli("sweep", "--grid", "platform.net_buoyancy=1000,1200", "--stop-time", "3000", "--workers", "0",
+                "--no-case-plots", "--out", str(sweep_dir))
+    try:
+        deadline = time.time() + 120
+        while not list(sweep_dir.glob(".tmp-*/results.csv")) and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(sweep_dir)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"{IN_USE} (pid {proc.pid}, sweep)" in err, err
+        other = ["sweep", "--grid", "platform.net_buoyancy=1400", "--stop-time", "1", "--workers", "0",
+                 "--no-case-plots", "--overwrite", "--out", str(sweep_dir)]
+        assert main(other) == 2
+        assert IN_USE in capsys.readouterr().err
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    for flags in ([], ["--overwrite"]):
+        assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(sweep_dir), *flags]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err == f"umpcosim: error: --out {sweep_dir} holds a sweep (sweep.json, sweep.csv), not a run; " \
+                      "choose another folder", err
+    run_dir = tmp_path / "run"
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    before = sorted(p.name for p in run_dir.iterdir())
+    for flags in ([], ["--overwrite"]):
+        assert main(["sweep", "--grid", "platform.net_buoyancy=1000", "--stop-time", "1", "--workers", "0",
+                     "--out", str(run_dir), *flags]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"umpcosim: error: {run_dir} holds the files of a run (results.csv") and \
+            err.endswith("not a sweep; use another --out"), err
+    assert sorted(p.name for p in run_dir.iterdir()) == before
+
+
 def test_a_closed_pipe_is_not_an_error(tmp_path):
     """`umpcosim run | head -1`: the summary has nowhere to go; no BrokenPipeError, the run's
     files are complete."""
@@ -362,17 +526,19 @@ def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_the_reference_between_chunks(tmp_path):
-    """`umpcosim reference` under SIGINT: exit 130, one line, results.csv whole up to a chunk's
-    end, a summary that says it was interrupted."""
+@pytest.mark.parametrize("signum, status, said", [(signal.SIGINT, 130, "interrupted"),
+                                                  (signal.SIGTERM, 143, "interrupted by SIGTERM")])
+def test_ctrl_c_stops_the_reference_between_chunks(tmp_path, signum, status, said):
+    """`umpcosim reference` under SIGINT (or SIGTERM): exit 130 (143), one line, results.csv
+    whole up to a chunk's end, a summary that says it was interrupted."""
     out = tmp_path / "ref"
     proc = _cli("reference", "--stop-time", "600", "--no-plots", "--out", str(out), start_new_session=True)
     _wait_for_rows(out / "results.csv", 250, proc)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == status, err
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("umpcosim: interrupted at t = ") and str(out) in lines[0], err
+    assert len(lines) == 1 and lines[0].startswith(f"umpcosim: {said} at t = ") and str(out) in lines[0], err
     rows = _whole_rows(out / "results.csv")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(float(rows[-1][0]))

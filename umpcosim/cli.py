@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import OutputError
+from .errors import Interrupted, OutputError
 from .master import ALGORITHMS, SimulationError
 from .ssp import SSPError
 
@@ -32,7 +32,8 @@ def _fmt_summary(s: dict) -> str:
 def _sweep(args) -> int:
     """umpcosim sweep. Exit status: 0 every case ok; 1 some cases failed (the case itself: a
     bad value, a diverging cable); 2 a usage error; 3 the sweep could not go on or finish (no or
-    a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C.
+    a lost scheduler, a case folder, sweep.csv or a plot that could not be written); 130 Ctrl-C
+    (143 SIGTERM, 129 SIGHUP).
     Re-running the same command resumes."""
     from .sweep import UNFINISHED, SweepInterrupted, SweepStopped, parse_grid, run_sweep
     code, stop = 0, None
@@ -45,8 +46,9 @@ def _sweep(args) -> int:
     except (SweepStopped, SweepInterrupted) as e:
         rows, code, stop = e.rows, e.code, str(e)
     except KeyboardInterrupt:
-        _say("umpcosim: interrupted", err=True)
-        return 130
+        from . import interrupt
+        _say(f"umpcosim: {interrupt.what()}", err=True)
+        return interrupt.exit_status()
     deg = 180 / math.pi
     width = max((len(r["case"]) for r in rows), default=0)
     for r in rows:
@@ -114,7 +116,7 @@ def parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
                  "with a current turbine (three FMUs, one SSP, an fmpy master).",
                  epilog="exit status: 0 done; 1 the run could not finish (physics, a full disk; the results so far "
-                        "are kept); 2 a usage error (nothing was run); 130 interrupted (Ctrl-C)")
+                        "are kept); 2 a usage error (nothing was run); 130 interrupted (Ctrl-C; 143 SIGTERM, 129 SIGHUP)")
     ap.add_argument("--version", action="version", version=f"umpcosim {_version()}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="{run,reference,modes,sweep,build,check-fmu}",
                             parser_class=_Parser)
@@ -279,7 +281,7 @@ def _build(args) -> int:
 
 def _failure_text(e: SimulationError) -> str:
     """One line: what went wrong, and where the results so far are."""
-    if e.exit_status == 130:
+    if isinstance(e, Interrupted):
         where = f"; results so far in {e.out}/" if e.out is not None else ""
         return f"umpcosim: {e}{where}"
     upto = ""
@@ -362,9 +364,9 @@ def entry(argv=None) -> None:
     interrupt.install()
     try:
         code = main(argv)
-    except KeyboardInterrupt:
-        _say("umpcosim: interrupted", err=True)
-        code = 130
+    except KeyboardInterrupt:            # a signal outside a run's steps (umpcosim.interrupt)
+        _say(f"umpcosim: {interrupt.what()}", err=True)
+        code = interrupt.exit_status()
     except SystemExit as e:              # argparse: --help, --version, usage errors
         code = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     except MemoryError:

@@ -6,7 +6,8 @@
   instance, the time and the FMU's reason.
 * OutputError (1): a result file could not be written (a full disk); the message names the
   file, the cause and how far the file goes.
-* Interrupted (130): Ctrl-C; the run stopped between two steps.
+* Interrupted (130; 143 for SIGTERM, 129 for SIGHUP: umpcosim.interrupt): Ctrl-C or another
+  stopping signal; the run stopped between two steps.
 
 A run that ends with one of the last three carries what it recorded until then in `.result`
 (a umpcosim.recording.Result) and the time it stopped at in `.time`.

@@ -1,4 +1,4 @@
-"""Ctrl-C that stops a run between two steps instead of inside an FMU.
+"""Ctrl-C (and SIGTERM, SIGHUP) that stops a run between two steps instead of inside an FMU.
 
 pythonfmu runs each FMU's Python code in this process's interpreter, so a KeyboardInterrupt
 raised at an arbitrary point lands inside an FMU call (pythonfmu reports it as a fatal error of
@@ -7,6 +7,12 @@ results.csv. While `deferred()` is active (the master's step loop, the reference
 first SIGINT only sets a flag, which the loop reads between steps (`requested()`), and the run
 ends cleanly with `Interrupted`; a third SIGINT ends the process at once (exit status 130).
 Outside it, SIGINT raises KeyboardInterrupt as usual.
+
+SIGTERM (`kill PID`, a batch system ending a job) and SIGHUP (the terminal closed) are handled
+the same way (a signal that was ignored when the process started, as under nohup, stays
+ignored); the command then ends with the conventional status 128 + the signal's number
+(`exit_status()`: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP), and says which signal
+(`what()`: "interrupted", "interrupted by SIGTERM", "interrupted by SIGHUP").
 """
 from __future__ import annotations
 
@@ -16,19 +22,50 @@ import sys
 import threading
 from contextlib import contextmanager
 
-_state = {"defer": 0, "count": 0}
+SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+_state = {"defer": 0, "count": 0, "signum": None}
 
 
 def _handler(signum, frame):
     _state["count"] += 1
+    if _state["signum"] is None:
+        _state["signum"] = signum
     if not _state["defer"]:
         raise KeyboardInterrupt
     if _state["count"] >= 3:
         try:
-            sys.stderr.write("umpcosim: interrupted (forced)\n")
+            sys.stderr.write(f"umpcosim: {what()} (forced)\n")
             sys.stderr.flush()
         finally:
-            os._exit(130)
+            os._exit(exit_status())
+
+
+def note(signum: int) -> None:
+    """Record the signal that stops the command (the first one counts), for another handler."""
+    if _state["signum"] is None:
+        _state["signum"] = signum
+
+
+def exit_status() -> int:
+    """128 + the number of the signal that stopped the command (130 if none was noted)."""
+    return 128 + int(_state["signum"] or signal.SIGINT)
+
+
+def what() -> str:
+    """"interrupted" (SIGINT, or none noted), else "interrupted by SIGTERM" and so on."""
+    signum = _state["signum"]
+    if signum is None or signum == signal.SIGINT:
+        return "interrupted"
+    return f"interrupted by {signal.Signals(signum).name}"
+
+
+def stopped(t: float):
+    """The Interrupted error of a run stopped by a signal at time t (its exit status the
+    signal's, exit_status())."""
+    from .errors import Interrupted
+    error = Interrupted(f"{what()} at t = {t:g} s")
+    error.exit_status = exit_status()
+    return error
 
 
 def requested() -> bool:
@@ -46,28 +83,42 @@ def request() -> None:
     _state["count"] = max(_state["count"], 1)
 
 
+def _ours(signum) -> bool:
+    """Whether this module handles `signum` now or may take it over (not an ignored signal)."""
+    return signal.getsignal(signum) is not signal.SIG_IGN
+
+
 @contextmanager
 def deferred():
-    """SIGINT sets requested() instead of raising, in this block (main thread only; elsewhere a
-    no-op: signals reach the main thread only)."""
+    """SIGINT (SIGTERM, SIGHUP) sets requested() instead of raising, in this block (main thread
+    only; elsewhere a no-op: signals reach the main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.getsignal(signal.SIGINT)
-    own = previous is _handler
+    previous = {s: signal.getsignal(s) for s in SIGNALS}
+    own = previous[signal.SIGINT] is _handler
     if not own:
         _state["count"] = 0
-        signal.signal(signal.SIGINT, _handler)
+        _state["signum"] = None
+    taken = [s for s in SIGNALS if previous[s] is not _handler and (s == signal.SIGINT or _ours(s))]
+    for s in taken:
+        signal.signal(s, _handler)
     _state["defer"] += 1
     try:
         yield
     finally:
         _state["defer"] -= 1
-        if not own:
-            signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
+        for s in taken:
+            old = previous[s]
+            signal.signal(s, old if old is not None else
+                          signal.default_int_handler if s == signal.SIGINT else signal.SIG_DFL)
 
 
 def install():
-    """For the command line: SIGINT handled by this module for the whole process."""
+    """For the command line: SIGINT, and SIGTERM and SIGHUP unless ignored, handled by this
+    module for the whole process."""
     _state["count"] = 0
-    signal.signal(signal.SIGINT, _handler)
+    _state["signum"] = None
+    for s in SIGNALS:
+        if s == signal.SIGINT or _ours(s):
+            signal.signal(s, _handler)

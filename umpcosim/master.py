@@ -235,7 +235,7 @@ class Simulation:
         step = self._step_gauss_seidel if gauss_seidel else self._step_jacobi
         for k in range(k_start, grid.n_steps):
             if interrupt.requested():
-                raise Interrupted(f"interrupted at t = {grid.time(k):g} s")
+                raise interrupt.stopped(grid.time(k))
             if saver.due(k) and k > k_start:
                 rec.flush()
                 saver.save(k, {**rec.state(), **self._snapshot()})

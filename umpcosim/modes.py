@@ -177,15 +177,16 @@ def run_modes(case: str, sets: list[str] | None = None, out: str | Path | None =
               overwrite: bool = False) -> tuple[dict, list[str]]:
     """`umpcosim modes`: the analysis of a case with overrides, written to out/modes.json
     (default runs/CASE_modes; the folder rules of `umpcosim run`). Returns (result, lines)."""
-    from .runner import parameter_values, plan, prepare_out
+    from .folders import write_whole
+    from .runner import claim_out, parameter_values, plan
     system_desc, overrides, _grid = plan(case, sets)
     result = analyse(parameter_values(system_desc, overrides))
-    out = prepare_out(out if out is not None else Path("runs") / f"{case}_modes", overwrite)
     record = {"case": case, "sets": list(sets or ()),
               **{k: v for k, v in result.items() if k not in ("system", "eq")},
               "parameters": {f"{i}.{k}": v for i, vals in result["system"].p.items() for k, v in sorted(vals.items())}}
-    try:
-        (out / "modes.json").write_text(json.dumps(record, indent=2) + "\n")
-    except OSError as e:
-        raise OutputError(f"cannot write {out / 'modes.json'}: {e.strerror or e}") from None
+    with claim_out(out if out is not None else Path("runs") / f"{case}_modes", overwrite, "modes") as out:
+        try:
+            write_whole(out / "modes.json", json.dumps(record, indent=2) + "\n")
+        except OSError as e:
+            raise OutputError(f"cannot write {out / 'modes.json'}: {e.strerror or e}") from None
     return result, table(result) + [f"written to {out}/modes.json"]

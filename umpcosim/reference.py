@@ -198,7 +198,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                 k = 0
                 while k < grid.n_steps:
                     if interrupt.requested():
-                        raise Interrupted(f"interrupted at t = {times[k]:g} s")
+                        raise interrupt.stopped(times[k])
                     k_end = min(grid.n_steps, k + per_chunk)
                     sol = solve_ivp(system.rhs, (times[k], times[k_end]), y, method=method, t_eval=times[k:k_end + 1],
                                     rtol=rtol, atol=atol, jac_sparsity=sparsity)
@@ -227,10 +227,11 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
                   rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
                   start: str = "paper", rotor: str = "paper") -> dict:
     """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
-    (default folder runs/CASE_reference under the current folder). The same checks as
+    (default folder runs/CASE_reference under the current folder, runs/CASE-turbine_reference and
+    so on for the variants: runner.default_out). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
     start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS)."""
-    from .runner import finish_run, parameter_values, plan, prepare_out, rotor_system, start_sets, units_of
+    from .runner import claim_out, default_out, finish_run, parameter_values, plan, rotor_system, start_sets, units_of
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
     sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
@@ -241,8 +242,9 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
-    out = prepare_out(out if out is not None else Path("runs") / f"{case}_reference", overwrite)
     algorithm = f"reference (Radau, rtol {rtol:g})"
-    return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv",
-                                                   progress=progress),
-                      coupled.p, grid, algorithm, plots, units_of(system_desc))
+    with claim_out(out if out is not None else default_out(case, rotor, start, "_reference"), overwrite,
+                   "reference") as out:
+        return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol,
+                                                       results_csv=out / "results.csv", progress=progress),
+                          coupled.p, grid, algorithm, plots, units_of(system_desc))

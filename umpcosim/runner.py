@@ -10,13 +10,14 @@ from __future__ import annotations
 import json
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-from . import design, paths, ssp
-from .errors import SimulationError
+from . import design, folders, paths, ssp
+from .errors import Interrupted, SimulationError
 from .master import Simulation, load_system, time_grid
 from .physics import interface
 
@@ -164,9 +165,37 @@ def ensure_built(quiet: bool = True) -> Path:
         raise SimulationError(str(e)) from None
 
 
+SWEEP_FILES = ("sweep.json", "sweep.csv")     # a folder that holds either holds a sweep (umpcosim.sweep)
+
+
 def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
     """The output folder, made and checked writable; refused if it is a file or holds another
-    run's files (RUN_FILES), unless overwrite, which removes those files first."""
+    run's files (RUN_FILES), unless overwrite, which removes those files first. (Not locked:
+    a command that writes the folder uses claim_out.)"""
+    out = _make_folder(out, option)
+    _check_and_clear(out, overwrite, option)
+    return out
+
+
+@contextmanager
+def claim_out(out: str | Path, overwrite: bool = False, what: str = "run", option: str = "--out"):
+    """prepare_out, with the folder locked (umpcosim.folders.lock) before its files are looked
+    at and until the block ends: a second command into it is refused in one line, whenever it
+    starts. Also refused: a folder that holds a sweep (SWEEP_FILES), --overwrite or not."""
+    out = _make_folder(out, option)
+    held = folders.lock(out, what, option)
+    try:
+        sweep = [f for f in SWEEP_FILES if (out / f).exists()]
+        if sweep:
+            raise SimulationError(f"{option} {out} holds a sweep ({', '.join(sweep)}), not a run; "
+                                  "choose another folder")
+        _check_and_clear(out, overwrite, option)
+        yield out
+    finally:
+        held.release()
+
+
+def _make_folder(out: str | Path, option: str) -> Path:
     if not str(out).strip():
         raise SimulationError(f"{option} {str(out)!r}: an empty folder name")
     out = Path(out)
@@ -176,6 +205,10 @@ def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out")
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise SimulationError(f"{option} {out}: cannot create the folder ({e.strerror or e})") from None
+    return out
+
+
+def _check_and_clear(out: Path, overwrite: bool, option: str) -> None:
     ours = [f for f in RUN_FILES if (out / f).exists()]
     if ours and not overwrite:
         raise SimulationError(f"{option} {out} holds the files of another run ({', '.join(ours)}); "
@@ -188,7 +221,6 @@ def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out")
         probe.unlink()
     except OSError as e:
         raise SimulationError(f"{option} {out}: cannot write there ({e.strerror or e})") from None
-    return out
 
 
 def units_of(system: ssp.System) -> dict[str, str]:
@@ -309,11 +341,13 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
     if totals is not None and totals["rows"] > 0:
         summary["design"] = design.design_summary(totals, parameters.get("cable", {}).get("breaking_load"))
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:
         from .plots import plot_cable_shape, plot_trajectory
-        plot_trajectory([(case, result["time"], result["data"], result["columns"])], out / "trajectory.png")
-        plot_cable_shape([(case, result["last"])], out / "cable_shape.png")
+        with folders.replacing(out / "trajectory.png") as tmp:
+            plot_trajectory([(case, result["time"], result["data"], result["columns"])], tmp)
+        with folders.replacing(out / "cable_shape.png") as tmp:
+            plot_cable_shape([(case, result["last"])], tmp)
     summary["out"] = str(out)
     return summary
 
@@ -359,32 +393,59 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     start="equilibrium": the run starts at the quasi-static equilibrium (start_sets)."""
     plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     sets = start_sets(start, case, sets, stop_time, step, system_path)
-    out = prepare_out(out if out is not None else Path("runs") / case, overwrite)
-    settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
-                           str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start)
-    return _run(out, settings, ensure_built(), plots, progress, resume=None)
+    default = default_out(case, rotor_of(system_path), start)
+    with claim_out(out if out is not None else default, overwrite, "run") as out:
+        settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
+                               str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start)
+        return _run(out, settings, ensure_built(), plots, progress, resume=None)
+
+
+def rotor_of(system_path: str | Path | None) -> str:
+    """The `--rotor` choice whose system is system_path (DEFAULT_ROTOR for None or another SSD)."""
+    if system_path is None:
+        return DEFAULT_ROTOR
+    here = Path(system_path).resolve()
+    return next((name for name, p in ROTORS.items() if p.resolve() == here), DEFAULT_ROTOR)
+
+
+def default_out(case: str, rotor: str = DEFAULT_ROTOR, start: str = "paper", suffix: str = "") -> Path:
+    """The default folder of a command: runs/CASE (run), runs/CASE_reference (suffix
+    "_reference"), with the variant between them when it is not the default one: runs/CASE-turbine,
+    runs/CASE-equilibrium, runs/CASE-turbine-equilibrium (so that `run` and `run --rotor turbine`
+    do not meet in one folder)."""
+    variant = "".join(f"-{v}" for v, default in ((rotor, DEFAULT_ROTOR), (start, "paper")) if v != default)
+    return Path("runs") / f"{case}{variant}{suffix}"
 
 
 def resume(out: str | Path, plots: bool = True, progress: bool | None = None) -> dict:
     """Continue a run killed after its last checkpoint (`umpcosim run --resume DIR`)."""
     out = Path(out)
-    try:
-        record = json.loads((out / "run.json").read_text())
-        settings = RunSettings.from_json(record["settings"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise SimulationError(f"--resume {out}: not a checkpointed run folder (run.json: {e})") from None
-    if record.get("status") not in ("running", "interrupted", "failed"):
-        raise SimulationError(f"--resume {out}: that run has finished (status {record.get('status')!r}); "
-                              "nothing to resume")
-    if not (out / CHECKPOINT_FILE).exists():
-        raise SimulationError(f"--resume {out}: no {CHECKPOINT_FILE} to resume from (the run was started "
-                              "without --checkpoint-every, or ended before its first checkpoint)")
-    return _run(out, settings, ensure_built(), plots, progress, resume=out / CHECKPOINT_FILE)
+    if not out.is_dir():
+        raise SimulationError(f"--resume {out}: not a checkpointed run folder (no such folder)")
+    with folders.lock(out, "run --resume", "--resume"):
+        try:
+            record = json.loads((out / "run.json").read_text())
+            settings = RunSettings.from_json(record["settings"])
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise SimulationError(f"--resume {out}: not a checkpointed run folder (run.json: {e})") from None
+        if record.get("status") not in ("running", "interrupted", "failed"):
+            raise SimulationError(f"--resume {out}: that run has finished (status {record.get('status')!r}); "
+                                  "nothing to resume")
+        if not (out / CHECKPOINT_FILE).exists():
+            raise SimulationError(f"--resume {out}: no {CHECKPOINT_FILE} to resume from (the run was started "
+                                  "without --checkpoint-every, or ended before its first checkpoint)")
+        from .master import load_checkpoint
+        from .recording import results_problem
+        problem = results_problem(out / "results.csv", load_checkpoint(out / CHECKPOINT_FILE))
+        if problem:
+            raise SimulationError(f"--resume {out}: {problem}; resume continues the file as the run left it "
+                                  "(restore it, or start the run again with --overwrite)")
+        return _run(out, settings, ensure_built(), plots, progress, resume=out / CHECKPOINT_FILE)
 
 
 def _write_record(out: Path, settings: RunSettings, status: str, **extra):
-    (out / "run.json").write_text(json.dumps({"status": status, "settings": settings.to_json(), **extra},
-                                             indent=2) + "\n")
+    folders.write_whole(out / "run.json", json.dumps({"status": status, "settings": settings.to_json(), **extra},
+                                                     indent=2) + "\n")
 
 
 def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str, plots: bool, units: dict,
@@ -402,7 +463,7 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
     except SimulationError as e:
         if e.result is None and type(e) is SimulationError:
             raise                                   # refused before the first row: nothing to summarise
-        status = "interrupted" if e.exit_status == 130 else "failed"
+        status = "interrupted" if isinstance(e, Interrupted) else "failed"
         e.out = out
         try:
             if record is not None:
@@ -418,8 +479,16 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
         if record is not None:
             record("ok")
     except OSError as e:
-        raise OutputError(f"cannot write the summary or the plots into {out}: {e.strerror or e} "
-                          "(results.csv is complete)") from None
+        what = Path(e.filename).name if e.filename else "the summary or the plots"
+        error = OutputError(f"cannot write {out / what if e.filename else what + ' into ' + str(out)}: "
+                            f"{e.strerror or e} (results.csv is complete)")
+        error.errno, error.filename, error.out = e.errno, e.filename, out
+        if record is not None:
+            try:
+                record("failed", error=str(error), stopped_at=grid.stop)
+            except OSError:
+                pass
+        raise error from None
     return summary
 
 
@@ -438,7 +507,7 @@ def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resum
                           st.algorithm, plots, units_of(system),
                           record=lambda status, **details: _write_record(out, st, status, **details))
     except SimulationError as e:
-        if e.result is None and type(e) is SimulationError:
+        if e.result is None and type(e) is SimulationError and resume is None:
             for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
                 (out / name).unlink(missing_ok=True)
         raise

@@ -114,12 +114,14 @@ class SweepStopped(Exception):
 
 
 class SweepInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a sweep (a KeyboardInterrupt); `rows` as for SweepStopped."""
+    """Ctrl-C (SIGTERM, SIGHUP) during a sweep (a KeyboardInterrupt); `rows` as for
+    SweepStopped; `code`: 128 + the signal's number (umpcosim.interrupt.exit_status)."""
     code = 130
 
     def __init__(self, message: str, rows: list[dict] | None = None):
         super().__init__(message)
         self.rows = list(rows or [])
+        self.code = interrupt.exit_status()
 
 
 # -- the grid ----------------------------------------------------------------------------------
@@ -289,10 +291,12 @@ def _exit_past_destructors_in_worker():
 
 def dask_setup(worker):
     """Preload of our LocalCluster's workers (Dask runs it in each worker process as it starts,
-    restarts included): ignore SIGINT, so that a Ctrl-C the terminal sends to the whole process
-    group stops the sweep (in the client) without a KeyboardInterrupt in every worker."""
+    restarts included): ignore SIGINT (and SIGHUP), so that a Ctrl-C the terminal sends to the
+    whole process group (or its hang-up) stops the sweep (in the client) without a
+    KeyboardInterrupt in every worker."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
 
 
 # Set by the first Ctrl-C during run_sweep (see _interrupts). A case that runs in this process
@@ -541,11 +545,35 @@ def _clear_sweep(out: Path) -> None:
 
 
 def _check_folder(out: Path, mine: dict, names: list[str], overwrite: bool) -> None:
-    """Refuse (SimulationError) an OUT that holds another sweep, unless overwrite."""
+    """Refuse (SimulationError) an OUT that holds another sweep, unless overwrite, or the files of
+    a run (runner.RUN_FILES), overwrite or not."""
+    from .runner import RUN_FILES
+    theirs = [f for f in RUN_FILES if (out / f).exists()]
+    if theirs:
+        raise SimulationError(f"{out} holds the files of a run ({', '.join(theirs)}), not a sweep; "
+                              "use another --out")
     differs = _other_sweep(out, mine, names)
     if differs and not overwrite:
         raise SimulationError(f"{out} holds another sweep (other {', '.join(differs)}); "
                               "use --overwrite to replace it, or another --out")
+
+
+def _lock_folder(out: Path, mine: dict, names: list[str], overwrite: bool):
+    """OUT made and locked for this sweep (umpcosim.folders.lock: a run, a reference or another
+    sweep into it is refused while it lasts), then checked again (_check_folder), now that no
+    other command can change it. Returns the lock."""
+    from . import folders
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SweepStopped(_cannot_write(e, out / SWEEP_FILE)) from None
+    lock = folders.lock(out, "sweep")
+    try:
+        _check_folder(out, mine, names, overwrite)
+    except BaseException:
+        lock.release()
+        raise
+    return lock
 
 
 def _claim(out: Path, mine: dict, overwrite: bool) -> None:
@@ -626,7 +654,8 @@ def _interrupts():
     """During a sweep (in the main thread): the first Ctrl-C sets _INTERRUPTED and raises
     KeyboardInterrupt once the main thread is out of any FMU (_inside_an_fmu; checked again
     every 20 ms on SIGALRM until it is); later ones are ignored while the sweep winds up. Left
-    alone if SIGINT is ignored (a background job)."""
+    alone if SIGINT is ignored (a background job). SIGTERM and SIGHUP (unless ignored) are
+    handled the same way (umpcosim.interrupt: the exit status says which)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -635,9 +664,11 @@ def _interrupts():
         yield
         return
     raised = []
+    stops = [s for s in interrupt.SIGNALS if s != signal.SIGINT and signal.getsignal(s) is not signal.SIG_IGN]
 
     def on_signal(signum, frame):
-        if signum == signal.SIGINT:
+        if signum == signal.SIGINT or signum in stops:
+            interrupt.note(signum)
             _INTERRUPTED.set()
         if raised or not _INTERRUPTED.is_set():
             return
@@ -653,11 +684,14 @@ def _interrupts():
     _INTERRUPTED.clear()
     old_alarm = signal.signal(signal.SIGALRM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
+    old_stops = {s: signal.signal(s, on_signal) for s in stops}
     try:
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGINT, old)
+        for s, handler in old_stops.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
         signal.signal(signal.SIGALRM, old_alarm)
         _INTERRUPTED.clear()
 
@@ -671,10 +705,12 @@ def _sigint_ignored():
         yield
         return
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old_hup = signal.signal(signal.SIGHUP, signal.SIG_IGN)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGHUP, old_hup if old_hup is not None else signal.SIG_DFL)
 
 
 class _Sweep:
@@ -775,6 +811,18 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     the system of every case (runner.ROTORS, as `run --rotor`); start: "paper" or "equilibrium"
     (each case from its own equilibrium, runner.start_sets; a case without one fails alone).
     """
+    held: list = []                     # the lock on OUT, for the whole sweep (_lock_folder)
+    try:
+        return _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers,
+                          scheduler, client, progress, plots, case_plots, resume, overwrite, dashboard, notify,
+                          rotor, start)
+    finally:
+        for lock in held:
+            lock.release()
+
+
+def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers, scheduler,
+               client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start):
     from .runner import ensure_built
     validate(grid, case, sets, stop_time, step, output_interval, rotor, start)
     out = Path(out)
@@ -783,10 +831,10 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
             ensure_built()                  # once, here: the workers then find the FMUs up to date
         except SimulationError:
             if _INTERRUPTED.is_set():       # the Ctrl-C reached an FMU (pythonfmu: a fatal status)
-                raise SweepInterrupted("interrupted before any case ran") from None
+                raise SweepInterrupted(f"{interrupt.what()} before any case ran") from None
             raise
         except KeyboardInterrupt:
-            raise SweepInterrupted("interrupted before any case ran") from None
+            raise SweepInterrupted(f"{interrupt.what()} before any case ran") from None
         sweep_id = os.urandom(4).hex()
         specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots,
                            sweep_id=sweep_id, resume=resume, rotor=rotor, start=start)
@@ -838,6 +886,7 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
                 try:
                     if todo and client is None and scheduler is not None:
                         client = own = _connect(scheduler)
+                    held.append(_lock_folder(out, mine, [s["name"] for s in specs], overwrite))
                     _claim(out, mine, overwrite)
                     claimed = True
                     if todo and serial:
@@ -854,10 +903,10 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
                             own.close(timeout=None if ended else 2)
         except KeyboardInterrupt:
             if not claimed:
-                raise SweepInterrupted("interrupted before any case ran") from None
+                raise SweepInterrupted(f"{interrupt.what()} before any case ran") from None
             if local:                           # no attempt of this sweep runs on: remove what they left
                 _remove_leftovers(out, sweep_id)
-            raise sweep.stopped(SweepInterrupted, "interrupted", "interrupted") from None
+            raise sweep.stopped(SweepInterrupted, interrupt.what(), "interrupted") from None
         except _SchedulerLost as e:
             raise sweep.stopped(SweepStopped, f"lost the scheduler at {e}", "lost the scheduler") from None
         finally:
