@@ -78,3 +78,30 @@ def test_a_new_run_in_a_checkpointed_folder_cannot_resume_the_old_checkpoint(tmp
     assert main(["run", "--stop-time", "3", "--out", str(out), "--no-plots", "--overwrite"]) == 0
     assert not (out / "checkpoint.ump").exists()
     assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+
+
+def test_resume_refuses_a_results_csv_cut_short_or_altered(tmp_path, capsys):
+    """results.csv shortened after the run (a partial copy, a hand edit) or overwritten with the
+    same length: --resume refuses in one line and leaves the folder as it was (it used to pad
+    the file with NUL bytes up to the checkpoint's offset and say ok); with the file restored it
+    resumes to the uninterrupted run's results."""
+    from umpcosim.master import load_checkpoint
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "30", "--checkpoint-every", "7", "--out", str(out), "--no-plots"]) == 0
+    full = (out / "results.csv").read_bytes()
+    record = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps(dict(record, status="running")))
+    offset = load_checkpoint(out / "checkpoint.ump")["csv_bytes"]
+    capsys.readouterr()
+    zeroed = full[:offset // 2] + bytes(len(full) - offset // 2)         # a partial copy: the rest NUL
+    for text, words in ((full[:offset // 2], "cut short"), (full[:offset - 1], "cut short"),
+                        (zeroed, "altered"), (b"time,x\n" + full[full.index(b"\n") + 1:], "header")):
+        (out / "results.csv").write_bytes(text)
+        before = {p.name: p.read_bytes() for p in out.iterdir()}
+        assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"--resume {out}: results.csv" in err and words in err, err
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    (out / "results.csv").write_bytes(full[:offset + 100])         # as a run killed after its checkpoint
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 0
+    assert (out / "results.csv").read_bytes() == full

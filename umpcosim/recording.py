@@ -104,6 +104,40 @@ def _output_error(message: str, cause: OSError, path) -> OutputError:
     return error
 
 
+def results_problem(path: str | Path, saved: dict) -> str | None:
+    """What keeps a run from resuming into results.csv at `path` from the checkpoint `saved`
+    (umpcosim.master.load_checkpoint), or None. The resumed run writes on from the checkpoint's
+    byte offset, so the file must still hold the run's header and every row up to it, the last
+    of them whole and of the checkpoint's time: a file cut short (a partial copy, a hand edit)
+    is refused instead of being padded with NUL bytes up to that offset."""
+    path = Path(path)
+    n, last_time = saved["csv_bytes"], saved["last_time"]
+    columns = saved["settings"].get("columns") or []
+    upto = f"the checkpoint continues after its row of t = {last_time:g} s, at byte {n}"
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            header = f.readline(1 << 20)
+            f.seek(max(0, n - (1 << 16)))
+            tail = f.read(min(n, 1 << 16))
+    except FileNotFoundError:
+        return f"{path.name} is missing ({upto})"
+    except OSError as e:
+        return f"cannot read {path.name} ({e.strerror or e})"
+    if size < n:
+        return f"{path.name} has {size} bytes, fewer than the checkpoint's rows take ({upto}): it was cut short"
+    if header != ("time," + ",".join(columns) + "\n").encode():
+        return f"{path.name} does not begin with this run's header line"
+    fields = tail[:-1].rsplit(b"\n", 1)[-1].split(b",") if tail.endswith(b"\n") else []
+    try:
+        same = len(fields) == len(columns) + 1 and float(fields[0]) == float(f"{last_time:.12g}")
+    except ValueError:
+        same = False
+    if not same:
+        return f"{path.name} does not hold the checkpoint's last row where it should ({upto}): it was altered"
+    return None
+
+
 @dataclass(frozen=True)
 class Result:
     """What a run (or the part of it before a failure) recorded.
