@@ -525,6 +525,87 @@ def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
     assert f"rows up to t = {float(rows[-1][0]):g} s" in lines[0]
 
 
+def _file_size_limit(limit):
+    def limit_it():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)          # a failed write, not a killed process
+        import resource
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return limit_it
+
+
+def _no_temporary_files(out: Path):
+    left = [p.name for p in out.iterdir() if p.name.startswith(".") or ".tmp" in p.name]
+    assert not left, left
+
+
+def test_a_full_disk_while_the_checkpoint_is_written(tmp_path):
+    """A checkpoint that cannot be written (a file-size limit under which results.csv and the
+    FMUs fit, but not the checkpoint: the 100-s window at 0.01 s is in it): exit 1, one line
+    naming checkpoint.ump, the cause and how far the results go; no checkpoint.ump.tmp left,
+    results.csv whole, the summary and run.json say failed (it used to be an internal error)."""
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    out = tmp_path / "r"
+    proc = _cli("run", "--step", "0.01", "--stop-time", "100", "--checkpoint-every", "0.5", "--no-plots",
+                "--out", str(out), preexec_fn=_file_size_limit(512 * 1024))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert err.strip() == f"umpcosim: error: cannot write {out}/checkpoint.ump: File too large (results.csv holds " \
+                          "the rows up to t = 0.5 s; no checkpoint was written)", err
+    assert float(_whole_rows(out / "results.csv")[-1][0]) == pytest.approx(0.5)
+    _no_temporary_files(out)
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "run.json", "summary.json"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "checkpoint.ump" in summary["error"]
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+
+
+def test_a_full_disk_while_the_plots_are_written(tmp_path):
+    """The figures cannot be written (a 50-KB file-size limit: results.csv and summary.json fit,
+    trajectory.png does not): one line naming the figure, exit 1, no half-written figure."""
+    out = tmp_path / "ref"
+    proc = _cli("reference", "--stop-time", "0.05", "--out", str(out), preexec_fn=_file_size_limit(50_000))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert err.strip() == f"umpcosim: error: cannot write {out}/trajectory.png: File too large (results.csv is " \
+                          "complete)", err
+    _no_temporary_files(out)
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "summary.json"]
+    assert len(_whole_rows(out / "results.csv")) == 2
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    mnt = tmp_path / "tmpfs"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8k", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    yield mnt
+    subprocess.run(["umount", "-l", str(mnt)])
+
+
+def test_a_full_disk_while_the_summary_is_written(tmpfs):
+    """On a small tmpfs, grown page by page until results.csv fits and summary.json does not:
+    the documented line names summary.json, exit 1, and no summary.json (whole or half) nor a
+    temporary file is left."""
+    out = tmpfs / "ref"
+    for kib in range(8, 64, 4):
+        subprocess.run(["mount", "-o", f"remount,size={kib}k", str(tmpfs)], check=True)
+        proc = _cli("reference", "--stop-time", "0.05", "--no-plots", "--overwrite", "--out", str(out))
+        _, err = proc.communicate(timeout=120)
+        if "summary.json" in err:
+            break
+    else:
+        pytest.fail("no tmpfs size between 8 and 64 KiB held results.csv but not summary.json")
+    assert proc.returncode == 1
+    assert err.strip() == f"umpcosim: error: cannot write {out}/summary.json: No space left on device " \
+                          "(results.csv is complete)", err
+    _no_temporary_files(out)
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv"]
+    assert len(_whole_rows(out / "results.csv")) == 2
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("signum, status, said", [(signal.SIGINT, 130, "interrupted"),
                                                   (signal.SIGTERM, 143, "interrupted by SIGTERM")])

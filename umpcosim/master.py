@@ -214,6 +214,7 @@ class Simulation:
                         except ValueError as e:
                             raise SimulationError(f"{resume}: malformed checkpoint: {e}") from None
                         k_start = saved["k"]
+                        saver.saved_at = grid.time(k_start)
                     rec.open(saved["csv_bytes"] if resume is not None else None)
                     if resume is None:
                         rec.add(grid.t0, self._read_all(row))
@@ -238,7 +239,7 @@ class Simulation:
                 raise interrupt.stopped(grid.time(k))
             if saver.due(k) and k > k_start:
                 rec.flush()
-                saver.save(k, {**rec.state(), **self._snapshot()})
+                saver.save(k, {**rec.state(), **self._snapshot()}, grid.time(k))
             is_row = grid.is_row(k + 1)
             step(grid.time(k), grid.h, is_row)
             if is_row:
@@ -489,14 +490,27 @@ class Checkpointer:
 
     def __init__(self, grid: TimeGrid, path: str | Path | None, every: float | None, settings: dict):
         self.path, self.settings = path, settings
+        self.saved_at: float | None = None        # the time of the last checkpoint this run saved
         self.every = grid.interval_steps("checkpoint interval", every) if path is not None and every is not None else 0
 
     def due(self, k: int) -> bool:
         """Whether a checkpoint is saved before step k."""
         return bool(self.every) and k % self.every == 0
 
-    def save(self, k: int, state: dict):
-        save_checkpoint(self.path, {"settings": self.settings, "k": k, **state})
+    def save(self, k: int, state: dict, t: float):
+        """Save the checkpoint of step k (time t); a file that cannot be written (a full disk)
+        is an OutputError naming it, the cause and how far results.csv and the last checkpoint
+        go (that one is kept whole: the new one was written beside it)."""
+        try:
+            save_checkpoint(self.path, {"settings": self.settings, "k": k, **state})
+        except OSError as e:
+            last = f"the last checkpoint is of t = {self.saved_at:g} s" if self.saved_at is not None else \
+                "no checkpoint was written"
+            error = OutputError(f"cannot write {self.path}: {e.strerror or e} (results.csv holds the rows up to "
+                                f"t = {t:g} s; {last})")
+            error.errno, error.filename = e.errno, str(self.path)
+            raise error from None
+        self.saved_at = t
 
     def load(self, path: str | Path) -> dict:
         """The checkpoint in `path`, which must be one of this run (SimulationError otherwise)."""
@@ -527,11 +541,18 @@ def save_checkpoint(path: str | Path, data: dict):
     data = {**data, "values": {"keys": [list(k) for k in values],
                                "floats": np.array(list(values.values()), dtype=np.float64)}}
     blob = datafile.dumps(CHECKPOINT_MAGIC, CHECKPOINT_VERSION, {"written_by": "umpcosim"}, data)
-    with open(tmp, "wb") as fh:
-        fh.write(blob)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(blob)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError:
+        try:
+            os.unlink(tmp)                  # a full disk leaves no half-written checkpoint.ump.tmp
+        except OSError:
+            pass
+        raise
 
 
 def load_checkpoint(path: str | Path) -> dict:
