@@ -155,6 +155,23 @@ def test_default_output_is_under_the_current_folder(tmp_path, monkeypatch):
         (ROOT / "runs" / "paper_n1000_u0514" / "run.json").stat().st_mtime < time.time() - 5
 
 
+def test_the_default_folder_tells_the_variants_apart(tmp_path, monkeypatch):
+    """`umpcosim run`, then the documented `run --rotor turbine` and `run --start equilibrium`
+    (and `reference --rotor turbine`) with no --out: each into its own folder, none refused."""
+    monkeypatch.chdir(tmp_path)
+    for argv, folder in ((["run"], "paper_n1000_u0514"), (["run", "--rotor", "turbine"], "paper_n1000_u0514-turbine"),
+                         (["run", "--start", "equilibrium"], "paper_n1000_u0514-equilibrium"),
+                         (["reference", "--rotor", "turbine"], "paper_n1000_u0514-turbine_reference")):
+        assert main([*argv, "--stop-time", "0.1", "--no-plots"]) == 0, argv
+        assert json.loads((tmp_path / "runs" / folder / "summary.json").read_text())["status"] == "ok"
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [
+        "paper_n1000_u0514", "paper_n1000_u0514-equilibrium", "paper_n1000_u0514-turbine",
+        "paper_n1000_u0514-turbine_reference"]
+    assert "rotor.rotor_speed" in (tmp_path / "runs" / "paper_n1000_u0514-turbine" / "results.csv").read_text()
+    record = json.loads((tmp_path / "runs" / "paper_n1000_u0514-turbine" / "run.json").read_text())
+    assert record["settings"]["system_path"].endswith("turbine")
+
+
 def test_a_folder_holds_one_run(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["run", "--stop-time", "2", "--out", str(out)]) == 0

@@ -153,7 +153,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--output-interval", type=_seconds, default=None, metavar="S",
                      help="a row in results.csv every S s, a whole number of steps (default: every step); "
                           "the stop time is always the last row")
-    out_options(run, "runs/CASE")
+    out_options(run, "runs/CASE, runs/CASE-turbine with --rotor turbine, runs/CASE-equilibrium with --start "
+                "equilibrium,")
     start_option(run)
     run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time, a whole "
@@ -164,7 +165,7 @@ def parser() -> argparse.ArgumentParser:
                          "integrated at tight tolerance; same outputs as run")
     case_options(ref, step_help="output interval in s (default 0.05)")
     ref.add_argument("--rtol", type=_tolerance, default=1e-8, help="relative tolerance of Radau (default 1e-8)")
-    out_options(ref, "runs/CASE_reference")
+    out_options(ref, "runs/CASE_reference, runs/CASE-turbine_reference and so on for the variants,")
     start_option(ref)
     md = sub.add_parser("modes", help="natural periods and damping ratios about the equilibrium (modes.json)")
     md.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE})")

@@ -411,8 +411,7 @@ def rotor_of(system_path: str | Path | None) -> str:
 def default_out(case: str, rotor: str = DEFAULT_ROTOR, start: str = "paper", suffix: str = "") -> Path:
     """The default folder of a command: runs/CASE (run), runs/CASE_reference (suffix
     "_reference"), with the variant between them when it is not the default one: runs/CASE-turbine,
-    runs/CASE-equilibrium, runs/CASE-turbine-equilibrium (so that `run` and `run --rotor turbine`
-    do not meet in one folder)."""
+    runs/CASE-equilibrium (so that `run` and `run --rotor turbine` do not meet in one folder)."""
     variant = "".join(f"-{v}" for v, default in ((rotor, DEFAULT_ROTOR), (start, "paper")) if v != default)
     return Path("runs") / f"{case}{variant}{suffix}"
 
