@@ -624,6 +624,38 @@ def test_a_full_disk_while_the_summary_is_written(tmpfs):
 
 
 @pytest.mark.slow
+def test_a_read_only_cache_is_said_in_one_line(tmp_path):
+    """A pre-built cache made read-only (the FMUs in it, up to date): the run works, and one line
+    says that numba cannot keep its compiled code there and how to point the cache elsewhere
+    (it used to recompile for 13-14 s in every run without a word)."""
+    import shutil
+    from umpcosim.build import cached_build_dir
+    from umpcosim.runner import ensure_built
+    ensure_built()
+    mnt = tmp_path / "cache"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        shutil.copytree(cached_build_dir(), mnt / "fmu" / cached_build_dir().name)
+        subprocess.run(["mount", "-o", "remount,ro", str(mnt)], check=True)
+        env = dict(os.environ, UMPCOSIM_CACHE_DIR=str(mnt),
+                   PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+        out = tmp_path / "r"
+        res = subprocess.run([sys.executable, "-m", "umpcosim.cli", "run", "--stop-time", "0.1", "--no-plots",
+                              "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
+        assert res.returncode == 0, res.stderr
+        assert res.stderr.strip() == (
+            f"umpcosim: warning: the cache of compiled code {mnt}/numba cannot be written (Read-only file system), "
+            "so numba compiles the kernels again in every run (about 10 s); set UMPCOSIM_CACHE_DIR to a writable "
+            "folder to keep them"), res.stderr
+        assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)])
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("signum, status, said", [(signal.SIGINT, 130, "interrupted"),
                                                   (signal.SIGTERM, 143, "interrupted by SIGTERM")])
 def test_ctrl_c_stops_the_reference_between_chunks(tmp_path, signum, status, said):

@@ -157,12 +157,36 @@ def case_parameters(case: str) -> dict[str, object]:
 
 def ensure_built(quiet: bool = True) -> Path:
     """Build the FMUs into the user cache if they are missing or older than their sources;
-    return the FMU folder (umpcosim.build.ensure_built)."""
+    return the FMU folder (umpcosim.build.ensure_built). Says once per process, in one line on
+    stderr, if the FMUs' cache of compiled code cannot be written (warn_about_the_cache)."""
     from .build import BuildError, ensure_built as build_if_stale
     try:
-        return build_if_stale(quiet=quiet)
+        built = build_if_stale(quiet=quiet)
     except BuildError as e:
         raise SimulationError(str(e)) from None
+    warn_about_the_cache()
+    return built
+
+
+_CACHE_CHECKED: list[bool] = []     # once per process (a sweep's own workers are told it is done)
+
+
+def warn_about_the_cache() -> None:
+    """A read-only cache (a pre-built, shared one): the FMUs find their compiled code there but
+    numba, unable to write it, compiles again into each run's temporary folder, 13-14 s instead
+    of 0.5 s. One line on stderr says so and how to point the cache elsewhere."""
+    if _CACHE_CHECKED:
+        return
+    _CACHE_CHECKED.append(True)
+    from .physics.jit import cache_problem, cache_warning
+    folder = paths.cache_dir() / "numba"
+    problem = cache_problem(folder)
+    if problem:
+        import sys
+        try:
+            print(f"umpcosim: warning: {cache_warning(folder, problem)}", file=sys.stderr, flush=True)
+        except (OSError, ValueError):
+            pass
 
 
 SWEEP_FILES = ("sweep.json", "sweep.csv")     # a folder that holds either holds a sweep (umpcosim.sweep)

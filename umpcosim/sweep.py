@@ -297,6 +297,8 @@ def dask_setup(worker):
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    from . import runner
+    runner._CACHE_CHECKED.append(True)      # the sweep said it once, if the cache is read-only
 
 
 # Set by the first Ctrl-C during run_sweep (see _interrupts). A case that runs in this process

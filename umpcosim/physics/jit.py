@@ -6,7 +6,29 @@ Without numba the decorated functions run as plain Python (correct, much slower)
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
+
+# what an FMU's instances log at warning severity about the cache (umpcosim.physics.slave)
+CACHE_WARNINGS: list[str] = []
+
+
+def cache_problem(folder) -> str | None:
+    """Why numba cannot keep compiled code in `folder` (made if missing), or None: the check
+    numba makes before it uses a cache folder (it then falls back, silently, to a folder of its
+    own, which inside an FMU is the FMU's new temporary folder: it compiles again every run)."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError as e:
+        return e.strerror or str(e)
+    return None
+
+
+def cache_warning(folder, problem: str) -> str:
+    """The one line saying so, and how to point the cache elsewhere."""
+    return (f"the cache of compiled code {folder} cannot be written ({problem}), so numba compiles the kernels "
+            "again in every run (about 10 s); set UMPCOSIM_CACHE_DIR to a writable folder to keep them")
 
 try:
     from numba import njit
@@ -31,6 +53,9 @@ def _cache_in_user_folder():
         root = (Path(os.environ["UMPCOSIM_CACHE_DIR"]) if os.environ.get("UMPCOSIM_CACHE_DIR") else
                 Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "umpcosim") / "numba"
         folder = str(root / build_id.read_text().strip())
+        problem = cache_problem(folder)
+        if problem:
+            CACHE_WARNINGS[:] = [cache_warning(root, problem)]
         here = os.path.realpath(os.path.dirname(__file__))
 
         class PackedLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):

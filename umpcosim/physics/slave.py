@@ -53,6 +53,7 @@ import numpy as np
 from . import datafile
 from .fmi import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Status, Fmi2Variability, Integer, Real, String
 from .interface import DECLARATIONS, Var, flat_names
+from .jit import CACHE_WARNINGS
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -184,8 +185,8 @@ class ComponentSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for warning in STARTUP_WARNINGS:     # what the FMU's bootstrap found missing (numba)
-            self.log(warning, Fmi2Status.warning)
+        for warning in STARTUP_WARNINGS + CACHE_WARNINGS:     # what the FMU's bootstrap found missing
+            self.log(warning, Fmi2Status.warning)              # (numba), a cache it cannot write
         self.values: dict = {v.name: _CAST[v.type](v.start) for v in self.variables}
         self._decl = {v.name: v for v in self.variables}
         self._inputs = [v.name for v in self.variables if v.causality == "input"]
