@@ -343,6 +343,30 @@ def test_ctrl_c_to_the_process_group(tmp_path, workers):
     assert [r["status"] for r in check_table(out, STOP)] == ["ok"] * 3
 
 
+@pytest.mark.parametrize("workers", ["2", "0"])
+def test_sigterm_stops_a_sweep_as_ctrl_c_does(tmp_path, workers):
+    """SIGTERM to the sweep's process (`kill PID`) once a case has finished: as for Ctrl-C, one
+    line naming the signal, sweep.csv of what finished, no worker left, and nothing else on
+    stderr (no "leaked semaphore" warning of a process killed with its cluster); exit 143, and
+    the same command resumes."""
+    out = tmp_path / "s"
+    cmd = sweep_cmd(out, "platform.net_buoyancy=1000,1200,1400", *LONG, "--workers", workers)
+    proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: records(out) and running(out), proc=proc)
+    pids = set(running(out).values()) | {r["worker_pid"] for r in records(out).values()}
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143, (stdout, stderr)
+    line = one_line(stderr, r"interrupted by SIGTERM; (\d) of 3 cases finished; re-run the same command to resume")
+    assert not [pid for pid in pids if alive(pid) and pid != proc.pid]
+    table = check_table(out, STOP)
+    ok = [r["case"] for r in table if r["status"] == "ok"]
+    assert int(re.search(r"(\d) of 3", line).group(1)) == len(ok) >= 1
+    assert all(r["status"] == "unfinished" and r["error"] == "interrupted" for r in table if r["case"] not in ok)
+    again = run(cmd)
+    assert again.returncode == 0 and again.stdout.count("(reused)") == len(ok), (again.stdout, again.stderr)
+
+
 # -- 5. a folder that holds another sweep (issue 10) ---------------------------------------------
 def test_a_folder_of_another_sweep_is_refused_unless_overwritten(tmp_path, capsys):
     grid = parse_grid(["platform.net_buoyancy=1000,1200"])

@@ -27,9 +27,9 @@ _state = {"defer": 0, "count": 0, "signum": None}
 
 
 def _handler(signum, frame):
+    if not _state["count"]:
+        _state["signum"] = signum       # the first signal of this stop says what stopped it
     _state["count"] += 1
-    if _state["signum"] is None:
-        _state["signum"] = signum
     if not _state["defer"]:
         raise KeyboardInterrupt
     if _state["count"] >= 3:
@@ -41,9 +41,9 @@ def _handler(signum, frame):
 
 
 def note(signum: int) -> None:
-    """Record the signal that stops the command (the first one counts), for another handler."""
-    if _state["signum"] is None:
-        _state["signum"] = signum
+    """Record the signal that stops the command, for another handler (which calls it for the
+    first signal only)."""
+    _state["signum"] = signum
 
 
 def exit_status() -> int:
@@ -98,8 +98,7 @@ def deferred():
     previous = {s: signal.getsignal(s) for s in SIGNALS}
     own = previous[signal.SIGINT] is _handler
     if not own:
-        _state["count"] = 0
-        _state["signum"] = None
+        _state["count"] = 0             # (the signal another handler noted stays: a sweep's)
     taken = [s for s in SIGNALS if previous[s] is not _handler and (s == signal.SIGINT or _ours(s))]
     for s in taken:
         signal.signal(s, _handler)

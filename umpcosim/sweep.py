@@ -670,7 +670,8 @@ def _interrupts():
 
     def on_signal(signum, frame):
         if signum == signal.SIGINT or signum in stops:
-            interrupt.note(signum)
+            if not _INTERRUPTED.is_set():
+                interrupt.note(signum)
             _INTERRUPTED.set()
         if raised or not _INTERRUPTED.is_set():
             return
