@@ -8,7 +8,8 @@ taken before the folder's files are looked at, and held until the last of them i
 lock file is removed when the lock is released (a process killed by SIGKILL leaves it behind,
 unlocked; the next command takes it over). Taking it over is race-free: after flock, the file
 locked must still be the one at that path (another process may have removed it between our
-open and our flock), else we open it again.
+open and our flock), else we open it again. On a file system that has no locks (flock fails
+with ENOLCK or EOPNOTSUPP: some network file systems) the command goes on unlocked.
 
 `replacing(path)`: a temporary name beside path to write to, moved onto path in one step when
 the block succeeds and removed when it fails (a full disk leaves no half-written file and no
@@ -25,6 +26,9 @@ from pathlib import Path
 from .errors import SimulationError
 
 LOCK_FILE = ".umpcosim.lock"
+# flock's errors on a file system that has no locks (some network file systems): no lock is
+# taken there, and the command goes on as it did before folders were locked
+UNLOCKABLE = frozenset({errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL})
 
 
 class FolderLock:
@@ -74,6 +78,8 @@ def lock(folder: str | Path, what: str, option: str = "--out") -> FolderLock:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:
+            if e.errno in UNLOCKABLE:       # a file system without locks: go on, unlocked
+                return FolderLock(folder, fd)
             holder = _holder(fd)
             os.close(fd)
             if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):

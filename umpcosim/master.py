@@ -185,7 +185,7 @@ class Simulation:
         uninterrupted one would.
 
         A run that cannot finish raises StepFailure (an FMU refused a step), OutputError
-        (results_csv could not be written) or Interrupted (SIGINT, between two steps), each
+        (results_csv could not be written) or Interrupted (SIGINT, SIGTERM, SIGHUP: between two steps), each
         carrying what was recorded until then in `.result`; a run refused before its first step
         raises SimulationError.
         """

@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from . import interrupt, ssp
-from .errors import Interrupted, SimulationError, StepFailure
+from .errors import SimulationError, StepFailure
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
 from .design import DesignAccumulator
@@ -180,7 +180,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
               keep: list[str] | None = None, progress: bool | None = None) -> dict:
     """Integrate over the grid (a row at every step of it); the same result dict as the master.
 
-    SIGINT stops the integration between two chunks (Interrupted); a failed integration raises
+    SIGINT (SIGTERM, SIGHUP) stops the integration between two chunks (Interrupted); a failed integration raises
     StepFailure; both carry the rows computed so far in `.result`."""
     y = system.initial_state()
     row = system.output_row(y)
