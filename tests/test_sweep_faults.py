@@ -311,6 +311,30 @@ def test_a_full_tmpfs(small_tmpfs):
     assert (out / "trajectories.png").stat().st_size > 10_000
 
 
+def test_a_full_disk_on_a_case_summary(small_tmpfs):
+    """A tmpfs grown page by page until a case's results.csv fits and its summary.json does not:
+    the case is unfinished (the sweep's storage, not the case; it used to be recorded as the
+    case's own failure), one line names the file, exit 3, nothing half-written or temporary is
+    left; with space, the same command finishes it."""
+    out = small_tmpfs / "s"
+    cmd = sweep_cmd(out, "platform.net_buoyancy=1000", "--stop-time", "1", "--no-case-plots", "--workers", "0")
+    for kib in range(16, 160, 4):
+        subprocess.run(["mount", "-o", f"remount,size={kib}k", str(small_tmpfs)], check=True)
+        res = run(cmd)
+        if "summary.json" in res.stderr:
+            break
+    else:
+        pytest.fail("no tmpfs size held a case's results.csv but not its summary.json")
+    assert res.returncode == 3, (res.stdout, res.stderr)
+    one_line(res.stderr, rf"cannot write {re.escape(str(out))}/net_buoyancy-1000/summary.json: No space left on "
+                         r"device; 0 of 1 cases finished; re-run the same command to resume")
+    assert [r["status"] for r in check_table(out, 1.0)] == ["unfinished"]
+    subprocess.run(["mount", "-o", "remount,size=16m", str(small_tmpfs)], check=True)
+    again = run(cmd)
+    assert again.returncode == 0, (again.stdout, again.stderr)
+    assert [r["status"] for r in check_table(out, 1.0)] == ["ok"]
+
+
 # -- 4. Ctrl-C -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("workers", ["2", "0"])
 def test_ctrl_c_to_the_process_group(tmp_path, workers):
