@@ -648,7 +648,7 @@ def test_a_read_only_cache_is_said_in_one_line(tmp_path):
         assert res.returncode == 0, res.stderr
         assert res.stderr.strip() == (
             f"umpcosim: warning: the cache of compiled code {mnt}/numba cannot be written (Read-only file system), "
-            "so numba compiles the kernels again in every run (about 10 s); set UMPCOSIM_CACHE_DIR to a writable "
+            "so numba compiles the kernels again in every run (10 s or more); set UMPCOSIM_CACHE_DIR to a writable "
             "folder to keep them"), res.stderr
         assert json.loads((out / "summary.json").read_text())["status"] == "ok"
     finally:

@@ -28,7 +28,7 @@ def cache_problem(folder) -> str | None:
 def cache_warning(folder, problem: str) -> str:
     """The one line saying so, and how to point the cache elsewhere."""
     return (f"the cache of compiled code {folder} cannot be written ({problem}), so numba compiles the kernels "
-            "again in every run (about 10 s); set UMPCOSIM_CACHE_DIR to a writable folder to keep them")
+            "again in every run (10 s or more); set UMPCOSIM_CACHE_DIR to a writable folder to keep them")
 
 try:
     from numba import njit
