@@ -444,7 +444,8 @@ def test_a_folder_being_written_is_refused_by_every_command(tmp_path, capsys):
     from umpcosim.runner import ensure_built
     ensure_built()
     out = tmp_path / "busy"
-    proc = _cli("run", "--stop-time", "3000", "--no-plots", "--checkpoint-every", "50", "--out", str(out))
+    proc = _cli("run", "--stop-time", "20000", "--output-interval", "1", "--no-plots", "--checkpoint-every", "50",
+                "--out", str(out))
     _wait_for_rows(out / "results.csv", 200, proc)
     try:
         for argv in (["run", "--stop-time", "1", "--no-plots"], ["run", "--stop-time", "1", "--no-plots", "--overwrite"],
@@ -472,8 +473,8 @@ def test_a_run_and_a_sweep_do_not_share_a_folder(tmp_path, capsys):
     from umpcosim.runner import ensure_built
     ensure_built()
     sweep_dir = tmp_path / "sweep"
-    proc = _cli("sweep", "--grid", "platform.net_buoyancy=1000,1200", "--stop-time", "3000", "--workers", "0",
-                "--no-case-plots", "--out", str(sweep_dir))
+    proc = _cli("sweep", "--grid", "platform.net_buoyancy=1000,1200", "--stop-time", "20000", "--output-interval", "1",
+                "--workers", "0", "--no-case-plots", "--out", str(sweep_dir))
     try:
         deadline = time.time() + 120
         while not list(sweep_dir.glob(".tmp-*/results.csv")) and time.time() < deadline and proc.poll() is None:
