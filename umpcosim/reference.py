@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from . import interrupt, ssp
-from .errors import Interrupted, SimulationError, StepFailure
+from .errors import SimulationError, StepFailure
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
 from .design import DesignAccumulator
@@ -180,7 +180,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
               keep: list[str] | None = None, progress: bool | None = None) -> dict:
     """Integrate over the grid (a row at every step of it); the same result dict as the master.
 
-    SIGINT stops the integration between two chunks (Interrupted); a failed integration raises
+    SIGINT (SIGTERM, SIGHUP) stops the integration between two chunks (Interrupted); a failed integration raises
     StepFailure; both carry the rows computed so far in `.result`."""
     y = system.initial_state()
     row = system.output_row(y)
@@ -198,7 +198,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                 k = 0
                 while k < grid.n_steps:
                     if interrupt.requested():
-                        raise Interrupted(f"interrupted at t = {times[k]:g} s")
+                        raise interrupt.stopped(times[k])
                     k_end = min(grid.n_steps, k + per_chunk)
                     sol = solve_ivp(system.rhs, (times[k], times[k_end]), y, method=method, t_eval=times[k:k_end + 1],
                                     rtol=rtol, atol=atol, jac_sparsity=sparsity)
@@ -243,12 +243,13 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
                   rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
                   start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None) -> dict:
     """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
-    (default folder runs/CASE_reference under the current folder). The same checks as
+    (default folder runs/CASE_reference under the current folder, runs/CASE-turbine_reference and
+    so on for the variants: runner.default_out). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
     start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS);
     space_check and notify as in runner.run_case (reference_estimate)."""
-    from .runner import (case_label, check_space, finish_run, parameter_values, plan, prepare_out, resolve_case,
-                         rotor_system, start_sets, units_of)
+    from .runner import (case_label, check_space, claim_out, default_out, finish_run, parameter_values, plan,
+                         resolve_case, rotor_system, start_sets, units_of)
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
     case = resolve_case(case)
@@ -260,14 +261,14 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
-    out = out if out is not None else Path("runs") / f"{case_label(case)}_reference"
+    out = out if out is not None else default_out(case_label(case), rotor, start, "_reference")
     est = reference_estimate(coupled, grid)
     if space_check:
         check_space(out, est, overwrite)
-    out = prepare_out(out, overwrite)
-    if notify is not None and est.large:
-        notify(est.text(out))
     algorithm = f"reference (Radau, rtol {rtol:g})"
-    return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol, results_csv=out / "results.csv",
-                                                   progress=progress),
-                      coupled.p, grid, algorithm, plots, units_of(system_desc))
+    with claim_out(out, overwrite, "reference") as out:
+        if notify is not None and est.large:
+            notify(est.text(out))
+        return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol,
+                                                       results_csv=out / "results.csv", progress=progress),
+                          coupled.p, grid, algorithm, plots, units_of(system_desc))
