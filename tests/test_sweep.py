@@ -171,7 +171,7 @@ def test_a_parameter_set_by_two_settings_of_a_sweep_is_refused(tmp_path, capsys,
 @pytest.mark.parametrize("grid, same", [
     ("current_speed=0.5,0.50", ("0.5", "0.50")),
     ("platform.net_buoyancy=1000,1200,1e3", ("1000", "1e3")),
-    ("cable.segments=10,20,1e1", ("10", "1e1")),
+    ("cable.segments=10,20,+010", ("10", "+010")),   # xs:int allows a sign and leading zeros
     ("rotor.relative_inflow=yes,true", ("yes", "true")),
 ])
 def test_a_grid_value_repeated_in_another_spelling_is_refused(tmp_path, capsys, grid, same):
