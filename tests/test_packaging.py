@@ -5,11 +5,21 @@ the environment running the tests) into a fresh virtual environment; `umpcosim r
 `umpcosim sweep` then run in an empty folder. An editable install would hide exactly the bugs
 this looks for (data files left out of the wheel, paths into the checkout), so the test
 checks that the installed copy is the one that runs.
+
+The dependencies are those of the interpreter running the tests, wherever they are installed:
+a virtual environment's site-packages, the base interpreter's, the user's. `venv
+--system-site-packages` would not do: made from a virtual environment's Python it exposes the
+base interpreter's packages, not that environment's. So the new environment is made without
+them and given a .pth file naming the running interpreter's site folders (only the folders: the
+.pth files in them, an editable install of umpcosim among them, are not run), written after the
+wheel is installed so that pip sees no other umpcosim; the folder of the running environment's
+scripts (patchelf, which the build runs) goes at the end of PATH.
 """
 from __future__ import annotations
 
 import json
 import os
+import site
 import subprocess
 import sys
 import sysconfig
@@ -32,19 +42,45 @@ def installed(tmp_path_factory):
     assert res.returncode == 0, res.stderr
     wheel = next(wheels.glob("umpcosim-*.whl"))
     venv = base / "venv"
-    # the dependencies come from the test environment; the package itself only from the wheel
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    # the package only from the wheel; the dependencies from the test environment (module docstring)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
     subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
                    check=True, timeout=300, capture_output=True)
     empty = base / "empty"
     empty.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
     env["UMPCOSIM_CACHE_DIR"] = str(base / "cache")
-    where = subprocess.run([str(python), "-c", "import umpcosim; print(umpcosim.__file__)"], cwd=empty, env=env,
-                           capture_output=True, text=True, check=True).stdout.strip()
+    env["PATH"] = os.pathsep.join([env.get("PATH", os.defpath), sysconfig.get_path("scripts")])
+    site_folder = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                                      cwd=empty, env=env, capture_output=True, text=True, check=True).stdout.strip())
+    assert site_folder.is_relative_to(venv), site_folder
+    (site_folder / "_umpcosim_test_dependencies.pth").write_text("".join(f + "\n" for f in site_folders()))
+    probe = ("import json, sys, fmpy, numpy, pythonfmu, umpcosim\n"
+             "print(json.dumps({'umpcosim': umpcosim.__file__, 'fmpy': fmpy.__file__, 'prefix': sys.prefix}))")
+    res = subprocess.run([str(python), "-c", probe], cwd=empty, env=env, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    where = json.loads(res.stdout)
+    assert Path(where["prefix"]).resolve() == venv.resolve(), where
     return {"venv": venv, "bin": venv / "bin", "empty": empty, "env": env, "cache": base / "cache",
-            "package": Path(where).parent}
+            "package": Path(where["umpcosim"]).parent, "fmpy": Path(where["fmpy"])}
+
+
+def site_folders() -> list[str]:
+    """The site folders the running interpreter imports installed packages from: its
+    environment's site-packages (a virtual environment's, and the base interpreter's where that
+    environment includes them) and the user's, those that exist."""
+    folders = list(site.getsitepackages())
+    if site.ENABLE_USER_SITE:
+        folders.append(site.getusersitepackages())
+    return [f for f in dict.fromkeys(folders) if os.path.isdir(f)]
+
+
+def test_the_dependencies_are_the_running_environments(installed):
+    """fmpy, in the new environment, is the one the tests run with (not one of the base
+    interpreter, which a venv made with --system-site-packages from a venv would give)."""
+    import fmpy
+    assert installed["fmpy"] == Path(fmpy.__file__), (installed["fmpy"], fmpy.__file__)
 
 
 def test_the_wheel_is_what_runs(installed):
