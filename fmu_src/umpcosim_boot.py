@@ -10,8 +10,8 @@ file again and runs it in the module's namespace with fresh local variables, tak
 found among those locals that derives from a class named Fmi2Slave, and drops one reference to
 the module's namespace that it does not own. So this file does its work once, at the import,
 and every later run only hands back the class made then, takes the resources folder off
-sys.path again and gives the namespace its reference back: nothing is executed, appended or
-leaked per instance.
+sys.path again and gives the namespace its reference back: nothing is executed or appended per
+instance, and findClass keeps as little as it can (_Found).
 
 The import, before anything else:
   1. checks the Python (the minor version the FMU was built with) and puts the folders of the
@@ -187,24 +187,40 @@ if "Slave" not in globals():         # the import: everything happens here, once
         _off_sys_path()
         _KEEP_REFERENCE(namespace)
 
-    class _Found:
-        """What a later run leaves in its locals for pythonfmu's findClass, which only reads the
-        names in its class's __mro__ (it leaks their text, so the shorter the better) and then
-        takes the class of that name from the module: a class Slave whose base is named
-        Fmi2Slave, with a short module name."""
+    class _Text:
+        """An object whose repr is a string made once."""
+        __slots__ = ("text",)
 
-        class Fmi2Slave:
-            __module__ = "u"
+        def __init__(self, text: str):
+            self.text = text
 
-        class Slave(Fmi2Slave):
-            __module__ = "u"
+        def __repr__(self):
+            return self.text
+
+    class _Found(type):
+        """The type of _FOUND, what a later run leaves in its locals for pythonfmu's findClass.
+
+        findClass looks, among the classes in those locals, for one whose __mro__ has an entry
+        whose repr reads "<class 'X.Fmi2Slave'" after its first, and takes the class the module
+        holds under that local's name. For each class in the locals it keeps, and never frees,
+        a list made of its __mro__, a new reference to each entry's repr and a bytes copy of
+        each repr, and a bytes copy of the name it takes (PythonFMU issue 229). So _FOUND's
+        __mro__ (an attribute here: its real one is not changed) is two entries whose reprs
+        are made once, the first one empty, and its local's name, S, is one character: the
+        bytes copies of those are Python's own empty and one-character bytes. What is left per
+        instance is a list of two and one bytes copy of 20 characters (and the resources
+        folder's path pythonfmu put on sys.path)."""
+        __mro__ = property(lambda cls: _FOUND_MRO)
 
     _RESOURCES = __file__[:max(__file__.rfind("/"), __file__.rfind("\\"))]
     _HELD_STATES: set = set()
     Slave = _load()
+    S = Slave                        # what pythonfmu's findClass takes from the module (_Found)
+    _FOUND_MRO = (_Text(""), _Text("<class 'u.Fmi2Slave'"))
+    _FOUND = _Found("S", (), {})
     _KEEP_REFERENCE = _reference_keeper()
     _hold_py_state(_RESOURCES)
     _off_sys_path()
 else:                                # a later run (one per instance): nothing is made again
-    Slave = _Found.Slave             # pythonfmu then takes the module's Slave, the class made at the import
+    S = _FOUND                       # pythonfmu then takes the module's S, the class made at the import
     _instance_run(globals())

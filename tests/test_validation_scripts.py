@@ -31,6 +31,7 @@ def test_paper_figures_script_on_a_short_horizon(tmp_path):
     ("bench_slaves.py", ["--stop-time", "5", "--repeat", "1"], "total"),
     ("bench_floor.py", ["--stop-time", "5", "--repeat", "1"], "ratio"),
     ("bench_run.py", ["--stop-time", "5"], "in rotor"),
+    ("bench_instances.py", ["--cycles", "20", "--warmup", "5", "--only", "Rotor"], "MB per 1000 cycles"),
 ])
 def test_the_benchmarks_still_run(script, args, words, tmp_path):
     """The benchmarks are run by hand, not timed here; on a short horizon they must still run
