@@ -13,7 +13,8 @@ base interpreter's packages, not that environment's. So the new environment is m
 them and given a .pth file naming the running interpreter's site folders (only the folders: the
 .pth files in them, an editable install of umpcosim among them, are not run), written after the
 wheel is installed so that pip sees no other umpcosim; the folder of the running environment's
-scripts (patchelf, which the build runs) goes at the end of PATH.
+scripts goes at the end of PATH. The FMUs the wheel builds carry their binary's C source
+(umpcosim/fmi2guard.c, package data) and compile it there.
 """
 from __future__ import annotations
 
