@@ -180,13 +180,16 @@ def test_a_dead_worker_reruns_its_case_only(tmp_path, port_8787_in_use):
 
 # -- 2. the scheduler is lost, or never there ----------------------------------------------------
 def start_cluster(port: int):
-    scheduler = subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+    """`dask scheduler` and `dask worker` of the interpreter running the tests (`python -m dask`:
+    a `dask` found on PATH may be another environment's, e.g. the base one beside a venv)."""
+    dask = [sys.executable, "-m", "dask"]
+    scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                                  env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     def listening():
         with socket.socket() as s:
             return s.connect_ex(("127.0.0.1", port)) == 0
     wait_for(listening, timeout=30)
-    workers = subprocess.Popen(["dask", "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2", "--nthreads", "1",
+    workers = subprocess.Popen([*dask, "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2", "--nthreads", "1",
                                 "--no-dashboard"], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                start_new_session=True)
     return scheduler, workers
