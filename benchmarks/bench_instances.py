@@ -20,9 +20,10 @@ parameters and inputs; then the measurement:
     each with its innermost frames; an allocation made by pythonfmu's C++ code has the frame
     of the fmpy call that entered it). Before each snapshot gc.collect() and CPython's
     sys._clear_type_cache(): pythonfmu looks up every method it calls by a name it makes
-    afresh from a C string, and CPython's attribute cache keeps the last name of each of its
-    4096 entries, which in the first thousands of cycles adds up to 80 B a cycle that is
-    CPython's cache, bounded, not the instances' (it is in the VmRSS numbers).
+    afresh from a C string, and CPython's method cache (4096 entries, found by the address of
+    the name) keeps each such name until its entry is reused: in the first thousands of
+    cycles up to 80 B a cycle, about 0.3 MB at most, that is CPython's cache filling once,
+    not the instances' (it is in the VmRSS numbers).
 
 Printed per FMU: MB of VmRSS per 1000 cycles and bytes of Python objects per cycle after the
 warm-up. tests/test_instances.py (slow tier) runs this with fewer cycles and checks each

@@ -11,13 +11,13 @@ What is left after the bootstrap's care (fmu_src/umpcosim_boot.py, _Found) is py
 200 B a cycle that its binary never frees (the resources folder's path it puts on sys.path,
 75 B with fmpy's folders, the list it makes of the found class's __mro__, 72 B, and a bytes
 copy of one repr, 53 B); measured 200-202 B a cycle for each FMU. (The benchmark empties
-CPython's attribute cache before each snapshot: it keeps, bounded, the method names pythonfmu
-makes afresh for every call.) The budget leaves room for a longer resources path, not for
+CPython's method cache before each snapshot: its 4096 entries keep, until they are reused, the
+method names pythonfmu makes afresh for every call, up to about 0.3 MB once.) The budget leaves room for a longer resources path, not for
 an instance kept alive (a slave with its arrays and tables: kilobytes a cycle), nor for
 pythonfmu's findClass reading a real class's __mro__ and name, as it did before _Found: 583 B.
 
 VmRSS moves in pages and as the allocator reuses memory freed during the warm-up: 1000 cycles
-of the same FMU measured 0.0 to 0.65 MB in different runs after 100 of warm-up. So it is
+of the same FMU measured 0.0 to 0.9 MB in different runs after 100 of warm-up. So it is
 checked only against what no leak of Python objects explains: the budget for 300 cycles plus
 1 MiB, which fails for memory that tracemalloc does not see (C or C++ allocations) of about
 4 KB a cycle.
