@@ -124,10 +124,26 @@ def test_fairlead_out_of_the_lines_reach_is_refused_naming_length_distance_and_l
 
 
 def test_slack_and_taut_lines_are_accepted():
-    m = cable()
-    m.check_initial(FAIRLEAD)                                             # default: straight, unstretched
-    m.check_initial(np.array([3.0, -30.0, 0.0]))                          # slack: 3.5 m for 20 m of line
-    cable(**{"anchor.x": 1.54}).check_initial(FAIRLEAD)                   # the calibrated cases' anchor
+    """Each accepted line then pulls the platform with the force of its hand-computed shape: at
+    rest and without current, the top segment's tension EA (d/L - 1) along the straight line
+    towards the anchor (none when slack: a cable takes no compression) plus half the segment's
+    wet weight, (mu - rho A) g l0 / 2, downwards."""
+    ea = 3.9e8 * math.pi * 0.008**2 / 4                                    # E A (N)
+    half_wet_weight = (1.2 - 1025.0 * math.pi * 0.008**2 / 4) * 9.81 * 1.0 / 2   # l0 = 20 m / 20
+    for over, top, taut in [({}, FAIRLEAD, True),                        # default: straight, nearly unstretched
+                            ({}, np.array([3.0, -30.0, 0.0]), False),     # slack: 4.6 m for 20 m of line
+                            ({"anchor.x": 1.54}, FAIRLEAD, True)]:        # the calibrated cases' anchor
+        m = cable(current_speed=0.0, **over)
+        m.check_initial(top)
+        anchor = np.array([over.get("anchor.x", 0.0), -33.5, 0.0])
+        d = float(np.linalg.norm(anchor - top))
+        tension = ea * (d / 20.0 - 1.0) if taut else 0.0
+        expected = tension * (anchor - top) / d + np.array([0.0, -half_wet_weight, 0.0])
+        r = m.straight_line(top)
+        force, top_tension, _ = m.fairlead_force(top, np.zeros(3), r, np.zeros_like(r))
+        np.testing.assert_allclose(force, expected, rtol=1e-9, atol=1e-9)
+        assert top_tension == pytest.approx(np.linalg.norm(expected), rel=1e-9)
+        first_step(m, top)                                                # and it steps
 
 
 # -- platform ---------------------------------------------------------------------------------
@@ -149,12 +165,57 @@ def test_rotor_hub_on_or_outside_the_hull_is_accepted(loc):
     assert m.r_rotor.tolist() == list(loc)
 
 
-def test_fairlead_and_cg_inside_or_outside_the_hull_are_accepted():
+def _newton_euler_residual(p: dict, accel: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """What is left of tau (6,) after the forces that the body-frame accelerations accel (6,)
+    of a platform at rest need, written from docs/physics.md 2.2 without its matrices: the hull's
+    mass (rho V - N/g) at the CG r_g with the inertia about the CG, the cable's top-node mass at
+    the fairlead and the diagonal added mass."""
+    dv, dw = accel[:3], accel[3:]
+    mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
+    r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
+    r_c = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
+    inertia = np.array([p[f"inertia.{a}{a}"] for a in "xyz"])
+    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
+    a_g, a_c = dv + np.cross(dw, r_g), dv + np.cross(dw, r_c)            # accelerations of the CG, fairlead
+    force = mass * a_g + p["top_node_mass"] * a_c + np.array([l11, l22, l11]) * dv
+    moment = (inertia * dw + mass * np.cross(r_g, a_g) + p["top_node_mass"] * np.cross(r_c, a_c)
+              + np.array([l44, l55, l44]) * dw)
+    return tau - np.concatenate([force, moment])
+
+
+@pytest.mark.parametrize("over", [{"fairlead_location.x": 0.0},                              # on the axis
+                                  {"fairlead_location.x": 2.0, "fairlead_location.y": -5.0},  # a bridle
+                                  {"cg.y": -5.0},                                             # ballast below
+                                  {"cg.x": 0.4, "cg.y": -5.0, "cg.z": -0.3}])
+def test_fairlead_and_cg_inside_or_outside_the_hull_are_accepted(over):
     """An attachment on the hull axis (tests/test_fmu_platform.py uses one) or on a bridle, and
-    a CG below the hull (ballast hung under a spar), are legitimate."""
-    platform(**{"fairlead_location.x": 0.0})
-    platform(**{"fairlead_location.x": 2.0, "fairlead_location.y": -5.0})
-    platform(**{"cg.y": -5.0})
+    a CG below the hull (ballast hung under a spar), are legitimate; the model built then has the
+    fairlead where asked (its position and velocity), and a cable force there accelerates it as
+    Newton-Euler about the CB with the CG where asked does, by hand."""
+    p = dict(PLATFORM, current_speed=0.0, **over)
+    m = PlatformModel.from_parameters(p)
+    r_c = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
+    r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
+    assert m.r_fairlead.tolist() == r_c.tolist() and m.r_g.tolist() == r_g.tolist()
+    # kinematics in a turned pose: SciPy's R = R_y(yaw) R_z(pitch) R_x(roll) (intrinsic Y, Z, X)
+    from scipy.spatial.transform import Rotation
+    pose = (0.2, 1.1, -0.3)                                                # roll, yaw, pitch
+    rot = Rotation.from_euler("YZX", [pose[1], pose[2], pose[0]]).as_matrix()
+    state = np.array([1.0, -13.5, 2.0, *pose, 0.3, -0.1, 0.2, 0.05, -0.4, 0.1])
+    kin = m.kinematics(state)
+    np.testing.assert_allclose(kin["fairlead"], state[:3] + rot @ r_c, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(kin["fairlead_velocity"], rot @ (state[6:9] + np.cross(state[9:12], r_c)),
+                               rtol=0, atol=1e-12)
+    # at rest, level, no current: the cable force at the fairlead, buoyancy minus weight at CB and CG
+    f_cable = np.array([100.0, -300.0, 50.0])
+    rest = np.array([0.0, -13.5, 0.0, 0.0, 0.0, 0.0, 0, 0, 0, 0, 0, 0])
+    d = m.derivative(rest, np.concatenate([f_cable, np.zeros(6)]))
+    up = np.array([0.0, 1.0, 0.0])
+    mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
+    tau = np.concatenate([f_cable + p["net_buoyancy"] * up,
+                          np.cross(r_c, f_cable) - mass * p["gravity"] * np.cross(r_g, up)])
+    assert np.abs(d[6:]).max() > 1e-3                                     # it does accelerate
+    np.testing.assert_allclose(_newton_euler_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
 
 
 @pytest.mark.parametrize("big, others", [("xx", ("yy", "zz")), ("yy", ("xx", "zz")), ("zz", ("xx", "yy"))])
@@ -168,8 +229,22 @@ def test_inertia_violating_the_triangle_inequality_is_refused(big, others):
 
 
 def test_inertia_of_a_thin_plate_is_accepted():
-    platform(**{"inertia.xx": 100.0, "inertia.yy": 200.0, "inertia.zz": 300.0})   # Izz = Ixx + Iyy
-    platform()                                                                     # the default
+    """Izz = Ixx + Iyy (a thin plate) builds, and the model turns with exactly those moments: with
+    the CG at the CB, no added mass and no top node, a moment M at rest gives dw/dt = M / I, axis
+    by axis; the default's moments likewise, with its CG, added mass and top node by hand."""
+    plate = {"inertia.xx": 100.0, "inertia.yy": 200.0, "inertia.zz": 300.0, "cg.y": 0.0, "top_node_mass": 0.0,
+             **{f"added_mass.{k}": 0.0 for k in ("l11", "l22", "l44", "l55")}}
+    rest = np.array([0.0, -13.5, 0.0, 0.0, 0.0, 0.0, 0, 0, 0, 0, 0, 0])
+    moment = np.array([10.0, -10.0, 30.0])
+    d = platform(current_speed=0.0, **plate).derivative(rest, np.concatenate([np.zeros(6), moment]))
+    np.testing.assert_allclose(d[9:], [0.1, -0.05, 0.1], rtol=1e-12)
+    np.testing.assert_allclose(d[6:9], [0.0, 1000.0 / (1025.0 * 1.318 - 1000.0 / 9.81), 0.0], rtol=1e-12, atol=1e-15)
+    p = dict(PLATFORM, current_speed=0.0)                                  # the default
+    d = PlatformModel.from_parameters(p).derivative(rest, np.concatenate([np.zeros(6), moment]))
+    mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
+    r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
+    tau = np.concatenate([[0.0, p["net_buoyancy"], 0.0], moment - mass * p["gravity"] * np.cross(r_g, [0, 1, 0])])
+    np.testing.assert_allclose(_newton_euler_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
 
 
 def test_hull_above_the_sea_surface_is_refused():
