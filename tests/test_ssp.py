@@ -1,4 +1,5 @@
 """The SSP sources: generated from the declarations, read back, checked for wrong names."""
+import math
 import shutil
 import xml.etree.ElementTree as ET
 
@@ -157,3 +158,83 @@ def test_committed_input_start_values_are_up_to_date():
     assert starts["Platform"]["rotor_moment"] == (r["mean_torque"], 0.0, 0.0)
     fx, fy, fz = starts["Platform"]["cable_force"]
     assert fx > 0.0 and -10.0 < fy < 0.0 and fz == 0.0    # downstream and down, a few newtons
+
+
+# -- the SSV reader on every spelling the SSP standard allows (issue 21, part 4) ----------------
+# The SSP 1.0 schemas type ssv:Real/@value as xs:double, ssv:Integer as xs:int, ssv:Boolean as
+# xs:boolean and ssv:String as xs:string (XML Schema 1.0 part 2; whitespace collapses for all but
+# the string). Each spelling with its value, or None for one the standard refuses, written from
+# the schema datatypes, not from the reader.
+SPELLINGS = {
+    "Real": [("1", 1.0), ("1.0", 1.0), ("1.", 1.0), (".5", 0.5), ("-.5", -0.5), ("+2.5", 2.5), ("1e3", 1000.0),
+             ("1E+03", 1000.0), ("2.5e-3", 0.0025), ("007.50", 7.5), ("-0", -0.0), ("0", 0.0), (" 1.5\t\n", 1.5),
+             ("1.7976931348623157e308", 1.7976931348623157e308), ("INF", math.inf), ("-INF", -math.inf),
+             ("NaN", math.nan),
+             ("+INF", None),            # XML Schema 1.1 only; SSP 1.0's schemas are 1.0
+             ("inf", None), ("Infinity", None), ("nan", None), ("NAN", None), ("1,5", None), ("0x10", None),
+             ("1e", None), ("e3", None), ("", None), (" ", None), ("1 2", None), ("1_000", None), ("\u0661", None),
+             ("\uff11", None)],
+    "Integer": [("20", 20), ("+020", 20), ("-007", -7), ("0", 0), ("-0", 0), (" 5 ", 5), ("2147483647", 2**31 - 1),
+                ("-2147483648", -2**31), ("2147483648", None), ("-2147483649", None), ("1e1", None), ("1.0", None),
+                ("20.", None), ("", None), ("+", None), ("0x14", None), ("\u0662\u0660", None)],
+    "Boolean": [("true", True), ("false", False), ("1", True), ("0", False), (" true ", True), ("True", None),
+                ("TRUE", None), ("yes", None), ("01", None), ("", None)],
+    "String": [("", ""), (" a  b ", " a  b "), ("ü 💥", "ü 💥"), ("1e3", "1e3")],
+}
+
+
+def _ssv(tmp_path, type_, text):
+    from xml.sax.saxutils import quoteattr
+    f = tmp_path / "p.ssv"
+    f.write_text('<?xml version="1.0" encoding="UTF-8"?>\n'
+                 '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+                 'version="1.0" name="t"><ssv:Parameters><ssv:Parameter name="p">'
+                 f'<ssv:{type_} value={quoteattr(text)} /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>',
+                 encoding="utf-8")
+    return f
+
+
+@pytest.mark.parametrize("type_, text, expected", [(t, s, v) for t, cases in SPELLINGS.items() for s, v in cases])
+def test_ssv_reader_takes_every_spelling_the_standard_allows_and_no_other(tmp_path, type_, text, expected):
+    import math as _math
+    f = _ssv(tmp_path, type_, text)
+    if expected is None:
+        with pytest.raises(ssp.SSPError, match=f"is not a {type_}"):
+            ssp.read_ssv(f)
+        return
+    value = ssp.read_ssv(f)["p"]
+    assert type(value) is type(expected)
+    if isinstance(expected, float) and _math.isnan(expected):
+        assert _math.isnan(value)
+    else:
+        assert value == expected and _math.copysign(1, value) == _math.copysign(1, expected) \
+            if isinstance(expected, float) else value == expected
+
+
+def test_the_spellings_agree_with_the_ssp_schema_validator(tmp_path):
+    """The table above against the SSP schema itself (libxml2's XML Schema 1.0), but for the one
+    place libxml2 is laxer than the standard: it takes "1e" (an exponent without digits)."""
+    from fmpy.ssp.ssd import validate_tree
+    from lxml import etree
+    for type_, cases in SPELLINGS.items():
+        for text, expected in cases:
+            try:
+                validate_tree(etree.parse(str(_ssv(tmp_path, type_, text))).getroot(),
+                              "SystemStructureParameterValues.xsd")
+                valid = True
+            except Exception:
+                valid = False
+            assert valid == (expected is not None or (type_, text) == ("Real", "1e")), (type_, text)
+
+
+@pytest.mark.parametrize("text", ["NaN", "INF", "-INF"])
+def test_a_non_finite_real_is_read_and_then_refused_by_every_physical_parameters_range(tmp_path, text):
+    """NaN and the infinities are xs:doubles, so the SSV reader takes them; no physical parameter
+    can be one: each Real parameter's declared check refuses it, by name."""
+    from umpcosim.physics import interface
+    value = ssp.read_ssv(_ssv(tmp_path, "Real", text))["p"]
+    for model, variables in interface.COMPONENTS.items():
+        for v in variables:
+            if v.causality == "parameter" and v.type == "Real":
+                msg = v.check(value)
+                assert msg and f"parameter {v.name} = " in msg and "outside the allowed range" in msg, (model, v.name)

@@ -39,14 +39,15 @@ START_TIME, STOP_TIME, STEP_SIZE = 0.0, 600.0, 0.05
 # xs:boolean), the one reading of a number or Boolean given as text: an SSV attribute, a --set or
 # --grid value, a time option. ASCII digits only (no digit separators, no other scripts' digits);
 # the whitespace XML collapses (space, tab, CR, LF) may surround it.
-_XS_DOUBLE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?INF|NaN")
+_XS_DOUBLE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|-?INF|NaN")
 _XS_INT = re.compile(r"[+-]?[0-9]+")
 XS_INT_RANGE = (-2**31, 2**31 - 1)
 _XML_SPACE = " \t\r\n"
 
 
 def xs_double(text: str) -> float:
-    """The value of an xs:double's text (ValueError if it is not one; INF, -INF, NaN allowed)."""
+    """The value of an xs:double's text (ValueError if it is not one; INF, -INF, NaN allowed, +INF not:
+    XML Schema 1.0, which the SSP 1.0 schemas use, has it only from 1.1 on)."""
     t = text.strip(_XML_SPACE) if isinstance(text, str) else None
     if t is None or not _XS_DOUBLE.fullmatch(t):
         raise ValueError(f"{text!r} is not an xs:double")
