@@ -13,6 +13,7 @@ import re
 import numpy as np
 import pytest
 
+from oracles import newton_euler_at_rest_residual
 from umpcosim.physics import interface
 from umpcosim.physics.cable import EPS_MAX, CableDivergence, CableModel
 from umpcosim.physics.platform import PlatformError, PlatformModel
@@ -165,24 +166,6 @@ def test_rotor_hub_on_or_outside_the_hull_is_accepted(loc):
     assert m.r_rotor.tolist() == list(loc)
 
 
-def _newton_euler_residual(p: dict, accel: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """What is left of tau (6,) after the forces that the body-frame accelerations accel (6,)
-    of a platform at rest need, written from docs/physics.md 2.2 without its matrices: the hull's
-    mass (rho V - N/g) at the CG r_g with the inertia about the CG, the cable's top-node mass at
-    the fairlead and the diagonal added mass."""
-    dv, dw = accel[:3], accel[3:]
-    mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
-    r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
-    r_c = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
-    inertia = np.array([p[f"inertia.{a}{a}"] for a in "xyz"])
-    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
-    a_g, a_c = dv + np.cross(dw, r_g), dv + np.cross(dw, r_c)            # accelerations of the CG, fairlead
-    force = mass * a_g + p["top_node_mass"] * a_c + np.array([l11, l22, l11]) * dv
-    moment = (inertia * dw + mass * np.cross(r_g, a_g) + p["top_node_mass"] * np.cross(r_c, a_c)
-              + np.array([l44, l55, l44]) * dw)
-    return tau - np.concatenate([force, moment])
-
-
 @pytest.mark.parametrize("over", [{"fairlead_location.x": 0.0},                              # on the axis
                                   {"fairlead_location.x": 2.0, "fairlead_location.y": -5.0},  # a bridle
                                   {"cg.y": -5.0},                                             # ballast below
@@ -215,7 +198,7 @@ def test_fairlead_and_cg_inside_or_outside_the_hull_are_accepted(over):
     tau = np.concatenate([f_cable + p["net_buoyancy"] * up,
                           np.cross(r_c, f_cable) - mass * p["gravity"] * np.cross(r_g, up)])
     assert np.abs(d[6:]).max() > 1e-3                                     # it does accelerate
-    np.testing.assert_allclose(_newton_euler_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
+    np.testing.assert_allclose(newton_euler_at_rest_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
 
 
 @pytest.mark.parametrize("big, others", [("xx", ("yy", "zz")), ("yy", ("xx", "zz")), ("zz", ("xx", "yy"))])
@@ -244,7 +227,7 @@ def test_inertia_of_a_thin_plate_is_accepted():
     mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
     r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
     tau = np.concatenate([[0.0, p["net_buoyancy"], 0.0], moment - mass * p["gravity"] * np.cross(r_g, [0, 1, 0])])
-    np.testing.assert_allclose(_newton_euler_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
+    np.testing.assert_allclose(newton_euler_at_rest_residual(p, d[6:], tau), 0.0, atol=1e-9 * np.abs(tau).max())
 
 
 def test_hull_above_the_sea_surface_is_refused():
