@@ -145,6 +145,39 @@ def test_drag_on_the_top_half_segment_by_hand():
     np.testing.assert_allclose(force, [0.0, 0.0, -t_drag], rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize("along", ["vertical", "horizontal"])
+def test_node_acceleration_under_its_wet_weight_by_hand(along):
+    """An unstretched straight line at rest without current: the free nodes carry equal tensions
+    on both sides, so each accelerates under its wet weight alone, through its mass and the
+    added mass along the line (Ca_t) or across it (Ca_n): a_Y = -(mu - rho A) g / (mu + rho A Ca)."""
+    over = {"current_speed": 0.0, "ca_normal": 1.3, "ca_tangential": 0.5, "mass_per_length": 1.5,
+            "anchor.x": 0.0, "anchor.y": -33.5 if along == "vertical" else -20.0, "anchor.z": 0.0}
+    m = CableModel.from_parameters(dict(CABLE, **over))
+    top = np.array([0.0, -13.5, 0.0]) if along == "vertical" else np.array([0.0, -20.0, 20.0])
+    r = m.straight_line(top)
+    area = math.pi * 0.008**2 / 4
+    ca = 0.5 if along == "vertical" else 1.3
+    a_y = -(1.5 - 1025.0 * area) * 9.81 / (1.5 + 1025.0 * area * ca)
+    acc = m.acceleration(top, ZERO, r, np.zeros_like(r))
+    np.testing.assert_allclose(acc, np.tile([0.0, a_y, 0.0], (m.n - 1, 1)), rtol=1e-9, atol=1e-12)
+
+
+def test_seabed_depth_sets_where_the_contact_starts():
+    """A free node 1 cm below Y = -seabed_depth, at rest, is pushed up by MoorDyn's contact law,
+    kBot d l0 depth with kBot = 3e6 Pa/m (docs/physics.md 7); 1 cm above it, by nothing."""
+    rr = np.array([[0.0, -13.0, 0.0], [0.0, -14.0, 0.0], [0.0, -15.0, 0.0]])
+    vv = np.zeros_like(rr)
+    forces = {}
+    for depth in (13.99, 14.01, 1000.0):
+        m = CableModel.from_parameters(dict(CABLE, seabed_depth=depth, **{"anchor.y": -13.5}))
+        forces[depth] = m.segment_loads(rr, vv).force
+    np.testing.assert_array_equal(forces[14.01], forces[1000.0])
+    extra = forces[13.99] - forces[1000.0]
+    assert extra[1, 1] == pytest.approx(3e6 * 0.008 * 1.0 * 0.01, rel=1e-6)
+    extra[1, 1] = 0.0
+    assert np.abs(extra).max() == 0.0
+
+
 # -- rotor ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_rotor_loads_at_another_speed_with_a_phase(sign):
@@ -202,3 +235,16 @@ def test_turbine_spin_up_scales_with_the_rotor_inertia():
     w1, w2 = _run(one, 0.4, h=0.01)["rotor_speed"], _run(two, 0.8, h=0.02)["rotor_speed"]
     assert w2 == pytest.approx(w1, rel=1e-6)
     assert abs(_run(one, 0.8, h=0.01)["rotor_speed"] - w1) > 0.1 * w1
+
+
+def test_generator_torque_from_the_design_point_given():
+    """Below rated power the generator holds Q_g = k w^2 with k = 1/2 rho pi R^5 Cp* / lambda*^3
+    (docs/physics.md 15.3) for the design tip-speed ratio and power coefficient given."""
+    over = {"design_tip_speed_ratio": 5.0, "design_power_coefficient": 0.3, "initial_rotor_speed": 3.0,
+            "rotor_diameter": 1.2, "water_density": 1000.0, "rated_power": 1e6}
+    m = TurbineModel.from_parameters(dict(TURBINE, **over))
+    out = m.outputs(m.initial_state(X, ZERO), X, ZERO)
+    k = 0.5 * 1000.0 * math.pi * 0.6**5 * 0.3 / 5.0**3
+    assert out["rotor_speed"] == 3.0
+    assert out["generator_torque"] == pytest.approx(k * 9.0, rel=1e-12)
+    assert out["electrical_power"] == pytest.approx(0.9 * k * 27.0, rel=1e-12)
