@@ -248,3 +248,14 @@ def test_generator_torque_from_the_design_point_given():
     assert out["rotor_speed"] == 3.0
     assert out["generator_torque"] == pytest.approx(k * 9.0, rel=1e-12)
     assert out["electrical_power"] == pytest.approx(0.9 * k * 27.0, rel=1e-12)
+
+
+def test_turbine_inflow_without_the_hub_velocity():
+    """relative_inflow = false (the default is true): the inflow along the shaft is the current's,
+    U e_x, whatever the hub does; true: (U - v_hub) . e."""
+    axis, hub = np.array([0.6, 0.8, 0.0]), np.array([-0.2, 0.1, 0.3])
+    for relative, u in ((False, 0.514 * 0.6), (True, (0.514 + 0.2) * 0.6 - 0.1 * 0.8)):
+        m = TurbineModel.from_parameters(dict(TURBINE, relative_inflow=relative, initial_rotor_speed=2.0))
+        out = m.outputs(m.initial_state(axis, hub), axis, hub)
+        assert out["inflow_speed"] == pytest.approx(u, rel=1e-14)
+        assert out["tip_speed_ratio"] == pytest.approx(2.0 * 0.73 / u, rel=1e-12)
