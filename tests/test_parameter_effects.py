@@ -215,11 +215,11 @@ def test_turbine_steady_power_with_its_parameters_moved():
     """Below rated power the rotor settles at the design tip-speed ratio lambda* = 5.8 of the
     default table (C_P = 0.4551): shaft power 1/2 rho pi R^2 U^3 C_P, electrical eta times it, rotor
     speed lambda* U / R; above rated the electrical power is the rated one and the shaft's that / eta."""
-    over = {"water_density": 1000.0, "current_speed": 0.6, "rotor_diameter": 1.2, "generator_efficiency": 0.8,
+    over = {"water_density": 1000.0, "current_speed": 0.55, "rotor_diameter": 1.2, "generator_efficiency": 0.8,
             "rated_power": 500.0, "initial_rotor_speed": 2.0}
     out = _run(TurbineModel.from_parameters(dict(TURBINE, **over)), 10.0)
-    power = 0.5 * 1000.0 * math.pi * 0.36 * 0.6**3 * 0.4551
-    assert out["rotor_speed"] == pytest.approx(5.8 * 0.6 / 0.6, rel=1e-9)
+    power = 0.5 * 1000.0 * math.pi * 0.36 * 0.55**3 * 0.4551
+    assert out["rotor_speed"] == pytest.approx(5.8 * 0.55 / 0.6, rel=1e-9)
     assert out["power"] == pytest.approx(power, rel=1e-9)
     assert out["electrical_power"] == pytest.approx(0.8 * power, rel=1e-9)
     out = _run(TurbineModel.from_parameters(dict(TURBINE, **dict(over, rated_power=30.0))), 40.0)
