@@ -21,6 +21,7 @@ import contextlib
 import errno
 import fcntl
 import os
+import threading
 from pathlib import Path
 
 from .errors import SimulationError
@@ -104,10 +105,13 @@ def lock(folder: str | Path, what: str, option: str = "--out") -> FolderLock:
 @contextlib.contextmanager
 def replacing(path: str | Path):
     """A temporary name beside `path` (same suffix, so that matplotlib keeps the format) to
-    write to; moved onto `path` when the block succeeds, removed when it fails. An OSError that
-    names no file or the temporary one is made to name `path`."""
+    write to; moved onto `path` in one step when the block succeeds, removed when it fails: a
+    reader never sees a half-written file, and a full disk leaves none behind. An OSError that
+    names no file or the temporary one is made to name `path`. The name, .STEM.PID-THREAD.tmpSUFFIX,
+    is unique to the process and thread (a sweep writes from several threads; umpcosim.sweep
+    recognises its leftovers by it)."""
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}-{threading.get_ident() % 10**6}.tmp{path.suffix}")
     try:
         yield tmp
         os.replace(tmp, path)

@@ -77,7 +77,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import interrupt, ssp
+from . import folders, interrupt, ssp
 from .errors import Interrupted, OutputError
 from .master import SimulationError
 from .design import KEYS as DESIGN_KEYS
@@ -208,27 +208,7 @@ def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop
 
 
 # -- files written whole -----------------------------------------------------------------------
-@contextlib.contextmanager
-def _replacing(path: Path):
-    """A temporary name beside `path` (same suffix, so matplotlib keeps the format) to write to;
-    moved onto `path` in one step when the block succeeds, removed when it fails: a reader never
-    sees a half-written file, and a full disk leaves none behind."""
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}-{threading.get_ident() % 10**6}.tmp{path.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except OSError as e:
-        if e.filename is None or e.filename == str(tmp):
-            e.filename = str(path)      # a failed write() names no file
-        raise
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-
-
-def _write_whole(path: Path, text: str) -> None:
-    with _replacing(path) as tmp:
-        tmp.write_text(text)
+_replacing, _write_whole = folders.replacing, folders.write_whole
 
 
 def _user_path(path) -> Path:
