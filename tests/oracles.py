@@ -1,4 +1,8 @@
-"""Independent formulas the kernels are tested against (not used by the kernels)."""
+"""Independent formulas the kernels are tested against (not used by the kernels).
+
+Nothing here comes from the package (tests/test_oracles_independent.py fails if this file
+imports from umpcosim): each piece is written again from docs/physics.md, or is SciPy's.
+"""
 import math
 
 import numpy as np
@@ -39,3 +43,81 @@ def newton_euler_at_rest_residual(p: dict, accel: np.ndarray, tau: np.ndarray) -
     moment = (inertia * dw + mass * np.cross(r_g, a_g) + p["top_node_mass"] * np.cross(r_c, a_c)
               + np.array([l44, l55, l44]) * dw)
     return np.asarray(tau, dtype=float) - np.concatenate([force, moment])
+
+
+
+def skew(a) -> np.ndarray:
+    """S(a) with S(a) @ b == a x b."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def rotation(roll: float, yaw: float, pitch: float) -> np.ndarray:
+    """Body-to-inertial R (docs/physics.md 1): yaw about Y, then pitch about the new z', then roll
+    about the new x'': SciPy's intrinsic Euler sequence "YZX"."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_euler("YZX", [yaw, pitch, roll]).as_matrix()
+
+
+def hull_strip_centres(length: float, n: int = 20) -> np.ndarray:
+    """docs/physics.md 5.3: n = 20 strips of width L/n, centres from -L/2 to L/2 (CB at mid-length)."""
+    dy = length / n
+    return np.array([-0.5 * length + dy * (j + 0.5) for j in range(n)])
+
+
+def m2c(M, nu):
+    """Fossen's Coriolis-centripetal matrix of a symmetric 6x6 mass matrix."""
+    M11, M12, M21, M22 = M[:3, :3], M[:3, 3:], M[3:, :3], M[3:, 3:]
+    a1 = M11 @ nu[:3] + M12 @ nu[3:]
+    a2 = M21 @ nu[:3] + M22 @ nu[3:]
+    Z = np.zeros((3, 3))
+    return np.block([[Z, -skew(a1)], [-skew(a1), -skew(a2)]])
+
+
+def platform_derivative(p: dict, state, loads) -> np.ndarray:
+    """d(state)/dt of the platform (12: position, Euler angles, body v, w) under the inertial
+    loads (9: cable force at the fairlead, rotor force at the hub, rotor moment), assembled from
+    full 6x6 matrices (docs/physics.md 2-5, 8): rigid body + top-node mass + diagonal added mass,
+    Fossen's m2c for both, the strip model strip by strip, axial drag, spin damping, weight and
+    buoyancy, and the current's term, for Platform parameters p."""
+    rho, g, N = p["water_density"], p["gravity"], p["net_buoyancy"]
+    m = rho * p["displaced_volume"] - N / g
+    G = m * g
+    rg = np.array([p[f"cg.{a}"] for a in "xyz"])
+    rc = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
+    rr = np.array([p[f"rotor_location.{a}"] for a in "xyz"])
+    Icg = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
+    S = skew(rg)
+    Mrb = np.block([[m * np.eye(3), -m * S], [m * S, Icg - m * S @ S]])
+    m1, Sc = p["top_node_mass"], skew(rc)
+    M1 = np.block([[m1 * np.eye(3), -m1 * Sc], [m1 * Sc, -m1 * Sc @ Sc]])
+    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
+    Ma = np.diag([l11, l22, l11, l44, l55, l44])
+    R = rotation(*state[3:6])
+    nu = np.asarray(state[6:], dtype=float)
+    vc = R.T @ np.array([p["current_speed"], 0, 0])
+    nu_r = nu - np.concatenate((vc, np.zeros(3)))
+    L, D = p["length"], p["diameter"]
+    strips = hull_strip_centres(L)
+    F = np.zeros(6)
+    for y in strips:
+        rj = np.array([0.0, y, 0.0])
+        u = vc - (nu[:3] + np.cross(nu[3:], rj))
+        un = u - u[1] * np.array([0, 1.0, 0])
+        dF = 0.5 * rho * p["cd_normal"] * D * (L / len(strips)) * np.linalg.norm(un) * un
+        F[:3] += dF
+        F[3:] += np.cross(rj, dF)
+    ua = vc[1] - nu[1]
+    F[1] += 0.5 * rho * np.pi * D**2 / 4 * p["cd_axial"] * abs(ua) * ua
+    F[4] -= p["spin_damping"] * nu[4]
+    F[:3] += R.T @ np.array([0, N, 0])
+    F[3:] += np.cross(rg, R.T @ np.array([0, -G, 0]))
+    fc, fr, mr = R.T @ loads[0:3], R.T @ loads[3:6], R.T @ loads[6:9]
+    F[:3] += fc + fr
+    F[3:] += np.cross(rc, fc) + np.cross(rr, fr) + mr
+    F -= Ma @ np.concatenate((np.cross(nu[3:], vc), np.zeros(3)))
+    rhs = -m2c(Mrb + M1, nu) @ nu - m2c(Ma, nu_r) @ nu_r + F
+    out = np.empty(12)
+    out[:3] = R @ nu[:3]
+    out[3:6] = euler_rate_matrix(state[3], state[5]) @ nu[3:]
+    out[6:] = np.linalg.solve(Mrb + Ma + M1, rhs)
+    return out

@@ -113,16 +113,58 @@ def test_compiled_end_loads_agree_with_the_node_forces():
 
 def test_acceleration_is_the_mass_matrix_solve_of_the_node_forces():
     """CableModel.acceleration (compiled) against NumPy's solve of each free node's 3x3 mass and
-    added-mass matrix (tests/cable_ros2_oracle.py) with the node forces."""
-    m = model(current_speed=0.5)
+    added-mass matrix with the node forces, both written again in tests/cable_ros2_oracle.py; the
+    added-mass coefficients away from their defaults."""
+    m = model(current_speed=0.5, ca_normal=0.8, ca_tangential=0.25)
     rng = np.random.default_rng(5)
     top, vtop = np.array([0.5, -13.0, 0.2]), np.array([0.1, -0.2, 0.05])
     r = m.straight_line(top) + rng.normal(scale=0.05, size=(m.n - 1, 3))
     v = rng.normal(scale=0.2, size=r.shape)
-    loads = m.segment_loads(*oracle.full(m, top, vtop, r, v))
+    loads = oracle.segment_loads(m, *oracle.full(m, top, vtop, r, v))
     expected = oracle.mass_solve(m, oracle.node_tangents(loads.tangent), loads.force[1:-1])
     np.testing.assert_allclose(m.acceleration(top, vtop, r, v), expected, rtol=1e-12,
                                atol=1e-12 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("state", ["taut", "slack", "seabed"])
+def test_segment_loads_and_jacobian_equal_the_oracles(state):
+    """CableModel.segment_loads (the compiled law) against the force law, the seabed contact and
+    the Jacobian blocks written again in tests/cable_ros2_oracle.py: a taut line in a current, a
+    slack one, and one dug into a seabed 2 m above the anchor; with top and free nodes moving."""
+    m = model(current_speed=0.7, cd_tangential=0.4)
+    if state == "seabed":
+        m = dataclasses.replace(m, seabed_depth=31.5)
+    rng = np.random.default_rng(11)
+    top = np.array([0.5, -13.0, 0.2]) if state != "slack" else 0.7 * np.array([0.5, -13.0, 0.2]) + 0.3 * m.anchor
+    r = m.straight_line(top) + rng.normal(scale=0.05, size=(m.n - 1, 3))
+    v, vtop = rng.normal(scale=0.3, size=r.shape), np.array([0.2, -0.1, 0.3])
+    rr, vv = oracle.full(m, top, vtop, r, v)
+    got, want = m.segment_loads(rr, vv, jacobian=True), oracle.segment_loads(m, rr, vv, jacobian=True)
+    if state == "slack":
+        assert (want.tension < m.ea * 1e-6).any()
+    if state == "seabed":
+        assert (-m.seabed_depth - r[:, 1] > 0).any()
+    scale = np.abs(want.force).max()
+    np.testing.assert_allclose(got.force, want.force, rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(got.tangent, want.tangent, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(got.tension, want.tension, rtol=1e-12, atol=1e-12 * np.abs(want.tension).max())
+    for name in "KCD":
+        a, b = getattr(got, name), getattr(want, name)
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max(), err_msg=name)
+
+
+def test_mass_coefficients_and_top_node_mass_by_hand():
+    """The nodes' lumped masses against tests/cable_ros2_oracle.py and, at Ca_n = 0.8, Ca_t = 0.25
+    (away from the defaults, so that neither factor can be dropped unseen), against the numbers:
+    a free node mu l0 + 0.8 rho A l0 across, mu l0 + 0.25 rho A l0 along the line; the top node
+    half of a free node's mass across."""
+    m = model(ca_normal=0.8, ca_tangential=0.25)
+    assert m.mass_coefficients == pytest.approx(oracle.mass_coefficients(m), rel=1e-14)
+    mass, added = m.mu * m.l0, m.rho * 0.25 * np.pi * m.diameter ** 2 * m.l0
+    alpha, beta = m.mass_coefficients
+    assert alpha == pytest.approx(mass + 0.8 * added, rel=1e-14)
+    assert alpha + beta == pytest.approx(mass + 0.25 * added, rel=1e-14)
+    assert m.top_node_mass == pytest.approx(0.5 * (mass + 0.8 * added), rel=1e-14)
 
 
 def _dense(diag_lo, diag_hi, off):
@@ -294,12 +336,13 @@ def _states(m):
 @pytest.mark.parametrize("case", range(3))
 def test_compiled_step_equals_numpy_step(case):
     """cable_ros2.step (compiled, block-tridiagonal elimination) and the oracle's step
-    (tests/cable_ros2_oracle.py: NumPy, SciPy's banded LU, the same force law) are the same ROS2
+    (tests/cable_ros2_oracle.py: NumPy, SciPy's banded LU, its own force law) are the same ROS2
     step: new state, top-node impulse and error estimate agree to rounding."""
     from umpcosim.physics import cable_ros2
     # the seabed 2 m above the anchor, so that the straight line digs in: a state for the contact
-    # branch, from a parameter set from_parameters refuses (anchor below the seabed)
-    m = dataclasses.replace(model(), seabed_depth=31.5)
+    # branch, from a parameter set from_parameters refuses (anchor below the seabed); the
+    # added-mass coefficients and the tangential drag away from their defaults
+    m = dataclasses.replace(model(ca_normal=0.8, ca_tangential=0.25, cd_tangential=0.4), seabed_depth=31.5)
     r, v = _states(m)[case]
     top, vt, at = np.array([0.25, -13.0, 0.0]), np.array([0.3, -0.1, 0.05]), np.array([0.5, 0.2, -0.1])
     for h in (0.001, 0.02, 0.05):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from oracles import euler_rate_matrix
+from oracles import euler_rate_matrix, rotation, skew as oracle_skew
 from umpcosim.physics.frames import cross, rotation_matrix, skew
 
 
@@ -20,6 +20,20 @@ def test_rotation_sequence_yaw_then_pitch_then_roll():
     np.testing.assert_allclose(rotation_matrix(0, 0, np.pi / 2) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
     # roll alone turns body y toward +Z (rotation about body x)
     np.testing.assert_allclose(rotation_matrix(np.pi / 2, 0, 0) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_rotation_matches_scipys_intrinsic_yzx(seed):
+    """R = R_y(yaw) R_z(pitch) R_x(roll) against SciPy's Rotation (tests/oracles.py), angles of
+    every sign and beyond 90 degrees, so that a swapped angle, sign or order cannot pass."""
+    angles = np.random.default_rng(seed).uniform(-3.0, 3.0, 3)
+    np.testing.assert_allclose(rotation_matrix(*angles), rotation(*angles), rtol=0, atol=1e-14)
+
+
+def test_skew_is_the_cross_product():
+    a, b = np.array([1.0, -2.0, 0.5]), np.array([0.3, 0.7, -1.1])
+    np.testing.assert_allclose(skew(a) @ b, np.cross(a, b), rtol=1e-15)
+    np.testing.assert_array_equal(skew(a), oracle_skew(a))
 
 
 def test_euler_rates_match_dR_dt():

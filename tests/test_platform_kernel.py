@@ -1,70 +1,15 @@
 """The platform kernel against an independent, plain matrix form of docs/physics.md sections 2-5 and 8.
 
-`PlatformModel.derivative` is written on floats for speed; here the same equation of motion
-is assembled from full 6x6 matrices, Fossen's m2c and a strip-by-strip loop, and compared.
+`PlatformModel.derivative` is written on floats for speed; tests/oracles.py assembles the same
+equation of motion again from full 6x6 matrices, Fossen's m2c and a strip-by-strip loop, with its
+own strip centres and SciPy's rotation, and the two are compared.
 """
 import numpy as np
 import pytest
 
 from umpcosim.physics import interface
-from oracles import euler_rate_matrix
-from umpcosim.physics.frames import rotation_matrix, skew
-from umpcosim.physics.platform import PlatformError, PlatformModel, strip_positions
-
-
-def m2c(M, nu):
-    """Fossen's Coriolis-centripetal matrix of a symmetric 6x6 mass matrix."""
-    M11, M12, M21, M22 = M[:3, :3], M[:3, 3:], M[3:, :3], M[3:, 3:]
-    a1 = M11 @ nu[:3] + M12 @ nu[3:]
-    a2 = M21 @ nu[:3] + M22 @ nu[3:]
-    Z = np.zeros((3, 3))
-    return np.block([[Z, -skew(a1)], [-skew(a1), -skew(a2)]])
-
-
-def reference_derivative(p, state, loads):
-    rho, g, N = p["water_density"], p["gravity"], p["net_buoyancy"]
-    m = rho * p["displaced_volume"] - N / g
-    G = m * g
-    rg = np.array([p[f"cg.{a}"] for a in "xyz"])
-    rc = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
-    rr = np.array([p[f"rotor_location.{a}"] for a in "xyz"])
-    Icg = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
-    S = skew(rg)
-    Mrb = np.block([[m * np.eye(3), -m * S], [m * S, Icg - m * S @ S]])
-    m1, Sc = p["top_node_mass"], skew(rc)
-    M1 = np.block([[m1 * np.eye(3), -m1 * Sc], [m1 * Sc, -m1 * Sc @ Sc]])
-    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
-    Ma = np.diag([l11, l22, l11, l44, l55, l44])
-    R = rotation_matrix(*state[3:6])
-    nu = state[6:]
-    vc = R.T @ np.array([p["current_speed"], 0, 0])
-    nu_r = nu - np.concatenate((vc, np.zeros(3)))
-    # strip model, strip by strip
-    L, D = p["length"], p["diameter"]
-    F = np.zeros(6)
-    for y in strip_positions(L):
-        rj = np.array([0.0, y, 0.0])
-        u = vc - (nu[:3] + np.cross(nu[3:], rj))
-        un = u - u[1] * np.array([0, 1.0, 0])
-        dF = 0.5 * rho * p["cd_normal"] * D * (L / 20) * np.linalg.norm(un) * un
-        F[:3] += dF
-        F[3:] += np.cross(rj, dF)
-    ua = vc[1] - nu[1]
-    F[1] += 0.5 * rho * np.pi * D**2 / 4 * p["cd_axial"] * abs(ua) * ua
-    F[4] -= p["spin_damping"] * nu[4]
-    # gravity, buoyancy, external loads, current term
-    F[:3] += R.T @ np.array([0, N, 0])
-    F[3:] += np.cross(rg, R.T @ np.array([0, -G, 0]))
-    fc, fr, mr = R.T @ loads[0:3], R.T @ loads[3:6], R.T @ loads[6:9]
-    F[:3] += fc + fr
-    F[3:] += np.cross(rc, fc) + np.cross(rr, fr) + mr
-    F -= Ma @ np.concatenate((np.cross(nu[3:], vc), np.zeros(3)))
-    rhs = -m2c(Mrb + M1, nu) @ nu - m2c(Ma, nu_r) @ nu_r + F
-    out = np.empty(12)
-    out[:3] = R @ nu[:3]
-    out[3:6] = euler_rate_matrix(state[3], state[5]) @ nu[3:]
-    out[6:] = np.linalg.solve(Mrb + Ma + M1, rhs)
-    return out
+from oracles import platform_derivative, rotation
+from umpcosim.physics.platform import PlatformError, PlatformModel
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -76,7 +21,7 @@ def test_derivative_matches_matrix_form(seed):
     model = PlatformModel.from_parameters(p)
     state = np.concatenate((rng.normal(size=3), rng.uniform(-0.5, 0.5, 3), rng.normal(scale=0.3, size=6)))
     loads = rng.normal(scale=300.0, size=9)
-    np.testing.assert_allclose(model.derivative(state, loads), reference_derivative(p, state, loads),
+    np.testing.assert_allclose(model.derivative(state, loads), platform_derivative(p, state, loads),
                                rtol=1e-11, atol=1e-12)
 
 
@@ -114,10 +59,11 @@ def test_kinematics_match_the_matrix_formulas(seed):
     p.update({"fairlead_location.x": 0.25, "fairlead_location.z": 0.1, "rotor_location.y": 0.4})
     model = PlatformModel.from_parameters(p)
     state = rng.normal(size=12)
-    R = rotation_matrix(*state[3:6])
+    R = rotation(*state[3:6])
     pos, v, w = state[:3], state[6:9], state[9:12]
     k = model.kinematics(state)
-    rc, rr = model.r_fairlead, model.r_rotor
+    rc = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
+    rr = np.array([p[f"rotor_location.{a}"] for a in "xyz"])
     expected = {"velocity": R @ v, "fairlead": pos + R @ rc, "fairlead_velocity": R @ (v + np.cross(w, rc)),
                 "hub": pos + R @ rr, "hub_velocity": R @ (v + np.cross(w, rr)), "shaft_axis": R[:, 0],
                 "angular_velocity_inertial": R @ w}
