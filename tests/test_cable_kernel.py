@@ -20,6 +20,22 @@ def test_internal_damping_as_fraction_of_critical():
     assert model(internal_damping=50.0).ba == 50.0
 
 
+def test_model_data_from_the_parameters_by_hand():
+    """The fields the oracle reads (tests/cable_ros2_oracle.py takes a CableModel's data as
+    given) against the parameters, all away from their defaults: l0 = L/n, EA = E pi d^2/4,
+    BA as given in N.s, the current along X, the anchor, the coefficients each in its place."""
+    m = model(length=18.0, segments=12, diameter=0.01, youngs_modulus=2.0e8, internal_damping=40.0,
+              mass_per_length=0.9, water_density=1000.0, gravity=9.8, current_speed=-0.3,
+              cd_normal=1.1, cd_tangential=0.05, ca_normal=0.9, ca_tangential=0.2, seabed_depth=31.0,
+              **{"anchor.x": 1.5, "anchor.y": -30.0, "anchor.z": -2.0})
+    assert (m.n, m.l0) == (12, pytest.approx(1.5, rel=1e-15))
+    assert m.ea == pytest.approx(2.0e8 * np.pi * 0.01 ** 2 / 4, rel=1e-14)
+    assert (m.ba, m.mu, m.diameter, m.rho, m.g) == (40.0, 0.9, 0.01, 1000.0, 9.8)
+    np.testing.assert_array_equal(m.current, [-0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(m.anchor, [1.5, -30.0, -2.0])
+    assert (m.cd_n, m.cd_t, m.ca_n, m.ca_t, m.seabed_depth) == (1.1, 0.05, 0.9, 0.2, 31.0)
+
+
 def test_internal_damping_declares_both_readings_and_keeps_its_default():
     """internal_damping is N.s when >= 0 and a fraction of critical damping when negative, so it
     declares no unit and its description gives both readings; the default -0.8 is 0.8 of critical,
