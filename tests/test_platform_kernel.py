@@ -25,6 +25,28 @@ def test_derivative_matches_matrix_form(seed):
                                rtol=1e-11, atol=1e-12)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_derivative_matches_matrix_form_away_from_the_defaults(seed):
+    """As above with every parameter the derivative reads moved from its default (the CG, the
+    fairlead and the hub off every axis, xx != zz, a current against X, another hull, water and
+    gravity), so that a term that vanishes at a default value cannot pass unseen."""
+    rng = np.random.default_rng(100 + seed)
+    p = interface.parameters(interface.PLATFORM)
+    p.update({"water_density": 1010.0, "gravity": 9.7, "current_speed": -0.4 if seed % 2 else 0.9,
+              "length": 6.2, "diameter": 0.55, "displaced_volume": 1.45, "net_buoyancy": 800.0,
+              "cg.x": 0.03, "cg.y": -1.2, "cg.z": -0.04, "inertia.xx": 4800.0, "inertia.yy": 45.0,
+              "inertia.zz": 4830.0, "added_mass.l11": 1250.0, "added_mass.l22": 20.0,
+              "added_mass.l44": 2900.0, "added_mass.l55": 2.5, "cd_normal": 0.6, "cd_axial": 0.45,
+              "spin_damping": 7.0, "rotor_location.x": 0.55, "rotor_location.y": 0.3,
+              "rotor_location.z": -0.2, "fairlead_location.x": 0.1, "fairlead_location.y": 0.2,
+              "fairlead_location.z": -0.15, "top_node_mass": 0.9})
+    model = PlatformModel.from_parameters(p)
+    state = np.concatenate((rng.normal(size=3), rng.uniform(-1.2, 1.2, 3), rng.normal(scale=0.3, size=6)))
+    loads = rng.normal(scale=300.0, size=9)
+    np.testing.assert_allclose(model.derivative(state, loads), platform_derivative(p, state, loads),
+                               rtol=1e-11, atol=1e-12)
+
+
 def test_equilibrium_at_rest_without_loads_and_zero_net_buoyancy():
     p = dict(interface.parameters(interface.PLATFORM), net_buoyancy=0.0, current_speed=0.0)
     model = PlatformModel.from_parameters(p)
