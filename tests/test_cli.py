@@ -1030,3 +1030,69 @@ def test_a_case_file_that_contradicts_itself_is_refused(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and str(path) in err and "current_speed=0.3" in err, err
     assert "rotor.current_speed=0.5" in err and "both set rotor.current_speed" in err, err
     assert not out.exists() or not any(out.iterdir())
+
+
+def _crossings(out, breaking_load):
+    """The times and tensions at which the step-mean top tension (|cable.fairlead_force_mean|, the
+    one the Cable FMU checks, recorded every step) rises above breaking_load, from results.csv."""
+    import numpy as np
+    lines = (out / "results.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    data = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    i = head.index("cable.fairlead_force_mean.x")
+    tension = np.linalg.norm(data[:, i:i + 3], axis=1)
+    over = tension > breaking_load
+    up = np.flatnonzero(over[1:] & ~over[:-1]) + 1
+    return data[up, 0], tension[up]
+
+
+def test_fmu_warnings_reach_stderr_and_the_summary(tmp_path, capsys):
+    """A line weaker than the default run's tension (cable.breaking_load = 1000 N, about 1018 N at
+    the equilibrium): the Cable FMU logs a warning at every crossing; the run says it in one
+    stderr line with the count and the first time, and summary.json lists it. Count, time and the
+    tension in the message are checked against the crossings of the step-mean tension in
+    results.csv."""
+    out = tmp_path / "weak"
+    assert main(["run", "--stop-time", "10", "--set", "cable.breaking_load=1000", "--no-plots", "--out", str(out)]) == 0
+    times, tensions = _crossings(out, 1000.0)
+    assert len(times) >= 2                          # the test provokes more than one crossing
+    warnings = json.loads((out / "summary.json").read_text())["warnings"]
+    assert len(warnings) == 1, warnings
+    w = warnings[0]
+    assert w["instance"] == "cable" and w["count"] == len(times), (w, times)
+    assert math.isclose(w["first_time_s"], times[0], rel_tol=1e-12)
+    assert w["message"] == (f"top tension {tensions[0]:.6g} N exceeds breaking_load = 1000 N at t = {times[0]:g} s")
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"umpcosim: warning: cable: {w['message']} (logged {len(times)} times, first at t = {times[0]:g} s)"]
+
+
+def test_fmu_warnings_come_before_the_error_of_a_failed_run(tmp_path, capsys):
+    """A run that fails (a thrust the line cannot hold) after the line has passed its breaking
+    load: the warning lines first, the error last; the failed run's summary lists them."""
+    out = tmp_path / "div"
+    assert main(["run", "--set", "rotor.mean_thrust=30000", "--set", "cable.breaking_load=5000", "--stop-time", "100",
+                 "--no-plots", "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and len(summary["warnings"]) == 1
+    w = summary["warnings"][0]
+    times, _ = _crossings(out, 5000.0)
+    assert w["count"] == len(times) >= 1 and math.isclose(w["first_time_s"], times[0], rel_tol=1e-12)
+    assert len(err) == 2 and err[0].startswith("umpcosim: warning: cable: top tension ") and "exceeds breaking_load" in err[0]
+    assert err[1].startswith("umpcosim: error: cable at t = ") and "strain" in err[1], err
+
+
+def test_a_clean_run_has_no_warnings(tmp_path, capsys):
+    out = tmp_path / "ok"
+    assert main(["run", "--stop-time", "2", "--no-plots", "--out", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+    assert json.loads((out / "summary.json").read_text())["warnings"] == []
+
+
+def test_warning_kinds_leave_the_numbers_out_but_not_the_names():
+    from umpcosim.fmu import warning_kind
+    a = warning_kind("top tension 1013.91 N exceeds breaking_load = 1000 N at t = 1.9 s")
+    b = warning_kind("top tension 3.18751e+05 N exceeds breaking_load = 19604 N at t = 10 s")
+    assert a == b == "top tension # N exceeds breaking_load = # N at t = # s"
+    assert warning_kind("input fairlead.x = nan at t = -0.5 s") == "input fairlead.x = # at t = # s"
+    assert warning_kind("cable2: shape[3].x inf") == "cable2: shape[3].x #"

@@ -30,6 +30,26 @@ def _fmt_summary(s: dict) -> str:
     ])
 
 
+def _warning_lines(warnings) -> list[str]:
+    """One line per instance and kind of FMU warning (Simulation.fmu_warnings): the first
+    message, how often it was logged and when first."""
+    lines = []
+    for w in warnings or ():
+        n = w["count"]
+        when = f", first at t = {w['first_time_s']:g} s" if w.get("first_time_s") is not None else ""
+        text = " ".join(str(w["message"]).split())          # one line, whatever the FMU wrote
+        lines.append(f"umpcosim: warning: {w['instance']}: {text} (logged {n} time{'s' if n != 1 else ''}{when})")
+    return lines
+
+
+def _finished(summary: dict) -> int:
+    """Print a finished run's summary, and its FMU warnings on stderr."""
+    _say(_fmt_summary(summary))
+    for line in _warning_lines(summary.get("warnings")):
+        _say(line, err=True)
+    return 0
+
+
 def _sweep(args) -> int:
     """umpcosim sweep. Exit status: 0 every case ok; 1 some cases failed (the case itself: a
     bad value, a diverging cable); 2 a usage error; 3 the sweep could not go on or finish (no or
@@ -348,8 +368,7 @@ def main(argv=None) -> int:
         if args.resume:
             from .runner import resume
             summary = resume(args.resume, plots=not args.no_plots)
-            _say(_fmt_summary(summary))
-            return 0
+            return _finished(summary)
         from .runner import DEFAULT_ROTOR, rotor_system, run_case
         summary = run_case(checkpoint_every=args.checkpoint_every,
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
@@ -357,9 +376,10 @@ def main(argv=None) -> int:
                            plots=not args.no_plots, overwrite=args.overwrite, start=args.start,
                            system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
                            space_check=not args.no_space_check, notify=lambda text: _say(f"umpcosim: {text}", err=True))
-        _say(_fmt_summary(summary))
-        return 0
+        return _finished(summary)
     except SimulationError as e:
+        for line in _warning_lines(e.warnings):
+            _say(line, err=True)
         _say(_failure_text(e), err=True)
         return e.exit_status
     except SSPError as e:

@@ -10,7 +10,8 @@
   stopping signal; the run stopped between two steps.
 
 A run that ends with one of the last three carries what it recorded until then in `.result`
-(a umpcosim.recording.Result) and the time it stopped at in `.time`.
+(a umpcosim.recording.Result) and the time it stopped at in `.time`; a run's error carries what
+the FMUs warned about until then in `.warnings` (the command line prints them before the error).
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ class SimulationError(RuntimeError):
     result = None       # umpcosim.recording.Result of what was recorded until then
     time: float | None = None
     out = None          # the run's folder, once it has one
+    warnings = None     # what the FMUs warned about until then (Simulation.fmu_warnings), once it ran
 
 
 class StepFailure(SimulationError):

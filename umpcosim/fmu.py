@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import atexit
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -17,7 +18,18 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2C
 
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
-__all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS"]
+__all__ = ["FmuInstance", "FMICallException", "RealIO", "STATUS", "warning_kind"]
+
+# a number standing alone (not a digit inside a name such as cable2, x1 or shape[3]): 5, -0.25, 1.5e+05, nan, inf
+_NUMBER = re.compile(r"(?<![\w.[])[-+]?(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?|nan|inf)(?![\w])")
+MAX_WARNING_KINDS = 100       # kinds kept per instance; further kinds are counted together
+
+
+def warning_kind(text: str) -> str:
+    """The kind of a logged message: its text with every number replaced by "#", so that the
+    same warning at other times and values is counted as one ("top tension # N exceeds
+    breaking_load = # N at t = # s")."""
+    return _NUMBER.sub("#", text)
 
 
 _EXTRACTED: dict[tuple, str] = {}
@@ -78,8 +90,11 @@ def extracted(path: Path) -> str:
 class FmuInstance:
     """An FMU and, once instantiated, one instance of it.
 
-    `messages` collects what the FMU logs, as "[status] text"; `problem()` is the last one
-    that is not OK. Use as a context manager to instantiate into a temporary folder and free
+    `messages` collects what the FMU logs, as "[status] text" (the last 100 to 200); `problem()`
+    is the last one that is not OK. `warnings` counts every message logged at warning status by
+    kind (warning_kind): {kind: {"message": the first, "count", "first_time_s"}}, the time being
+    `clock[0]` when it was logged, to 12 digits as in results.csv (a one-element list the master shares between its units and
+    keeps at the end of the step under way; None: no time is known). Use as a context manager to instantiate into a temporary folder and free
     the instance (and the folder) on exit, errors included.
     """
 
@@ -91,6 +106,8 @@ class FmuInstance:
         self.feedthrough = any(u.dependencies for u in self.md.outputs)
         self.fmu: FMU2Slave | None = None
         self.messages: list[str] = []
+        self.warnings: dict[str, dict] = {}
+        self.clock: list[float] | None = None
 
     # -- life cycle ------------------------------------------------------------------------
     def instantiate(self):
@@ -115,6 +132,23 @@ class FmuInstance:
         self.messages.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
         if len(self.messages) > 200:
             del self.messages[:100]
+        if status == 1:
+            self._count_warning(text)
+
+    def _count_warning(self, text: str):
+        if text.startswith(f"{self.name}: "):
+            text = text[len(self.name) + 2:]
+        kind = warning_kind(text)
+        seen = self.warnings.get(kind)
+        if seen is None and len(self.warnings) >= MAX_WARNING_KINDS:
+            kind = "\0more"          # not a kind any text gives
+            seen = self.warnings.get(kind)
+            text = f"more than {MAX_WARNING_KINDS} kinds of warning; the further kinds counted together, the first: {text}"
+        if seen is None:
+            self.warnings[kind] = {"message": text, "count": 1,
+                                   "first_time_s": float(f"{self.clock[0]:.12g}") if self.clock else None}
+        else:
+            seen["count"] += 1
 
     def initialise(self, parameters: dict | None = None, start_time: float = 0.0, stop_time: float | None = None,
                    inputs: dict | None = None):

@@ -144,6 +144,15 @@ class Simulation:
                 if var not in self.units[inst].variables:
                     raise SimulationError(f"{system.path}: connection names {inst}.{var}, which {inst}'s FMU does not have")
 
+    def fmu_warnings(self) -> list[dict]:
+        """What the FMUs logged at warning status in the last run, one entry per instance and
+        kind of warning (umpcosim.fmu.warning_kind: its text with the numbers left out):
+        {"instance", "message" (the first of its kind, without the instance's name), "count",
+        "first_time_s" (the end of the macro step it was logged in; the start time for warnings
+        of instantiation and initialisation)}, in the order of first_time_s, then instance."""
+        found = [{"instance": u.name, **w} for u in self.units.values() for w in u.warnings.values()]
+        return sorted(found, key=lambda w: (w["first_time_s"] is None, w["first_time_s"] or 0.0))
+
     def _check_parameter(self, inst, var):
         v = self.units[inst].variables.get(var)
         if v is None or v.causality != "parameter":
@@ -198,6 +207,10 @@ class Simulation:
                     "columns": columns, "keep": rec.keep, "parameters": self.parameters}
         saver = Checkpointer(grid, checkpoint, checkpoint_every, settings)
         self.algorithm = algorithm
+        self.clock = [grid.t0]      # the time the FMUs' warnings are counted at (FmuInstance.warnings)
+        for u in self.units.values():
+            u.clock = self.clock
+            u.warnings.clear()
         row = np.empty(len(columns))
         bar = None
         with interrupt.deferred():
@@ -214,7 +227,7 @@ class Simulation:
                         except ValueError as e:
                             raise SimulationError(f"{resume}: malformed checkpoint: {e}") from None
                         k_start = saved["k"]
-                        saver.saved_at = grid.time(k_start)
+                        saver.saved_at = self.clock[0] = grid.time(k_start)
                     rec.open(saved["csv_bytes"] if resume is not None else None)
                     if resume is None:
                         rec.add(grid.t0, self._read_all(row))
@@ -234,12 +247,14 @@ class Simulation:
         on the rows of the grid the recorded row."""
         gauss_seidel = self.algorithm == "gauss-seidel"
         step = self._step_gauss_seidel if gauss_seidel else self._step_jacobi
+        clock = self.clock
         for k in range(k_start, grid.n_steps):
             if interrupt.requested():
                 raise interrupt.stopped(grid.time(k))
             if saver.due(k) and k > k_start:
                 rec.flush()
                 saver.save(k, {**rec.state(), **self._snapshot()}, grid.time(k))
+            clock[0] = grid.time(k + 1)       # a warning logged in this step is of its end
             is_row = grid.is_row(k + 1)
             step(grid.time(k), grid.h, is_row)
             if is_row:

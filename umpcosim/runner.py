@@ -522,11 +522,13 @@ def _angle_text(rad: float) -> str:
 
 def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: float, step: float,
               algorithm: str, plots: bool = True, units: dict[str, str] | None = None, status: str = "ok",
-              error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None) -> dict:
+              error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None,
+              warnings: list[dict] | None = None) -> dict:
     """summary.json (and the plots) of a run; returns the summary. A run that did not finish
     (status "failed" or "interrupted") says so, with the error and the time it stopped at; its
     statistics, design block (umpcosim.design, over every recorded row) and plots cover what it
-    computed."""
+    computed. warnings: what the FMUs warned about (Simulation.fmu_warnings), the summary's
+    `warnings` (none for a run without FMUs)."""
     summary = {"case": case, "status": status}
     if error:
         summary["error"] = error
@@ -538,6 +540,8 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         "algorithm": algorithm,
         "wall_time_s": wall,
     })
+    if warnings is not None:
+        summary["warnings"] = warnings
     if result is not None and len(result["time"]):
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
@@ -743,18 +747,22 @@ def _write_record(out: Path, settings: RunSettings, status: str, **extra):
 
 
 def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str, plots: bool, units: dict,
-               record=None) -> dict:
+               record=None, warnings=None) -> dict:
     """Call run() (a Result) and write the run's summary.json and plots into out; returns the
     summary. A run that fails or is interrupted (a SimulationError carrying what it recorded)
     gets its summary too, status "failed" or "interrupted", and the error is raised again with
     `.out` set; a summary that cannot be written is an OutputError. record(status, **details),
     if given, is told the outcome (run.json). parameters: the run's {instance: {name: value}},
-    read when the summary is written."""
+    read when the summary is written. warnings(), if given, is what the FMUs warned about
+    (Simulation.fmu_warnings): the summary's `warnings`, and `.warnings` of an error raised
+    after the run started."""
     from .errors import OutputError
     wall = time.perf_counter()
     try:
         result = run()
     except SimulationError as e:
+        if warnings is not None:
+            e.warnings = warnings()
         if e.result is None and type(e) is SimulationError:
             raise                                   # refused before the first row: nothing to summarise
         status = "interrupted" if isinstance(e, Interrupted) else "failed"
@@ -763,13 +771,15 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
             if record is not None:
                 record(status, error=str(e), stopped_at=e.time)
             write_run(out, case, e.result, parameters, time.perf_counter() - wall, grid.h, algorithm,
-                      plots and not isinstance(e, OutputError), units, status, str(e), grid.stop, e.time)
+                      plots and not isinstance(e, OutputError), units, status, str(e), grid.stop, e.time,
+                      e.warnings)
         except OSError:
             pass                                    # a full disk: the error raised says what matters
         raise
     wall = time.perf_counter() - wall
     try:
-        summary = write_run(out, case, result, parameters, wall, grid.h, algorithm, plots, units)
+        summary = write_run(out, case, result, parameters, wall, grid.h, algorithm, plots, units,
+                            warnings=warnings() if warnings is not None else None)
         if record is not None:
             record("ok")
     except OSError as e:
@@ -847,7 +857,8 @@ def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resum
     try:
         return finish_run(out, st.case, run, sim.parameters, sim.time_grid(st.stop_time, st.step, st.output_interval),
                           st.algorithm, plots, units_of(system),
-                          record=lambda status, **details: _write_record(out, st, status, **details))
+                          record=lambda status, **details: _write_record(out, st, status, **details),
+                          warnings=sim.fmu_warnings)
     except SimulationError as e:
         if e.result is None and type(e) is SimulationError and resume is None:
             for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
