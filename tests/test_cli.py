@@ -1096,3 +1096,24 @@ def test_warning_kinds_leave_the_numbers_out_but_not_the_names():
     assert a == b == "top tension # N exceeds breaking_load = # N at t = # s"
     assert warning_kind("input fairlead.x = nan at t = -0.5 s") == "input fairlead.x = # at t = # s"
     assert warning_kind("cable2: shape[3].x inf") == "cable2: shape[3].x #"
+
+
+def test_a_step_too_long_for_the_platform_modes_is_warned_of_before_the_run(tmp_path, capsys):
+    """--step 5 against the pitch mode's 4.44 s: one warning line before the run, with the
+    shortest natural period of the platform modes that `umpcosim modes` reports for the same
+    case; the run goes on (exit 0). A step below a tenth of it (0.25 s) is not warned of."""
+    import re
+    assert main(["modes", "--out", str(tmp_path / "modes")]) == 0
+    modes = json.loads((tmp_path / "modes" / "modes.json").read_text())["platform_modes"]
+    shortest = min(m["natural_period_s"] for m in modes if m["natural_period_s"])
+    capsys.readouterr()
+    assert main(["run", "--step", "5", "--stop-time", "5", "--no-plots", "--out", str(tmp_path / "long")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("umpcosim: warning: --step 5 s is more than a tenth of the shortest "
+                                               "natural period of the platform's modes"), err
+    quoted = float(re.search(r"modes, ([0-9.]+) s \(", err[0]).group(1))
+    assert math.isclose(quoted, shortest, rel_tol=1e-3) and 5 > shortest / 10, (quoted, shortest)
+    advised = float(re.search(r"use --step ([0-9.e+-]+) or less", err[0]).group(1))
+    assert math.isclose(advised, shortest / 10, rel_tol=0.05)
+    assert main(["run", "--step", "0.25", "--stop-time", "1", "--no-plots", "--out", str(tmp_path / "short")]) == 0
+    assert 0.25 < shortest / 10 and capsys.readouterr().err == ""

@@ -667,6 +667,37 @@ def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option:
                               "--no-space-check")
 
 
+STEP_CHECKED_ABOVE = 0.2   # s: shorter macro steps are not checked (the check linearises the system, about 0.5 s)
+STEP_FRACTION = 10         # a macro step above 1/STEP_FRACTION of the shortest platform natural period is warned of
+
+
+def step_warning(system: ssp.System, params: dict[str, dict], h: float) -> str | None:
+    """A warning when the macro step h is above a tenth of the shortest natural period of the
+    platform's modes about the equilibrium (umpcosim.modes.analyse, as `umpcosim modes`), else
+    None. The platform steps with the line's and the rotor's loads held over the macro step (an
+    explicit coupling); the line's own axial mode is integrated inside the Cable FMU and is not
+    the limit, the fastest coupled platform mode is (docs/physics.md, the macro step). Steps up
+    to STEP_CHECKED_ABOVE are not checked, nor a case without an equilibrium."""
+    if not h > STEP_CHECKED_ABOVE:
+        return None
+    from .modes import analyse
+    try:
+        result = analyse(parameter_values(system, params))
+    except (SimulationError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    modes = [m for m in result["platform_modes"] if m["natural_period_s"]]
+    if not modes:
+        return None
+    fastest = min(modes, key=lambda m: m["natural_period_s"])
+    period = fastest["natural_period_s"]
+    if h <= period / STEP_FRACTION:
+        return None
+    return (f"warning: --step {h:g} s is more than a {'tenth' if STEP_FRACTION == 10 else f'1/{STEP_FRACTION}'} of "
+            f"the shortest natural period of the platform's modes, {period:.4g} s ({fastest['label']}, as umpcosim "
+            f"modes gives it): the loads held over a step follow that mode poorly or not at all; use --step "
+            f"{period / STEP_FRACTION:.2g} or less")
+
+
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
@@ -683,13 +714,18 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     start="equilibrium": the run starts at the quasi-static equilibrium (start_sets).
     A run whose results.csv would not fit the free space of its folder is refused unless not
     space_check (check_space); notify(text), if given, is told the estimate of a large run
-    (Estimate.large) before it starts."""
+    (Estimate.large) and a macro step too long for the platform's modes (step_warning, the
+    paper's rotor only) before it starts."""
     case = resolve_case(case)
     system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     out = out if out is not None else default_out(case_label(case), rotor_of(system_path), start)
     est = estimate(system, params, grid)
     if space_check:
         check_space(out, est, overwrite)
+    if notify is not None and system_path is None:      # the paper's rotor, whose equilibrium modes computes
+        warning = step_warning(system, params, grid.h)
+        if warning:
+            notify(warning)
     sets = start_sets(start, case, sets, stop_time, step, system_path)
     with claim_out(out, overwrite, "run") as out:
         if notify is not None and est.large:
