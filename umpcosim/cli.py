@@ -32,9 +32,13 @@ def _fmt_summary(s: dict) -> str:
 
 def _warning_lines(warnings) -> list[str]:
     """One line per instance and kind of FMU warning (Simulation.fmu_warnings): the first
-    message, how often it was logged and when first."""
+    message, how often it was logged and when first; not those said already before the run (the
+    cache of compiled code that cannot be written, which every FMU logs too)."""
+    from .runner import SAID
     lines = []
     for w in warnings or ():
+        if w["message"] in SAID:
+            continue
         n = w["count"]
         when = f", first at t = {w['first_time_s']:g} s" if w.get("first_time_s") is not None else ""
         text = " ".join(str(w["message"]).split())          # one line, whatever the FMU wrote

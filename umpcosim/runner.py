@@ -280,6 +280,7 @@ def ensure_built(quiet: bool = True) -> Path:
 
 
 _CACHE_CHECKED: list[bool] = []     # once per process (a sweep's own workers are told it is done)
+SAID: list[str] = []                # warnings said on stderr already, which the FMUs' own need not repeat
 
 
 def warn_about_the_cache() -> None:
@@ -294,8 +295,9 @@ def warn_about_the_cache() -> None:
     problem = cache_problem(folder)
     if problem:
         import sys
+        SAID.append(cache_warning(folder, problem))
         try:
-            print(f"umpcosim: warning: {cache_warning(folder, problem)}", file=sys.stderr, flush=True)
+            print(f"umpcosim: warning: {SAID[-1]}", file=sys.stderr, flush=True)
         except (OSError, ValueError):
             pass
 
