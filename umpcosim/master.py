@@ -196,7 +196,7 @@ class Simulation:
         A run that cannot finish raises StepFailure (an FMU refused a step), OutputError
         (results_csv could not be written) or Interrupted (SIGINT, SIGTERM, SIGHUP: between two steps), each
         carrying what was recorded until then in `.result`; a run refused before its first step
-        raises SimulationError.
+        raises SimulationError. What the FMUs warned about is counted meanwhile (fmu_warnings).
         """
         if algorithm not in ALGORITHMS:
             raise SimulationError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
