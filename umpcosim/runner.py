@@ -280,6 +280,7 @@ def ensure_built(quiet: bool = True) -> Path:
 
 
 _CACHE_CHECKED: list[bool] = []     # once per process (a sweep's own workers are told it is done)
+SAID: list[str] = []                # warnings said on stderr already, which the FMUs' own need not repeat
 
 
 def warn_about_the_cache() -> None:
@@ -294,8 +295,9 @@ def warn_about_the_cache() -> None:
     problem = cache_problem(folder)
     if problem:
         import sys
+        SAID.append(cache_warning(folder, problem))
         try:
-            print(f"umpcosim: warning: {cache_warning(folder, problem)}", file=sys.stderr, flush=True)
+            print(f"umpcosim: warning: {SAID[-1]}", file=sys.stderr, flush=True)
         except (OSError, ValueError):
             pass
 
@@ -522,11 +524,13 @@ def _angle_text(rad: float) -> str:
 
 def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: float, step: float,
               algorithm: str, plots: bool = True, units: dict[str, str] | None = None, status: str = "ok",
-              error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None) -> dict:
+              error: str | None = None, stop_time: float | None = None, stopped_at: float | None = None,
+              warnings: list[dict] | None = None) -> dict:
     """summary.json (and the plots) of a run; returns the summary. A run that did not finish
     (status "failed" or "interrupted") says so, with the error and the time it stopped at; its
     statistics, design block (umpcosim.design, over every recorded row) and plots cover what it
-    computed."""
+    computed. warnings: what the FMUs warned about (Simulation.fmu_warnings), the summary's
+    `warnings` (none for a run without FMUs)."""
     summary = {"case": case, "status": status}
     if error:
         summary["error"] = error
@@ -538,6 +542,8 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         "algorithm": algorithm,
         "wall_time_s": wall,
     })
+    if warnings is not None:
+        summary["warnings"] = warnings
     if result is not None and len(result["time"]):
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
@@ -663,6 +669,37 @@ def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option:
                               "--no-space-check")
 
 
+STEP_CHECKED_ABOVE = 0.2   # s: shorter macro steps are not checked (the check linearises the system, about 0.5 s)
+STEP_FRACTION = 10         # a macro step above 1/STEP_FRACTION of the shortest platform natural period is warned of
+
+
+def step_warning(system: ssp.System, params: dict[str, dict], h: float) -> str | None:
+    """A warning when the macro step h is above a tenth of the shortest natural period of the
+    platform's modes about the equilibrium (umpcosim.modes.analyse, as `umpcosim modes`), else
+    None. The platform steps with the line's and the rotor's loads held over the macro step (an
+    explicit coupling); the line's own axial mode is integrated inside the Cable FMU and is not
+    the limit, the fastest coupled platform mode is (docs/physics.md, the macro step). Steps up
+    to STEP_CHECKED_ABOVE are not checked, nor a case without an equilibrium."""
+    if not h > STEP_CHECKED_ABOVE:
+        return None
+    from .modes import analyse
+    try:
+        result = analyse(parameter_values(system, params))
+    except (SimulationError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    modes = [m for m in result["platform_modes"] if m["natural_period_s"]]
+    if not modes:
+        return None
+    fastest = min(modes, key=lambda m: m["natural_period_s"])
+    period = fastest["natural_period_s"]
+    if h <= period / STEP_FRACTION:
+        return None
+    return (f"warning: --step {h:g} s is more than a {'tenth' if STEP_FRACTION == 10 else f'1/{STEP_FRACTION}'} of "
+            f"the shortest natural period of the platform's modes, {period:.4g} s ({fastest['label']}, as umpcosim "
+            f"modes gives it): the loads held over a step follow that mode poorly or not at all; use --step "
+            f"{period / STEP_FRACTION:.2g} or less")
+
+
 def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
@@ -679,13 +716,18 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     start="equilibrium": the run starts at the quasi-static equilibrium (start_sets).
     A run whose results.csv would not fit the free space of its folder is refused unless not
     space_check (check_space); notify(text), if given, is told the estimate of a large run
-    (Estimate.large) before it starts."""
+    (Estimate.large) and a macro step too long for the platform's modes (step_warning, the
+    paper's rotor only) before it starts."""
     case = resolve_case(case)
     system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     out = out if out is not None else default_out(case_label(case), rotor_of(system_path), start)
     est = estimate(system, params, grid)
     if space_check:
         check_space(out, est, overwrite)
+    if notify is not None and system_path is None:      # the paper's rotor, whose equilibrium modes computes
+        warning = step_warning(system, params, grid.h)
+        if warning:
+            notify(warning)
     sets = start_sets(start, case, sets, stop_time, step, system_path)
     with claim_out(out, overwrite, "run") as out:
         if notify is not None and est.large:
@@ -743,18 +785,22 @@ def _write_record(out: Path, settings: RunSettings, status: str, **extra):
 
 
 def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str, plots: bool, units: dict,
-               record=None) -> dict:
+               record=None, warnings=None) -> dict:
     """Call run() (a Result) and write the run's summary.json and plots into out; returns the
     summary. A run that fails or is interrupted (a SimulationError carrying what it recorded)
     gets its summary too, status "failed" or "interrupted", and the error is raised again with
     `.out` set; a summary that cannot be written is an OutputError. record(status, **details),
     if given, is told the outcome (run.json). parameters: the run's {instance: {name: value}},
-    read when the summary is written."""
+    read when the summary is written. warnings(), if given, is what the FMUs warned about
+    (Simulation.fmu_warnings): the summary's `warnings`, and `.warnings` of an error raised
+    after the run started."""
     from .errors import OutputError
     wall = time.perf_counter()
     try:
         result = run()
     except SimulationError as e:
+        if warnings is not None:
+            e.warnings = warnings()
         if e.result is None and type(e) is SimulationError:
             raise                                   # refused before the first row: nothing to summarise
         status = "interrupted" if isinstance(e, Interrupted) else "failed"
@@ -763,13 +809,15 @@ def finish_run(out: Path, case: str, run, parameters: dict, grid, algorithm: str
             if record is not None:
                 record(status, error=str(e), stopped_at=e.time)
             write_run(out, case, e.result, parameters, time.perf_counter() - wall, grid.h, algorithm,
-                      plots and not isinstance(e, OutputError), units, status, str(e), grid.stop, e.time)
+                      plots and not isinstance(e, OutputError), units, status, str(e), grid.stop, e.time,
+                      e.warnings)
         except OSError:
             pass                                    # a full disk: the error raised says what matters
         raise
     wall = time.perf_counter() - wall
     try:
-        summary = write_run(out, case, result, parameters, wall, grid.h, algorithm, plots, units)
+        summary = write_run(out, case, result, parameters, wall, grid.h, algorithm, plots, units,
+                            warnings=warnings() if warnings is not None else None)
         if record is not None:
             record("ok")
     except OSError as e:
@@ -847,7 +895,8 @@ def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resum
     try:
         return finish_run(out, st.case, run, sim.parameters, sim.time_grid(st.stop_time, st.step, st.output_interval),
                           st.algorithm, plots, units_of(system),
-                          record=lambda status, **details: _write_record(out, st, status, **details))
+                          record=lambda status, **details: _write_record(out, st, status, **details),
+                          warnings=sim.fmu_warnings)
     except SimulationError as e:
         if e.result is None and type(e) is SimulationError and resume is None:
             for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
