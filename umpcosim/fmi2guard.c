@@ -1018,41 +1018,37 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[
     return result(g, inner.deserialize(g->inner, bytes, size, state));
 }
 
+/* A capability the FMU does not declare: always refused, naming the call and why. */
+static fmi2Status not_provided(fmi2Component c, const char* call, const char* why)
+{
+    Guard* g = instance(c, call);
+    if (g) host_log(g, fmi2Error, "logStatusError", "%s refused: %s.fmu %s", call, record.model, why);
+    return fmi2Error;
+}
+
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[], size_t nUnknown,
                                                const fmi2ValueReference vKnown[], size_t nKnown,
                                                const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
     (void)vUnknown; (void)nUnknown; (void)vKnown; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    Guard* g = instance(c, "fmi2GetDirectionalDerivative");
-    if (!g) return fmi2Error;
-    host_log(g, fmi2Error, "logStatusError",
-             "fmi2GetDirectionalDerivative refused: %s.fmu does not provide directional derivatives "
-             "(providesDirectionalDerivative is not declared)", record.model);
-    return fmi2Error;
+    return not_provided(c, "fmi2GetDirectionalDerivative",
+                        "does not provide directional derivatives (providesDirectionalDerivative is not declared)");
 }
 
 EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                               const fmi2Integer order[], const fmi2Real value[])
 {
     (void)vr; (void)nvr; (void)order; (void)value;
-    Guard* g = instance(c, "fmi2SetRealInputDerivatives");
-    if (!g) return fmi2Error;
-    host_log(g, fmi2Error, "logStatusError",
-             "fmi2SetRealInputDerivatives refused: %s.fmu does not interpolate inputs (canInterpolateInputs is not "
-             "declared)", record.model);
-    return fmi2Error;
+    return not_provided(c, "fmi2SetRealInputDerivatives",
+                        "does not interpolate inputs (canInterpolateInputs is not declared)");
 }
 
 EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                                const fmi2Integer order[], fmi2Real value[])
 {
     (void)vr; (void)nvr; (void)order; (void)value;
-    Guard* g = instance(c, "fmi2GetRealOutputDerivatives");
-    if (!g) return fmi2Error;
-    host_log(g, fmi2Error, "logStatusError",
-             "fmi2GetRealOutputDerivatives refused: %s.fmu gives no output derivatives (maxOutputDerivativeOrder "
-             "is 0)", record.model);
-    return fmi2Error;
+    return not_provided(c, "fmi2GetRealOutputDerivatives",
+                        "gives no output derivatives (maxOutputDerivativeOrder is 0)");
 }
 
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
@@ -1072,11 +1068,7 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint
 
 EXPORT fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    Guard* g = instance(c, "fmi2CancelStep");
-    if (!g) return fmi2Error;
-    host_log(g, fmi2Error, "logStatusError", "fmi2CancelStep refused: %s.fmu steps synchronously (no step is pending)",
-             record.model);
-    return fmi2Error;
+    return not_provided(c, "fmi2CancelStep", "steps synchronously (no step is pending)");
 }
 
 #define STATUS(fn, field, T)                                                                  \

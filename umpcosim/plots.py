@@ -103,12 +103,17 @@ def plot_trajectory(runs, path: str | Path, colour_by=None):
         if len(runs) > 1:
             _legend_or_colour_bar(fig, axes, bar, axes[0, 0])
         fig.suptitle("Platform trajectory (CB, inertial; X downstream, Y up)")
-        if bar is None:
-            fig.tight_layout()
-        try:
-            fig.savefig(path, dpi=110)
-        finally:
-            plt.close(fig)
+        _save(fig, path, tight=bar is None)
+
+
+def _save(fig, path, tight: bool = True) -> None:
+    """Lay the figure out (unless a colour bar's constrained layout does) and write it, closed either way."""
+    if tight:
+        fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def shape_of(last: dict) -> np.ndarray:
@@ -131,9 +136,4 @@ def plot_cable_shape(runs, path: str | Path, colour_by=None):
         ax.set_title("Cable shape at the final time")
         ax.grid(alpha=0.3)
         _legend_or_colour_bar(fig, ax, bar, ax)
-        if bar is None:
-            fig.tight_layout()
-        try:
-            fig.savefig(path, dpi=110)
-        finally:
-            plt.close(fig)
+        _save(fig, path, tight=bar is None)
