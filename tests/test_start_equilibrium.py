@@ -97,9 +97,13 @@ def test_modes_command(tmp_path, capsys):
     text = capsys.readouterr().out
     data = json.loads((out / "modes.json").read_text())
     assert set(m["dof"] for m in data["platform_modes"]) == set(modes.DOFS)       # every DOF, the spin twice
-    for m in data["platform_modes"]:
+    rows = {line.split("  ")[1].strip(): line for line in text.splitlines() if line.startswith("  ") and "  " in line[2:]}
+    for m in data["platform_modes"] + data["cable_modes"]:
         if m["period_s"] is not None:
             assert f"{m['period_s']:9.3f}" in text
+        else:                # no period of either kind is printed for a mode that does not oscillate
+            line = next(v for k, v in rows.items() if k.startswith(m["label"]))
+            assert line.split()[len(m["label"].split()):][:3] == ["-", "-", "-"], line
     assert "neutral: eigenvalue 0" in text and "time constant 7.8 s" in text    # the heading (spin)
     assert data["equilibrium"]["platform_residual"] < 1e-6
     assert main(["modes", "--out", str(out)]) == 2          # a folder holds one run's files

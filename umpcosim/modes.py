@@ -154,7 +154,10 @@ def table(result: dict) -> list[str]:
             note = f"  not oscillating: {'decays' if tc > 0 else 'GROWS'}, time constant {abs(tc):.3g} s"
         else:
             when, note = f"{m['period_s']:9.3f}  {m['frequency_Hz']:9.4f}", ""
-        natural = "-" if m["natural_period_s"] is None else f"{m['natural_period_s']:.3f}"
+        # a mode that does not oscillate has no period to show, natural or damped (modes.json keeps
+        # 2 pi / |eigenvalue| for it all the same)
+        oscillates = m["period_s"] is not None
+        natural = f"{m['natural_period_s']:.3f}" if oscillates and m["natural_period_s"] is not None else "-"
         return f"  {m['label']:<28} {when}  {natural:>9}  {m['damping_ratio']:8.4f}{note}"
     eq = result["equilibrium"]
     p = eq["pose"]
