@@ -162,6 +162,8 @@ static struct {
     char binary[128];        /* pythonfmu's, beside this library */
     Variable* variables;
     size_t nvariables;
+    unsigned max_vr;
+    const Variable** by_vr[4];   /* for each type, the variable of each value reference up to max_vr, or NULL */
 } record;
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
@@ -377,21 +379,31 @@ static int read_record(const char* resources, char* why, size_t nwhy)
         snprintf(why, nwhy, "%.1000s is incomplete; rebuild the FMU (python build_fmu.py)", path);
         return 0;
     }
+    for (size_t i = 0; i < record.nvariables; i++)
+        if (record.variables[i].vr > record.max_vr) record.max_vr = record.variables[i].vr;
+    for (int t = 0; t < 4; t++) {
+        record.by_vr[t] = calloc((size_t)record.max_vr + 1, sizeof *record.by_vr[t]);
+        if (!record.by_vr[t]) {
+            snprintf(why, nwhy, "out of memory reading %.1000s", path);
+            return 0;
+        }
+    }
+    for (size_t i = 0; i < record.nvariables; i++)
+        if (record.variables[i].type >= 0) record.by_vr[record.variables[i].type][record.variables[i].vr] = &record.variables[i];
     record.loaded = 1;
     return 1;
 }
 
+/* every get and set looks its value references up here: a table, not a search */
 static const Variable* variable(unsigned vr, int type)
 {
-    for (size_t i = 0; i < record.nvariables; i++)
-        if (record.variables[i].vr == vr && record.variables[i].type == type) return &record.variables[i];
-    return NULL;
+    return vr <= record.max_vr ? record.by_vr[type][vr] : NULL;
 }
 
 static const Variable* any_variable(unsigned vr)
 {
-    for (size_t i = 0; i < record.nvariables; i++)
-        if (record.variables[i].vr == vr) return &record.variables[i];
+    for (int t = 0; t < 4; t++)
+        if (variable(vr, t)) return variable(vr, t);
     return NULL;
 }
 
@@ -955,67 +967,55 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
     return nvr == 0 ? fmi2OK : result(g, inner.setString(g->inner, vr, nvr, value));
 }
 
+/* The instance of a call allowed in any state but freed or failed, whose pointer arguments are
+ * there (given), or NULL after logging why it is refused (missing: what is null). */
+static Guard* ready(fmi2Component c, const char* call, int given, const char* missing)
+{
+    Guard* g = instance(c, call);
+    if (!g || !allowed_in(g, call, ANY_ALIVE)) return NULL;
+    if (!given) {
+        host_log(g, fmi2Error, "logStatusError", "%s refused: %s", call, missing);
+        return NULL;
+    }
+    return g;
+}
+
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state)
 {
-    Guard* g = instance(c, "fmi2GetFMUstate");
-    if (!g || !allowed_in(g, "fmi2GetFMUstate", ANY_ALIVE)) return fmi2Error;
-    if (!state) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2GetFMUstate refused: a null state pointer");
-        return fmi2Error;
-    }
-    return result(g, inner.getState(g->inner, state));
+    Guard* g = ready(c, "fmi2GetFMUstate", state != NULL, "a null state pointer");
+    return g ? result(g, inner.getState(g->inner, state)) : fmi2Error;
 }
 
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
-    Guard* g = instance(c, "fmi2SetFMUstate");
-    if (!g || !allowed_in(g, "fmi2SetFMUstate", ANY_ALIVE)) return fmi2Error;
-    if (!state) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SetFMUstate refused: a null state");
-        return fmi2Error;
-    }
-    return result(g, inner.setState(g->inner, state));
+    Guard* g = ready(c, "fmi2SetFMUstate", state != NULL, "a null state");
+    return g ? result(g, inner.setState(g->inner, state)) : fmi2Error;
 }
 
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* state)
 {
-    Guard* g = instance(c, "fmi2FreeFMUstate");
-    if (!g || !allowed_in(g, "fmi2FreeFMUstate", ANY_ALIVE)) return fmi2Error;
+    Guard* g = ready(c, "fmi2FreeFMUstate", 1, "");
+    if (!g) return fmi2Error;
     if (!state || !*state) return fmi2OK;   /* FMI 2.0: freeing nothing is a no-op */
     return result(g, inner.freeState(g->inner, state));
 }
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t* size)
 {
-    Guard* g = instance(c, "fmi2SerializedFMUstateSize");
-    if (!g || !allowed_in(g, "fmi2SerializedFMUstateSize", ANY_ALIVE)) return fmi2Error;
-    if (!state || !size) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SerializedFMUstateSize refused: a null state or size pointer");
-        return fmi2Error;
-    }
-    return result(g, inner.sizeState(g->inner, state, size));
+    Guard* g = ready(c, "fmi2SerializedFMUstateSize", state && size, "a null state or size pointer");
+    return g ? result(g, inner.sizeState(g->inner, state, size)) : fmi2Error;
 }
 
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
 {
-    Guard* g = instance(c, "fmi2SerializeFMUstate");
-    if (!g || !allowed_in(g, "fmi2SerializeFMUstate", ANY_ALIVE)) return fmi2Error;
-    if (!state || (!bytes && size)) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SerializeFMUstate refused: a null state or buffer");
-        return fmi2Error;
-    }
-    return result(g, inner.serialize(g->inner, state, bytes, size));
+    Guard* g = ready(c, "fmi2SerializeFMUstate", state && (bytes || !size), "a null state or buffer");
+    return g ? result(g, inner.serialize(g->inner, state, bytes, size)) : fmi2Error;
 }
 
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate* state)
 {
-    Guard* g = instance(c, "fmi2DeSerializeFMUstate");
-    if (!g || !allowed_in(g, "fmi2DeSerializeFMUstate", ANY_ALIVE)) return fmi2Error;
-    if (!state || (!bytes && size)) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate refused: a null buffer or state pointer");
-        return fmi2Error;
-    }
-    return result(g, inner.deserialize(g->inner, bytes, size, state));
+    Guard* g = ready(c, "fmi2DeSerializeFMUstate", state && (bytes || !size), "a null buffer or state pointer");
+    return g ? result(g, inner.deserialize(g->inner, bytes, size, state)) : fmi2Error;
 }
 
 /* A capability the FMU does not declare: always refused, naming the call and why. */
@@ -1071,16 +1071,11 @@ EXPORT fmi2Status fmi2CancelStep(fmi2Component c)
     return not_provided(c, "fmi2CancelStep", "steps synchronously (no step is pending)");
 }
 
-#define STATUS(fn, field, T)                                                                  \
-    EXPORT fmi2Status fn(fmi2Component c, const fmi2StatusKind s, T* value)                  \
-    {                                                                                         \
-        Guard* g = instance(c, #fn);                                                          \
-        if (!g || !allowed_in(g, #fn, ANY_ALIVE)) return fmi2Error;                           \
-        if (!value) {                                                                         \
-            host_log(g, fmi2Error, "logStatusError", #fn " refused: a null value pointer");   \
-            return fmi2Error;                                                                 \
-        }                                                                                     \
-        return result(g, inner.field(g->inner, s, value));                                    \
+#define STATUS(fn, field, T)                                                 \
+    EXPORT fmi2Status fn(fmi2Component c, const fmi2StatusKind s, T* value) \
+    {                                                                        \
+        Guard* g = ready(c, #fn, value != NULL, "a null value pointer");     \
+        return g ? result(g, inner.field(g->inner, s, value)) : fmi2Error;   \
     }
 STATUS(fmi2GetStatus, getStatus, fmi2Status)
 STATUS(fmi2GetRealStatus, getRealStatus, fmi2Real)
