@@ -19,10 +19,10 @@ The import, before anything else:
      that Python's package folders after the running one's (in a host that is not Python the
      FMU's binary, umpcosim/fmi2guard.c, has already started that Python itself);
   2. checks that NumPy is there and notes a warning, logged by every instance, where numba is
-     not: one line each, naming the Python, the package and the fix (docs/hosts.md);
-  3. makes the Python library's symbols visible to extension modules when a host that is not
-     Python loaded it privately (RTLD_LOCAL, as dlopen does by default);
-  4. loads the kernels and the pythonfmu Python modules packed with them under a package name
+     not: one line each, naming the Python, the package and the fix (docs/hosts.md).
+     (The FMU's binary has made the Python library's symbols visible to extension modules,
+     RTLD_GLOBAL, whichever host loaded the FMU and however.)
+  3. loads the kernels and the pythonfmu Python modules packed with them under a package name
      unique to this FMU and build, and runs the FMU's script with them.
 It never imports pythonfmu, umpcosim or anything else by a name another FMU or the host could
 hold: whatever those have imported is left alone and not used. An error of its own reaches the
@@ -47,7 +47,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
                 key, _, value = line.strip().partition(" ")
                 if key == "python":
                     version = value
-                elif key in ("requires", "optional"):
+                elif key in ("requires", "recommends", "optional"):
                     module, _, bound = value.partition(" ")
                     needs.append((module, key, bound))
         return version, needs
@@ -96,7 +96,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
             f"'{m}{b}'" for m, _, b in needs)
         warnings = []
         for module, kind, bound in needs:
-            if kind != "requires" and module != "numba":
+            if kind == "optional":
                 continue              # SciPy: looked for only where it is used (the Cable's static_start)
             try:
                 if importlib.util.find_spec(module) is not None:
@@ -107,42 +107,10 @@ if "Slave" not in globals():         # the import: everything happens here, once
                 raise _SetupError(f"{model}.fmu needs {module}{bound}, which the {_where()} does not have: "
                                   f"install it there ({pip}), or set UMPCOSIM_FMU_PYTHON to a Python {running} "
                                   "executable that has it")
-            if module == "numba":
+            else:                     # "recommends": numba, which only makes the kernels faster
                 warnings.append(f"{model}.fmu: numba is not installed in the {_where()}, so the kernels run "
                                 f"uncompiled, {_SLOWER.get(model, 'much')} slower (same results): {pip}")
         return warnings
-
-    def _promote_libpython() -> None:
-        """Make an already loaded libpython global (RTLD_GLOBAL) so extension modules find it.
-
-        A C host that dlopens the FMU with RTLD_LOCAL gets libpython (a dependency of the FMU's
-        binary) in that private scope, where the interpreter's own extension modules (math,
-        NumPy's) cannot see its symbols. Loading the library again with RTLD_GLOBAL | RTLD_NOLOAD
-        promotes it; _imp does that dlopen (ctypes, itself an extension module, could not), then
-        finds no module init function in it, which is expected."""
-        import os
-        if not (hasattr(os, "RTLD_GLOBAL") and os.path.exists("/proc/self/maps")):
-            return
-        name = "libpython%d.%d" % sys.version_info[:2]
-        with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
-            paths = {line.split(None, 5)[-1].strip() for line in fh if name in line}
-        import _imp
-
-        class _Spec:
-            origin = None
-            name = "_umpcosim_libpython"
-
-        flags = sys.getdlopenflags()
-        try:
-            sys.setdlopenflags(os.RTLD_NOW | os.RTLD_GLOBAL | getattr(os, "RTLD_NOLOAD", 0))
-            for path in sorted(p for p in paths if p.startswith("/")):
-                _Spec.origin = path
-                try:
-                    _imp.create_dynamic(_Spec)
-                except ImportError:
-                    pass
-        finally:
-            sys.setdlopenflags(flags)
 
     def _load() -> type:
         here = _RESOURCES
@@ -153,7 +121,6 @@ if "Slave" not in globals():         # the import: everything happens here, once
             build_id = fh.read().strip()                 # "<Model>_<digest>"
         model = build_id.partition("_")[0]
         warnings = _environment(here, model)
-        _promote_libpython()
         global _MODEL, _PYSTATE_OFFSET
         _MODEL, _PYSTATE_OFFSET = model, None
         if os.path.isfile(os.path.join(packed, "PYSTATE")):

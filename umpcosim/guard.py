@@ -24,10 +24,14 @@ from . import paths
 SOURCE = paths.PACKAGE / "fmi2guard.c"
 RECORD = "umpcosim_guard.txt"            # in the FMU's resources/
 PYTHON_VARIABLE = "UMPCOSIM_FMU_PYTHON"  # a Python executable the FMU runs in (rule b)
-# what an FMU needs in the Python it runs in (the same bounds as pyproject.toml's dependencies)
-REQUIREMENTS = (("numpy", "NumPy", ">=1.24", "required"),
-                ("numba", "numba", ">=0.59", "compiles the kernels; without it they run uncompiled, much slower"),
-                ("scipy", "SciPy", ">=1.10", "only for the Cable's static_start"))
+PYTHON = "%d.%d" % sys.version_info[:2]  # the minor version the FMUs are built for: this Python's
+# what an FMU needs in the Python it runs in (the same bounds as pyproject.toml's dependencies):
+# (module, name, bound, kind, why). The kind says what the FMU's bootstrap does where the module
+# is missing: "requires", an error; "recommends", a warning; "optional", nothing until it is used.
+REQUIREMENTS = (("numpy", "NumPy", ">=1.24", "requires", "required"),
+                ("numba", "numba", ">=0.59", "recommends",
+                 "compiles the kernels; without it they run uncompiled, much slower"),
+                ("scipy", "SciPy", ">=1.10", "optional", "only for the Cable's static_start"))
 
 
 class GuardError(RuntimeError):
@@ -93,9 +97,9 @@ def build_python() -> str:
 def record_text(model: str, model_description: bytes) -> str:
     """resources/umpcosim_guard.txt for a completed model description."""
     root = ET.fromstring(model_description)
-    lines = [f"# read by the FMU's binary (umpcosim/fmi2guard.c); written by umpcosim's build",
+    lines = ["# read by the FMU's binary (umpcosim/fmi2guard.c); written by umpcosim's build",
              f"model {model}", f"guid {root.get('guid')}",
-             f"python {sys.version_info[0]}.{sys.version_info[1]}",
+             f"python {PYTHON}",
              f"executable {build_python()}", f"binary {inner_binary(model)}"]
     for sv in root.find("ModelVariables"):
         typed = sv[0].tag
@@ -108,12 +112,12 @@ def requirements_text(python: str) -> str:
     """What the FMU's documentation says it needs."""
     lines = [f"Python {python} (64-bit Linux; for a host that is not Python, one with its shared library "
              f"libpython{python}.so.1.0), with:"]
-    lines += [f"  {pip}{bound}: {why}" for _, pip, bound, why in REQUIREMENTS]
+    lines += [f"  {name}{bound}: {why}" for _, name, bound, _, why in REQUIREMENTS]
     return "\n".join(lines)
 
 
 def pip_line() -> str:
-    return "pip install " + " ".join(f"'{name}{bound}'" for name, _, bound, _ in REQUIREMENTS)
+    return "pip install " + " ".join(f"'{module}{bound}'" for module, _, bound, _, _ in REQUIREMENTS)
 
 
 def runtime_rule(python: str) -> list[str]:
@@ -136,22 +140,30 @@ def runtime_rule(python: str) -> list[str]:
 
 
 # --- `umpcosim check-fmu FMU`: whether this machine can run an FMU, by the rule above -----------
-PROBE = """
-import importlib.util, json, sys
-found = {}
-for name in sys.argv[1:]:
-    spec = importlib.util.find_spec(name)
-    version = None
-    if spec is not None:
+# What a Python has of the requirements: run in this Python (_this_python) and, as a script, in
+# another one (_probe); {"version", "full", "executable", "found": {module: version or None}}.
+_INSTALLED = """
+import importlib.metadata, importlib.util, sys
+
+
+def installed(modules):
+    found = {}
+    for name in modules:
         try:
-            import importlib.metadata
-            version = importlib.metadata.version(name)
-        except Exception:
-            version = "?"
-    found[name] = version
-print(json.dumps({"version": "%d.%d" % sys.version_info[:2], "full": sys.version.split()[0],
-                  "executable": sys.executable, "path": sys.path[1:], "found": found}))
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):        # a finder that refuses it, a broken install
+            spec = None
+        version = None
+        if spec is not None:
+            try:
+                version = importlib.metadata.version(name)
+            except Exception:
+                version = "?"
+        found[name] = version
+    return {"version": "%d.%d" % sys.version_info[:2], "full": sys.version.split()[0],
+            "executable": sys.executable, "found": found}
 """
+PROBE = _INSTALLED + "\nimport json\nprint(json.dumps(installed(sys.argv[1:])))\n"
 
 
 class CheckError(RuntimeError):
@@ -184,6 +196,12 @@ def read_fmu_record(fmu: Path) -> dict:
     return record
 
 
+def _this_python() -> dict:
+    namespace: dict = {}
+    exec(_INSTALLED, namespace)
+    return namespace["installed"]([m for m, *_ in REQUIREMENTS])
+
+
 def _probe(executable: str) -> dict | None:
     try:
         done = subprocess.run([executable, "-E", "-c", PROBE, *(m for m, *_ in REQUIREMENTS)], capture_output=True,
@@ -192,6 +210,10 @@ def _probe(executable: str) -> dict | None:
         return json.loads(done.stdout.strip().splitlines()[-1])
     except (OSError, ValueError, IndexError, subprocess.SubprocessError):
         return None
+
+
+def _is_executable(path: str | None) -> bool:
+    return bool(path) and os.path.isfile(path) and os.access(path, os.X_OK)
 
 
 def _venv_base(executable: str) -> Path:
@@ -235,11 +257,11 @@ def _verdict(probe: dict | None, python: str, where: str) -> tuple[bool, str]:
     if probe["version"] != python:
         return False, f"{where} is Python {probe['full']}, and the FMU needs Python {python}"
     have = probe["found"]
-    missing = [f"{n}{b}" for m, n, b, kind in REQUIREMENTS if m == "numpy" and have.get(m) is None]
+    missing = [name for m, name, _, kind, _ in REQUIREMENTS if kind == "requires" and have.get(m) is None]
     if missing:
-        return False, (f"{where} (Python {probe['full']}) has no NumPy; install the requirements there: "
-                       f"{probe['executable'] or where} -m {pip_line()}")
-    notes = ", ".join(f"{m} {have[m]}" if have.get(m) else f"no {m} ({why})" for m, _, _, why in REQUIREMENTS)
+        return False, (f"{where} (Python {probe['full']}) has no {', '.join(missing)}; install the requirements "
+                       f"there: {probe['executable'] or where} -m {pip_line()}")
+    notes = ", ".join(f"{m} {have[m]}" if have.get(m) else f"no {m} ({why})" for m, _, _, _, why in REQUIREMENTS)
     return True, f"runs in {where} (Python {probe['full']}: {notes})"
 
 
@@ -250,24 +272,16 @@ def check_fmu(fmu: Path) -> tuple[bool, list[str]]:
     lines = [f"{fmu}: the {record['model']} FMU, built for Python {python} by {record.get('executable', '?')}"]
     ok = True
     # a Python host: this one, plus UMPCOSIM_FMU_PYTHON's folders
-    this = {"version": "%d.%d" % sys.version_info[:2], "full": sys.version.split()[0], "executable": sys.executable,
-            "found": {}}
-    import importlib.util
-    import importlib.metadata
-    for module, *_ in REQUIREMENTS:
-        if importlib.util.find_spec(module) is not None:
-            try:
-                this["found"][module] = importlib.metadata.version(module)
-            except importlib.metadata.PackageNotFoundError:
-                this["found"][module] = "?"
+    this = _this_python()
     chosen = os.environ.get(PYTHON_VARIABLE)
     if chosen and os.path.realpath(chosen) != os.path.realpath(sys.executable):
-        extra = _probe(chosen) if os.access(chosen, os.X_OK) and os.path.isfile(chosen) else None
+        extra = _probe(chosen) if _is_executable(chosen) else None
         if extra is None or extra["version"] != python:
             good, text = False, f"{PYTHON_VARIABLE} = {chosen} is not a Python {python} executable"
         else:
-            for m, v in extra["found"].items():
-                this["found"].setdefault(m, v) if v else None
+            for module, version in extra["found"].items():     # found there, where this one has none
+                if this["found"].get(module) is None:
+                    this["found"][module] = version
             good, text = _verdict(this, python, f"this Python ({sys.executable}) with {chosen}'s packages")
     else:
         good, text = _verdict(this, python, f"this Python ({sys.executable})")
@@ -277,12 +291,12 @@ def check_fmu(fmu: Path) -> tuple[bool, list[str]]:
     soname = f"libpython{python}.so.1.0"
     if chosen:
         how, executable = PYTHON_VARIABLE, chosen
-    elif record.get("executable") and os.path.isfile(record["executable"]) and os.access(record["executable"], os.X_OK):
+    elif _is_executable(record.get("executable")):
         how, executable = "the Python that built the FMU", record["executable"]
     else:
         how, executable = "the system's", None
     if executable is not None:
-        if not (os.path.isfile(executable) and os.access(executable, os.X_OK)):
+        if not _is_executable(executable):
             good, text = False, f"{PYTHON_VARIABLE} = {executable} is not an executable file"
         elif _libpython_of(_venv_base(executable), soname) is None:
             good, text = False, (f"{executable} ({how}) has no {soname} under {_venv_base(executable)}/lib: a host "

@@ -27,12 +27,10 @@ from our Jacobi over the run for each pair, or why the pair did not run.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import textwrap
 import venv
 from pathlib import Path
@@ -135,12 +133,6 @@ np.save(out, rows[1:])
 """
 
 
-def _site_folders() -> list[str]:
-    folders = [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]
-    return list(dict.fromkeys(f for f in folders + [p for p in sys.path if p.endswith("site-packages")]
-                              if os.path.isdir(f)))
-
-
 def _fakes(work: Path) -> dict:
     fake = work / "fake"
     stdlib = fake / "lib" / f"python{PY}"
@@ -180,6 +172,7 @@ def _environment(name: str, host: str, fakes: dict, fresh: Path | None) -> dict:
 def _relocated(work: Path, hosts: list[str]) -> tuple[Path, Path]:
     """(the build of a build environment moved out of reach, a fresh venv with only the requirements
     and the hosts' packages)."""
+    from test_packaging import site_folders     # the running interpreter's package folders
     build_env = work / "buildenv"
     if (work / "relocated_build" / "UMPSystem.ssp").exists() and (work / "fresh" / "bin" / "python").exists():
         return work / "relocated_build", work / "fresh"
@@ -187,7 +180,7 @@ def _relocated(work: Path, hosts: list[str]) -> tuple[Path, Path]:
     shutil.rmtree(work / "buildenv.out-of-reach", ignore_errors=True)
     venv.EnvBuilder(with_pip=False).create(build_env)
     site = next((build_env / "lib").glob("python*/site-packages"))
-    (site / "build_deps.pth").write_text("\n".join(_site_folders()) + "\n")
+    (site / "build_deps.pth").write_text("\n".join(site_folders()) + "\n")
     subprocess.run([str(build_env / "bin" / "python"), str(ROOT / "build_fmu.py"), "--out", str(work / "built_there")],
                    check=True, capture_output=True)
     shutil.rmtree(work / "relocated_build", ignore_errors=True)
