@@ -1,4 +1,6 @@
 """Shared fixtures: the FMUs are built once per test session into a temporary folder."""
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -48,6 +50,26 @@ def built(tmp_path_factory, build_fmu):
     in a session temp folder."""
     out = tmp_path_factory.mktemp("build")
     return build_fmu.build(out, quiet=True)
+
+
+@pytest.fixture
+def mount_tmpfs(tmp_path):
+    """mount_tmpfs(name, size): tmp_path/name with a tmpfs of that size ("8k", "1m") mounted on
+    it, unmounted after the test; the test is skipped where none can be mounted (not root)."""
+    mounted = []
+
+    def mount(name: str, size: str) -> Path:
+        folder = tmp_path / name
+        folder.mkdir()
+        if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                                               capture_output=True).returncode != 0:
+            pytest.skip("cannot mount a tmpfs here")
+        mounted.append(folder)
+        return folder
+
+    yield mount
+    for folder in mounted:
+        subprocess.run(["umount", "-l", str(folder)])
 
 
 _EXIT = {}

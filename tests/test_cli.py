@@ -329,7 +329,7 @@ def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatc
     monkeypatch.setattr(runner, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
     assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"umpcosim: this run writes about ") and "11 rows of 133" in err[0], err
+    assert len(err) == 1 and err[0].startswith("umpcosim: this run writes about ") and "11 rows of 133" in err[0], err
 
 
 # -- output folders --------------------------------------------------------------------------
@@ -814,14 +814,8 @@ def test_a_full_disk_while_the_plots_are_written(tmp_path):
 
 
 @pytest.fixture
-def tmpfs(tmp_path):
-    mnt = tmp_path / "tmpfs"
-    mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8k", "tmpfs", str(mnt)],
-                                           capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here")
-    yield mnt
-    subprocess.run(["umount", "-l", str(mnt)])
+def tmpfs(mount_tmpfs):
+    return mount_tmpfs("tmpfs", "8k")
 
 
 def test_a_full_disk_while_the_summary_is_written(tmpfs):
@@ -846,7 +840,7 @@ def test_a_full_disk_while_the_summary_is_written(tmpfs):
 
 
 @pytest.mark.slow
-def test_a_read_only_cache_is_said_in_one_line(tmp_path):
+def test_a_read_only_cache_is_said_in_one_line(tmp_path, mount_tmpfs):
     """A pre-built cache made read-only (the FMUs in it, up to date): the run works, and one line
     says that numba cannot keep its compiled code there and how to point the cache elsewhere
     (it used to recompile for 13-14 s in every run without a word)."""
@@ -854,27 +848,20 @@ def test_a_read_only_cache_is_said_in_one_line(tmp_path):
     from umpcosim.build import cached_build_dir
     from umpcosim.runner import ensure_built
     ensure_built()
-    mnt = tmp_path / "cache"
-    mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mnt)],
-                                           capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here")
-    try:
-        shutil.copytree(cached_build_dir(), mnt / "fmu" / cached_build_dir().name)
-        subprocess.run(["mount", "-o", "remount,ro", str(mnt)], check=True)
-        env = dict(os.environ, UMPCOSIM_CACHE_DIR=str(mnt),
-                   PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-        out = tmp_path / "r"
-        res = subprocess.run([sys.executable, "-m", "umpcosim.cli", "run", "--stop-time", "0.1", "--no-plots",
-                              "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
-        assert res.returncode == 0, res.stderr
-        assert res.stderr.strip() == (
-            f"umpcosim: warning: the cache of compiled code {mnt}/numba cannot be written (Read-only file system), "
-            "so numba compiles the kernels again in every run (10 s or more); set UMPCOSIM_CACHE_DIR to a writable "
-            "folder to keep them"), res.stderr
-        assert json.loads((out / "summary.json").read_text())["status"] == "ok"
-    finally:
-        subprocess.run(["umount", "-l", str(mnt)])
+    mnt = mount_tmpfs("cache", "64m")
+    shutil.copytree(cached_build_dir(), mnt / "fmu" / cached_build_dir().name)
+    subprocess.run(["mount", "-o", "remount,ro", str(mnt)], check=True)
+    env = dict(os.environ, UMPCOSIM_CACHE_DIR=str(mnt),
+               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    out = tmp_path / "r"
+    res = subprocess.run([sys.executable, "-m", "umpcosim.cli", "run", "--stop-time", "0.1", "--no-plots",
+                          "--out", str(out)], capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.strip() == (
+        f"umpcosim: warning: the cache of compiled code {mnt}/numba cannot be written (Read-only file system), "
+        "so numba compiles the kernels again in every run (10 s or more); set UMPCOSIM_CACHE_DIR to a writable "
+        "folder to keep them"), res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
 
 
 @pytest.mark.slow

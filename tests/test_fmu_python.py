@@ -14,7 +14,6 @@ import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import textwrap
 import venv
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 import pytest
 
 from test_hosts import ROOT, Unit, assert_same, c_host, run_fmpy, write_plan  # noqa: F401 (c_host: a fixture)
+from test_packaging import site_folders     # the running interpreter's package folders, wherever they are
 from umpcosim import ssp
 
 STOP, STEP = 3.0, 0.05
@@ -229,13 +229,6 @@ def test_a_python_host_without_a_requirement_gets_one_line(built, tmp_path, refu
 
 
 # -- another machine -----------------------------------------------------------------------------
-def _site_folders() -> list[str]:
-    """Where this interpreter's packages are (a venv's own, then its base's, if it sees them)."""
-    folders = [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]
-    return list(dict.fromkeys(f for f in folders + [p for p in sys.path if p.endswith("site-packages")]
-                              if os.path.isdir(f)))
-
-
 @pytest.mark.slow
 def test_fmus_copied_to_another_machine_run_there(c_host, tmp_path):
     """Build the FMUs in a build environment; copy them, move that environment out of reach, and
@@ -246,7 +239,7 @@ def test_fmus_copied_to_another_machine_run_there(c_host, tmp_path):
     build_env = tmp_path / "buildenv"
     venv.EnvBuilder(with_pip=False).create(build_env)
     site = next((build_env / "lib").glob("python*/site-packages"))
-    (site / "umpcosim_build_deps.pth").write_text("\n".join(_site_folders()) + "\n")   # the test's packages
+    (site / "umpcosim_build_deps.pth").write_text("\n".join(site_folders()) + "\n")   # the test's packages
     out = tmp_path / "build"
     made = subprocess.run([str(build_env / "bin" / "python"), str(ROOT / "build_fmu.py"), "--out", str(out)],
                           capture_output=True, text=True, timeout=900, cwd=tmp_path)

@@ -284,14 +284,8 @@ def test_case_folders_that_cannot_be_written(tmp_path):
 
 
 @pytest.fixture
-def small_tmpfs(tmp_path):
-    mnt = tmp_path / "tmpfs"
-    mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
-                                           capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here")
-    yield mnt
-    subprocess.run(["umount", "-l", str(mnt)])
+def small_tmpfs(mount_tmpfs):
+    return mount_tmpfs("tmpfs", "1m")
 
 
 def test_a_full_tmpfs(small_tmpfs):
