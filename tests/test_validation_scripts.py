@@ -1,5 +1,6 @@
 """The validation scripts run (on a short horizon) and write what docs/VALIDATION.md shows."""
 import importlib.util
+import math
 from pathlib import Path
 
 import pytest
@@ -53,3 +54,44 @@ def test_every_mutation_still_applies():
     for rel, old, new, what in mutation.MUTATIONS:
         assert (ROOT / rel).read_text().count(old) == 1, f"{rel}: {what}"
         assert old != new
+
+
+def test_pitch_coupling_script_shows_the_mass_matrix_terms_drive_the_pitch(tmp_path):
+    """docs/VALIDATION.md §4: without the m*S(r_g) blocks of M_RB the forced pitch at the ripple
+    falls by two orders of magnitude; the surge-pitch estimate is within 25 % of the model's."""
+    script = _load("pitch_coupling")
+    rows = script.main(["--stop-time", "120", "--out", str(tmp_path)])
+    (_, model, _), (_, without, _) = rows
+    assert 0.1 < model < 0.4                      # deg; 0.22 over 400 s
+    assert without < 0.03 * model
+    estimate = script.two_dof_estimate(_params())
+    assert abs(math.degrees(estimate) - model) < 0.25 * model
+    assert (tmp_path / "pitch_coupling.md").read_text().count("\n| ") == 3
+
+
+def _params():
+    from umpcosim import ssp
+    from umpcosim.runner import DEFAULT_CASE, SSP_DIR, overrides, parameter_values
+    system = ssp.read_ssd(SSP_DIR)
+    return parameter_values(system, overrides(system, DEFAULT_CASE, []))
+
+
+def test_paper_figures_gives_ranges_over_perturbed_starts(tmp_path):
+    """--perturb K: K more runs a case with the initial yaw moved; a cell is one value where the runs
+    agree to its digits and "lo – hi" where they do not, lo and hi being the runs' extremes."""
+    import json
+    runs = _load("paper_figures").main(["--stop-time", "2", "--set-name", "literal", "--perturb", "2",
+                                        "--perturb-yaw", "0.05", "--out", str(tmp_path)])
+    assert len(runs) == 5
+    final_x = []
+    for sub in ("literal_n1000_u0514", "literal_n1000_u0514_yaw+5.0e-02", "literal_n1000_u0514_yaw-5.0e-02"):
+        s = json.loads((tmp_path / sub / "summary.json").read_text())
+        assert s["stop_time"] == 2.0
+        final_x.append(s["final"]["platform.x"])
+    row = next(line for line in (tmp_path / "paper_table.md").read_text().splitlines()
+               if line.startswith("| literal_n1000_u0514 "))
+    cell = row.split(" | ")[1]
+    lo, hi = min(final_x), max(final_x)
+    assert cell == (f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f} – {hi:.2f}")
+    roll_cell = row.split(" | ")[3]
+    assert " – " in roll_cell             # a yaw moved by 0.05 rad changes the mean roll in the third decimal

@@ -1,6 +1,7 @@
 """The paper's five cases (Figures 6-9) and the physical-drag case: runs, figures and table.
 
     python validation/paper_figures.py [--stop-time 600] [--set-name paper|calibrated|literal] [--out runs/paper]
+        [--perturb K] [--perturb-yaw RAD]
 
 Runs each case with `umpcosim run`'s machinery (skipping a case whose results are already in
 OUT for the same stop time), then writes OUT/figure6_trajectories_N.png,
@@ -9,6 +10,11 @@ final X beside the paper's -X, mean roll and roll amplitude over the last 100 s 
 paper's, mean pitch and pitch amplitude over the last 100 s (the paper: zero mean, 0.0075 deg),
 the largest |Z| (the paper: at most 3 mm) and |yaw| over the whole run, and the convergence
 time (after which X stays within 2 % of its last-100-s mean).
+
+--perturb K runs each case K more times with the initial yaw (`platform.initial.yaw`) moved by
++-1, +-2, ... times --perturb-yaw (default 1e-4 rad, 0.006 deg) and gives each cell of the table as the range over the K + 1 runs. A
+motion that is chaotic (the literal attachment spins) gives different numbers for such a
+change, or for another machine's rounding; its table is reproducible only as such ranges.
 """
 import argparse
 import json
@@ -50,6 +56,11 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=Path("runs/paper"))
     ap.add_argument("--set-name", default="paper", choices=("paper", "calibrated", "literal"),
                     help="the estimates of docs/physics.md (paper_*, plus physical_drag), the calibrated cases, or the paper cases with Table 1's attachment read literally (literal_*)")
+    ap.add_argument("--perturb", type=int, default=0, metavar="K",
+                    help="also run each case K times with the initial yaw moved by a few microradians; "
+                         "the table gives ranges")
+    ap.add_argument("--perturb-yaw", type=float, default=1e-4, metavar="RAD",
+                    help="the unit of those moves of the initial yaw (default 1e-4 rad)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     prefix = args.set_name + "_"
@@ -57,7 +68,7 @@ def main(argv=None):
     if args.set_name == "paper":
         cases["physical_drag"] = (None, None, None)
     n_series, u_series = [prefix + c for c in N_SERIES], [prefix + c for c in U_SERIES]
-    runs = {}
+    runs, perturbed = {}, {}
     for case in cases:
         folder = args.out / case
         summary = folder / "summary.json"
@@ -65,6 +76,14 @@ def main(argv=None):
             run_case(case, stop_time=args.stop_time, out=folder, plots=False, progress=False, overwrite=True)
         header, data = load(folder)
         runs[case] = (header, data, json.loads(summary.read_text()))
+        for j in range(1, args.perturb + 1):
+            yaw = (args.perturb_yaw * ((j + 1) // 2)) * (1 if j % 2 else -1)
+            folder = args.out / f"{case}_yaw{yaw:+.1e}"
+            summary = folder / "summary.json"
+            if not (summary.exists() and json.loads(summary.read_text())["stop_time"] == args.stop_time):
+                run_case(case, sets=[f"platform.initial.yaw={yaw!r}"], stop_time=args.stop_time, out=folder,
+                         plots=False, progress=False, overwrite=True)
+            perturbed.setdefault(case, []).append((*load(folder), json.loads(summary.read_text())))
 
     def traj(cases):
         return [(c, runs[c][1][:, 0], runs[c][1][:, [runs[c][0].index(n) for n in POSE]], POSE) for c in cases]
@@ -81,17 +100,24 @@ def main(argv=None):
     lines = ["| case | final X (m) | paper -X (m) | mean roll (deg) | paper | roll amplitude (deg) | paper | "
              "mean pitch (deg) | pitch amplitude (deg) | max \\|Z\\| (mm) | max \\|yaw\\| (deg) | convergence time (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for case, (px, proll, pamp) in cases.items():
-        header, data, s = runs[case]
+    def values(header, data, s):
         t, x = data[:, 0], data[:, header.index("platform.x")]
         z, yaw = data[:, header.index("platform.z")], data[:, header.index("platform.yaw")]
-        cells = [case, f"{s['final']['platform.x']:.2f}", f"{px:.2f}" if px else "-",
-                 f"{s['mean_last_100s']['platform.roll'] * deg:.3f}", f"{proll:.2f}" if proll else "-",
-                 f"{s['amplitude_last_100s']['platform.roll'] * deg:.2f}", f"{pamp:.1f}" if pamp else "-",
-                 f"{s['mean_last_100s']['platform.pitch'] * deg:.3f}",
-                 f"{s['amplitude_last_100s']['platform.pitch'] * deg:.3f}",
-                 f"{np.abs(z).max() * 1e3:.1f}", f"{np.abs(yaw).max() * deg:.1f}",
-                 f"{convergence_time(t, x):.0f}"]
+        return (s["final"]["platform.x"], s["mean_last_100s"]["platform.roll"] * deg,
+                s["amplitude_last_100s"]["platform.roll"] * deg, s["mean_last_100s"]["platform.pitch"] * deg,
+                s["amplitude_last_100s"]["platform.pitch"] * deg, np.abs(z).max() * 1e3, np.abs(yaw).max() * deg,
+                convergence_time(t, x))
+
+    def cell(fmt, xs):
+        lo, hi = min(xs), max(xs)
+        return fmt % lo if fmt % lo == fmt % hi else f"{fmt % lo} – {fmt % hi}"
+
+    for case, (px, proll, pamp) in cases.items():
+        v = [values(*runs[case])] + [values(*r) for r in perturbed.get(case, [])]
+        col = lambda i, fmt: cell(fmt, [row[i] for row in v])     # noqa: E731
+        cells = [case, col(0, "%.2f"), f"{px:.2f}" if px else "-", col(1, "%.3f"), f"{proll:.2f}" if proll else "-",
+                 col(2, "%.2f"), f"{pamp:.1f}" if pamp else "-", col(3, "%.3f"), col(4, "%.3f"), col(5, "%.1f"),
+                 col(6, "%.1f"), col(7, "%.0f")]
         lines.append("| " + " | ".join(cells) + " |")
     table = "\n".join(lines)
     (args.out / "paper_table.md").write_text(table + "\n")
