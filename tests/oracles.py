@@ -121,3 +121,37 @@ def platform_derivative(p: dict, state, loads) -> np.ndarray:
     out[3:6] = euler_rate_matrix(state[3], state[5]) @ nu[3:]
     out[6:] = np.linalg.solve(Mrb + Ma + M1, rhs)
     return out
+
+
+
+def rainflow_astm(series) -> list[tuple[float, float]]:
+    """(range, count) of every cycle of a series by rainflow counting as ASTM E1049-85 5.4.4
+    writes it, from the series itself: its peaks and valleys first (the first and last points
+    kept, repeated values and points on a slope dropped), then, point by point, X (the latest
+    range) against Y (the one before it): X < Y, read the next point; X >= Y and Y holds the
+    starting point S, Y is half a cycle, its first point goes and S moves to its second; X >= Y
+    otherwise, Y is a cycle and its two points go. At the end each range left is half a cycle."""
+    peaks: list[float] = []
+    for v in (float(v) for v in series):
+        if peaks and v == peaks[-1]:
+            continue
+        if len(peaks) >= 2 and (peaks[-1] - peaks[-2]) * (v - peaks[-1]) > 0:
+            peaks[-1] = v                       # still rising (or falling): a point on a slope
+        else:
+            peaks.append(v)
+    out: list[tuple[float, float]] = []
+    points: list[float] = []                    # points[0] is S
+    for v in peaks:
+        points.append(v)
+        while len(points) >= 3:
+            x, y = abs(points[-1] - points[-2]), abs(points[-2] - points[-3])
+            if x < y:
+                break
+            if len(points) == 3:                # Y = points[0:2] holds S
+                out.append((y, 0.5))
+                del points[0]
+            else:
+                out.append((y, 1.0))
+                del points[-3:-1]
+    out.extend((abs(b - a), 0.5) for a, b in zip(points, points[1:]))
+    return out

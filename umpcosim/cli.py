@@ -24,8 +24,8 @@ def _fmt_summary(s: dict) -> str:
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
-        *(f"  {line}" for line in (format_design(s["design"], s.get("parameters", {}).get("cable.breaking_load"))
-                                   if s.get("design") else [])),
+        *(f"  {line}" for line in (format_design(s["design"], s.get("parameters", {}).get("cable.breaking_load"),
+                                                 s.get("design_whole_run")) if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
 
@@ -71,7 +71,7 @@ def _sweep(args) -> int:
                          step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
                          workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
                          resume=not args.rerun, overwrite=args.overwrite, dashboard=args.dashboard,
-                         rotor=args.rotor, start=args.start)
+                         rotor=args.rotor, start=args.start, settle=args.settle)
     except (SweepStopped, SweepInterrupted) as e:
         rows, code, stop = e.rows, e.code, str(e)
     except KeyboardInterrupt:
@@ -140,6 +140,8 @@ def _argument(cast, noun: str, ok, need: str, unit: str = ""):
 # the time options: positive, finite seconds; --rtol in (0, 1); --workers 0 or more
 _seconds = _argument(xs_double, "a number of seconds", lambda v: math.isfinite(v) and v > 0,
                      "a positive, finite number of seconds", "s")
+_settle = _argument(xs_double, "a number of seconds", lambda v: math.isfinite(v) and v >= 0,
+                    "a finite number of seconds, 0 or more", "s")
 _tolerance = _argument(xs_double, "a number", lambda v: math.isfinite(v) and 0 < v < 1,
                        "a number between 0 and 1 (exclusive)")
 _count = _argument(xs_int, "a whole number", lambda v: v >= 0, "0 (serial, in this process) or more")
@@ -185,6 +187,11 @@ def parser() -> argparse.ArgumentParser:
                        help="paper (default): the initial pose, the cable a straight line; equilibrium: the "
                             "quasi-static equilibrium at the rotor's mean loads (no snap load at t = 0)")
 
+    def settle_option(p):
+        p.add_argument("--settle", type=_settle, default=None, metavar="S",
+                       help="the design block's steady window starts S s after the start (0 <= S < the run's "
+                            "length; default min(600 s, half the run): docs/outputs.md)")
+
     def out_options(p, default):
         p.add_argument("--out", default=None, metavar="DIR", help=f"output folder (default {default} under the "
                        "current folder); it must not hold another run's files")
@@ -201,6 +208,7 @@ def parser() -> argparse.ArgumentParser:
     out_options(run, "runs/CASE, runs/CASE-turbine with --rotor turbine, runs/CASE-equilibrium with --start "
                 "equilibrium,")
     start_option(run)
+    settle_option(run)
     run.add_argument("--checkpoint-every", type=_seconds, default=None, metavar="S",
                      help="save the FMU states and the master's position every S s of simulated time, a whole "
                           "number of output intervals (DIR/checkpoint.ump), so that --resume can continue a killed run")
@@ -242,6 +250,7 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--rotor", choices=list(ROTORS), default=DEFAULT_ROTOR,
                     help=f"the rotor of every case, as for run (default {DEFAULT_ROTOR})")
     start_option(sw)
+    settle_option(sw)
     where = sw.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_count, default=None,
                        help="worker processes of a local Dask cluster (default: one per core; 0: run here, serially)")
@@ -378,7 +387,7 @@ def main(argv=None) -> int:
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
                            plots=not args.no_plots, overwrite=args.overwrite, start=args.start,
-                           system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
+                           settle=args.settle, system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
                            space_check=not args.no_space_check, notify=lambda text: _say(f"umpcosim: {text}", err=True))
         return _finished(summary)
     except SimulationError as e:

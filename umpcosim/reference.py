@@ -20,11 +20,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
-from . import interrupt, ssp
+from . import design, interrupt, ssp
+from .design import DesignAccumulator
 from .errors import SimulationError, StepFailure
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
-from .design import DesignAccumulator
 from .recording import Recorder, TimeGrid
 from .physics import interface
 from .physics.cable import EPS_MAX, CableModel
@@ -177,15 +177,16 @@ class CoupledSystem:
 
 def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: float = 1e-9,
               method: str = "Radau", results_csv: Path | None = None, chunk: float = 10.0,
-              keep: list[str] | None = None, progress: bool | None = None) -> dict:
+              keep: list[str] | None = None, progress: bool | None = None, monitor=None) -> dict:
     """Integrate over the grid (a row at every step of it); the same result dict as the master.
+    monitor: the design accumulator's factory (design.monitor; default DesignAccumulator, no window).
 
     SIGINT (SIGTERM, SIGHUP) stops the integration between two chunks (Interrupted); a failed integration raises
     StepFailure; both carry the rows computed so far in `.result`."""
     y = system.initial_state()
     row = system.output_row(y)
     columns = list(row)
-    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv, DesignAccumulator)
+    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv, monitor or DesignAccumulator)
     sparsity = system.sparsity()
     per_chunk = max(1, int(round(chunk / grid.h)))
     times = grid.t0 + np.arange(grid.n_steps + 1) * grid.h
@@ -261,6 +262,7 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
+    window = design.monitor(coupled.p, model_name(system_desc.components["rotor"]), grid.t0, grid.stop, start)
     out = out if out is not None else default_out(case_label(case), rotor, start, "_reference")
     est = reference_estimate(coupled, grid)
     if space_check:
@@ -270,5 +272,6 @@ def run_reference(case: str, sets: list[str] | None = None, stop_time: float | N
         if notify is not None and est.large:
             notify(est.text(out))
         return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol,
-                                                       results_csv=out / "results.csv", progress=progress),
+                                                       results_csv=out / "results.csv", progress=progress,
+                                                       monitor=window),
                           coupled.p, grid, algorithm, plots, units_of(system_desc))

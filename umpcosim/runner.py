@@ -17,7 +17,7 @@ import stat
 import time
 import unicodedata
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -528,7 +528,7 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
               warnings: list[dict] | None = None) -> dict:
     """summary.json (and the plots) of a run; returns the summary. A run that did not finish
     (status "failed" or "interrupted") says so, with the error and the time it stopped at; its
-    statistics, design block (umpcosim.design, over every recorded row) and plots cover what it
+    statistics, design blocks (umpcosim.design: the steady window, the whole run) and plots cover what it
     computed. warnings: what the FMUs warned about (Simulation.fmu_warnings), the summary's
     `warnings` (none for a run without FMUs)."""
     summary = {"case": case, "status": status}
@@ -548,8 +548,8 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
     totals = result.get("monitor") if result is not None else None
-    if totals is not None and totals["rows"] > 0:
-        summary["design"] = design.design_summary(totals, parameters.get("cable", {}).get("breaking_load"))
+    if totals is not None and totals["whole"]["rows"] > 0:
+        summary["design"], summary["design_whole_run"] = design.design_blocks(totals, parameters.get("cable", {}))
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:
@@ -575,6 +575,7 @@ class RunSettings:
     system_path: str | None = None
     checkpoint_every: float | None = None
     start: str = "paper"          # "equilibrium": `sets` holds the pose and static_start it gave
+    settle: float | None = None   # the design window's start after t0 (s); None: design.settle_time's rule
 
     def to_json(self) -> dict:
         return {**asdict(self), "sets": list(self.sets)}
@@ -704,7 +705,8 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
              step: float | None = None, algorithm: str = "gauss-seidel", out: str | Path | None = None,
              output_interval: float | None = None, plots: bool = True, progress: bool | None = None,
              system_path: str | Path | None = None, checkpoint_every: float | None = None,
-             overwrite: bool = False, start: str = "paper", space_check: bool = True, notify=None) -> dict:
+             overwrite: bool = False, start: str = "paper", space_check: bool = True, notify=None,
+             settle: float | None = None) -> dict:
     """Run a named case with overrides; write results.csv, summary.json and the plots into out
     (default runs/CASE under the current folder).
 
@@ -714,12 +716,14 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     can continue a killed run. A run that fails or is interrupted still writes summary.json
     (status, error, the time it stopped at) before its error is raised again.
     start="equilibrium": the run starts at the quasi-static equilibrium (start_sets).
-    A run whose results.csv would not fit the free space of its folder is refused unless not
+    settle: the design block's window starts settle s after t0 (design.settle_time; 0 <= settle <
+    the run's length). A run whose results.csv would not fit the free space of its folder is refused unless not
     space_check (check_space); notify(text), if given, is told the estimate of a large run
     (Estimate.large) and a macro step too long for the platform's modes (step_warning, the
     paper's rotor only) before it starts."""
     case = resolve_case(case)
     system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
+    check_settle(grid, start, settle)
     out = out if out is not None else default_out(case_label(case), rotor_of(system_path), start)
     est = estimate(system, params, grid)
     if space_check:
@@ -733,8 +737,17 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
         if notify is not None and est.large:
             notify(est.text(out))
         settings = RunSettings(case, tuple(sets or ()), stop_time, step, algorithm, output_interval,
-                               str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start)
+                               str(Path(system_path).resolve()) if system_path else None, checkpoint_every, start,
+                               settle)
         return _run(out, settings, ensure_built(), plots, progress, resume=None)
+
+
+def check_settle(grid, start: str, settle: float | None) -> None:
+    """SimulationError (one line) for a --settle outside [0, the run's length)."""
+    try:
+        design.settle_time(grid.t0, grid.stop, start, settle)
+    except ValueError as e:
+        raise SimulationError(str(e)) from None
 
 
 def rotor_of(system_path: str | Path | None) -> str:
@@ -878,6 +891,9 @@ def _force_text(n: float) -> str:
 def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resume) -> dict:
     system = load_system(st.system_path or SSP_DIR, fmu_dir=fmu_dir)
     sim = Simulation(system, overrides(system, st.case, st.sets))
+    grid = sim.time_grid(st.stop_time, st.step, st.output_interval)
+    sim.wiring = replace(sim.wiring, monitor=design.monitor(sim.parameters, Path(system.components["rotor"].source).stem,
+                                                            grid.t0, grid.stop, st.start, st.settle))
     _write_record(out, st, "running")
 
     def run():

@@ -80,12 +80,14 @@ import numpy as np
 from . import folders, interrupt, ssp
 from .errors import Interrupted, OutputError
 from .master import SimulationError
-from .design import KEYS as DESIGN_KEYS
+from .design import TABLE_KEYS as DESIGN_KEYS, WHOLE_RUN_TABLE_KEYS, table_entries
 from .ump import POSE, SUMMARY_COLUMNS
 from .runner import DEFAULT_CASE, DEFAULT_ROTOR, parse_value
 
 STATS = (("final", "final"), ("mean", "mean_last_100s"), ("amplitude", "amplitude_last_100s"))
-DESIGN_COLUMNS = [f"design.{key}" for key in DESIGN_KEYS]          # summary.json's "design" block
+# summary.json's "design" block (the steady window) and some of "design_whole_run" (design.TABLE_KEYS)
+DESIGN_COLUMNS = ([f"design.{key}" for key in DESIGN_KEYS]
+                  + [f"design_whole_run.{key}" for key in WHOLE_RUN_TABLE_KEYS])
 METRIC_COLUMNS = [f"{stat}.{col}" for stat, _ in STATS for col in SUMMARY_COLUMNS] + DESIGN_COLUMNS
 FIXED_COLUMNS = ["wall_time_s", "run_wall_time_s", "reused", "error", "folder"]
 CASE_FILE = "case.json"
@@ -175,15 +177,16 @@ def label(values: dict[str, str]) -> str:
 
 def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, output_interval: float | None = None, rotor: str = DEFAULT_ROTOR,
-             start: str = "paper") -> None:
+             start: str = "paper", settle: float | None = None) -> None:
     """Refuse, before anything runs, what `umpcosim run` would refuse in any case of the grid:
     the rotor, the base case, the names and every value of --set and --grid (typed and
     range-checked by the declarations of the rotor's system) and the time options (runner.plan);
     for --start equilibrium, what runner.check_start refuses (an initial pose set or swept, a
-    rotor without an equilibrium). SimulationError with one line. Whether each case has an
+    rotor without an equilibrium); a --settle outside the run. SimulationError with one line. Whether each case has an
     equilibrium is found when it runs (a case without one fails alone)."""
-    from .runner import check_start, plan, rotor_system, same_value, targets
-    system, _params, _grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
+    from .runner import check_settle, check_start, plan, rotor_system, same_value, targets
+    system, _params, time_grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
+    check_settle(time_grid, start, settle)
     owner: dict[tuple[str, str], str] = {}          # (instance, variable) -> the --set or --grid that sets it
     for item in sets or []:
         name, _, value = item.partition("=")
@@ -231,8 +234,9 @@ def _cannot_write(e: OSError, where) -> str:
 # -- one case (runs on a worker) ---------------------------------------------------------------
 # what identifies a case (case.json's "settings"); a record from before --rotor and --start
 # were sweep options has neither and was run with the paper's rotor from the paper's start
-SETTINGS = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval", "rotor", "start")
-LEGACY_SETTINGS = {"rotor": DEFAULT_ROTOR, "start": "paper"}
+SETTINGS = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval", "rotor", "start",
+            "settle")
+LEGACY_SETTINGS = {"rotor": DEFAULT_ROTOR, "start": "paper", "settle": None}
 
 
 def _settings(spec: dict) -> dict:
@@ -251,10 +255,9 @@ def _row(spec: dict, status: str, summary: dict | None = None, error: str = "", 
     for stat, key in STATS:
         for col in SUMMARY_COLUMNS:
             row[f"{stat}.{col}"] = summary[key][col] if summary else math.nan
-    design = (summary or {}).get("design") or {}
-    for key in DESIGN_KEYS:
-        value = design.get(key)
-        row[f"design.{key}"] = math.nan if value is None else value
+    for block, keys in (("design", DESIGN_KEYS), ("design_whole_run", WHOLE_RUN_TABLE_KEYS)):
+        for key, value in table_entries((summary or {}).get(block), keys).items():
+            row[f"{block}.{key}"] = math.nan if value is None else value
     row["wall_time_s"] = wall
     row["run_wall_time_s"] = summary["wall_time_s"] if summary else math.nan
     row["reused"] = False
@@ -347,7 +350,7 @@ def run_one(spec: dict) -> dict:
     """Run one case and return its table row; never raises (but KeyboardInterrupt in this
     process). spec (make_specs): name, out (the case folder), case, sets (base overrides and the
     swept values as name=value), values, stop_time, step, algorithm, output_interval, plots,
-    rotor and start (as `run --rotor/--start`; default paper); sweep_id, started and resume (optional: see _standing_record). The case runs into
+    rotor, start and settle (as `run --rotor/--start/--settle`; default paper, None); sweep_id, started and resume (optional: see _standing_record). The case runs into
     OUT/.tmp-<name>~<sweep_id>~<pid> and is moved into place whole, with its case.json (and
     error.txt on an unexpected error)."""
     return _run_task(spec)["row"]
@@ -400,7 +403,7 @@ def _run_into(spec: dict, tmp: Path, attempt: int) -> dict:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
                            algorithm=spec["algorithm"], out=tmp, output_interval=spec["output_interval"],
                            plots=spec["plots"], progress=False, overwrite=True, start=spec.get("start", "paper"),
-                           system_path=None if rotor == DEFAULT_ROTOR else rotor_system(rotor))
+                           settle=spec.get("settle"), system_path=None if rotor == DEFAULT_ROTOR else rotor_system(rotor))
     except Interrupted:                 # Ctrl-C between two steps of the case (umpcosim.interrupt)
         _INTERRUPTED.set()
         raise KeyboardInterrupt from None
@@ -608,7 +611,8 @@ def _remove_comparison_plots(out: Path) -> None:
 def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None = None,
                stop_time: float | None = None, step: float | None = None, algorithm: str = "gauss-seidel",
                output_interval: float | None = None, case_plots: bool = True, sweep_id: str | None = None,
-               resume: bool = False, rotor: str = DEFAULT_ROTOR, start: str = "paper") -> list[dict]:
+               resume: bool = False, rotor: str = DEFAULT_ROTOR, start: str = "paper",
+               settle: float | None = None) -> list[dict]:
     started = time.time()
     specs = []
     for values in expand(grid):
@@ -617,7 +621,7 @@ def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None
                       "sets": list(sets or []) + [f"{n}={v}" for n, v in values.items()], "values": values,
                       "stop_time": stop_time, "step": step, "algorithm": algorithm,
                       "output_interval": output_interval, "plots": case_plots, "rotor": rotor, "start": start,
-                      "sweep_id": sweep_id, "started": started, "resume": resume})
+                      "settle": settle, "sweep_id": sweep_id, "started": started, "resume": resume})
     return specs
 
 
@@ -799,7 +803,7 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
               output_interval: float | None = None, workers: int | None = None, scheduler: str | None = None,
               client=None, progress: bool | None = None, plots: bool = True, case_plots: bool = True,
               resume: bool = True, overwrite: bool = False, dashboard: str | None = None,
-              notify=None, rotor: str = DEFAULT_ROTOR, start: str = "paper") -> list[dict]:
+              notify=None, rotor: str = DEFAULT_ROTOR, start: str = "paper", settle: float | None = None) -> list[dict]:
     """Run the grid (from parse_grid) over a base case; write the table and the comparison plots.
 
     Returns the rows of OUT/sweep.csv (dicts, in grid order). See the module docstring for where
@@ -808,23 +812,24 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     another grid or other settings). dashboard: an address for our LocalCluster's dashboard
     (default none). notify(line): where a note goes (a lost worker; default: stderr). rotor:
     the system of every case (runner.ROTORS, as `run --rotor`); start: "paper" or "equilibrium"
-    (each case from its own equilibrium, runner.start_sets; a case without one fails alone).
+    (each case from its own equilibrium, runner.start_sets; a case without one fails alone);
+    settle: the design window's start after t0 (as `run --settle`; None: the default rule).
     """
     held: list = []                     # the lock on OUT, for the whole sweep (_lock_folder)
     try:
         return _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers,
                           scheduler, client, progress, plots, case_plots, resume, overwrite, dashboard, notify,
-                          rotor, start)
+                          rotor, start, settle)
     finally:
         for lock in held:
             lock.release()
 
 
 def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers, scheduler,
-               client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start):
+               client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start, settle):
     from .runner import ensure_built, resolve_case
     case = resolve_case(case)                # a case file: its absolute path, for every worker
-    validate(grid, case, sets, stop_time, step, output_interval, rotor, start)
+    validate(grid, case, sets, stop_time, step, output_interval, rotor, start, settle)
     out = Path(out)
     with _interrupts():
         try:
@@ -837,9 +842,10 @@ def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_i
             raise SweepInterrupted(f"{interrupt.what()} before any case ran") from None
         sweep_id = os.urandom(4).hex()
         specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots,
-                           sweep_id=sweep_id, resume=resume, rotor=rotor, start=start)
+                           sweep_id=sweep_id, resume=resume, rotor=rotor, start=start, settle=settle)
         settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
-                    "algorithm": algorithm, "output_interval": output_interval, "rotor": rotor, "start": start}
+                    "algorithm": algorithm, "output_interval": output_interval, "rotor": rotor, "start": start,
+                    "settle": settle}
         mine = _sweep_record(grid, settings)
         _check_folder(out, mine, [s["name"] for s in specs], overwrite)
         bar = _bar(len(specs), progress)
