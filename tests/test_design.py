@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from oracles import rainflow_astm
 from umpcosim import design
 from umpcosim.design import DesignAccumulator, accumulate, design_summary
 
@@ -19,7 +20,8 @@ def series(n=2001, dt=0.05):
             "platform.roll": np.radians(2) * np.sin(0.3 * t) - np.radians(0.5),
             "platform.pitch": -np.radians(3) * np.cos(0.2 * t), "platform.yaw": yaw,
             "platform.shaft_axis.x": np.cos(yaw), "platform.shaft_axis.y": np.zeros(n),
-            "platform.shaft_axis.z": -np.sin(yaw), "rotor.electrical_power": 100 + 20 * np.sin(t)}
+            "platform.shaft_axis.z": -np.sin(yaw), "rotor.electrical_power": 100 + 20 * np.sin(t),
+            "platform.x": 4.0 + 0.1 * np.sin(0.5 * t)}
     return t, cols
 
 
@@ -28,10 +30,12 @@ def test_statistics_of_a_series():
     d = design_summary(accumulate(t, c), breaking_load=19604.0)
     assert list(d) == list(design.KEYS)
     T = c["cable.top_tension"]
+    assert d["window_s"] == [0.0, t[-1]]                 # no window start: every row
     assert d["top_tension_max_N"] == T.max() and d["top_tension_min_N"] == T.min()
     assert d["top_tension_mean_N"] == pytest.approx(T.mean(), rel=1e-13)
     assert d["top_tension_std_N"] == pytest.approx(T.std(), rel=1e-11)
     assert d["safety_factor"] == pytest.approx(19604.0 / T.max(), rel=1e-15)
+    assert d["breaking_load_N"] == 19604.0
     assert d["snap_events"] == 0 and d["snap_load_max_N"] is None        # never slack
     assert d["roll_max_deg"] == pytest.approx(np.degrees(np.abs(c["platform.roll"]).max()), rel=1e-13)
     assert d["pitch_max_deg"] == pytest.approx(np.degrees(np.abs(c["platform.pitch"]).max()), rel=1e-13)
@@ -42,6 +46,10 @@ def test_statistics_of_a_series():
     assert d["energy_J"] == pytest.approx(energy, rel=1e-12)
     assert d["power_mean_W"] == pytest.approx(energy / t[-1], rel=1e-12)
     assert d["snap_threshold_N"] == pytest.approx(1.0 + 9.81 * M_TOP, rel=1e-15)
+    # no ripple: nothing forced, the free rest is all of it (sqrt(2) x the standard deviation)
+    assert d["ripple_frequency_Hz"] is None and d["pitch_forced_amplitude_deg"] is None
+    assert d["top_tension_free_amplitude_N"] == pytest.approx(math.sqrt(2) * T.std(), rel=1e-9)
+    assert d["surge_free_amplitude_m"] == pytest.approx(math.sqrt(2) * c["platform.x"].std(), rel=1e-9)
 
 
 def test_paper_rotor_has_no_power():
@@ -82,35 +90,202 @@ def test_missing_columns_give_null_and_nan_rows_are_skipped():
     assert d["snap_threshold_N"] == 1.0                     # no top_node_mass column: SLACK_N alone
     assert d["snap_events"] == 1 and d["top_tension_max_N"] == 50.0 and d["safety_factor"] == 2.0
     assert d["top_tension_mean_N"] == pytest.approx(25.25)
-    for key in ("roll_max_deg", "pitch_max_deg", "yaw_max_deg", "misalignment_max_deg", "power_mean_W", "energy_J"):
+    for key in ("roll_max_deg", "pitch_max_deg", "yaw_max_deg", "misalignment_max_deg", "power_mean_W", "energy_J",
+                "pitch_free_amplitude_deg", "roll_forced_amplitude_deg", "surge_free_amplitude_m"):
         assert d[key] is None
 
 
+def test_the_window_takes_the_rows_from_its_start_on():
+    """Rows before the window's start (a start-up spike, a slack row) are in the whole run only;
+    the row at the start itself, also as the time grid rounds it, is in the window."""
+    t = np.arange(2001) * 0.05                          # 0 .. 100 s
+    T = 1000 + 10 * np.sin(0.9 * t)
+    T[200] = 1800.0                                     # t = 10 s: the release's peak
+    T[100] = 0.5                                        # t = 5 s: slack (below 1 N), then taut: a snap
+    start = 40.0 - 1e-12                                # 40 s as the grid's t0 + k h may give it
+    assert t[800] == 40.0
+    totals = accumulate(t, {"cable.top_tension": T}, window_start=start, rule="test")
+    window, whole = design_summary(totals, 19604.0), design_summary(totals, 19604.0, whole=True)
+    assert list(whole) == list(window) == list(design.KEYS)
+    assert window["window_s"] == [40.0, 100.0] and whole["window_s"] == [0.0, 100.0]
+    assert window["window_rule"] == "test" and whole["window_rule"] == "the whole run"
+    assert window["top_tension_max_N"] == T[800:].max() and whole["top_tension_max_N"] == 1800.0
+    assert window["top_tension_mean_N"] == pytest.approx(T[800:].mean(), rel=1e-13)
+    assert window["snap_events"] == 0 and whole["snap_events"] == 1
+    assert window["safety_factor"] == 19604.0 / T[800:].max() and whole["safety_factor"] == 19604.0 / 1800.0
+    # a window from just after a row leaves that row out
+    totals = accumulate(t, {"cable.top_tension": T}, window_start=40.0 + 1e-6)
+    assert design_summary(totals)["window_s"] == [t[801], 100.0]
+
+
+def test_settle_time_rule_and_refusals():
+    assert design.settle_time(0.0, 600.0) == (300.0, "min(600 s, 0.5 x run) = 300 s after t0")
+    assert design.settle_time(0.0, 3600.0)[0] == 600.0
+    assert design.settle_time(10.0, 30.0)[0] == 20.0                # after t0
+    assert design.settle_time(0.0, 600.0, "equilibrium")[0] == 300.0
+    assert design.settle_time(0.0, 600.0, settle=0) == (0.0, "--settle 0")
+    assert design.settle_time(5.0, 600.0, settle=100.0) == (105.0, "--settle 100")
+    for bad in (-1.0, 595.0, 600.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match=r"--settle .*: the settle time must be >= 0 and below the run's "
+                                             r"length \(595 s\)"):
+            design.settle_time(5.0, 600.0, settle=bad)
+
+
+def test_forced_and_free_amplitudes_of_a_known_series():
+    """x = mean + A sin(2 pi f t + phi) + B sin(2 pi f2 t), f the ripple: forced A, free B. Over
+    200 s (4000 samples, the end point left out) both have whole periods (50 and 45): on the
+    sampled grid the two are orthogonal (discrete Fourier bins 50 and 45), so the fit separates
+    them to rounding (1e-9)."""
+    f, f2, A, B = 0.25, 0.225, 0.221, 0.112
+    t = 100.0 + np.arange(4000) * 0.05                  # a window that does not start at 0
+    pitch = np.radians(0.4 + A * np.sin(2 * np.pi * f * t + 0.7) + B * np.sin(2 * np.pi * f2 * t))
+    tension = 1017.0 + 2.9 * np.cos(2 * np.pi * f * t) + 16.0 * np.sin(2 * np.pi * f2 * t + 1.1)
+    surge = 4.68 + 0.008 * np.sin(2 * np.pi * f * t - 2.0)          # forced only: the free rest is 0
+    d = design_summary(accumulate(t, {"platform.pitch": pitch, "cable.top_tension": tension, "platform.x": surge},
+                                  ripple_hz=f))
+    assert d["ripple_frequency_Hz"] == f
+    assert d["pitch_forced_amplitude_deg"] == pytest.approx(A, rel=1e-9)
+    assert d["pitch_free_amplitude_deg"] == pytest.approx(B, rel=1e-9)
+    assert d["top_tension_forced_amplitude_N"] == pytest.approx(2.9, rel=1e-9)
+    assert d["top_tension_free_amplitude_N"] == pytest.approx(16.0, rel=1e-9)
+    assert d["surge_forced_amplitude_m"] == pytest.approx(0.008, rel=1e-9)
+    assert d["surge_free_amplitude_m"] == pytest.approx(0.0, abs=1e-9)
+    assert d["roll_forced_amplitude_deg"] is None                   # no roll column
+
+
+def test_uls_utilisation_and_slack_criterion_by_hand():
+    """DNV-OS-E301: T_d = gamma_mean T_mean + gamma_dyn T_dyn over 0.95 MBS, T_dyn = T_max - T_mean;
+    class 1 with T_mean > 2/3 T_dyn: 1.3 (T_mean + T_dyn). DNV-RP-H103: T_mean - T_min against
+    0.9 T_mean."""
+    t = np.arange(5.0)
+    T = np.array([1000.0, 1100.0, 1000.0, 950.0, 950.0])          # mean 1000, max 1100, min 950
+    d = design_summary(accumulate(t, {"cable.top_tension": T}), 20000.0)
+    assert d["uls_cc1_utilisation"] == pytest.approx(1.3 * 1100.0 / (0.95 * 20000.0), rel=1e-14)
+    assert d["uls_cc2_utilisation"] == pytest.approx((1.4 * 1000.0 + 2.1 * 100.0) / 19000.0, rel=1e-14)
+    assert d["slack_dynamic_N"] == pytest.approx(50.0) and d["slack_limit_N"] == pytest.approx(900.0)
+    assert d["slack_margin_N"] == pytest.approx(850.0)
+    # a dynamic part larger than the mean: the two factors of class 1
+    T = np.array([100.0, 400.0, 50.0, 0.0, 0.0])                  # mean 110, max 400: T_dyn 290
+    d = design_summary(accumulate(t, {"cable.top_tension": T}), 1000.0)
+    assert d["uls_cc1_utilisation"] == pytest.approx((1.1 * 110.0 + 1.5 * 290.0) / 950.0, rel=1e-14)
+    assert d["slack_margin_N"] == pytest.approx(0.9 * 110.0 - 110.0)       # it goes slack: negative
+
+
+def constant_amplitude(n_periods=50, f=0.25, dt=0.05, mean=1000.0, amp=100.0):
+    t = np.arange(int(round(n_periods / f / dt)) + 1) * dt
+    return t, mean + amp * np.sin(2 * np.pi * f * t)
+
+
+def test_fatigue_of_a_constant_amplitude_tension_by_hand():
+    """1000 + 100 sin(2 pi 0.25 t) over 200 s: its turning points are 1000, 1100, 900, ... 900,
+    1000 (50 peaks, 50 valleys), and ASTM E1049 counts each range between two of them as half a
+    cycle (each holds the start): 99 halves of 200 N and two of 100 N. DEL_m =
+    ((49.5 200^m + 100^m) / 200)^(1/m); with the studless chain of 8 mm (two bars, 100.53 mm2)
+    the damage is sum n (S/A)^3 / 6e10, per year x (365.25 d / 200 s)."""
+    t, T = constant_amplitude()
+    totals = accumulate(t, {"cable.top_tension": T})
+    f = design_summary(totals, 20000.0, "chain", 0.008)["fatigue"]
+    assert f["equivalent_cycles"] == 200.0 and f["cycles"] == 50.5
+    for m in (3, 5):
+        assert f[f"del_m{m}_N"] == pytest.approx(((49.5 * 200.0 ** m + 100.0 ** m) / 200.0) ** (1 / m), rel=1e-9)
+    area = 2 * math.pi * 8.0 ** 2 / 4
+    damage = (49.5 * (200.0 / area) ** 3 + (100.0 / area) ** 3) / 6.0e10
+    assert f["damage_per_year"] == pytest.approx(damage * 365.25 * 86400 / 200.0, rel=1e-9)
+    assert f["life_years"] == pytest.approx(1 / f["damage_per_year"], rel=1e-12)
+    assert (f["material"], f["a_D"], f["m"]) == ("chain", 6.0e10, 3.0) and f["note"] is None
+    # polyester: the range over the breaking strength, a_D 0.259, m 13.46
+    f = design_summary(totals, 20000.0, "polyester", 0.008)["fatigue"]
+    damage = (49.5 * (200.0 / 20000.0) ** 13.46 + (100.0 / 20000.0) ** 13.46) / 0.259
+    assert f["damage_per_year"] == pytest.approx(damage * 365.25 * 86400 / 200.0, rel=1e-9)
+    # the other steel curves differ by their a_D and m only
+    wire = design_summary(totals, 20000.0, "wire_spiral", 0.008)["fatigue"]
+    area = math.pi * 8.0 ** 2 / 4
+    damage = (49.5 * (200.0 / area) ** 4.8 + (100.0 / area) ** 4.8) / 1.7e17
+    assert wire["damage_per_year"] == pytest.approx(damage * 365.25 * 86400 / 200.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("material", ["nylon", "hmpe", None])
+def test_no_damage_without_a_dnv_curve(material):
+    t, T = constant_amplitude(5)
+    f = design_summary(accumulate(t, {"cable.top_tension": T}), 20000.0, material, 0.008)["fatigue"]
+    assert f["damage_per_year"] is None and f["del_m3_N"] > 0 and f["note"]
+    assert (repr(material) in f["note"]) if material else "not known" in f["note"]
+
+
+def test_fatigue_against_an_independent_rainflow():
+    """A random tension over a window, against tests/oracles.py's rainflow (ASTM E1049 written
+    again, from the whole series, not from the accumulator's turning points)."""
+    rng = np.random.default_rng(11)
+    t = np.arange(6001) * 0.05
+    T = (1000 + 30 * np.sin(2 * np.pi * 0.262 * t) + 80 * np.sin(2 * np.pi * 0.02 * t)
+         + np.cumsum(rng.normal(scale=2.0, size=t.size)))
+    start = 60.0
+    f = design_summary(accumulate(t, {"cable.top_tension": T}, window_start=start), 20000.0, "wire", 0.01)["fatigue"]
+    cycles = rainflow_astm(T[t >= start])
+    ranges, counts = np.array([r for r, _ in cycles]), np.array([c for _, c in cycles])
+    duration = t[-1] - start
+    assert f["cycles"] == counts.sum()
+    for m in (3, 5):
+        assert f[f"del_m{m}_N"] == pytest.approx((np.sum(counts * ranges ** m) / duration) ** (1 / m), rel=1e-12)
+    stress = ranges / (math.pi * 10.0 ** 2 / 4)
+    assert f["damage_per_year"] == pytest.approx(np.sum(counts * stress ** 4) / 3.4e14 * 365.25 * 86400 / duration,
+                                                 rel=1e-12)
+
+
 def test_state_restores_the_accumulation_exactly():
-    """A checkpoint's totals: stopping half way, restoring into a new accumulator and going on
-    gives the same totals as one pass."""
+    """A checkpoint's totals: stopping half way (before the window, then within it), restoring
+    into a new accumulator and going on gives the same totals as one pass."""
     t, c = series(400)
     names = list(c)
     data = np.column_stack([c[n] for n in names])
-    whole = DesignAccumulator(names)
-    first = DesignAccumulator(names)
+    window = {"window_start": 10.0, "ripple_hz": 0.3, "rule": "test"}
+    whole = DesignAccumulator(names, **window)
     for k in range(400):
         whole.add(t[k], data[k])
-        if k < 150:
+    for stop in (150, 300):
+        first = DesignAccumulator(names, **window)
+        for k in range(stop):
             first.add(t[k], data[k])
-    second = DesignAccumulator(names)
-    second.restore(first.state())
-    for k in range(150, 400):
-        second.add(t[k], data[k])
-    assert second.totals() == whole.totals()
+        second = DesignAccumulator(names, **window)
+        second.restore(first.state())
+        for k in range(stop, 400):
+            second.add(t[k], data[k])
+        assert np.array_equal(second.state(), whole.state())
+        for block in (False, True):
+            a = design_summary(second.totals(), 1e4, "chain", 0.01, whole=block)
+            assert a == design_summary(whole.totals(), 1e4, "chain", 0.01, whole=block)
     with pytest.raises(ValueError):
         second.restore(np.zeros(3))
+    with pytest.raises(ValueError, match="window start"):       # another run's window
+        DesignAccumulator(names, window_start=20.0, ripple_hz=0.3).restore(whole.state())
+    with pytest.raises(ValueError):
+        second.restore(np.append(whole.state(), 1.0))
 
 
-def test_format_design_prints_two_lines():
+def test_ripple_frequency_of_the_rotors():
+    p = {"current_speed": 0.386, "reference_speed": 0.514, "ripple_frequency": 0.262, "thrust_ripple": 0.2,
+         "torque_ripple": 0.2, "force_table": ""}
+    assert design.ripple_frequency("Rotor", p) == pytest.approx(0.262 * 0.386 / 0.514, rel=1e-15)
+    assert design.ripple_frequency("Rotor", {**p, "thrust_ripple": 0.0, "torque_ripple": 0.0}) is None
+    assert design.ripple_frequency("Rotor", {**p, "ripple_frequency": 0.0}) is None
+    assert design.ripple_frequency("Turbine", {"current_speed": 0.514}) is None
+
+
+def test_line_of_reads_the_cable_parameters():
+    assert design.line_of({"breaking_load": 19604.0, "diameter": 0.008}) == (19604.0, None, 0.008)
+    assert design.line_of({"breaking_load": 5e5, "line_type": "chain", "nominal_diameter": 0.02,
+                           "diameter": 0.036}) == (5e5, "chain", 0.02)
+
+
+def test_format_design_prints_its_lines():
     t, c = series(101)
-    lines = design.format_design(design_summary(accumulate(t, c), 19604.0))
-    assert len(lines) == 2 and "snap events" in lines[0] and "misalignment" in lines[1]
-    assert "mean power 102.9 W, energy 514 J" in lines[1]
+    totals = accumulate(t, c, window_start=2.0)
+    d, whole = design_summary(totals, 19604.0), design_summary(totals, 19604.0, whole=True)
+    lines = design.format_design(d, 19604.0, whole)
+    assert len(lines) == 4 and lines[0].startswith("design (2-5 s): top tension") and "snap events" in lines[0]
+    assert "misalignment" in lines[1] and "pitch forced - + free" in lines[1]
+    assert "whole run: top tension max" in lines[3]
+    energy = np.trapezoid(c["rotor.electrical_power"][40:], t[40:])
+    assert f"mean power {energy / 3.0:.1f} W, energy {energy:.0f} J" in lines[2]
     c.pop("rotor.electrical_power")                     # the paper's rotor: no generator
-    assert "mean power -, energy -" in design.format_design(design_summary(accumulate(t, c), 19604.0))[1]
+    assert "mean power -, energy -" in design.format_design(design_summary(accumulate(t, c), 19604.0))[2]
