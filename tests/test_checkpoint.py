@@ -28,7 +28,9 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path, rotor
     assert (out / "results.csv").read_bytes() == full
     resumed = json.loads((out / "summary.json").read_text())
     assert resumed["final"] == summary["final"]
-    assert resumed["design"] == summary["design"]      # the totals of the rows before the checkpoint too
+    # the totals of the rows before the checkpoint too (the window, 15-30 s, and the whole run)
+    assert resumed["design"] == summary["design"] and resumed["design"]["window_s"] == [15.0, 30.0]
+    assert resumed["design_whole_run"] == summary["design_whole_run"]
 
 
 @pytest.mark.slow

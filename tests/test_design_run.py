@@ -9,29 +9,39 @@ from umpcosim import design
 from umpcosim.cli import main
 from umpcosim.sweep import DESIGN_COLUMNS, parse_grid, read_table, run_sweep
 
-FLOATS = [k for k in design.KEYS if k not in ("snap_events", "snap_load_max_N", "power_mean_W", "energy_J")]
+NOT_FLOATS = ("window_s", "window_rule", "snap_events", "snap_load_max_N", "power_mean_W", "energy_J", "fatigue")
 
 
 def check_types(d):
     assert list(d) == list(design.KEYS)
-    for key in FLOATS:
-        assert type(d[key]) is float and math.isfinite(d[key]), key
+    for key in design.KEYS:
+        if key not in NOT_FLOATS:
+            assert type(d[key]) is float and math.isfinite(d[key]), key
     assert type(d["snap_events"]) is int
     assert d["snap_load_max_N"] is None or type(d["snap_load_max_N"]) is float
     assert d["power_mean_W"] is None and d["energy_J"] is None          # the paper's rotor
+    assert list(d["fatigue"]) == list(design.FATIGUE_KEYS)
+    assert d["fatigue"]["damage_per_year"] is None and "cable.line_type" in d["fatigue"]["note"]   # no material
+
+
+def columns_of(out):
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    data = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)
+    return {n: data[:, i] for i, n in enumerate(header)}
 
 
 def test_short_run_summary_has_the_design_block(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "--stop-time", "20", "--out", str(out), "--no-plots"]) == 0
     printed = capsys.readouterr().out
-    assert "design: top tension" in printed and "misalignment" in printed
-    d = json.loads((out / "summary.json").read_text())["design"]
+    assert "design (10-20 s): top tension" in printed and "misalignment" in printed and "whole run" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    d, window = summary["design_whole_run"], summary["design"]
     check_types(d)
-    # against results.csv, every row
-    header = (out / "results.csv").read_text().splitlines()[0].split(",")
-    data = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)
-    col = {n: data[:, i] for i, n in enumerate(header)}
+    check_types(window)
+    # against results.csv, every row (the whole run) and the rows from 10 s on (the window:
+    # the default rule gives half of a 20-s run)
+    col = columns_of(out)
     T = col["cable.top_tension"]
     assert d["top_tension_max_N"] == float(f"{T.max():.12g}") or abs(d["top_tension_max_N"] - T.max()) < 1e-9 * T.max()
     assert abs(d["top_tension_mean_N"] - T.mean()) < 1e-9 * T.mean()
@@ -43,6 +53,44 @@ def test_short_run_summary_has_the_design_block(tmp_path, capsys):
     mis = np.degrees(np.arctan2(np.hypot(axis[:, 1], axis[:, 2]), axis[:, 0])).max()
     assert abs(d["misalignment_max_deg"] - mis) < 1e-6
     assert abs(d["roll_max_deg"] - np.degrees(np.abs(col["platform.roll"]).max())) < 1e-8
+    assert d["window_s"] == [0.0, 20.0] and window["window_s"] == [10.0, 20.0]
+    assert window["window_rule"] == "min(600 s, 0.5 x run) = 10 s after t0"
+    late = col["time"] >= 10.0
+    assert abs(window["top_tension_max_N"] - T[late].max()) <= 1e-9 * T[late].max()
+    assert abs(window["top_tension_mean_N"] - T[late].mean()) < 1e-9 * T.mean()
+    assert window["top_tension_max_N"] < d["top_tension_max_N"] and window["snap_events"] == 0
+    assert abs(window["pitch_max_deg"] - np.degrees(np.abs(col["platform.pitch"][late]).max())) < 1e-8
+    assert window["ripple_frequency_Hz"] == 0.262                  # U = U0
+    # the fit against numpy's least squares over the window's rows of results.csv
+    t = col["time"][late]
+    basis = np.column_stack([np.ones(t.size), np.sin(2 * np.pi * 0.262 * t), np.cos(2 * np.pi * 0.262 * t)])
+    for name, column, factor in (("pitch", "platform.pitch", np.degrees(1.0)), ("surge", "platform.x", 1.0),
+                                 ("top_tension", "cable.top_tension", 1.0)):
+        x = col[column][late]
+        beta, *_ = np.linalg.lstsq(basis, x, rcond=None)
+        unit = {"pitch": "deg", "surge": "m", "top_tension": "N"}[name]
+        rest = x - basis @ beta
+        assert window[f"{name}_forced_amplitude_{unit}"] == pytest.approx(np.hypot(*beta[1:]) * factor, rel=1e-6)
+        assert window[f"{name}_free_amplitude_{unit}"] == pytest.approx(np.sqrt(2 * np.mean(rest ** 2)) * factor,
+                                                                      rel=1e-6)
+
+
+def test_settle_sets_the_window_and_is_refused_outside_the_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "10", "--settle", "2.5", "--out", str(out), "--no-plots"]) == 0
+    d = json.loads((out / "summary.json").read_text())["design"]
+    assert d["window_s"] == [2.5, 10.0] and d["window_rule"] == "--settle 2.5"
+    capsys.readouterr()
+    for bad, says in (("10", "--settle 10: the settle time must be >= 0 and below the run's length (10 s)"),
+                      ("-1", "'-1' must be a finite number of seconds, 0 or more")):
+        try:
+            status = main(["run", "--stop-time", "10", "--settle", bad, "--out", str(tmp_path / bad), "--no-plots"])
+        except SystemExit as e:                         # argparse's refusal of the option's value
+            status = e.code
+        assert status == 2
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+        assert not (tmp_path / bad).exists()
 
 
 def test_a_failed_run_has_the_design_of_what_it_computed(tmp_path):
@@ -52,8 +100,10 @@ def test_a_failed_run_has_the_design_of_what_it_computed(tmp_path):
                  "--no-plots"]) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed"
-    d = summary["design"]
-    assert list(d) == list(design.KEYS)
+    d = summary["design_whole_run"]
+    assert list(d) == list(design.KEYS) == list(summary["design"])
+    # it failed before the window (2.5-5 s) began: the window's block has no rows, all null
+    assert summary["design"]["window_s"] is None and summary["design"]["top_tension_max_N"] is None
     data = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     T = data[:, header.index("cable.top_tension")]
@@ -68,10 +118,11 @@ def test_sweep_table_has_the_design_columns(tmp_path):
     table = read_table(tmp_path / "sweep.csv")
     for row, case in zip(table, rows):
         summary = json.loads((tmp_path / case["folder"] / "summary.json").read_text())
-        for key in design.KEYS:
-            want = summary["design"][key]
-            got = row[f"design.{key}"]
-            assert (want is None and math.isnan(got)) or got == want, key
+        for block, keys in (("design", design.TABLE_KEYS), ("design_whole_run", design.WHOLE_RUN_TABLE_KEYS)):
+            for key, want in design.table_entries(summary[block], keys).items():
+                got = row[f"{block}.{key}"]
+                assert (want is None and math.isnan(got)) or got == want, key
+        assert row["design.window_start_s"] == 2.5 and row["design.fatigue.del_m3_N"] > 0
 
 
 @pytest.mark.parametrize("command", ["run", "reference"])
@@ -81,7 +132,7 @@ def test_a_top_tension_above_the_breaking_load_is_said_in_the_summary(tmp_path, 
     out = tmp_path / "weak"
     assert main([command, "--stop-time", "5", "--set", "cable.breaking_load=1500", "--no-plots", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    d = json.loads((out / "summary.json").read_text())["design"]
+    d = json.loads((out / "summary.json").read_text())["design_whole_run"]     # the start-up's snap
     assert d["top_tension_max_N"] > 1500 and d["safety_factor"] < 1
     warnings = [line.strip() for line in printed.splitlines() if "warning" in line]
     assert warnings == [f"warning: the top tension reached {d['top_tension_max_N']:.0f} N, above cable.breaking_load "

@@ -108,7 +108,8 @@ def settle_time(t0: float, stop: float, start: str = "paper", settle: float | No
     length = stop - t0
     if settle is not None:
         if not (isinstance(settle, (int, float)) and math.isfinite(settle) and 0.0 <= settle < length):
-            raise ValueError(f"--settle {settle!r}: the settle time must be >= 0 and below the run's length "
+            shown = f"{settle:g}" if isinstance(settle, (int, float)) else repr(settle)
+            raise ValueError(f"--settle {shown}: the settle time must be >= 0 and below the run's length "
                              f"({length:g} s)")
         return t0 + float(settle), f"--settle {settle:g}"
     if start not in ("paper", "equilibrium"):
