@@ -309,10 +309,12 @@ def test_a_sweep_from_equilibrium_starts_each_case_at_its_own(tmp_path):
         assert eq["status"] == pp["status"] == "ok"
         case = tmp_path / "eq" / eq["folder"]
         assert first_row(case, "cable.top_tension") == pytest.approx(static, rel=1e-6)
-        assert eq["design.top_tension_max_N"] < 1.02 * static and eq["design.snap_events"] == 0
-        # from the paper's start the line is straight and slack at t0, then snaps taut
+        assert eq["design_whole_run.top_tension_max_N"] < 1.02 * static and eq["design_whole_run.snap_events"] == 0
+        # from the paper's start the line is straight and slack at t0, then snaps taut (in the
+        # whole run; the steady window, the second half, leaves the start-up out)
         assert first_row(tmp_path / "paper" / pp["folder"], "cable.top_tension") < 0.01 * static
-        assert pp["design.snap_events"] >= 1 and eq["design.top_tension_min_N"] > 0.98 * static
+        assert pp["design_whole_run.snap_events"] >= 1 and pp["design.snap_events"] == 0
+        assert eq["design_whole_run.top_tension_min_N"] > 0.98 * static
         settings = json.loads((case / "run.json").read_text())["settings"]
         assert settings["start"] == "equilibrium" and "cable.static_start=true" in settings["sets"]
     assert tensions[1] > tensions[0] + 300          # each case's own parameters, not the base case's

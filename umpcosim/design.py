@@ -72,7 +72,7 @@ FATIGUE_KEYS = ("del_m3_N", "del_m5_N", "equivalent_cycles", "cycles", "material
 TABLE_KEYS = ("window_start_s", "window_end_s",
               *(k for k in KEYS if k not in ("window_s", "window_rule", "fatigue")),
               "fatigue.del_m3_N", "fatigue.del_m5_N", "fatigue.damage_per_year")
-WHOLE_RUN_TABLE_KEYS = ("top_tension_max_N", "snap_events", "snap_load_max_N", "safety_factor",
+WHOLE_RUN_TABLE_KEYS = ("top_tension_max_N", "top_tension_min_N", "snap_events", "snap_load_max_N", "safety_factor",
                         "uls_cc1_utilisation", "uls_cc2_utilisation", "pitch_max_deg", "roll_max_deg")
 
 # DNV-OS-E301 Ch.2 Sec.2, ULS: (gamma_mean, gamma_dyn) by consequence class; S_c = 0.95 MBS; for
