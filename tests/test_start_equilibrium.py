@@ -55,7 +55,7 @@ def test_run_from_equilibrium_has_no_snap(tmp_path):
     tension = column(rows(out), "cable.top_tension")
     assert tension[0] == pytest.approx(eq.top_tension, rel=1e-6)
     assert np.abs(tension / eq.top_tension - 1.0).max() < 0.02     # the ripple's wobble only
-    assert summary["design"]["snap_events"] == 0
+    assert summary["design_whole_run"]["snap_events"] == 0
     assert summary["parameters"]["cable.static_start"] is True
     assert summary["parameters"]["platform.initial.x"] == eq.pose[0]
     assert record["settings"]["start"] == "equilibrium"
@@ -66,7 +66,7 @@ def test_paper_start_snaps(tmp_path):
     out = tmp_path / "paper"
     assert main(["run", "--stop-time", "5", "--no-plots", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["design"]["snap_events"] >= 1 and summary["design"]["top_tension_max_N"] > 1500
+    assert summary["design_whole_run"]["snap_events"] >= 1 and summary["design_whole_run"]["top_tension_max_N"] > 1500
 
 
 def test_reference_from_equilibrium(tmp_path):

@@ -54,8 +54,8 @@ def test_a_run_through_the_command_line(default_case, capsys):
     c = columns(out)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["parameters"]["rotor.rotor_diameter"] == P["rotor_diameter"]
-    # the design block: the electrical power's mean and energy, the trapezoid of the recorded rows
-    d = summary["design"]
+    # the design block of the whole run: the electrical power's mean and energy, the trapezoid of the recorded rows
+    d = summary["design_whole_run"]
     energy = np.trapezoid(c["rotor.electrical_power"], c["time"])
     assert d["energy_J"] == pytest.approx(energy, rel=1e-9) and d["power_mean_W"] == pytest.approx(energy / 30.0)
     assert d["energy_J"] == pytest.approx(c["rotor.energy"][-1], rel=0.01)     # the FMU's own integral
@@ -106,7 +106,7 @@ def test_the_reference_agrees(on_axis, tmp_path):
     for key in ("platform.x", "platform.pitch"):
         assert error[key][last].max() < 2.0 * error[key][middle].max(), key
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["design"]["energy_J"] == pytest.approx(ref["rotor.energy"][-1], rel=0.01)
+    assert summary["design_whole_run"]["energy_J"] == pytest.approx(ref["rotor.energy"][-1], rel=0.01)
 
 
 def test_a_case_for_the_papers_rotor_is_refused_by_name(tmp_path, capsys):
