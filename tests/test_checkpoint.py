@@ -33,6 +33,24 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path, rotor
     assert resumed["design_whole_run"] == summary["design_whole_run"]
 
 
+
+def test_a_resume_before_the_window_begins_gives_the_same_design(tmp_path):
+    """The last checkpoint (28 s) before the window's start (--settle 29): the window's totals
+    start after the resume, the whole run's continue from the checkpoint; --settle is one of the
+    run's settings (run.json), which resume keeps."""
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "30", "--checkpoint-every", "7", "--settle", "29", "--out", str(out),
+                 "--no-plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    record = json.loads((out / "run.json").read_text())
+    assert record["settings"]["settle"] == 29.0
+    (out / "run.json").write_text(json.dumps(dict(record, status="running")))
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 0
+    resumed = json.loads((out / "summary.json").read_text())
+    assert resumed["design"] == summary["design"] and resumed["design"]["window_s"] == [29.0, 30.0]
+    assert resumed["design_whole_run"] == summary["design_whole_run"]
+
+
 @pytest.mark.slow
 def test_a_killed_run_resumes_to_the_same_results(tmp_path):
     ref = tmp_path / "ref"

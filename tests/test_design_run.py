@@ -7,6 +7,7 @@ import pytest
 
 from umpcosim import design
 from umpcosim.cli import main
+from umpcosim.master import SimulationError
 from umpcosim.sweep import DESIGN_COLUMNS, parse_grid, read_table, run_sweep
 
 NOT_FLOATS = ("window_s", "window_rule", "snap_events", "snap_load_max_N", "power_mean_W", "energy_J", "fatigue")
@@ -123,6 +124,13 @@ def test_sweep_table_has_the_design_columns(tmp_path):
                 got = row[f"{block}.{key}"]
                 assert (want is None and math.isnan(got)) or got == want, key
         assert row["design.window_start_s"] == 2.5 and row["design.fatigue.del_m3_N"] > 0
+    # --settle reaches every case, and a sweep with another is another sweep
+    rows = run_sweep(parse_grid(["platform.net_buoyancy=1000"]), out=tmp_path / "settled", stop_time=5.0, workers=0,
+                     progress=False, case_plots=False, settle=1.0)
+    assert rows[0]["design.window_start_s"] == 1.0 and rows[0]["design_whole_run.snap_events"] == 1
+    with pytest.raises(SimulationError, match="other settle"):
+        run_sweep(parse_grid(["platform.net_buoyancy=1000"]), out=tmp_path / "settled", stop_time=5.0, workers=0,
+                  progress=False, case_plots=False, settle=2.0)
 
 
 @pytest.mark.parametrize("command", ["run", "reference"])
