@@ -16,8 +16,9 @@ finished, so a case folder is never seen half-written. The sweep writes
   error: the case itself failed, or unfinished: the sweep could not run it, see below), one
   column per swept parameter, `final.*`, `mean.*` and `amplitude.*` (final value, mean and half
   peak-to-peak amplitude over the last 100 s) of the platform pose and the top tension (SI units,
-  angles in rad, as in summary.json), `design.*` (summary.json's design block; the turbine's
-  power_mean_W and energy_J are empty for the paper's rotor), `wall_time_s` (the whole case:
+  angles in rad, as in summary.json), `design.*` (summary.json's design block over the steady
+  window, flattened: design.TABLE_KEYS; the turbine's power_mean_W and energy_J are empty for
+  the paper's rotor) and `design_whole_run.*` (design.WHOLE_RUN_TABLE_KEYS), `wall_time_s` (the whole case:
   set-up, run, files, plots), `run_wall_time_s` (the simulation alone), `reused` (taken from an
   earlier run), `error` and `folder`; each row is the `row` of the case's case.json (but
   `reused`);
