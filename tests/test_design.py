@@ -271,6 +271,16 @@ def test_ripple_frequency_of_the_rotors():
     assert design.ripple_frequency("Turbine", {"current_speed": 0.514}) is None
 
 
+def test_ripple_frequency_of_a_force_table(tmp_path):
+    """A table of one period, 0 to 4 s at U0: its fundamental is 0.25 Hz at U0, x U/U0 in the run."""
+    table = tmp_path / "loads.csv"
+    table.write_text("time,thrust,torque\n0,180,148\n1,200,150\n2,180,148\n3,160,146\n4,180,148\n")
+    p = {"current_speed": 0.257, "reference_speed": 0.514, "ripple_frequency": 0.262, "thrust_ripple": 0.2,
+         "torque_ripple": 0.2, "force_table": str(table)}
+    assert design.ripple_frequency("Rotor", p) == pytest.approx(0.25 * 0.5, rel=1e-15)
+    assert design.ripple_frequency("Rotor", {**p, "force_table": str(tmp_path / "none.csv")}) is None
+
+
 def test_line_of_reads_the_cable_parameters():
     assert design.line_of({"breaking_load": 19604.0, "diameter": 0.008}) == (19604.0, None, 0.008)
     assert design.line_of({"breaking_load": 5e5, "line_type": "chain", "nominal_diameter": 0.02,

@@ -121,16 +121,23 @@ def settle_time(t0: float, stop: float, start: str = "paper", settle: float | No
 def ripple_frequency(rotor: str, params: dict) -> float | None:
     """The frequency (Hz) of the rotor's load ripple in the run: the paper's Rotor's
     ripple_frequency f_p at its reference speed U0 runs at f_p U/U0 (rotor.py: the phase is
-    2 pi f_p travel/U0); with a force table, 1/(its period) times U/U0 is that table's
-    fundamental. None for no ripple (both ripples 0, f_p 0) and for the Turbine, whose loads
-    follow the inflow and the rotor speed and have no ripple of their own."""
+    2 pi f_p travel/U0); with a force table (a file the host can read: as given), 1/(its
+    period) times U/U0, the table's fundamental. None for no ripple (both ripples 0, f_p 0), a
+    table only in an FMU's resources, and the Turbine, whose loads follow the inflow and the
+    rotor speed and have no ripple of their own."""
     if rotor != "Rotor":
         return None
     try:
         scale = abs(float(params["current_speed"]) / float(params["reference_speed"]))
         table = str(params.get("force_table", "") or "").strip()
         if table:
-            return None          # the table's period is read by the FMU from its resources
+            from .physics.rotor import RotorError, read_force_table, table_file
+            try:
+                times = read_force_table(table_file("force_table", table, None))[:, 0]
+            except RotorError:
+                return None
+            period = float(times[-1] - times[0])
+            return scale / period if period > 0 and scale > 0 else None
         f = float(params["ripple_frequency"])
         ripples = abs(float(params["thrust_ripple"])) + abs(float(params["torque_ripple"]))
     except (KeyError, TypeError, ValueError, ZeroDivisionError):
