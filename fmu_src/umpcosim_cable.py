@@ -7,6 +7,9 @@ over the last step, the top tension, the anchor force, the top-node mass the pla
 carry (eq. 14) and the line shape at 21 stations. The line starts at rest, straight from the
 fairlead to the anchor, or with static_start in its static shape for the initial fairlead
 (umpcosim/physics/statics.py; a fairlead without one is refused at initialisation).
+The line's properties come from its line_type (umpcosim/physics/line_types.py): the paper's
+line as declared, or a material of MoorPy's database at nominal_diameter, logged at
+initialisation; a parameter that contradicts the line type is refused there.
 """
 if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
     import umpcosim.physics as physics
@@ -17,6 +20,7 @@ import numpy as np
 _cable = physics.load("cable")
 _fmi = physics.load("fmi")
 _interface = physics.load("interface")
+_line_types = physics.load("line_types")
 _slave = physics.load("slave")
 
 
@@ -25,7 +29,16 @@ class Cable(_slave.ComponentSlave, component="Cable"):
     checks_finite = True  # the compiled step refuses a non-finite line; advance checks the forces it publishes
 
     def build(self, params):
-        return _cable.CableModel.from_parameters(params)
+        line = _line_types.resolve(params)       # ValueError (refused at initialisation) for a bad line_type
+        if line["line_type"] != _line_types.DEFAULT_LINE_TYPE:
+            self.log(f"{self.instance_name}: line_type = {line['line_type']!r} at nominal_diameter = "
+                     f"{line['nominal_diameter']:g} m, from MoorPy's line property database: mass_per_length "
+                     f"{line['mass_per_length']:.6g} kg/m, diameter {line['diameter']:.6g} m, EA "
+                     f"{line['axial_stiffness']:.6g} N (youngs_modulus {line['youngs_modulus']:.6g} Pa), breaking_load "
+                     f"{line['breaking_load']:.6g} N, cd_normal {line['cd_normal']:g}, cd_tangential "
+                     f"{line['cd_tangential']:g}, ca_normal {line['ca_normal']:g}, ca_tangential {line['ca_tangential']:g}",
+                     _fmi.Fmi2Status.ok)
+        return _cable.CableModel.from_parameters(line)
 
     def check_initial(self, model, inputs):
         model.check_initial(inputs["fairlead"])

@@ -25,7 +25,7 @@ import numpy as np
 from . import design, folders, paths, ssp
 from .errors import Interrupted, SimulationError, StepFailure
 from .master import Simulation, load_system, time_grid
-from .physics import interface
+from .physics import interface, line_types
 
 SSP_DIR = paths.SSP_DIR
 CASES_DIR = paths.CASES_DIR
@@ -467,6 +467,44 @@ def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, di
     return values
 
 
+def cable_instances(system: ssp.System) -> list[str]:
+    """The instances of the system whose FMU is Cable.fmu."""
+    return [name for name, comp in system.components.items() if Path(comp.source).stem == "Cable"]
+
+
+def resolved_cable(parameters: dict[str, dict], instance: str = "cable") -> dict | None:
+    """The resolved parameters of a run's cable `instance` (line_types.resolve: the line's mass,
+    diameter, EA, breaking load and coefficients from its line_type, with `material`,
+    `axial_stiffness` and `wet_weight`), from the run's {instance: {name: value}} (the SSD's
+    values with the case's and the --set ones over them: parameter_values, Simulation.parameters)
+    over the declared defaults; None if the run has no such instance. SimulationError, in one
+    line naming the parameter, for a line the catalogue refuses."""
+    if instance not in parameters:
+        return None
+    try:
+        return line_types.resolve(dict(interface.parameters(interface.CABLE), **parameters[instance]))
+    except ValueError as e:
+        raise SimulationError(f"{instance}.{e}") from None
+
+
+def check_lines(system: ssp.System, params: dict[str, dict]) -> None:
+    """Refuse (SimulationError, one line) a cable whose line_type the catalogue does not know, a
+    nominal diameter out of its range, or a parameter the line type sets given as well (params:
+    the case's and the --set values, `overrides`: given at all, even at its default value)."""
+    values = parameter_values(system, params)
+    for inst in cable_instances(system):
+        line = resolved_cable(values, inst)
+        if line is None or line["line_type"] == line_types.DEFAULT_LINE_TYPE:
+            continue
+        given = [n for n in line_types.set_by(line["line_type"]) if n in params.get(inst, {})]
+        if given:
+            name = given[0]
+            raise SimulationError(f"{inst}.{name} is given ({_text(params[inst][name])}) with {inst}.line_type = "
+                                  f"{line['line_type']!r}, which sets it from MoorPy's line property database "
+                                  f"({line[name]:.6g} at nominal_diameter = {line['nominal_diameter']:g} m): "
+                                  f"give one of them")
+
+
 OPTION_NAMES = ("--stop-time", "--step", "--output-interval")
 
 
@@ -478,6 +516,7 @@ def plan(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: flo
     raises SimulationError with one line naming what is wrong."""
     system = ssp.read_ssd(system_path or SSP_DIR)
     params = overrides(system, case, sets)
+    check_lines(system, params)
     grid = time_grid(system, stop_time, step, output_interval, OPTION_NAMES)
     if checkpoint_every is not None:
         grid.interval_steps("--checkpoint-every", checkpoint_every)
@@ -549,7 +588,8 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
     totals = result.get("monitor") if result is not None else None
     if totals is not None and totals["rows"] > 0:
-        summary["design"] = design.design_summary(totals, parameters.get("cable", {}).get("breaking_load"))
+        line = resolved_cable(parameters)
+        summary["design"] = design.design_summary(totals, line["breaking_load"] if line is not None else None)
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:

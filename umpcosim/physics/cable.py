@@ -32,6 +32,11 @@ of the implicit step. Besides the force at the end of a step, the line gives its
 step (the impulse / h, the impulse integrated by ROS2 as one more state) and a prediction of its mean over
 the next step (2*end - mean), for importers that step every FMU from the same instant.
 
+The line's properties (mu, d, EA = E*pi*d^2/4, the breaking load and the drag and added-mass
+coefficients) are those of its line_type (line_types.py): the paper's line as declared, or a
+material of MoorPy's line property database at a nominal diameter, d then its volume-equivalent
+diameter.
+
 The line is modelled submerged (buoyant and in the current everywhere) above a flat seabed:
 from_parameters refuses an anchor below the seabed (anchor.y < -seabed_depth) or above the
 sea surface (anchor.y > 0), and check_initial (the Cable FMU calls it at
@@ -49,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import cable_ros2
+from . import cable_ros2, line_types
 
 SEABED_STIFFNESS = 3.0e6   # Pa/m (MoorDyn's default kBot)
 SEABED_DAMPING = 3.0e5     # Pa.s/m (MoorDyn's default cBot)
@@ -116,8 +121,11 @@ class CableModel:
 
     @classmethod
     def from_parameters(cls, p: dict) -> "CableModel":
-        """The model of a parameter set (interface.CABLE names); ValueError, naming the
-        parameters, for an anchor below the seabed or above the sea surface."""
+        """The model of a parameter set (interface.CABLE names, missing ones at their defaults),
+        its line resolved from its line_type (line_types.resolve: the paper's line, or a material
+        of MoorPy's database at a nominal diameter); ValueError, naming the parameters, for a line
+        type resolve refuses, or an anchor below the seabed or above the sea surface."""
+        p = line_types.resolve(p)
         anchor_y, depth = p["anchor.y"], p["seabed_depth"]
         if anchor_y < -depth:
             raise ValueError(f"anchor.y = {anchor_y:.10g} m is below the seabed (seabed_depth = {depth:.10g} m: "

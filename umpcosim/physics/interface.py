@@ -132,6 +132,14 @@ CABLE = [
     WATER_DENSITY, GRAVITY, CURRENT_SPEED,
     P("length", "m", "Unstretched cable length", 20.0, minimum=0.0, maximum=1e5, positive=True),
     Var("segments", "parameter", "1", "Number of lumped-mass segments", 20, type="Integer", minimum=2, maximum=1000),
+    Var("line_type", "parameter", "", "The line: 'paper' (the default, Table 1's line: mass_per_length, diameter, "
+        "youngs_modulus and breaking_load as given) or a material of MoorPy's line property database, 'chain', "
+        "'chain_studlink', 'wire', 'polyester', 'nylon' or 'hmpe', which sets mass_per_length, diameter (the "
+        "volume-equivalent one), youngs_modulus (from the quasi-static EA), breaking_load (the MBL) and the drag and "
+        "added-mass coefficients the database gives from nominal_diameter; those must then stay at their defaults "
+        "(umpcosim/physics/line_types.py)", "paper", type="String"),
+    P("nominal_diameter", "m", "Nominal diameter of a catalogue line_type (of a chain, its bar); read only with one "
+      "(with 'paper' it must stay at its default, Table 1's 8 mm)", 0.008, minimum=0.004, maximum=0.36),
     P("mass_per_length", "kg/m", "Cable mass per unit length (in air)", 1.2, minimum=0.0, maximum=1e4, positive=True),
     P("diameter", "m", "Cable diameter (drag, buoyancy and added mass)", 0.008, minimum=0.0, maximum=10.0, positive=True),
     P("youngs_modulus", "Pa", "Extensional modulus E; EA = E*pi*d^2/4", 3.9e8, minimum=0.0, maximum=1e12, positive=True),
@@ -146,7 +154,10 @@ CABLE = [
     P("ca_tangential", "1", "Tangential added-mass coefficient", 0.0, minimum=0.0, maximum=10.0),
     *vec3("anchor", "parameter", "m", "Anchor position, inertial (straight below the initial fairlead)", (0.0, -33.5, 0.0), minimum=-1e6, maximum=1e6),
     P("seabed_depth", "m", "Depth of the seabed below the surface (Y = -depth); nodes below it meet MoorDyn's contact spring-damper", 33.5, minimum=0.0, maximum=1e5),
-    P("breaking_load", "N", "A warning is logged when the top tension exceeds this (E*A read as strength: 19.6 kN)", 19604.0, minimum=0.0, maximum=1e12, positive=True),
+    P("breaking_load", "N", "Minimum breaking load (MBL): a warning is logged when the top tension exceeds it. The "
+      "default is EA/5 of the paper's line (EA = 19.6 kN), the strength of a line of that stiffness that stretches as "
+      "MoorPy's nylon does (EA = 5 MBL: breaking at 20 % strain; docs/physics.md section 12.3)",
+      3920.7076316800617, minimum=0.0, maximum=1e12, positive=True),
     P("max_internal_step", "s", "Largest internal integration step (linearly implicit Rosenbrock ROS2)", 0.05, minimum=0.0, maximum=10.0, positive=True),
     P("tolerance", "N", "Local error allowed per internal step, as a force on the line (node position error x EA/L + velocity error x BA/L); sets the internal step", 0.01, minimum=0.0, maximum=1e9, positive=True),
     Var("static_start", "parameter", "", "Start the line at rest in its static shape for the initial fairlead (gravity, buoyancy, "
