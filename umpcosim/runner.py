@@ -499,9 +499,11 @@ def check_lines(system: ssp.System, params: dict[str, dict]) -> None:
         given = [n for n in line_types.set_by(line["line_type"]) if n in params.get(inst, {})]
         if given:
             name = given[0]
-            raise SimulationError(f"{inst}.{name} is given ({_text(params[inst][name])}) with {inst}.line_type = "
+            unit = interface.by_name(interface.CABLE)[name].unit
+            unit = "" if unit in ("", "1") else f" {unit}"
+            raise SimulationError(f"{inst}.{name} is given ({_text(params[inst][name])}{unit}) with {inst}.line_type = "
                                   f"{line['line_type']!r}, which sets it from MoorPy's line property database "
-                                  f"({line[name]:.6g} at nominal_diameter = {line['nominal_diameter']:g} m): "
+                                  f"({line[name]:.6g}{unit} at nominal_diameter = {line['nominal_diameter']:g} m): "
                                   f"give one of them")
 
 

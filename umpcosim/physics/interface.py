@@ -157,7 +157,7 @@ CABLE = [
     P("breaking_load", "N", "Minimum breaking load (MBL): a warning is logged when the top tension exceeds it. The "
       "default is EA/5 of the paper's line (EA = 19.6 kN), the strength of a line of that stiffness that stretches as "
       "MoorPy's nylon does (EA = 5 MBL: breaking at 20 % strain; docs/physics.md section 12.3)",
-      3920.7076316800617, minimum=0.0, maximum=1e12, positive=True),
+      3920.7, minimum=0.0, maximum=1e12, positive=True),
     P("max_internal_step", "s", "Largest internal integration step (linearly implicit Rosenbrock ROS2)", 0.05, minimum=0.0, maximum=10.0, positive=True),
     P("tolerance", "N", "Local error allowed per internal step, as a force on the line (node position error x EA/L + velocity error x BA/L); sets the internal step", 0.01, minimum=0.0, maximum=1e9, positive=True),
     Var("static_start", "parameter", "", "Start the line at rest in its static shape for the initial fairlead (gravity, buoyancy, "
