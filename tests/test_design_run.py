@@ -7,6 +7,7 @@ import pytest
 
 from umpcosim import design
 from umpcosim.cli import main
+from umpcosim.physics import interface
 from umpcosim.sweep import DESIGN_COLUMNS, parse_grid, read_table, run_sweep
 
 FLOATS = [k for k in design.KEYS if k not in ("snap_events", "snap_load_max_N", "power_mean_W", "energy_J")]
@@ -38,7 +39,8 @@ def test_short_run_summary_has_the_design_block(tmp_path, capsys):
     assert abs(d["top_tension_std_N"] - T.std()) < 1e-8 * T.std()
     assert d["snap_events"] >= 1                          # the straight line at rest snaps taut
     assert d["snap_load_max_N"] > 1000.0
-    assert d["safety_factor"] == 19604.0 / d["top_tension_max_N"]
+    breaking_load = interface.parameters(interface.CABLE)["breaking_load"]      # the paper's line's
+    assert d["safety_factor"] == breaking_load / d["top_tension_max_N"]
     axis = np.column_stack([col[f"platform.shaft_axis.{a}"] for a in "xyz"])
     mis = np.degrees(np.arctan2(np.hypot(axis[:, 1], axis[:, 2]), axis[:, 0])).max()
     assert abs(d["misalignment_max_deg"] - mis) < 1e-6

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from umpcosim.fmu import FmuInstance
+from umpcosim.fmu import FMICallException, FmuInstance
 from umpcosim.physics import interface
 
 pytestmark = pytest.mark.fmu
@@ -174,3 +174,38 @@ def test_runs_without_scipy(built, tmp_path, what):
 def _askers(run):
     """The modules outside scipy that imported scipy or one of its modules."""
     return {module for _, module in run["attempts"] if module != "scipy" and not module.startswith("scipy.")}
+
+
+def test_a_catalogue_chain_settles_to_moorpys_catenary_of_its_properties(built):
+    """line_type=chain at 10 mm: the FMU's line is MoorPy's (getLineProps: EA, wet weight), so it
+    settles to MoorPy's catenary of those (1 %, the 20-segment line against the continuous one,
+    as above), logs the catalogue's values at initialisation and carries the chain's top node."""
+    from moorpy.Catenary import catenary
+    from moorpy.helpers import getLineProps
+    chain = getLineProps(10.0, "chain", source="default")
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise({"current_speed": 0.0, "line_type": "chain", "nominal_diameter": 0.010, **ANCHOR},
+                     inputs={"fairlead.x": 8.0, "fairlead.y": -15.0})
+        settle(f, 200.0)
+        force = f.get_vector("fairlead_force")
+        top_node_mass = f.get("top_node_mass")
+        logged = [m for m in f.messages if "from MoorPy's line property database" in m]
+    _, _, fbh, fbv, _ = catenary(8.0, 18.5, 20.0, chain["EA"], chain["w"], CB=0)
+    assert np.linalg.norm(force) == pytest.approx(np.hypot(fbh, fbv), rel=0.01)
+    assert force[0] == pytest.approx(fbh, rel=0.01)
+    area = np.pi * chain["d_vol"] ** 2 / 4
+    assert top_node_mass == pytest.approx(0.5 * 1.0 * (chain["m"] + 1025.0 * area * chain["Ca"]), rel=1e-12)
+    assert len(logged) == 1 and "line_type = 'chain' at nominal_diameter = 0.01 m" in logged[0]
+    assert f"breaking_load {chain['MBL']:.6g} N" in logged[0]
+
+
+def test_a_parameter_that_contradicts_the_line_type_is_refused_at_initialisation(built):
+    with FmuInstance(built["Cable"], "cable") as f:
+        f.initialise({"line_type": "polyester", "mass_per_length": 2.0, **ANCHOR},
+                     inputs={"fairlead.x": 0.0, "fairlead.y": -13.5})
+        problem = f.problem()
+        with pytest.raises(FMICallException) as err:
+            f.fmu.doStep(0.0, 0.05)
+    assert problem.startswith("[error]") and "cable: mass_per_length = 2 kg/m contradicts line_type = 'polyester'" \
+        in problem, problem
+    assert err.value.status == 2

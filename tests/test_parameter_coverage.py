@@ -38,6 +38,9 @@ EXERCISED: dict[tuple[str, str], str] = {
         "internal_damping", "anchor.x", "anchor.y", "anchor.z", "ca_normal")},
     ("Cable", "current_speed"): DRAG, ("Cable", "cd_normal"): DRAG, ("Cable", "cd_tangential"): DRAG,
     ("Cable", "ca_tangential"): NODES, ("Cable", "seabed_depth"): SEABED,
+    # 24 mm polyester at rest: the wet weight and the static stretch against MoorPy's getLineProps
+    **{("Cable", n): "tests/test_line_types_run.py::test_a_polyester_line_at_rest_has_moorpys_weight_and_stretch"
+       for n in ("line_type", "nominal_diameter")},
     # against a converged reference run at tolerance 1e-7: the error stays within the tolerance
     ("Cable", "tolerance"): "tests/test_cable_kernel.py::test_adaptive_steps_honour_the_tolerance",
     # the initial shape against MoorPy's elastic catenary

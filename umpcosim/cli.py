@@ -24,10 +24,18 @@ def _fmt_summary(s: dict) -> str:
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
-        *(f"  {line}" for line in (format_design(s["design"], s.get("parameters", {}).get("cable.breaking_load"))
-                                   if s.get("design") else [])),
+        *(f"  {line}" for line in (format_design(s["design"], _breaking_load(s)) if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
+
+
+def _breaking_load(s: dict) -> float | None:
+    """The cable's breaking load of a summary's run: its parameters' line resolved (a catalogue
+    line_type sets it; runner.resolved_cable)."""
+    from .runner import resolved_cable
+    cable = {k.removeprefix("cable."): v for k, v in s.get("parameters", {}).items() if k.startswith("cable.")}
+    line = resolved_cable({"cable": cable}) if cable else None
+    return line["breaking_load"] if line is not None else None
 
 
 def _warning_lines(warnings) -> list[str]:
