@@ -36,7 +36,7 @@ import pytest
 
 moordyn = pytest.importorskip("moordyn")
 
-from umpcosim.physics import interface  # noqa: E402
+from umpcosim.physics import interface, line_types  # noqa: E402
 from umpcosim.physics.cable import CableModel  # noqa: E402
 
 H = 0.05                                   # macro step (s)
@@ -74,9 +74,11 @@ def cable_parameters(n: int = 20, **over) -> dict:
     return p
 
 
-def moordyn_input(path: str, fairlead, n: int = 20, dtm: float = MD_DTM, scheme: str = MD_SCHEME) -> None:
-    """MoorDyn v2 input file for the Table 1 line, anchor fixed, fairlead a coupled point."""
-    p = cable_parameters(n)
+def moordyn_input(path: str, fairlead, n: int = 20, dtm: float = MD_DTM, scheme: str = MD_SCHEME, **over) -> None:
+    """MoorDyn v2 input file for the Table 1 line (or the line the parameters `over` give, a
+    catalogue line_type among them: its properties as CableModel.from_parameters resolves them),
+    anchor fixed, fairlead a coupled point."""
+    p = line_types.resolve(cable_parameters(n, **over))
     d = p["diameter"]
     ea = p["youngs_modulus"] * math.pi * d * d / 4.0
     a, f = ours_to_md(ANCHOR), ours_to_md(fairlead)
@@ -183,12 +185,13 @@ def run_counted(case: str, kind: str, t_end: float, n: int = 20, smooth: bool = 
     return 1e3 * (time.perf_counter() - t0) / (t_end - skip), counted / (steps - first)
 
 
-def run_moordyn(pos, t_end: float, n: int = 20, dtm: float = MD_DTM, scheme: str = MD_SCHEME):
-    """MoorDyn under the same prescribed fairlead. Returns (times, forces (k, 3) in our frame,
-    wall s of the time loop, wall s of Init, node positions (n+1, 3) fairlead first, our frame)."""
+def run_moordyn(pos, t_end: float, n: int = 20, dtm: float = MD_DTM, scheme: str = MD_SCHEME, **over):
+    """MoorDyn under the same prescribed fairlead (the line of moordyn_input's `over`). Returns
+    (times, forces (k, 3) in our frame, wall s of the time loop, wall s of Init, node positions
+    (n+1, 3) fairlead first, our frame)."""
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "cable.txt")
-        moordyn_input(path, pos(0.0), n, dtm, scheme)
+        moordyn_input(path, pos(0.0), n, dtm, scheme, **over)
         with quiet_fd():
             system = moordyn.Create(path)
             t0 = time.perf_counter()
@@ -231,6 +234,22 @@ def test_static_equilibrium_force_vector_and_sign(case):
     # the static shape too: every node within 2 cm of MoorDyn's
     full = np.vstack([pos(40.0), r, ANCHOR])
     assert np.abs(full - nodes).max() < 0.02
+
+
+def test_a_catalogue_chain_at_rest_against_moordyn():
+    """A catalogue line reaches MoorDyn as it reaches our kernel (both through line_types.resolve):
+    MoorPy's 10 mm studless chain (2.0 kg/m, EA 8.5 MN, volume-equivalent diameter 18 mm, Cd
+    1.333, Ca 1.0, Cd_ax 0.639, Ca_ax 0.5) in the slack case, held still for 40 s: the force
+    vectors agree within 0.5 % and the nodes within 2 cm, as for the paper's line above. MoorDyn
+    at dtM = 1e-4 s: its explicit RK2 needs a step well below 1/omega of the stiff segments
+    (2 sqrt(EA/l0 / m_node) = 3 900 rad/s)."""
+    chain = {"line_type": "chain", "nominal_diameter": 0.010}
+    pos = prescribed("slack", None)
+    _, f_ours, _, m, r, _ = run_ours(pos, 40.0, **chain)
+    _, f_md, _, _, nodes = run_moordyn(pos, 40.0, dtm=1e-4, **chain)
+    assert m.mu == pytest.approx(2.0, rel=1e-12) and m.ea > 8e6     # the chain, not the paper's line
+    np.testing.assert_allclose(f_ours[-1], f_md[-1], atol=0.005 * np.linalg.norm(f_md[-1]))
+    assert np.abs(np.vstack([pos(40.0), r, ANCHOR]) - nodes).max() < 0.02
 
 
 @pytest.mark.parametrize("case,kind", [("taut", "surge"), ("taut", "heave"),
