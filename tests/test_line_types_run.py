@@ -42,6 +42,23 @@ def test_a_polyester_line_at_rest_has_moorpys_weight_and_stretch(tmp_path):
     # the design block's safety factor is the catalogue's MBL over the largest tension
     d = summary["design"]
     assert math.isclose(d["safety_factor"], theirs["MBL"] / d["top_tension_max_N"], rel_tol=1e-12)
+    # the line the run used, as MoorPy has it
+    line = summary["line"]
+    assert (line["line_type"], line["material"], line["nominal_diameter_m"]) == ("polyester", "polyester", 0.024)
+    for key, theirs_key in (("mass_per_length_kg_m", "m"), ("diameter_m", "d_vol"), ("axial_stiffness_N", "EA"),
+                            ("wet_weight_N_m", "w"), ("breaking_load_N", "MBL"), ("cd_normal", "Cd"), ("ca_normal", "Ca")):
+        assert math.isclose(line[key], theirs[theirs_key], rel_tol=1e-12), key
+
+
+def test_the_default_runs_summary_names_the_paper_line(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out)]) == 0
+    assert "line:" not in capsys.readouterr().out         # printed only for a catalogue line
+    line = json.loads((out / "summary.json").read_text())["line"]
+    assert line["line_type"] == "paper" and line["material"] == "nylon" and line["nominal_diameter_m"] is None
+    ea = 3.9e8 * math.pi * 0.008 ** 2 / 4
+    assert math.isclose(line["axial_stiffness_N"], ea, rel_tol=1e-12)
+    assert math.isclose(line["breaking_load_N"], 3920.7) and line["mass_per_length_kg_m"] == 1.2
 
 
 @pytest.mark.parametrize("sets, start", [

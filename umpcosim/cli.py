@@ -24,9 +24,19 @@ def _fmt_summary(s: dict) -> str:
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
+        *_line_text(s.get("line")),
         *(f"  {line}" for line in (format_design(s["design"], _breaking_load(s)) if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
+
+
+def _line_text(line: dict | None) -> list[str]:
+    """The printed line of a catalogue line type (none for the paper's line)."""
+    if not line or line["nominal_diameter_m"] is None:
+        return []
+    return [f"  line: {line['line_type']} {line['nominal_diameter_m'] * 1e3:g} mm (MoorPy's database): "
+            f"{line['mass_per_length_kg_m']:.4g} kg/m, wet {line['wet_weight_N_m']:.4g} N/m, diameter "
+            f"{line['diameter_m'] * 1e3:.4g} mm, EA {line['axial_stiffness_N']:.4g} N, MBL {line['breaking_load_N']:.4g} N"]
 
 
 def _breaking_load(s: dict) -> float | None:

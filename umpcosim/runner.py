@@ -487,6 +487,21 @@ def resolved_cable(parameters: dict[str, dict], instance: str = "cable") -> dict
         raise SimulationError(f"{instance}.{e}") from None
 
 
+# summary.json's `line`: the resolved cable line's properties, the key names carrying the unit
+LINE_KEYS = {"mass_per_length": "mass_per_length_kg_m", "diameter": "diameter_m", "axial_stiffness": "axial_stiffness_N",
+             "wet_weight": "wet_weight_N_m", "breaking_load": "breaking_load_N", "cd_normal": "cd_normal",
+             "cd_tangential": "cd_tangential", "ca_normal": "ca_normal", "ca_tangential": "ca_tangential"}
+
+
+def line_summary(line: dict) -> dict:
+    """summary.json's `line` of a resolved cable (resolved_cable): line_type, material, the nominal
+    diameter (null for the paper's line, which has none) and the properties the run used."""
+    catalogue = line["line_type"] != line_types.DEFAULT_LINE_TYPE
+    return {"line_type": line["line_type"], "material": line["material"],
+            "nominal_diameter_m": float(line["nominal_diameter"]) if catalogue else None,
+            **{key: float(line[name]) for name, key in LINE_KEYS.items()}}
+
+
 def check_lines(system: ssp.System, params: dict[str, dict]) -> None:
     """Refuse (SimulationError, one line) a cable whose line_type the catalogue does not know, a
     nominal diameter out of its range, or a parameter the line type sets given as well (params:
@@ -589,9 +604,11 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
     totals = result.get("monitor") if result is not None else None
+    line = resolved_cable(parameters)
     if totals is not None and totals["rows"] > 0:
-        line = resolved_cable(parameters)
         summary["design"] = design.design_summary(totals, line["breaking_load"] if line is not None else None)
+    if line is not None:
+        summary["line"] = line_summary(line)
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:

@@ -140,18 +140,18 @@ CABLE = [
         "(umpcosim/physics/line_types.py)", "paper", type="String"),
     P("nominal_diameter", "m", "Nominal diameter of a catalogue line_type (of a chain, its bar); read only with one "
       "(with 'paper' it must stay at its default, Table 1's 8 mm)", 0.008, minimum=0.004, maximum=0.36),
-    P("mass_per_length", "kg/m", "Cable mass per unit length (in air)", 1.2, minimum=0.0, maximum=1e4, positive=True),
-    P("diameter", "m", "Cable diameter (drag, buoyancy and added mass)", 0.008, minimum=0.0, maximum=10.0, positive=True),
-    P("youngs_modulus", "Pa", "Extensional modulus E; EA = E*pi*d^2/4", 3.9e8, minimum=0.0, maximum=1e12, positive=True),
+    P("mass_per_length", "kg/m", "Cable mass per unit length (in air); set by a catalogue line_type", 1.2, minimum=0.0, maximum=1e4, positive=True),
+    P("diameter", "m", "Cable diameter (drag, buoyancy and added mass); a catalogue line_type sets its volume-equivalent one", 0.008, minimum=0.0, maximum=10.0, positive=True),
+    P("youngs_modulus", "Pa", "Extensional modulus E; EA = E*pi*d^2/4 (Table 1's 390 MPa read as E); set by a catalogue line_type, from its EA", 3.9e8, minimum=0.0, maximum=1e12, positive=True),
     # N.s or a fraction by its sign, so no unit is declared (MoorDyn's BA/-zeta column, read the same way)
     P("internal_damping", "", "Axial internal damping, read by its sign as MoorDyn reads BA: a value >= 0 is BA "
       "in N.s (the tension's damping part is BA times the strain rate); a negative value -z is z of critical "
       "damping per segment, BA = z*l0*sqrt(EA*mass_per_length) with l0 = length/segments (the default -0.8: "
       "0.8 of critical, 122.7 N.s for the default line)", -0.8, minimum=-100.0, maximum=1e7),
-    P("cd_normal", "1", "Normal drag coefficient on the diameter", 1.2, minimum=0.0, maximum=10.0),
-    P("cd_tangential", "1", "Tangential drag coefficient on the circumference", 0.01, minimum=0.0, maximum=10.0),
-    P("ca_normal", "1", "Normal added-mass coefficient", 1.0, minimum=0.0, maximum=10.0),
-    P("ca_tangential", "1", "Tangential added-mass coefficient", 0.0, minimum=0.0, maximum=10.0),
+    P("cd_normal", "1", "Normal drag coefficient on the diameter; set by a catalogue line_type that gives it", 1.2, minimum=0.0, maximum=10.0),
+    P("cd_tangential", "1", "Tangential drag coefficient on the circumference; set by a catalogue line_type that gives it", 0.01, minimum=0.0, maximum=10.0),
+    P("ca_normal", "1", "Normal added-mass coefficient; set by a catalogue line_type that gives it", 1.0, minimum=0.0, maximum=10.0),
+    P("ca_tangential", "1", "Tangential added-mass coefficient; set by a catalogue line_type that gives it", 0.0, minimum=0.0, maximum=10.0),
     *vec3("anchor", "parameter", "m", "Anchor position, inertial (straight below the initial fairlead)", (0.0, -33.5, 0.0), minimum=-1e6, maximum=1e6),
     P("seabed_depth", "m", "Depth of the seabed below the surface (Y = -depth); nodes below it meet MoorDyn's contact spring-damper", 33.5, minimum=0.0, maximum=1e5),
     P("breaking_load", "N", "Minimum breaking load (MBL): a warning is logged when the top tension exceeds it. The "
