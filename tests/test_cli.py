@@ -256,7 +256,11 @@ def test_a_rotor_too_stiff_for_the_step_is_said_so_with_a_step_that_works(tmp_pa
     import re
     base = ["run", "--rotor", "turbine", "--set", "rotor.rotor_diameter=30", "--stop-time", "2", "--no-plots"]
     assert main([*base, "--out", str(tmp_path / "a")]) == 1
-    err = capsys.readouterr().err.strip()
+    lines = capsys.readouterr().err.strip().splitlines()
+    # before it fails the line passes its breaking load (3.92 kN), which is said too
+    warnings = [line for line in lines if line.startswith("umpcosim: warning: ")]
+    assert all("exceeds breaking_load" in line for line in warnings), lines
+    err = "\n".join(line for line in lines if line not in warnings)
     assert len(err.splitlines()) == 1 and "the likely cause: the rotor's thrust" in err and "relative_inflow" in err, err
     step = re.search(r"try --step ([0-9.e+-]+) or less", err).group(1)
     assert float(step) < 0.05

@@ -68,6 +68,7 @@ def test_the_paper_line_is_the_declared_one_with_nylons_strength():
     assert math.isclose(line["axial_stiffness"], ea, rel_tol=REL)
     nylon = helpers.getLineProps(8.0, "nylon", source="default")
     assert math.isclose(declared["breaking_load"], ea * nylon["MBL"] / nylon["EA"], abs_tol=0.05)   # 3920.7 N
+    assert declared["breaking_load"] == round(line_types.paper_breaking_load(ea), 1)         # declared to 0.1 N
     assert math.isclose(line["wet_weight"], (1.2 - RHO * math.pi * 0.008 ** 2 / 4.0) * G, rel_tol=REL)
     # a breaking load of its own is the user's, with the paper's line
     assert line_types.resolve({"breaking_load": 500.0})["breaking_load"] == 500.0

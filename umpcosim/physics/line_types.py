@@ -1,5 +1,5 @@
 """Mooring line types: the paper's line, or a material of MoorPy's line property database by
-its nominal diameter (docs/physics.md sections 7.4 and 12.3-12.4).
+its nominal diameter (docs/physics.md sections 7.6, 12.3 and 12.4).
 
     resolve(params) -> params with the line's properties filled in
 
@@ -37,8 +37,8 @@ A cable parameter set (interface.CABLE names) names its line with `line_type`:
 
 resolve adds three keys: `material` (the database's name; "nylon" for the paper's line, the
 material of its strength), `axial_stiffness` (EA, N) and `wet_weight` (N/m); a dict that has
-`material` is resolved already and comes back as it is. It uses nothing
-beyond the standard library (it is packed into Cable.fmu).
+`material` is resolved already and comes back as it is. The module uses nothing beyond the
+standard library (it is packed into Cable.fmu; MoorPy is needed by the tests only).
 """
 from __future__ import annotations
 
