@@ -141,8 +141,12 @@ def test_cli_run_and_errors(tmp_path, capsys):
 def test_failure_mid_run_keeps_the_results_so_far(tmp_path, capsys):
     out = tmp_path / "div"
     assert main(["run", "--set", "rotor.mean_thrust=30000", "--stop-time", "100", "--out", str(out)]) == 1
-    err = capsys.readouterr().err
-    assert "cable at t = " in err and "strain" in err and len(err.strip().splitlines()) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    # on its way to the strain limit the line passes its breaking load (3.92 kN), said once before the error
+    assert len(lines) == 2 and lines[0].startswith("umpcosim: warning: cable: top tension ") \
+        and "exceeds breaking_load" in lines[0], lines
+    err = lines[1]
+    assert "cable at t = " in err and "strain" in err
     lines = (out / "results.csv").read_text().splitlines()
     t_fail = float(err.split("cable at t = ")[1].split(" s")[0])
     assert len(lines) > 10 and math.isclose(float(lines[-1].split(",")[0]), t_fail)
