@@ -604,7 +604,10 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
     totals = result.get("monitor") if result is not None else None
-    line = resolved_cable(parameters)
+    try:
+        line = resolved_cable(parameters)
+    except SimulationError:      # a line the Cable FMU refused, which the run's error says: none to report
+        line = None
     if totals is not None and totals["rows"] > 0:
         summary["design"] = design.design_summary(totals, line["breaking_load"] if line is not None else None)
     if line is not None:
