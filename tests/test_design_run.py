@@ -8,6 +8,7 @@ import pytest
 from umpcosim import design
 from umpcosim.cli import main
 from umpcosim.master import SimulationError
+from umpcosim.physics import interface
 from umpcosim.sweep import DESIGN_COLUMNS, parse_grid, read_table, run_sweep
 
 NOT_FLOATS = ("window_s", "window_rule", "snap_events", "snap_load_max_N", "power_mean_W", "energy_J", "fatigue")
@@ -22,7 +23,8 @@ def check_types(d):
     assert d["snap_load_max_N"] is None or type(d["snap_load_max_N"]) is float
     assert d["power_mean_W"] is None and d["energy_J"] is None          # the paper's rotor
     assert list(d["fatigue"]) == list(design.FATIGUE_KEYS)
-    assert d["fatigue"]["damage_per_year"] is None and "cable.line_type" in d["fatigue"]["note"]   # no material
+    assert d["fatigue"]["material"] == "nylon"       # the paper's line takes nylon's strength (docs/physics.md 12.3)
+    assert d["fatigue"]["damage_per_year"] is None and "no DNV-OS-E301 T-N curve for 'nylon'" in d["fatigue"]["note"]
 
 
 def columns_of(out):
@@ -49,7 +51,8 @@ def test_short_run_summary_has_the_design_block(tmp_path, capsys):
     assert abs(d["top_tension_std_N"] - T.std()) < 1e-8 * T.std()
     assert d["snap_events"] >= 1                          # the straight line at rest snaps taut
     assert d["snap_load_max_N"] > 1000.0
-    assert d["safety_factor"] == 19604.0 / d["top_tension_max_N"]
+    breaking_load = interface.parameters(interface.CABLE)["breaking_load"]      # the paper's line's
+    assert d["safety_factor"] == breaking_load / d["top_tension_max_N"]
     axis = np.column_stack([col[f"platform.shaft_axis.{a}"] for a in "xyz"])
     mis = np.degrees(np.arctan2(np.hypot(axis[:, 1], axis[:, 2]), axis[:, 0])).max()
     assert abs(d["misalignment_max_deg"] - mis) < 1e-6

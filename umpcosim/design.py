@@ -147,9 +147,10 @@ def ripple_frequency(rotor: str, params: dict) -> float | None:
 
 def line_of(cable_params: dict) -> tuple[float | None, str | None, float | None]:
     """The line's breaking load (N), material (a TN_CURVES name, or another, or None) and
-    nominal diameter (m) from the cable's parameters."""
+    nominal diameter (m) from the cable's parameters, resolved (runner.resolved_cable: the
+    catalogue's `material` of a line_type, "nylon" for the paper's line) or as given."""
     mbl = cable_params.get("breaking_load")
-    material = cable_params.get("line_type") or None
+    material = cable_params.get("material") or cable_params.get("line_type") or None
     diameter = cable_params.get("nominal_diameter", cable_params.get("diameter"))
     return (float(mbl) if mbl is not None else None, str(material) if material else None,
             float(diameter) if diameter is not None else None)
@@ -421,7 +422,8 @@ def fatigue_block(reversals: np.ndarray, duration: float, mbl: float | None, mat
     out["material"] = material
     curve = TN_CURVES.get(material) if material else None
     if curve is None:
-        out["note"] = (f"no DNV-OS-E301 T-N curve for line type {material!r}" if material else
+        out["note"] = (f"no DNV-OS-E301 T-N curve for {material!r} (it gives chain, wire and polyester; the "
+                       "paper's line is taken as nylon)" if material else
                        "the line's material is not known (cable.line_type): no T-N curve")
         return out
     a_d, m, unit, bars = curve

@@ -25,7 +25,7 @@ import numpy as np
 from . import design, folders, paths, ssp
 from .errors import Interrupted, SimulationError, StepFailure
 from .master import Simulation, load_system, time_grid
-from .physics import interface
+from .physics import interface, line_types
 
 SSP_DIR = paths.SSP_DIR
 CASES_DIR = paths.CASES_DIR
@@ -467,6 +467,61 @@ def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, di
     return values
 
 
+def cable_instances(system: ssp.System) -> list[str]:
+    """The instances of the system whose FMU is Cable.fmu."""
+    return [name for name, comp in system.components.items() if Path(comp.source).stem == "Cable"]
+
+
+def resolved_cable(parameters: dict[str, dict], instance: str = "cable") -> dict | None:
+    """The resolved parameters of a run's cable `instance` (line_types.resolve: the line's mass,
+    diameter, EA, breaking load and coefficients from its line_type, with `material`,
+    `axial_stiffness` and `wet_weight`), from the run's {instance: {name: value}} (the SSD's
+    values with the case's and the --set ones over them: parameter_values, Simulation.parameters)
+    over the declared defaults; None if the run has no such instance. SimulationError, in one
+    line naming the parameter, for a line the catalogue refuses."""
+    if instance not in parameters:
+        return None
+    try:
+        return line_types.resolve(dict(interface.parameters(interface.CABLE), **parameters[instance]))
+    except ValueError as e:
+        raise SimulationError(f"{instance}.{e}") from None
+
+
+# summary.json's `line`: the resolved cable line's properties, the key names carrying the unit
+LINE_KEYS = {"mass_per_length": "mass_per_length_kg_m", "diameter": "diameter_m", "axial_stiffness": "axial_stiffness_N",
+             "wet_weight": "wet_weight_N_m", "breaking_load": "breaking_load_N", "cd_normal": "cd_normal",
+             "cd_tangential": "cd_tangential", "ca_normal": "ca_normal", "ca_tangential": "ca_tangential"}
+
+
+def line_summary(line: dict) -> dict:
+    """summary.json's `line` of a resolved cable (resolved_cable): line_type, material, the nominal
+    diameter (null for the paper's line, which has none) and the properties the run used."""
+    catalogue = line["line_type"] != line_types.DEFAULT_LINE_TYPE
+    return {"line_type": line["line_type"], "material": line["material"],
+            "nominal_diameter_m": float(line["nominal_diameter"]) if catalogue else None,
+            **{key: float(line[name]) for name, key in LINE_KEYS.items()}}
+
+
+def check_lines(system: ssp.System, params: dict[str, dict]) -> None:
+    """Refuse (SimulationError, one line) a cable whose line_type the catalogue does not know, a
+    nominal diameter out of its range, or a parameter the line type sets given as well (params:
+    the case's and the --set values, `overrides`: given at all, even at its default value)."""
+    values = parameter_values(system, params)
+    for inst in cable_instances(system):
+        line = resolved_cable(values, inst)
+        if line is None or line["line_type"] == line_types.DEFAULT_LINE_TYPE:
+            continue
+        given = [n for n in line_types.set_by(line["line_type"]) if n in params.get(inst, {})]
+        if given:
+            name = given[0]
+            unit = interface.by_name(interface.CABLE)[name].unit
+            unit = "" if unit in ("", "1") else f" {unit}"
+            raise SimulationError(f"{inst}.{name} is given ({_text(params[inst][name])}{unit}) with {inst}.line_type = "
+                                  f"{line['line_type']!r}, which sets it from MoorPy's line property database "
+                                  f"({line[name]:.6g}{unit} at nominal_diameter = {line['nominal_diameter']:g} m): "
+                                  f"give one of them")
+
+
 OPTION_NAMES = ("--stop-time", "--step", "--output-interval")
 
 
@@ -478,6 +533,7 @@ def plan(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: flo
     raises SimulationError with one line naming what is wrong."""
     system = ssp.read_ssd(system_path or SSP_DIR)
     params = overrides(system, case, sets)
+    check_lines(system, params)
     grid = time_grid(system, stop_time, step, output_interval, OPTION_NAMES)
     if checkpoint_every is not None:
         grid.interval_steps("--checkpoint-every", checkpoint_every)
@@ -548,8 +604,15 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
     totals = result.get("monitor") if result is not None else None
+    try:
+        line = resolved_cable(parameters)
+    except SimulationError:      # a line the Cable FMU refused, which the run's error says: none to report
+        line = None
     if totals is not None and totals["whole"]["rows"] > 0:
-        summary["design"], summary["design_whole_run"] = design.design_blocks(totals, parameters.get("cable", {}))
+        summary["design"], summary["design_whole_run"] = design.design_blocks(
+            totals, line if line is not None else parameters.get("cable", {}))
+    if line is not None:
+        summary["line"] = line_summary(line)
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:
