@@ -268,6 +268,23 @@ def parser() -> argparse.ArgumentParser:
                       help="also write the FMI Cross-Check layout of the FMUs under DIR: "
                            "fmus/2.0/cs/PLATFORM/umpcosim/VERSION/MODEL/ with MODEL.fmu, MODEL_in.csv, "
                            "MODEL_ref.csv (fmpy's run), MODEL_ref.opt and ReadMe.md")
+    ex = sub.add_parser("export-moordyn", help="write a case's mooring lines as a MoorDyn v2 input file "
+                        "(docs/mooring.md)")
+    ex.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}), "
+                    "or the path of an .ssv parameter file")
+    ex.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
+                    help="override a parameter (repeatable)")
+    ex.add_argument("--rotor", choices=list(ROTORS), default=DEFAULT_ROTOR, help="the rotor (its system description)")
+    ex.add_argument("--out", required=True, metavar="FILE", help="the MoorDyn input file to write "
+                    "(with a current, current_profile.txt is written beside it)")
+    ex.add_argument("--overwrite", action="store_true", help="replace FILE if it exists")
+    im = sub.add_parser("import-moordyn", help="read a MoorDyn v2 input file into a case file that "
+                        "`umpcosim run --case DIR/NAME.ssv` runs (docs/mooring.md)")
+    im.add_argument("file", metavar="FILE", help="a MoorDyn v2 input file (current_profile.txt beside it for a current)")
+    im.add_argument("--out", required=True, metavar="DIR", help="folder for NAME.ssv")
+    im.add_argument("--name", default=None, metavar="NAME", help="the case's name (default: FILE's name without "
+                    "its extension)")
+    im.add_argument("--overwrite", action="store_true", help="replace DIR/NAME.ssv if it exists")
     check = sub.add_parser("check-fmu", help="tell whether this machine can run an FMU, in a Python host and in "
                            "others, and why not (docs/hosts.md)")
     check.add_argument("fmu", nargs="+", metavar="FMU", help="an FMU file built by umpcosim")
@@ -355,6 +372,16 @@ def main(argv=None) -> int:
             return _build(args)
         if args.command == "check-fmu":
             return _check_fmu(args)
+        if args.command == "export-moordyn":
+            from .moordyn_file import export
+            for path in export(args.case, args.set, args.rotor, args.out, args.overwrite):
+                _say(f"wrote {path}")
+            return 0
+        if args.command == "import-moordyn":
+            from .moordyn_file import import_moordyn
+            case = import_moordyn(args.file, args.out, args.name, args.overwrite)
+            _say(f"wrote {case}; run it with: umpcosim run --case {case}")
+            return 0
         if args.command == "reference":
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,

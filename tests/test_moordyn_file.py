@@ -1,0 +1,230 @@
+"""MoorDyn v2 input files (umpcosim/moordyn_file.py, docs/mooring.md): a case exported, read by
+MoorDyn's own reader and statics, imported back and run to the same results; every shape the
+import cannot represent refused by name."""
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from umpcosim import moordyn_file as mf
+from umpcosim.physics import interface
+from umpcosim.physics.cable import CableModel
+from umpcosim.physics.statics import static_shape
+
+moordyn = pytest.importorskip("moordyn")
+pytest.importorskip("moorpy")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cli(*args, cwd):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "-c", "import sys; from umpcosim.cli import entry; entry(sys.argv[1:])",
+                           *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+@contextlib.contextmanager
+def quiet_fd():
+    saved = [os.dup(1), os.dup(2)]
+    with open(os.devnull, "w") as null:
+        try:
+            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for s in saved:
+                os.close(s)
+
+
+def moordyn_force_at_rest(path: Path, fairlead_md, settle: float) -> np.ndarray:
+    """MoorDyn's force of the lines on the coupled point, held still for `settle` s after MoorDyn's
+    own static initialisation (which leaves the current out: the time lets the current's drag
+    bend the line), in our frame."""
+    with quiet_fd():
+        system = moordyn.Create(str(path))
+        assert system is not None
+        err = moordyn.Init(system, list(fairlead_md), [0.0, 0.0, 0.0])
+        t, force = 0.0, None
+        for _ in range(max(1, int(round(settle / 0.5)))):
+            force = moordyn.Step(system, list(fairlead_md), [0.0, 0.0, 0.0], t, 0.5)
+            t += 0.5
+        moordyn.Close(system)
+    assert err == 0
+    return mf.from_md(force)
+
+
+def exported(tmp_path, *args) -> Path:
+    out = tmp_path / "lines.dat"
+    done = cli("export-moordyn", *args, "--out", str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[0] == f"wrote {out}"
+    return out
+
+
+@pytest.mark.parametrize("args", [[], ["--case", "literal_n1000_u0514", "--set", "current_speed=0"],
+                                  ["--set", "cable.segments=40", "--set", "current_speed=0"]])
+def test_moordyn_reads_every_exported_file_and_its_statics_agree_with_ours(tmp_path, args):
+    """MoorDyn's reader accepts the file; its static line (its own initial-condition solve, the
+    current included from current_profile.txt) pulls on the fairlead as our static line does."""
+    path = exported(tmp_path, *args)
+    text = path.read_text()
+    fair_row = next(r for r in text.splitlines() if " Coupled " in r).split()
+    fair_md = [float(x) for x in fair_row[2:5]]
+    current = "current_speed=0" not in args
+    assert (tmp_path / mf.CURRENT_FILE).is_file() == current
+    ours_params = dict(interface.parameters(interface.CABLE))
+    for a in args:
+        if "=" in a:
+            k, v = a.split("=")
+            ours_params[k.split(".")[-1]] = float(v) if k != "cable.segments" else int(v)
+    if "literal_n1000_u0514" in args:
+        ours_params["anchor.x"] = 0.25
+    model = CableModel.from_parameters(ours_params)
+    top = mf.from_md(fair_md)
+    r = static_shape(model, top)[0]
+    ours = model.fairlead_force(top, np.zeros(3), r, np.zeros_like(r))[0]
+    theirs = moordyn_force_at_rest(path, fair_md, 40.0 if current else 0.5)
+    tension = np.linalg.norm(ours)
+    assert np.linalg.norm(theirs - ours) < 0.01 * tension, (ours, theirs)
+    if current:
+        assert theirs[0] > 0.5 * ours[0] > 0.0          # the current's drag pulls the fairlead downstream
+
+
+@pytest.mark.parametrize("case", ["paper_n1000_u0514", "literal_n1000_u0514"])
+def test_an_exported_case_imported_back_runs_bit_for_bit_as_the_case(tmp_path, case):
+    path = exported(tmp_path, "--case", case)
+    done = cli("import-moordyn", str(path), "--out", "imported", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    ssv = tmp_path / "imported" / "lines.ssv"
+    assert done.stdout.strip() == f"wrote imported/lines.ssv; run it with: umpcosim run --case imported/lines.ssv"
+    for label, which in (("a", case), ("b", str(ssv))):
+        run = cli("run", "--case", which, "--stop-time", "5", "--out", label, "--no-plots", cwd=tmp_path)
+        assert run.returncode == 0, run.stderr
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+def test_a_fairlead_on_a_coupled_body_gives_the_platform_its_pose_and_the_attachment(tmp_path):
+    path = exported(tmp_path, "--case", "literal_n1000_u0514")
+    text = path.read_text()
+    fair = next(r for r in text.splitlines() if " Coupled " in r)
+    body = ("----------------------- BODIES ------------------------------------------------------\n"
+            "ID   Attachment  X0  Y0  Z0  r0  p0  y0  Mass  CG*  I*  Volume  CdA*  Ca*\n"
+            "(#)  (-)  (m)  (m)  (m)  (deg)  (deg)  (deg)  (kg)  (m)  (kg-m^2)  (m^3)  (m^2)  (-)\n"
+            "1  Coupled  1.5  2.0  -12.0  0  0  0  0  0  0  0  0  0\n")
+    text = text.replace("---------------------- POINTS", body + "---------------------- POINTS")
+    text = text.replace(fair, "2  Body1  0.25  -0.1  0.3  0  0  0  0")
+    path.write_text(text)
+    values = mf.case_values(mf.read_file(path), dict(interface.parameters(interface.PLATFORM)),
+                            {"platform": "Platform", "cable": "Cable", "rotor": "Rotor"})
+    got = [values[f"platform.initial.{a}"] for a in "xyz"] + [values[f"platform.fairlead_location.{a}"] for a in "xyz"]
+    # MoorDyn (x, y, z) -> ours (x, z, -y)
+    assert got == [1.5, -12.0, -2.0, 0.25, 0.3, 0.1]
+
+
+def test_a_coupled_fairlead_is_placed_on_the_body_by_the_platform_initial_pose():
+    """A Coupled point is where the fairlead is at t0: R^T (p - CB) in the body frame."""
+    from umpcosim.physics.frames import rotation_matrix
+    platform = dict(interface.parameters(interface.PLATFORM))
+    platform.update({"initial.x": 1.0, "initial.y": -13.0, "initial.z": 0.5, "initial.roll": 0.1,
+                     "initial.yaw": -0.2, "initial.pitch": 0.05})
+    attachment = np.array([0.3, -0.5, 0.2])
+    r = rotation_matrix(0.1, -0.2, 0.05)
+    fairlead = np.array([1.0, -13.0, 0.5]) + r @ attachment
+    mooring = {"lines": [{"cable": {}, "anchor": np.zeros(3), "fairlead": fairlead, "attachment": None, "body": None}],
+               "sea": {}}
+    values = mf.case_values(mooring, platform, {"platform": "Platform", "cable": "Cable"})
+    got = np.array([values[f"platform.fairlead_location.{a}"] for a in "xyz"])
+    assert np.allclose(got, attachment, atol=1e-14)
+
+
+def _edit(text: str, kind: str) -> str:
+    lines = text.splitlines()
+    types_at = next(i for i, r in enumerate(lines) if r.startswith("cable "))
+    fixed_at = next(i for i, r in enumerate(lines) if " Fixed " in r)
+    line_at = next(i for i, r in enumerate(lines) if r.startswith("1  cable "))
+    opts_at = next(i for i, r in enumerate(lines) if "OPTIONS" in r)
+    if kind == "rod":
+        rods = ["---------------------- ROD TYPES -----", "TypeName Diam Mass/m Cd Ca CdEnd CaEnd", "(-) (m) (kg/m) (-) (-) (-) (-)",
+                "rt 0.1 10 1 1 1 1", "---------------------- RODS -----", "ID RodType Attachment Xa Ya Za Xb Yb Zb NumSegs RodOutputs",
+                "(#) (name) (word) (m) (m) (m) (m) (m) (m) (-) (-)", "1 rt Free 0 0 -5 0 0 -6 2 -"]
+        return "\n".join(lines[:opts_at] + rods + lines[opts_at:])
+    if kind == "free":
+        lines[fixed_at] = lines[fixed_at].replace(" Fixed ", " Free ")
+    elif kind == "two lines":
+        lines.insert(line_at + 1, lines[line_at].replace("1  cable ", "2  cable ", 1))
+    elif kind == "two anchors":
+        coupled = next(i for i, r in enumerate(lines) if " Coupled " in r)
+        lines[coupled] = lines[coupled].replace(" Coupled ", " Fixed ")
+    elif kind == "EI":
+        parts = lines[types_at].split()
+        parts[5] = "100.0"
+        lines[types_at] = "  ".join(parts)
+    elif kind == "nonlinear":
+        parts = lines[types_at].split()
+        parts[3] = '"tension.txt"'
+        lines[types_at] = "  ".join(parts)
+    elif kind == "clump":
+        parts = lines[fixed_at + 1].split()
+        parts[5] = "50"
+        lines[fixed_at + 1] = "  ".join(parts)
+    elif kind == "failure":
+        lines.insert(opts_at, "---------------------- FAILURE ------------------------\nFailureID Point Line# FailTime FailTen\n(#) (#) (#) (s) (N)\n1 2 1 10 0")
+    elif kind == "waves":
+        lines.insert(opts_at + 1, "1  WaveKin")
+    elif kind == "garbage":
+        return "this is not a MoorDyn file\n--- LINES ---\n1 2\n"
+    elif kind == "empty":
+        return "a header only\n"
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("kind, words", [
+    ("rod", "rods"), ("free", "point 1 is free"), ("two lines", "2 lines: Platform.fmu takes 1"),
+    ("two anchors", "a line runs from a Fixed point to the platform"), ("EI", "no bending stiffness"),
+    ("nonlinear", "nonlinear tension-strain table?); umpcosim's EA is linear"), ("clump", "clump weight or float"),
+    ("failure", "section 'Failure'"), ("waves", "option wavekin = 1: wave kinematics"),
+    ("garbage", "not a MoorDyn v2 input file MoorPy can read (it ends inside a section)"), ("empty", "no lines"),
+])
+def test_what_the_import_cannot_represent_is_refused_by_name_in_one_line(tmp_path, kind, words):
+    path = exported(tmp_path, "--set", "current_speed=0")
+    path.write_text(_edit(path.read_text(), kind))
+    done = cli("import-moordyn", str(path), "--out", "imported", cwd=tmp_path)
+    assert done.returncode == 2
+    assert len(done.stderr.splitlines()) == 1 and words in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr and not (tmp_path / "imported").exists()
+
+
+def test_a_current_needs_its_profile_and_it_must_be_uniform_along_x(tmp_path):
+    path = exported(tmp_path)
+    profile = tmp_path / mf.CURRENT_FILE
+    text = profile.read_text()
+    values = mf.read_file(path)["sea"]
+    assert values["current_speed"] == 0.514
+    profile.write_text(text.replace("0.0 0.514 0.0 0.0", "0.0 0.6 0.0 0.0"))
+    with pytest.raises(mf.MoorDynFileError, match="uniform and along"):
+        mf.read_file(path)
+    profile.unlink()
+    with pytest.raises(mf.MoorDynFileError, match="current_profile.txt is not beside it"):
+        mf.read_file(path)
+
+
+def test_the_commands_refuse_what_would_be_overwritten_or_misnamed(tmp_path):
+    path = exported(tmp_path)
+    again = cli("export-moordyn", "--out", str(path), cwd=tmp_path)
+    assert again.returncode == 2 and "exists (--overwrite replaces it)" in again.stderr
+    assert cli("export-moordyn", "--out", str(path), "--overwrite", cwd=tmp_path).returncode == 0
+    bad = cli("import-moordyn", str(path), "--out", "x", "--name", "a/b", cwd=tmp_path)
+    assert bad.returncode == 2 and "--name 'a/b'" in bad.stderr
+    missing = cli("import-moordyn", "nowhere.dat", "--out", "x", cwd=tmp_path)
+    assert missing.returncode == 2 and missing.stderr.strip() == "umpcosim: error: nowhere.dat: cannot be read (No such file or directory)"
+    assert cli("import-moordyn", str(path), "--out", "x", cwd=tmp_path).returncode == 0
+    twice = cli("import-moordyn", str(path), "--out", "x", cwd=tmp_path)
+    assert twice.returncode == 2 and "x/lines.ssv: exists" in twice.stderr
