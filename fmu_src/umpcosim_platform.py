@@ -36,7 +36,15 @@ class Platform(_slave.ComponentSlave, component="Platform"):
         x, acc = model.step(state["x"], loads, h)
         if not _slave.all_finite(x.tolist() + acc.tolist()):
             raise ArithmeticError("non-finite platform state")
+        self._refuse_below_seabed(model, x)
         return {"x": x, "acc": acc}
+
+    @staticmethod
+    def _refuse_below_seabed(model, x):
+        """ValueError (the step refused) when the hull ends the step below the seabed."""
+        problem = model.below_seabed(x)
+        if problem is not None:
+            raise ValueError(problem)
 
     def advance_with_outputs(self, model, state, loads, t, h, out):
         """advance() and write_outputs() in one compiled call (every part of the state is among
@@ -49,6 +57,7 @@ class Platform(_slave.ComponentSlave, component="Platform"):
             values = np.empty(len(_platform.OUTPUTS))
             model.step_into(state["x"], loads, h, x, acc, values)
             out[places] = values
+        self._refuse_below_seabed(model, x)
         return {"x": x, "acc": acc}
 
     def outputs(self, model, state, inputs, fresh_inputs=False):

@@ -450,6 +450,29 @@ def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str
                          prefix=f"case {case}: ")
     for inst, values in checked_sets(system, sets).items():
         params.setdefault(inst, {}).update(values)
+    return linked(system, params)
+
+
+# Parameters of two FMUs that are one quantity of the system: the seabed the line lies on is the
+# one the hull must stay above (the Platform has its own copy, so that it refuses the seabed in any
+# host; here it follows the Cable's, or the Cable the Platform's, whichever the user set).
+LINKED = ((("platform", "seabed_depth"), ("cable", "seabed_depth")),)
+
+
+def linked(system: ssp.System, params: dict[str, dict]) -> dict[str, dict]:
+    """params with each LINKED pair given one value: the one set (by the case or --set) copied to
+    the other; a SimulationError if both are set to different values."""
+    for a, b in LINKED:
+        if not all(inst in system.components for inst, _ in (a, b)):
+            continue
+        va, vb = params.get(a[0], {}).get(a[1]), params.get(b[0], {}).get(b[1])
+        if va is not None and vb is not None and not same_value(va, vb):
+            raise SimulationError(f"{a[0]}.{a[1]} = {va!r} and {b[0]}.{b[1]} = {vb!r}: they are one seabed; give "
+                                  f"them one value (a bare {a[1]}=VALUE sets both)")
+        if va is not None and vb is None:
+            params.setdefault(b[0], {})[b[1]] = va
+        elif vb is not None and va is None:
+            params.setdefault(a[0], {})[a[1]] = vb
     return params
 
 
@@ -502,8 +525,9 @@ def check_start(start: str, system: ssp.System, sets: list[str] | None, option: 
 
 def start_sets(start: str, case: str, sets: list[str] | None, stop_time=None, step=None, system_path=None) -> list[str]:
     """The --set items of a run that starts as `start` asks: "paper" (the initial pose, the
-    straight line) adds none; "equilibrium" the platform's equilibrium pose (platform.initial.*)
-    and cable.static_start=true (umpcosim.equilibrium; EquilibriumError if there is none)."""
+    straight line) adds none; "equilibrium" the platform's equilibrium pose (platform.initial.*),
+    cable.static_start=true and, unless one is given, rotor.ripple_ramp=EQUILIBRIUM_RIPPLE_RAMP
+    (umpcosim.equilibrium; EquilibriumError if there is none)."""
     sets = list(sets or ())
     if start == "paper":
         return sets
@@ -511,7 +535,14 @@ def start_sets(start: str, case: str, sets: list[str] | None, stop_time=None, st
     check_start(start, system, sets)
     from .equilibrium import find
     _system, eq = find(parameter_values(system, params), "--start equilibrium", Path(system.components["rotor"].source).stem)
-    return sets + eq.initial_sets() + ["cable.static_start=true"]
+    ramp = [] if "ripple_ramp" in params.get("rotor", {}) else [f"rotor.ripple_ramp={EQUILIBRIUM_RIPPLE_RAMP:g}"]
+    return sets + eq.initial_sets() + ["cable.static_start=true"] + ramp
+
+
+# The ripple's ramp (s) of a run started at the equilibrium (rotor.ripple_ramp, unless the case or
+# a --set gives one): its first 10 s then stay within 1 mm in X and 0.01 deg in roll of the start
+# (docs/physics.md section 9.5; tests/test_start_equilibrium.py)
+EQUILIBRIUM_RIPPLE_RAMP = 60.0
 
 
 def _angle_text(rad: float) -> str:

@@ -96,6 +96,9 @@ PLATFORM = [
     *vec3("rotor_location", "parameter", "m", "Rotor hub in the body frame", (0.6, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
     *vec3("fairlead_location", "parameter", "m", "Cable attachment point in the body frame (on the axis at the CB; Table 1's (0.25, 0, 0) is the literal_* cases)", (0.0, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
     P("top_node_mass", "kg", "Mass plus added mass of the cable's top node, carried by the platform (eq. 14); the default cable's value", 0.6257610597594363, minimum=0.0, maximum=1e6),
+    P("seabed_depth", "m", "Depth of the seabed below the surface (Y = -depth), the Cable's parameter of the same "
+      "name: a hull that starts or steps below it is refused (no hull-seabed contact is modelled)", 33.5,
+      minimum=0.0, maximum=1e5),
     P("initial.x", "m", "Initial X of the CB", 0.0, minimum=-1e6, maximum=1e6),
     P("initial.y", "m", "Initial Y of the CB", -13.5, minimum=-1e6, maximum=1e6),
     P("initial.z", "m", "Initial Z of the CB", 0.0, minimum=-1e6, maximum=1e6),
@@ -177,11 +180,17 @@ ROTOR = [
     P("rotor_speed", "rad/s", "Rotor speed at the reference speed (scales with U)", 0.823, minimum=0.0, maximum=1e4),
     Var("force_table", "parameter", "", "CSV file of time, thrust, torque at the reference speed, played periodically; empty = parametric", "", type="String"),
     Var("relative_inflow", "parameter", "", "Use the current minus the hub velocity as inflow (the paper ignores the hub velocity)", False, type="Boolean"),
+    Var("thrust_along_current", "parameter", "", "Apply the thrust along the current, inertial +X, at any attitude (the paper's "
+        "eq. 9 as printed) instead of along the shaft; the torque stays about the shaft", False, type="Boolean"),
+    P("ripple_ramp", "s", "Time (of water travel at the reference speed) over which the thrust and torque ripple "
+      "grows from 0 to its full amplitude (quintic smoothstep); 0 = full from the start. --start equilibrium "
+      "sets it; must be 0 with a force_table", 0.0, minimum=0.0, maximum=1e6),
     *vec3("shaft_axis", "input", "1", "Rotor shaft direction, unit vector, inertial", INPUT_STARTS["Rotor"]["shaft_axis"]),
     *vec3("hub_velocity", "input", "m/s", "Hub velocity, inertial", INPUT_STARTS["Rotor"]["hub_velocity"]),
     *vec3("angular_velocity", "input", "rad/s", "Platform angular velocity, inertial: turns the shaft axis "
           "over the coming step for the predicted moment (moment_next)", INPUT_STARTS["Rotor"]["angular_velocity"]),
-    *vec3("force", "output", "N", "Rotor force on the platform, thrust along the shaft axis, inertial"),
+    *vec3("force", "output", "N", "Rotor force on the platform, thrust along the shaft axis (or the current: "
+          "thrust_along_current), inertial"),
     *vec3("moment", "output", "N.m", "Rotor moment on the platform about the hub, torque about the shaft axis, inertial"),
     *vec3("force_mean", "output", "N", "Mean of force over the last step (trapezoidal); at t0 the initial force"),
     *vec3("moment_mean", "output", "N.m", "Mean of moment over the last step (trapezoidal); at t0 the initial moment"),

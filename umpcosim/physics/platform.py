@@ -20,7 +20,8 @@ the declared ranges, from_parameters refuses (PlatformError, a ValueError naming
 parameters): a mass <= 0 (net_buoyancy too large); principal moments of inertia that no body
 has (one larger than the sum of the other two); a rotor hub inside the hull; a hull or rotor
 hub that starts above the sea surface (the buoyancy is that of the whole displaced volume, the
-rotor's loads those of a submerged rotor); a mass matrix that is not positive definite. A
+rotor's loads those of a submerged rotor); a hull that starts below the seabed (no hull-seabed
+contact is modelled: the Platform FMU also refuses a step that ends there, below_seabed); a mass matrix that is not positive definite. A
 fairlead or CG inside or outside the hull is accepted (an attachment on the axis, a bridle or a
 strut; ballast below the hull).
 """
@@ -63,9 +64,15 @@ def _check_layout(p: dict, r_rotor: np.ndarray) -> None:
             f"|rotor_location.y| >= {0.5 * length:.10g} m")
     roll, pitch, y0 = p["initial.roll"], p["initial.pitch"], p["initial.y"]
     r = rotation_entries(roll, p["initial.yaw"], pitch)
-    axis_y = r[4]                                   # Y component of the hull axis (body y)
-    top = 0.5 * length * abs(axis_y) + radius * math.sqrt(max(0.0, 1.0 - axis_y * axis_y))
+    top = hull_reach(length, radius, roll, p["initial.yaw"], pitch)
     pose = f"initial.roll = {roll:.10g} rad, initial.pitch = {pitch:.10g} rad"
+    depth = p["seabed_depth"]
+    if y0 - top < -depth:
+        raise PlatformError(
+            f"initial.y = {y0:.10g} m puts the bottom of the hull at Y = {y0 - top:.10g} m, below the seabed "
+            f"(seabed_depth = {depth:.10g} m, Y = {-depth:.10g} m; the model has no hull-seabed contact): with "
+            f"length = {length:.10g} m, diameter = {p['diameter']:.10g} m, {pose}, initial.y must be "
+            f">= {top - depth:.10g} m")
     if y0 + top > 0.0:
         raise PlatformError(
             f"initial.y = {y0:.10g} m puts the top of the hull at Y = {y0 + top:.10g} m, above the sea surface "
@@ -78,6 +85,15 @@ def _check_layout(p: dict, r_rotor: np.ndarray) -> None:
             f"(Y = 0; the rotor's loads are those of a submerged rotor): with rotor_location = "
             f"({r_rotor[0]:.10g}, {r_rotor[1]:.10g}, {r_rotor[2]:.10g}) m, {pose}, initial.y must be "
             f"<= {-hub:.10g} m")
+
+
+@njit(cache=True)
+def hull_reach(length, radius, roll, yaw, pitch):
+    """How far (m) the hull, a cylinder of `length` and `radius` about body y through the CB,
+    reaches above and below the CB in Y at this attitude: half its axis's vertical extent plus
+    its rim's, (length/2)|a_Y| + radius sqrt(1 - a_Y^2), a_Y the Y component of body y."""
+    axis_y = rotation_entries(roll, yaw, pitch)[4]
+    return 0.5 * length * abs(axis_y) + radius * math.sqrt(max(0.0, 1.0 - axis_y * axis_y))
 
 
 def point_mass_matrix(mass: float, r: np.ndarray) -> np.ndarray:
@@ -328,6 +344,17 @@ class PlatformModel:
     m_inv: np.ndarray       # (M_RB + M_A + M_1*)^-1
     initial: np.ndarray
     strips: np.ndarray      # strip centres y_j (m)
+    seabed_depth: float = math.inf
+
+    def below_seabed(self, state: np.ndarray) -> str | None:
+        """Why a state is refused, when the bottom of the hull (hull_reach) is below the seabed
+        (Y < -seabed_depth; the model has no hull-seabed contact); None when it is clear of it."""
+        bottom = state[1] - hull_reach(self.length, 0.5 * self.diameter, state[3], state[4], state[5])
+        if not bottom < -self.seabed_depth:
+            return None
+        return (f"the bottom of the hull reached Y = {bottom:.4f} m (the CB at Y = {state[1]:.4f} m), below the seabed "
+                f"at Y = {-self.seabed_depth:.10g} m (seabed_depth); the model has no hull-seabed contact "
+                f"(net_buoyancy = {self.net_buoyancy:.10g} N)")
 
     @classmethod
     def from_parameters(cls, p: dict) -> "PlatformModel":
@@ -356,7 +383,8 @@ class PlatformModel:
                    mass=mass, weight=mass * g, net_buoyancy=n, r_g=r_g, r_rotor=vec("rotor_location"),
                    r_fairlead=r_c, cd_normal=p["cd_normal"], cd_axial=p["cd_axial"],
                    spin_damping=p["spin_damping"], m_body=m_body, m_added=m_added,
-                   m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]))
+                   m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]),
+                   seabed_depth=p["seabed_depth"])
 
     @cached_property
     def kernel_parameters(self) -> np.ndarray:

@@ -154,7 +154,7 @@ def shaft_inflow(current: float, hub_velocity, axis, relative: bool) -> float:
 
 
 # The rotor's constants, packed for the compiled step (RotorModel.kernel_parameters)
-K_U, K_UREF, K_T0, K_Q0, K_AT, K_AQ, K_F, K_PHQ, K_REL, K_TABLE, K_SIZE = range(11)
+K_U, K_UREF, K_T0, K_Q0, K_AT, K_AQ, K_F, K_PHQ, K_REL, K_TABLE, K_ALONG, K_RAMP, K_SIZE = range(13)
 
 
 @njit(cache=True)
@@ -178,9 +178,34 @@ def _loads_kernel(k, table, travel, inflow):
         torque = np.interp(tt, table[:, 0], table[:, 2])
     else:
         phase = 2.0 * math.pi * k[K_F] * tau
-        thrust = k[K_T0] * (1.0 + k[K_AT] * math.sin(phase))
-        torque = k[K_Q0] * (1.0 + k[K_AQ] * math.sin(phase + k[K_PHQ]))
+        a_t, a_q = k[K_AT], k[K_AQ]
+        if k[K_RAMP] > 0.0 and tau < k[K_RAMP]:      # the ripple switched on smoothly (ripple_ramp)
+            f = ramp_factor(tau / k[K_RAMP])
+            a_t, a_q = a_t * f, a_q * f
+        thrust = k[K_T0] * (1.0 + a_t * math.sin(phase))
+        torque = k[K_Q0] * (1.0 + a_q * math.sin(phase + k[K_PHQ]))
     return scale * thrust, scale * torque
+
+
+@njit(cache=True)
+def ramp_factor(s):
+    """The ripple's share at the fraction s of its ramp: 0 for s <= 0, 1 for s >= 1, the quintic
+    smoothstep 10 s^3 - 15 s^4 + 6 s^5 between (its value, slope and curvature continuous at both
+    ends, so that the ramp's start and end excite no transient of their own)."""
+    if not s > 0.0:
+        return 0.0
+    if s >= 1.0:
+        return 1.0
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+@njit(cache=True)
+def _thrust_direction(k, a0, a1, a2):
+    """The direction of the thrust: the unit shaft axis a, or with thrust_along_current the
+    current's, inertial +X (the paper's eq. 9 as printed)."""
+    if k[K_ALONG] > 0.0:
+        return 1.0, 0.0, 0.0
+    return a0, a1, a2
 
 
 @njit(cache=True)
@@ -249,10 +274,12 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, dv, out):
     t1, q1 = _loads_kernel(k, table, s1, u1)
     t2, q2 = _loads_kernel(k, table, s2, u2)
     fm, qm, fn, qn = 0.5 * (t0 + t1), 0.5 * (q0 + q1), 0.5 * (t1 + t2), 0.5 * (q1 + q2)
+    d0, d1, d2 = _thrust_direction(k, a0, a1, a2)
+    e0, e1, e2 = _thrust_direction(k, b0, b1, b2)
     out[0] = s1
-    out[1], out[2], out[3] = fm * a0, fm * a1, fm * a2
+    out[1], out[2], out[3] = fm * d0, fm * d1, fm * d2
     out[4], out[5], out[6] = qm * a0, qm * a1, qm * a2
-    out[7], out[8], out[9] = fn * b0, fn * b1, fn * b2
+    out[7], out[8], out[9] = fn * e0, fn * e1, fn * e2
     out[10], out[11], out[12] = qn * b0, qn * b1, qn * b2
 
 
@@ -283,7 +310,8 @@ def outputs_kernel(k, table, travel, axis, hub, speed0, out):
     a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
     u = _inflow_kernel(k[K_U], hub[0], hub[1], hub[2], a0, a1, a2, k[K_REL] > 0.0)
     thrust, torque = _loads_kernel(k, table, travel, u)
-    out[0], out[1], out[2] = thrust * a0, thrust * a1, thrust * a2
+    d0, d1, d2 = _thrust_direction(k, a0, a1, a2)
+    out[0], out[1], out[2] = thrust * d0, thrust * d1, thrust * d2
     out[3], out[4], out[5] = torque * a0, torque * a1, torque * a2
     out[6], out[7] = thrust, torque
     out[8] = torque * speed0 * u / k[K_UREF]
@@ -318,6 +346,8 @@ class RotorModel:
     current: float
     relative_inflow: bool
     table: np.ndarray | None
+    thrust_along_current: bool = False
+    ripple_ramp: float = 0.0
 
     @classmethod
     def from_parameters(cls, p: dict, resources: str | Path | None = None) -> "RotorModel":
@@ -325,10 +355,15 @@ class RotorModel:
         name = str(p.get("force_table", "") or "").strip()
         if name:
             table = read_force_table(table_file("force_table", name, resources))
+        ramp = float(p["ripple_ramp"])
+        if table is not None and ramp > 0.0:
+            raise RotorError(f"ripple_ramp = {ramp:g} s ramps the parametric ripple; with force_table = {name!r} it "
+                             f"must be 0 (a table has no ripple amplitude to ramp)")
         return cls(u_ref=p["reference_speed"], thrust0=p["mean_thrust"], torque0=p["mean_torque"],
                    thrust_ripple=p["thrust_ripple"], torque_ripple=p["torque_ripple"],
                    frequency=p["ripple_frequency"], phase_q=p["ripple_phase"], speed0=p["rotor_speed"],
-                   current=p["current_speed"], relative_inflow=bool(p["relative_inflow"]), table=table)
+                   current=p["current_speed"], relative_inflow=bool(p["relative_inflow"]), table=table,
+                   thrust_along_current=bool(p["thrust_along_current"]), ripple_ramp=ramp)
 
     def loads(self, travel: float, inflow: float) -> tuple[float, float]:
         """Thrust (N) and torque (N.m) after the water has travelled `travel` (m) past the rotor
@@ -343,6 +378,8 @@ class RotorModel:
         k[:K_TABLE] = (self.current, self.u_ref, self.thrust0, self.torque0, self.thrust_ripple, self.torque_ripple,
                        self.frequency, self.phase_q, 1.0 if self.relative_inflow else 0.0)
         k[K_TABLE] = 0.0 if self.table is None else 1.0
+        k[K_ALONG] = 1.0 if self.thrust_along_current else 0.0
+        k[K_RAMP] = self.ripple_ramp
         return k
 
     @cached_property
