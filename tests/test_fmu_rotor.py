@@ -158,3 +158,74 @@ def test_with_relative_inflow_the_inflow_follows_an_accelerating_hub():
     a2 = still.step(0.0, axis, np.zeros(3), h, np.zeros(3), np.zeros(3))
     for k in ("force_mean", "force_next", "moment_mean", "moment_next"):
         np.testing.assert_array_equal(a1[k], a2[k])
+
+
+def _tilted_axis(yaw, pitch):
+    """R e_x and R for R = R_y(yaw) R_z(pitch) (roll 0), multiplied out by hand."""
+    cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+    r = np.array([[cy * cp, -cy * sp, sy], [sp, cp, 0.0], [-sy * cp, sy * sp, cy]])
+    return r[:, 0], r
+
+
+@pytest.mark.parametrize("along", [False, True], ids=["shaft", "current"])
+def test_thrust_direction_for_a_tilted_body_under_both_laws(built, along):
+    """A body turned by 20 deg about its long axis and pitched by 10 deg: under the shaft law
+    the thrust in the body frame is (T, 0, 0); under thrust_along_current (eq. 9 as printed,
+    f = C_EB (T, 0, 0)) it is T times the first row of R, (cos y cos p, -cos y sin p, sin y),
+    and inertial +X. The thrust's size (the cosine law) and the torque about the shaft are
+    the same under both."""
+    axis, r = _tilted_axis(np.radians(20.0), np.radians(10.0))
+    out = _steady(built["Rotor"], {"thrust_along_current": along}, axis)
+    c = axis[0]                                         # cos of the angle between shaft and current
+    thrust = 181.0 * c * c
+    assert out["thrust"] == pytest.approx(thrust, rel=1e-12)
+    body = r.T @ out["force"]
+    cy, sy, cp, sp = np.cos(np.radians(20.0)), np.sin(np.radians(20.0)), np.cos(np.radians(10.0)), np.sin(np.radians(10.0))
+    expected = thrust * (np.array([cy * cp, -cy * sp, sy]) if along else np.array([1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(body, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["force"], thrust * (np.array([1.0, 0.0, 0.0]) if along else axis), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["force_mean"], out["force"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["moment"], 148.0 * c * c * axis, rtol=0, atol=1e-12)
+
+
+def test_thrust_along_current_stays_along_x_while_the_shaft_turns():
+    """The next step's mean force under thrust_along_current is along +X whatever the turn
+    (the shaft's predicted turning changes only its size, through the inflow), the moment along
+    the turned axis."""
+    from umpcosim.physics import interface
+    from umpcosim.physics.rotor import RotorModel
+    p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0, thrust_along_current=True)
+    m = RotorModel.from_parameters(p)
+    h = 0.05
+    s = m.step(0.0, np.array([1.0, 0.0, 0.0]), np.zeros(3), h, np.array([0.0, 3.0, 0.0]))
+    c1, c2 = np.cos(3.0 * h), np.cos(6.0 * h)
+    np.testing.assert_allclose(s["force_next"], [0.5 * 181.0 * (c1 ** 2 + c2 ** 2), 0.0, 0.0], rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(s["moment_next"], 0.5 * 148.0 * (c1 ** 2 + c2 ** 2) * np.array([c1, 0.0, -np.sin(3.0 * h)]),
+                               rtol=1e-13, atol=1e-12)
+
+
+def test_ripple_ramp_is_the_quintic_smoothstep(built):
+    """With ripple_ramp = R the ripple's amplitude grows as 10 s^3 - 15 s^4 + 6 s^5, s = t/R (the
+    current at the reference speed: the travel's time is t), and is full from t = R on; the mean
+    loads are there from the start."""
+    ramp, f = 4.0, 0.262
+    params = {"ripple_ramp": ramp, "thrust_ripple": 0.2, "torque_ripple": 0.1}
+    t, x = series(built["Rotor"], params, 8.0)
+    s = np.clip(t / ramp, 0.0, 1.0)
+    share = s ** 3 * (10 - 15 * s + 6 * s ** 2)
+    phase = np.sin(2 * np.pi * f * t)
+    np.testing.assert_allclose(x[:, 0], 181.0 * (1 + 0.2 * share * phase), rtol=1e-12)
+    np.testing.assert_allclose(x[:, 1], 148.0 * (1 + 0.1 * share * phase), rtol=1e-12)
+    _, full = series(built["Rotor"], {"thrust_ripple": 0.2, "torque_ripple": 0.1}, 8.0)
+    np.testing.assert_allclose(x[t >= ramp, :2], full[t >= ramp, :2], rtol=1e-14)
+
+
+def test_ripple_ramp_with_a_force_table_is_refused(tmp_path):
+    from umpcosim.physics import interface
+    from umpcosim.physics.rotor import RotorError, RotorModel
+    path = tmp_path / "t.csv"
+    path.write_text("0,180,150\n1,190,140\n")
+    p = dict(interface.parameters(interface.ROTOR), force_table=str(path), ripple_ramp=10.0)
+    with pytest.raises(RotorError, match=r"ripple_ramp = 10 s .*force_table = .* must be 0"):
+        RotorModel.from_parameters(p)
+    assert RotorModel.from_parameters(dict(p, ripple_ramp=0.0)).table is not None

@@ -248,7 +248,7 @@ def check_pose(params: dict[str, dict], eq: Equilibrium) -> None:
     try:
         CoupledSystem(p)
     except ValueError as e:
-        raise EquilibriumError(f"no equilibrium under water: {e}") from None
+        raise EquilibriumError(f"no equilibrium clear of the sea surface and the seabed: at the equilibrium pose, {e}") from None
 
 
 def find(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> tuple[CoupledSystem, Equilibrium]:

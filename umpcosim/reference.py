@@ -210,6 +210,9 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                         if strain > EPS_MAX:           # as Cable.fmu: the line has left the model's range
                             raise StepFailure(f"reference: cable strain {strain:.3g} exceeds {EPS_MAX:g} at "
                                               f"t = {times[k + j]:g} s")
+                        below = system.platform.below_seabed(sol.y[:12, j])
+                        if below is not None:          # as Platform.fmu: no hull-seabed contact in the model
+                            raise StepFailure(f"reference at t = {times[k + j]:g} s: {below}")
                         row = system.output_row(sol.y[:, j])
                         rec.add(times[k + j], np.array([row[c] for c in columns]))
                     y = sol.y[:, -1]
