@@ -402,15 +402,22 @@ def test_run_refuses_an_anchor_below_the_seabed_at_t0(tmp_path):
 
 @pytest.mark.fmu
 @pytest.mark.parametrize("sets, unit, names", [
-    (["cable.seabed_depth=20", "cable.anchor.y=-20", "platform.initial.y=-25"], "cable",
-     ("fairlead.y = -25 m", "seabed_depth = 20 m")),
+    # the fairlead on a strut below the hull, so that the hull is clear of the seabed and the line's top is not
+    (["cable.seabed_depth=20", "cable.anchor.y=-20", "platform.initial.y=-16", "platform.fairlead_location.y=-5"],
+     "cable", ("fairlead.y = -21 m", "seabed_depth = 20 m")),
     (["cable.anchor.x=50"], "cable", ("length = 20 m", "from the anchor at (50, -33.5, 0) m")),
     # the platform's refusal leaves its outputs unset (a zero shaft axis, a fairlead at 0): the
     # master names the platform, not the rotor or cable that saw those
     (["platform.rotor_location.x=0.1"], "platform", ("rotor_location = (0.1, 0, 0) m", "inside the hull")),
     (["platform.initial.y=-2"], "platform", ("initial.y = -2 m", "above the sea surface")),
+    (["platform.initial.y=-31"], "platform", ("initial.y = -31 m", "bottom of the hull at Y = -34.5 m",
+                                              "below the seabed (seabed_depth = 33.5 m", "initial.y must be >= -30 m")),
+    # the Cable's seabed is the Platform's (runner.linked): 1 m deeper, that pose is clear of it
+    (["cable.seabed_depth=32", "cable.anchor.y=-32", "platform.initial.y=-28.51"], "platform",
+     ("initial.y = -28.51 m", "seabed_depth = 32 m", "initial.y must be >= -28.5 m")),
     (["platform.inertia.yy=20000"], "platform", ("inertia.yy = 20000 kg.m2",)),
-], ids=["fairlead-below-seabed", "out-of-reach", "rotor-in-hull", "hull-above-surface", "inertia"])
+], ids=["fairlead-below-seabed", "out-of-reach", "rotor-in-hull", "hull-above-surface", "hull-below-seabed",
+        "hull-below-the-cables-seabed", "inertia"])
 def test_run_refuses_at_t0_naming_the_unit_and_the_variables(tmp_path, sets, unit, names):
     from umpcosim.master import SimulationError
     from umpcosim.runner import run_case
@@ -432,8 +439,27 @@ def test_cli_prints_one_line_and_exits_2(tmp_path, capsys):
 
 
 @pytest.mark.fmu
-@pytest.mark.parametrize("sets", [[], ["cable.anchor.y=-22", "cable.seabed_depth=22"]], ids=["default", "slack"])
+@pytest.mark.parametrize("sets", [[], ["cable.anchor.y=-22", "cable.seabed_depth=22"],
+                                  ["platform.initial.y=-29.999"], ["seabed_depth=32", "cable.anchor.y=-32",
+                                                                   "platform.initial.y=-28.499"]],
+                         ids=["default", "slack", "hull-1mm-above-the-seabed", "hull-1mm-above-a-shallower-seabed"])
 def test_legitimate_setups_still_initialise(tmp_path, sets):
     from umpcosim.runner import run_case
     s = run_case(sets=sets, stop_time=0.1, plots=False, out=tmp_path, progress=False)
     assert s["stop_time"] == pytest.approx(0.1)
+
+
+def test_the_platforms_seabed_follows_the_cables_and_a_contradiction_is_refused():
+    """The Platform's seabed_depth is the Cable's (runner.linked): set on either, both get it; set
+    on both to different values, the run is refused naming both."""
+    from umpcosim import runner
+    from umpcosim.master import SimulationError
+    system = runner.ssp.read_ssd(runner.SSP_DIR)
+    for sets in (["cable.seabed_depth=40"], ["platform.seabed_depth=40"], ["seabed_depth=40"]):
+        p = runner.overrides(system, runner.DEFAULT_CASE, sets)
+        assert p["platform"]["seabed_depth"] == 40.0 and p["cable"]["seabed_depth"] == 40.0, sets
+    assert "seabed_depth" not in runner.overrides(system, runner.DEFAULT_CASE, None).get("platform", {})
+    with pytest.raises(SimulationError) as err:
+        runner.overrides(system, runner.DEFAULT_CASE, ["platform.seabed_depth=30", "cable.seabed_depth=31"])
+    assert str(err.value) == ("platform.seabed_depth = 30.0 and cable.seabed_depth = 31.0: they are one seabed; "
+                              "give them one value (a bare seabed_depth=VALUE sets both)")

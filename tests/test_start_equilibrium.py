@@ -177,3 +177,93 @@ def test_equilibrium_start_settles_where_the_paper_start_does(tmp_path):
     assert abs(a["platform.roll"] - b["platform.roll"]) < np.radians(0.005)
     assert abs(a["platform.pitch"] - b["platform.pitch"]) < np.radians(0.01)
     assert abs(a["cable.top_tension"] - b["cable.top_tension"]) < 1.0
+
+
+def test_equilibrium_start_is_quiet_for_its_first_10_s(tmp_path):
+    """--start equilibrium ramps the ripple in (rotor.ripple_ramp = runner.EQUILIBRIUM_RIPPLE_RAMP):
+    over the first 10 s the CB stays within 1 mm in X and the roll within 0.01 deg of the start
+    (switched on at once, the ripple moved X by 63 mm and roll by 0.42 deg in that time)."""
+    out = tmp_path / "quiet"
+    assert main(["run", "--start", "equilibrium", "--stop-time", "10", "--no-plots", "--out", str(out)]) == 0
+    table = rows(out)
+    x, roll = column(table, "platform.x"), column(table, "platform.roll")
+    assert np.abs(x - x[0]).max() <= 1e-3
+    assert np.degrees(np.abs(roll - roll[0]).max()) <= 0.01
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["parameters"]["rotor.ripple_ramp"] == runner.EQUILIBRIUM_RIPPLE_RAMP
+    # the ripple is there, ramped: its share at 10 s of 60 is 10 s^3 - 15 s^4 + 6 s^5 = 0.035
+    thrust, inflow = column(table, "rotor.thrust"), column(table, "rotor.inflow_speed")
+    ripple = thrust / (181.0 * (inflow / 0.514) ** 2) - 1.0
+    late = column(table, "time") > 9.0
+    assert 0.2 * 0.02 < np.abs(ripple[late]).max() <= 0.2 * 0.036
+
+
+def test_paper_start_has_its_ripple_from_t0(tmp_path):
+    """The paper start is as it was: no ramp (rotor.ripple_ramp 0), the full 20 % ripple at the
+    first peak (t = 1/(4 f_p) = 0.95 s)."""
+    out = tmp_path / "paper"
+    assert main(["run", "--stop-time", "2", "--no-plots", "--out", str(out)]) == 0
+    table = rows(out)
+    ripple = column(table, "rotor.thrust") / (181.0 * (column(table, "rotor.inflow_speed") / 0.514) ** 2) - 1.0
+    assert ripple.max() == pytest.approx(0.2, rel=1e-3)
+    assert json.loads((out / "summary.json").read_text())["parameters"]["rotor.ripple_ramp"] == 0.0
+    assert not any("ripple_ramp" in s for s in json.loads((out / "run.json").read_text())["settings"]["sets"])
+
+
+def test_a_sinking_hull_stops_the_run_at_the_seabed(tmp_path, capsys):
+    """platform.net_buoyancy = -500 N sinks the hull: the run stops with one line naming the
+    seabed when the hull's bottom passes it (exit status 1, results so far kept, summary failed)."""
+    out = tmp_path / "sink"
+    assert main(["run", "--set", "platform.net_buoyancy=-500", "--stop-time", "120", "--no-plots",
+                 "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("umpcosim: error: platform at t = "), err
+    assert "below the seabed at Y = -33.5 m (seabed_depth)" in err[0] and "no hull-seabed contact" in err[0]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and 5.0 < summary["stopped_at"] < 120.0
+    table = rows(out)
+    y, roll, pitch = column(table, "platform.y"), column(table, "platform.roll"), column(table, "platform.pitch")
+    # the bottom of the hull (length 7 m, diameter 0.5 m) in every recorded row is above the seabed
+    axis_y = np.cos(roll) * np.cos(pitch)               # Y of body y: R_y(yaw) R_z(pitch) R_x(roll) e_y
+    bottom = y - 3.5 * np.abs(axis_y) - 0.25 * np.sqrt(1.0 - axis_y ** 2)
+    assert bottom.min() >= -33.5 and bottom[-1] < -33.3
+
+
+def test_modes_refuses_an_equilibrium_below_the_seabed(tmp_path, capsys):
+    """A 32 m line lets the platform settle with its hull's bottom at -34.8 m, below the seabed
+    at -33.5 m: refused in one line (exit status 2); at 130 N the hull settles 5.5 cm above the
+    seabed, accepted (its bottom within a few mm of Y_CB - 3.5 m at a small roll)."""
+    assert main(["modes", "--set", "cable.length=32", "--set", "platform.net_buoyancy=100",
+                 "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no equilibrium clear of the sea surface and the seabed" in err[0], err
+    assert "bottom of the hull at Y = -34.8" in err[0] and "seabed_depth = 33.5 m" in err[0]
+    assert main(["modes", "--set", "cable.length=32", "--set", "platform.net_buoyancy=130",
+                 "--out", str(tmp_path / "above")]) == 0
+    y = json.loads((tmp_path / "above" / "modes.json").read_text())["equilibrium"]["pose"]["y"]
+    assert -33.5 < y - 3.5 < -33.4
+
+
+@pytest.mark.parametrize("along", [True, False], ids=["eq9-along-current", "shaft"])
+def test_literal_attachment_weathervanes_only_under_eq9(tmp_path, along):
+    """With the line at Table 1's (0.25, 0, 0) and the thrust along the current (eq. 9 as printed)
+    the equilibrium is stable (modes) and a run from it, ripple off, keeps its heading; the thrust
+    along the shaft (the default) from that pose turns the body away by more than 90 deg in 40 s,
+    and its own equilibrium is unstable."""
+    case, law = "literal_n1000_u0514", f"rotor.thrust_along_current={'true' if along else 'false'}"
+    system = runner.ssp.read_ssd(runner.SSP_DIR)
+    eq9 = runner.parameter_values(system, runner.overrides(system, case, ["rotor.thrust_along_current=true"]))
+    _s, eq = equilibrium.find(eq9)
+    assert np.degrees(eq.pose[4]) == pytest.approx(-1.88, abs=0.01)      # yaw
+    assert np.degrees(eq.pose[5]) == pytest.approx(-0.763, abs=0.001)    # pitch: not the paper's zero
+    sets = [law, "rotor.thrust_ripple=0", "rotor.torque_ripple=0", "cable.static_start=true", *eq.initial_sets()]
+    out = tmp_path / "run"
+    assert main(["run", "--case", case, *sum((["--set", s] for s in sets), []), "--stop-time", "40",
+                 "--output-interval", "0.5", "--no-plots", "--out", str(out)]) == 0
+    yaw = np.degrees(column(rows(out), "platform.yaw"))
+    if along:
+        assert np.abs(yaw - yaw[0]).max() < 1e-3
+    else:
+        assert np.abs(yaw - yaw[0]).max() > 90.0
+    assert main(["modes", "--case", case, "--set", law, "--out", str(tmp_path / "modes")]) == 0
+    assert json.loads((tmp_path / "modes" / "modes.json").read_text())["stable"] is along
