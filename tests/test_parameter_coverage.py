@@ -46,6 +46,13 @@ EXERCISED: dict[tuple[str, str], str] = {
         "current_speed", "reference_speed", "mean_thrust", "mean_torque", "thrust_ripple", "torque_ripple",
         "ripple_frequency", "ripple_phase", "rotor_speed")},
     ("Rotor", "force_table"): "tests/test_fmu_rotor.py::test_csv_table_reproduced_exactly_at_its_sample_points",
+    # the thrust's direction in the body frame of a tilted body by hand, under both laws
+    ("Rotor", "thrust_along_current"):
+        "tests/test_fmu_rotor.py::test_thrust_direction_for_a_tilted_body_under_both_laws",
+    # the thrust and torque through the ramp against the quintic smoothstep written out
+    ("Rotor", "ripple_ramp"): "tests/test_fmu_rotor.py::test_ripple_ramp_is_the_quintic_smoothstep",
+    # the refused initial pose at a seabed moved (with the Cable's) against the hull's reach by hand
+    ("Platform", "seabed_depth"): "tests/test_init_checks.py::test_run_refuses_at_t0_naming_the_unit_and_the_variables",
     ("Rotor", "relative_inflow"):
         "tests/test_fmu_rotor.py::test_relative_inflow_is_the_current_minus_the_hub_velocity_along_the_shaft",
     **{("Turbine", n): STEADY for n in (
