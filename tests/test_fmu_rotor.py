@@ -172,12 +172,13 @@ def test_thrust_direction_for_a_tilted_body_under_both_laws(built, along):
     """A body turned by 20 deg about its long axis and pitched by 10 deg: under the shaft law
     the thrust in the body frame is (T, 0, 0); under thrust_along_current (eq. 9 as printed,
     f = C_EB (T, 0, 0)) it is T times the first row of R, (cos y cos p, -cos y sin p, sin y),
-    and inertial +X. The thrust's size (the cosine law) and the torque about the shaft are
-    the same under both."""
+    and inertial +X, at the zero-yaw size (the inflow is the current's along +X, not the cosine
+    law's along the shaft). The torque is about the shaft under both."""
     axis, r = _tilted_axis(np.radians(20.0), np.radians(10.0))
     out = _steady(built["Rotor"], {"thrust_along_current": along}, axis)
-    c = axis[0]                                         # cos of the angle between shaft and current
+    c = 1.0 if along else axis[0]                       # the inflow's share: cos(shaft, current) for the shaft law
     thrust = 181.0 * c * c
+    assert out["inflow_speed"] == pytest.approx(0.514 * c, rel=1e-14)
     assert out["thrust"] == pytest.approx(thrust, rel=1e-12)
     body = r.T @ out["force"]
     cy, sy, cp, sp = np.cos(np.radians(20.0)), np.sin(np.radians(20.0)), np.cos(np.radians(10.0)), np.sin(np.radians(10.0))
@@ -189,19 +190,20 @@ def test_thrust_direction_for_a_tilted_body_under_both_laws(built, along):
 
 
 def test_thrust_along_current_stays_along_x_while_the_shaft_turns():
-    """The next step's mean force under thrust_along_current is along +X whatever the turn
-    (the shaft's predicted turning changes only its size, through the inflow), the moment along
-    the turned axis."""
+    """Under thrust_along_current the shaft's predicted turning changes neither the thrust's
+    direction (+X) nor its size (the inflow is along +X): the next step's mean force is the
+    full 181 N along +X, its moment 148 N.m about the turned axis."""
     from umpcosim.physics import interface
     from umpcosim.physics.rotor import RotorModel
     p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0, thrust_along_current=True)
     m = RotorModel.from_parameters(p)
     h = 0.05
     s = m.step(0.0, np.array([1.0, 0.0, 0.0]), np.zeros(3), h, np.array([0.0, 3.0, 0.0]))
-    c1, c2 = np.cos(3.0 * h), np.cos(6.0 * h)
-    np.testing.assert_allclose(s["force_next"], [0.5 * 181.0 * (c1 ** 2 + c2 ** 2), 0.0, 0.0], rtol=1e-13, atol=1e-12)
-    np.testing.assert_allclose(s["moment_next"], 0.5 * 148.0 * (c1 ** 2 + c2 ** 2) * np.array([c1, 0.0, -np.sin(3.0 * h)]),
+    np.testing.assert_allclose(s["force_next"], [181.0, 0.0, 0.0], rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(s["moment_next"], 148.0 * np.array([np.cos(3.0 * h), 0.0, -np.sin(3.0 * h)]),
                                rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(s["force_mean"], [181.0, 0.0, 0.0], rtol=1e-13, atol=1e-12)
+    assert s["travel"] == pytest.approx(0.514 * h, rel=1e-14)
 
 
 def test_ripple_ramp_is_the_quintic_smoothstep(built):

@@ -180,8 +180,9 @@ ROTOR = [
     P("rotor_speed", "rad/s", "Rotor speed at the reference speed (scales with U)", 0.823, minimum=0.0, maximum=1e4),
     Var("force_table", "parameter", "", "CSV file of time, thrust, torque at the reference speed, played periodically; empty = parametric", "", type="String"),
     Var("relative_inflow", "parameter", "", "Use the current minus the hub velocity as inflow (the paper ignores the hub velocity)", False, type="Boolean"),
-    Var("thrust_along_current", "parameter", "", "Apply the thrust along the current, inertial +X, at any attitude (the paper's "
-        "eq. 9 as printed) instead of along the shaft; the torque stays about the shaft", False, type="Boolean"),
+    Var("thrust_along_current", "parameter", "", "The paper's eq. 9 as printed: the thrust along the current, inertial +X, at any "
+        "attitude, and the loads scaled by the inflow along +X, instead of along the shaft; the torque stays about "
+        "the shaft", False, type="Boolean"),
     P("ripple_ramp", "s", "Time (of water travel at the reference speed) over which the thrust and torque ripple "
       "grows from 0 to its full amplitude (quintic smoothstep); 0 = full from the start. --start equilibrium "
       "sets it; must be 0 with a force_table", 0.0, minimum=0.0, maximum=1e6),
@@ -199,7 +200,7 @@ ROTOR = [
     Var("thrust", "output", "N", "Thrust"),
     Var("torque", "output", "N.m", "Shaft torque"),
     Var("power", "output", "W", "Shaft power, torque times rotor speed"),
-    Var("inflow_speed", "output", "m/s", "Inflow along the shaft used for the loads (current, or current minus hub velocity, projected on the shaft axis)"),
+    Var("inflow_speed", "output", "m/s", "Inflow along the shaft used for the loads (current, or current minus hub velocity, projected on the shaft axis; on +X with thrust_along_current)"),
 ]
 
 

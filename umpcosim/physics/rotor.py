@@ -10,7 +10,11 @@ projected on the unit shaft axis e; only that component drives the rotor (the co
 shaft turned by gamma from the current sees U cos(gamma)), and a flow from behind reverses the
 loads. The thrust acts along the shaft, T e, at the hub; the torque about it, Q e. With the
 shaft along the current (e = +X, no relative inflow) this is the paper's eq. 9: T(t) along +X
-scaled by (U/U0)^2, the ripple frequency f_p U/U0. Power = Q * rotor speed, rotor speed =
+scaled by (U/U0)^2, the ripple frequency f_p U/U0. With thrust_along_current the rotor is eq. 9
+as printed at any attitude: e is replaced by +X for the thrust's direction and for the inflow
+(so T and Q are the zero-yaw loads, scaled by the inflow along X alone), the torque stays about
+the shaft. With ripple_ramp R > 0 the ripple amplitudes a_T, a_Q are multiplied by
+ramp_factor(tau/R), growing from 0 to 1 over tau in [0, R]. Power = Q * rotor speed, rotor speed =
 Omega0 u_a/U0. Besides the loads at the end of a step the rotor gives their means over that
 step and over the next one (trapezoidal), for the platform to hold over its own step.
 
@@ -201,8 +205,10 @@ def ramp_factor(s):
 
 @njit(cache=True)
 def _thrust_direction(k, a0, a1, a2):
-    """The direction of the thrust: the unit shaft axis a, or with thrust_along_current the
-    current's, inertial +X (the paper's eq. 9 as printed)."""
+    """The direction of the thrust, and the one the inflow is taken along: the unit shaft axis
+    a, or with thrust_along_current the current's, inertial +X (the paper's eq. 9 as printed:
+    f = C_EB (T, 0, 0), T the loads at zero yaw whatever the attitude, scaled by the inflow
+    along X alone)."""
     if k[K_ALONG] > 0.0:
         return 1.0, 0.0, 0.0
     return a0, a1, a2
@@ -267,7 +273,12 @@ def step_kernel(k, table, travel, axis, hub, h, w, dw, dv, out):
         out[:13] = math.nan
         return
     a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
-    u0, u1, u2, b0, b1, b2 = _inflows_kernel(k[K_U], k[K_REL] > 0.0, (a0, a1, a2), hub, dv, w, dw, h)
+    if k[K_ALONG] > 0.0:     # eq. 9 as printed: the rotor as if its axis were the current's, +X
+        u0, u1, u2, _, _, _ = _inflows_kernel(k[K_U], k[K_REL] > 0.0, (1.0, 0.0, 0.0), hub, dv,
+                                              np.full(3, math.nan), dw, h)
+        b0, b1, b2, _, _, _ = _ahead_kernel(a0, a1, a2, w, dw, h)     # the torque's axis, turning
+    else:
+        u0, u1, u2, b0, b1, b2 = _inflows_kernel(k[K_U], k[K_REL] > 0.0, (a0, a1, a2), hub, dv, w, dw, h)
     s1 = travel + 0.5 * (u0 + u1) * h
     s2 = s1 + 0.5 * (u1 + u2) * h
     t0, q0 = _loads_kernel(k, table, travel, u0)
@@ -308,9 +319,9 @@ def outputs_kernel(k, table, travel, axis, hub, speed0, out):
         out[:] = math.nan
         return norm
     a0, a1, a2 = axis[0] / norm, axis[1] / norm, axis[2] / norm
-    u = _inflow_kernel(k[K_U], hub[0], hub[1], hub[2], a0, a1, a2, k[K_REL] > 0.0)
-    thrust, torque = _loads_kernel(k, table, travel, u)
     d0, d1, d2 = _thrust_direction(k, a0, a1, a2)
+    u = _inflow_kernel(k[K_U], hub[0], hub[1], hub[2], d0, d1, d2, k[K_REL] > 0.0)
+    thrust, torque = _loads_kernel(k, table, travel, u)
     out[0], out[1], out[2] = thrust * d0, thrust * d1, thrust * d2
     out[3], out[4], out[5] = torque * a0, torque * a1, torque * a2
     out[6], out[7] = thrust, torque
