@@ -236,8 +236,9 @@ def test_modes_refuses_an_equilibrium_below_the_seabed(tmp_path, capsys):
     assert main(["modes", "--set", "cable.length=32", "--set", "platform.net_buoyancy=100",
                  "--out", str(tmp_path / "m")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "no equilibrium clear of the sea surface and the seabed" in err[0], err
-    assert "bottom of the hull at Y = -34.8" in err[0] and "seabed_depth = 33.5 m" in err[0]
+    assert len(err) == 1 and err[0].startswith("umpcosim: error: no equilibrium clear of the seabed: "), err
+    assert "bottom of its hull at Y = -34.8" in err[0] and "below the seabed at Y = -33.5 m" in err[0]
+    assert "more net buoyancy (platform.net_buoyancy = 100 N)" in err[0]
     assert main(["modes", "--set", "cable.length=32", "--set", "platform.net_buoyancy=130",
                  "--out", str(tmp_path / "above")]) == 0
     y = json.loads((tmp_path / "above" / "modes.json").read_text())["equilibrium"]["pose"]["y"]

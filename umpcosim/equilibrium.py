@@ -24,7 +24,9 @@ import numpy as np
 from scipy.optimize import root
 
 from .errors import SimulationError
+from .physics import interface
 from .physics.cable import EPS_MAX
+from .physics.platform import hull_reach
 from .physics.statics import StaticsError, static_shape
 from .reference import CoupledSystem
 
@@ -241,14 +243,23 @@ def solve(system: CoupledSystem) -> Equilibrium:
 
 
 def check_pose(params: dict[str, dict], eq: Equilibrium) -> None:
-    """EquilibriumError unless the platform can start at the equilibrium pose (e.g. not above
-    the sea surface: a line too long for the depth lets the platform float up)."""
+    """EquilibriumError unless the platform can start at the equilibrium pose: not with its hull
+    below the seabed (a net buoyancy that holds up only part of the line), nor above the sea
+    surface (a line too long for the depth lets the platform float up)."""
+    plat = dict(interface.parameters(interface.PLATFORM), **params.get("platform", {}))
+    bottom = eq.pose[1] - hull_reach(plat["length"], 0.5 * plat["diameter"], *eq.pose[3:6])
+    if bottom < -plat["seabed_depth"]:
+        raise EquilibriumError(
+            f"no equilibrium clear of the seabed: the platform would settle with the bottom of its hull at "
+            f"Y = {bottom:.4f} m (its CB at Y = {eq.pose[1]:.4f} m), below the seabed at Y = "
+            f"{-plat['seabed_depth']:.10g} m (seabed_depth), and the model has no hull-seabed contact; give the "
+            f"platform more net buoyancy (platform.net_buoyancy = {plat['net_buoyancy']:.10g} N)")
     p = copy.deepcopy(params)
     p.setdefault("platform", {}).update({f"initial.{k}": float(v) for k, v in zip(POSE, eq.pose)})
     try:
         CoupledSystem(p)
     except ValueError as e:
-        raise EquilibriumError(f"no equilibrium clear of the sea surface and the seabed: at the equilibrium pose, {e}") from None
+        raise EquilibriumError(f"no equilibrium under water: {e}") from None
 
 
 def find(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> tuple[CoupledSystem, Equilibrium]:
