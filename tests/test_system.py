@@ -194,6 +194,48 @@ def test_every_recorded_row_is_one_consistent_snapshot(tmp_path, algorithm):
         np.testing.assert_array_equal(col[f"cable.shape[0].{a}"], col[f"platform.fairlead.{a}"], err_msg=a)
 
 
+def test_cosimulation_tracks_the_reference_with_the_thrust_along_the_current(tmp_path):
+    """rotor.thrust_along_current (eq. 9 as printed) in both: the reference's thrust is along +X
+    (no Y or Z component while the body turns), the co-simulation's within the Gauss-Seidel bounds
+    of it over the first 30 s (measured 0.056 / 0.17 / 0.004 cm, 0.0008 deg: about twice the shaft
+    law's, the platform holding the rotor force in its body frame over a step while the thrust
+    keeps its inertial direction)."""
+    from umpcosim.recording import TimeGrid
+    from umpcosim.reference import CoupledSystem, integrate
+    from umpcosim.runner import parameter_values, plan
+    sets = ["rotor.thrust_along_current=true"]
+    system, overrides, _ = plan("paper_n1000_u0514", sets, 30.0, None)
+    keep = [f"platform.{k}" for k in ("x", "y", "z", "roll", "pitch")] + [
+        "rotor.force.x", "rotor.force.y", "rotor.force.z", "rotor.thrust"]
+    r = integrate(CoupledSystem(parameter_values(system, overrides)), TimeGrid.make(0.0, 30.0, 0.05), rtol=1e-8,
+                  atol=1e-9, keep=keep)
+    reference = {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
+    assert np.all(reference["rotor.force.y"] == 0.0) and np.all(reference["rotor.force.z"] == 0.0)
+    np.testing.assert_allclose(reference["rotor.force.x"], reference["rotor.thrust"], rtol=0, atol=0)
+    assert np.degrees(np.abs(reference["platform.pitch"]).max()) > 0.1     # the shaft did turn away from +X
+    run_case("paper_n1000_u0514", sets, stop_time=30.0, out=tmp_path, plots=False, progress=False)
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    position, roll = BOUNDS["gauss-seidel"]
+    for name in ("platform.x", "platform.y", "platform.z"):
+        err = np.abs(data[:, header.index(name)] - reference[name]).max()
+        assert err < position, (name, err)
+    assert np.degrees(np.abs(data[:, header.index("platform.roll")] - reference["platform.roll"]).max()) < roll
+
+
+def test_the_reference_stops_at_the_seabed_as_the_platform_fmu_does(tmp_path):
+    """A sinking hull (net_buoyancy -500 N): the reference stops at the first row with the hull's
+    bottom below the seabed, as Platform.fmu refuses that step, keeping the rows before it."""
+    from umpcosim.errors import StepFailure
+    from umpcosim.reference import run_reference
+    with pytest.raises(StepFailure, match=r"reference at t = [0-9.]+ s: the bottom of the hull reached Y = -33\.5"):
+        run_reference("paper_n1000_u0514", ["platform.net_buoyancy=-500"], stop_time=20.0, out=tmp_path / "ref",
+                      plots=False, progress=False)
+    summary = json.loads((tmp_path / "ref" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "below the seabed" in summary["error"]
+    assert 8.0 < summary["stopped_at"] < 10.0
+
+
 def test_the_reference_refuses_an_overstretched_line_as_the_cable_fmu_does(tmp_path):
     """A thrust far beyond the line's strength stretches it past the strain limit: the reference
     stops there with the strain and the time, as Cable.fmu refuses that step, and keeps the rows
