@@ -24,8 +24,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # (file, text, replacement, what the bug is)
 MUTATIONS = [
-    ("umpcosim/runner.py", "        params.setdefault(inst, {}).update(values)\n    return params",
-     "        for k, v in values.items():\n            params.setdefault(inst, {}).setdefault(k, v)\n    return params",
+    ("umpcosim/runner.py", "        params.setdefault(inst, {}).update(values)\n    return linked(system, params)",
+     "        for k, v in values.items():\n            params.setdefault(inst, {}).setdefault(k, v)\n"
+     "    return linked(system, params)",
      "--set loses to a value the case sets"),
     ("umpcosim/physics/interface.py", "0.514, minimum=0.0, maximum=10.0, positive=True),",
      "0.514, minimum=0.0, maximum=10.0, positive=False),", "reference_speed range includes 0"),
@@ -68,8 +69,8 @@ MUTATIONS = [
     ("umpcosim/physics/platform.py", "    held[0], held[1], held[2] = _mtv(r, loads[3], loads[4], loads[5])\n",
      "    held[0], held[1], held[2] = math.nan, 0.0, 0.0\n",
      "the rotor's force and moment held in the inertial frame over the platform's step, not with the shaft"),
-    ("umpcosim/physics/rotor.py", "    out[7], out[8], out[9] = fn * b0, fn * b1, fn * b2\n",
-     "    out[7], out[8], out[9] = fn * a0, fn * a1, fn * a2\n",
+    ("umpcosim/physics/rotor.py", "    out[7], out[8], out[9] = fn * e0, fn * e1, fn * e2\n",
+     "    out[7], out[8], out[9] = fn * d0, fn * d1, fn * d2\n",
      "the predicted thrust along the axis of the step's start, not the turned one"),
     ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])",
      "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w, u[3:6] - v_prev, out[:14])",
