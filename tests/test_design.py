@@ -122,7 +122,11 @@ def test_settle_time_rule_and_refusals():
     assert design.settle_time(0.0, 600.0) == (300.0, "min(600 s, 0.5 x run) = 300 s after t0")
     assert design.settle_time(0.0, 3600.0)[0] == 600.0
     assert design.settle_time(10.0, 30.0)[0] == 20.0                # after t0
-    assert design.settle_time(0.0, 600.0, "equilibrium")[0] == 300.0
+    assert design.settle_time(0.0, 600.0, "equilibrium")[0] == 300.0       # without a ramp: as the paper's start
+    assert design.settle_time(0.0, 600.0, "equilibrium", ramp=60.0) == (
+        60.0, "the ripple's ramp, min(rotor.ripple_ramp = 60 s, 0.5 x run) = 60 s after t0")
+    assert design.settle_time(0.0, 100.0, "equilibrium", ramp=60.0)[0] == 50.0  # capped at half the run
+    assert design.settle_time(0.0, 600.0, "paper", ramp=60.0)[0] == 300.0      # the release is not the ramp
     assert design.settle_time(0.0, 600.0, settle=0) == (0.0, "--settle 0")
     assert design.settle_time(5.0, 600.0, settle=100.0) == (105.0, "--settle 100")
     for bad in (-1.0, 595.0, 600.0, math.inf, math.nan):

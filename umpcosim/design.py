@@ -98,13 +98,17 @@ EQUIVALENT_HZ = 1.0           # the damage-equivalent loads' cycle rate
 
 
 # -- what the run's settings give -----------------------------------------------------------
-def settle_time(t0: float, stop: float, start: str = "paper", settle: float | None = None) -> tuple[float, str]:
+def settle_time(t0: float, stop: float, start: str = "paper", settle: float | None = None,
+                ramp: float = 0.0) -> tuple[float, str]:
     """The steady window's start (s) and the rule that chose it. `settle` (--settle S, s after t0):
-    that; otherwise SETTLE_S after t0 capped at SETTLE_FRACTION of the run. Measured on the
-    baseline (docs/outputs.md, "The steady window"): the release's transient decays with a time
-    constant of about 110 s; the 20-s standard deviation of the top tension is 23 N at 300 s,
-    2.7 N at 600 s and 2.0-2.3 N from 650 s on. The same rule for start="equilibrium" (its
-    transient is the ripple's onset), kept here so that it can be set apart."""
+    that. Otherwise, from the paper's start (or any start without a ramp of the ripple), SETTLE_S
+    after t0 capped at SETTLE_FRACTION of the run. Measured on the baseline (docs/outputs.md, "The
+    steady window"): the release's transient decays with a time constant of about 110 s; the 20-s
+    standard deviation of the top tension is 23 N at 300 s, 2.7 N at 600 s and 2.0-2.3 N from
+    650 s on. From the equilibrium with the ripple grown in over `ramp` s (rotor.ripple_ramp,
+    60 s for --start equilibrium) there is no release, and nothing transient is left after the
+    ramp (X within its forced range from 60 s on): the window starts after the ramp, capped the
+    same way."""
     length = stop - t0
     if settle is not None:
         if not (isinstance(settle, (int, float)) and math.isfinite(settle) and 0.0 <= settle < length):
@@ -114,6 +118,10 @@ def settle_time(t0: float, stop: float, start: str = "paper", settle: float | No
         return t0 + float(settle), f"--settle {settle:g}"
     if start not in ("paper", "equilibrium"):
         raise ValueError(f"unknown start {start!r}")
+    if start == "equilibrium" and ramp > 0.0:
+        settle = min(float(ramp), SETTLE_FRACTION * length)
+        return t0 + settle, (f"the ripple's ramp, min(rotor.ripple_ramp = {ramp:g} s, {SETTLE_FRACTION:g} x run) = "
+                             f"{settle:g} s after t0")
     settle = min(SETTLE_S, SETTLE_FRACTION * length)
     return t0 + settle, f"min({SETTLE_S:g} s, {SETTLE_FRACTION:g} x run) = {settle:g} s after t0"
 
@@ -159,7 +167,7 @@ def line_of(cable_params: dict) -> tuple[float | None, str | None, float | None]
 def monitor(parameters: dict[str, dict], rotor: str, t0: float, stop: float, start: str = "paper",
             settle: float | None = None):
     """The DesignAccumulator factory (columns -> accumulator) of a run with these parameters."""
-    window_start, rule = settle_time(t0, stop, start, settle)
+    window_start, rule = settle_time(t0, stop, start, settle, float(parameters.get("rotor", {}).get("ripple_ramp", 0.0)))
     return partial(DesignAccumulator, window_start=window_start, ripple_hz=ripple_frequency(rotor, parameters.get("rotor", {})),
                    rule=rule)
 
