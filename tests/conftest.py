@@ -25,7 +25,7 @@ TIERS = {
     "system": {"test_system.py", "test_cli.py", "test_checkpoint.py", "test_checkpoint_format.py", "test_sweep.py",
                "test_libcosim.py", "test_validation_scripts.py", "test_packaging.py", "test_sweep_faults.py", "test_hosts.py",
                "test_design_run.py", "test_start_equilibrium.py", "test_turbine_system.py", "test_fmu_python.py",
-               "test_container.py", "test_doc_commands.py"},
+               "test_container.py", "test_doc_commands.py", "test_printed.py"},
 }
 
 

@@ -17,7 +17,7 @@ def _fmt_summary(s: dict) -> str:
     from .runner import _angle_text
     f, m, a = s["final"], s["mean_last_100s"], s["amplitude_last_100s"]
     deg = 180 / math.pi
-    window = "last 100 s" if s.get("summary_window_s", 100.0) >= 100.0 - 1e-9 else "whole run"
+    window = s.get("summary_window", "last 100 s")
     return "\n".join([
         f"case {s['case']}: {s['stop_time']:g} s at {s['step_size']:g} s ({s['algorithm']}) in {s['wall_time_s']:.2f} s wall",
         f"  final X = {f['platform.x']:.3f} m, Y = {f['platform.y']:.3f} m, Z = {f['platform.z'] * 1e3:.2f} mm",

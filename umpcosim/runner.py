@@ -380,8 +380,12 @@ def units_of(system: ssp.System) -> dict[str, str]:
 
 def summarise(result, window: float = 100.0) -> dict:
     """Final value, mean and half peak-to-peak over the last `window` s of the kept columns
-    (the whole run when it is shorter; `summary_window_s` says which)."""
+    (the whole run when it is shorter): the rows at or after t_end - window. `summary_window_s`
+    is the time from the first of them to the last (less than `window` when the rows' interval
+    does not divide it), `summary_window` says which it is: "last 100 s" for a run of `window`
+    s or longer, "whole run" for a shorter one."""
     t = result.get("window_time", result["time"])
+    start = result["time"][0]                      # the run's first row (the kept rows begin with it)
     data = result.get("window_data", result["data"])
     mask = t >= t[-1] - window - 1e-9
     final, mean, amp = {}, {}, {}
@@ -391,7 +395,8 @@ def summarise(result, window: float = 100.0) -> dict:
         mean[name] = float(np.mean(col[mask]))
         amp[name] = float(0.5 * (np.max(col[mask]) - np.min(col[mask])))
     return {"final": final, "mean_last_100s": mean, "amplitude_last_100s": amp,
-            "summary_window_s": float(t[-1] - t[mask][0])}
+            "summary_window_s": float(t[-1] - t[mask][0]),
+            "summary_window": f"last {window:g} s" if t[-1] - start >= window - 1e-9 else "whole run"}
 
 
 def targets(system: ssp.System, name: str, value, origin: str) -> dict[tuple[str, str], object]:
