@@ -453,3 +453,24 @@ def test_a_set_of_a_linked_parameter_is_honoured(tmp_path):
     assert ref["parameters"]["platform.top_node_mass"] == 200.0
     assert column(columns_r, rows_r, "platform.y")[-1] == pytest.approx(column(columns_h, rows_h, "platform.y")[-1],
                                                                          abs=2e-3)
+
+
+def test_the_reference_and_modes_link_the_top_node_mass_as_the_master_does(tmp_path):
+    """With a line of other segments (a top node of 2 m of line, not 1 m) the platform carries
+    the cable's top_node_mass in the run, and so in the reference and in modes, which used to
+    take the SSD's binding of the default line's 0.626 kg."""
+    sets = ["--set", "cable.segments=10"]
+    for command in ("run", "reference"):
+        out = tmp_path / command
+        assert main([command, "--stop-time", "0.5", "--step", "0.1", "--no-plots", "--out", str(out), *sets]) == 0
+        columns, rows = read_rows(out / "results.csv")
+        carried = json.loads((out / "summary.json").read_text())["parameters"]["platform.top_node_mass"]
+        p = json.loads((out / "summary.json").read_text())["parameters"]
+        by_hand = 0.5 * p["cable.length"] / p["cable.segments"] * (
+            p["cable.mass_per_length"] + p["cable.water_density"] * math.pi * p["cable.diameter"] ** 2 / 4
+            * p["cable.ca_normal"])
+        assert carried == pytest.approx(by_hand, rel=1e-12), command
+        assert column(columns, rows, "cable.top_node_mass")[0] == pytest.approx(by_hand, rel=1e-11), command
+    assert main(["modes", "--out", str(tmp_path / "modes"), *sets]) == 0
+    record = json.loads((tmp_path / "modes" / "modes.json").read_text())
+    assert record["parameters"]["platform.top_node_mass"] == pytest.approx(by_hand, rel=1e-12)

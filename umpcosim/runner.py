@@ -465,8 +465,15 @@ def _text(value) -> str:
 
 def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, dict]:
     """{instance: {variable: value}}: the SSD's parameter bindings with `given` (a case's and the
-    --set values, `overrides`) over them."""
+    --set values, `overrides`) over them. A parameter the master links from another unit's output
+    (umpcosim.ump.WIRING: the platform's top_node_mass, the cable's) is left out unless given,
+    so that the single-process models (reference.CoupledSystem: the reference, modes, the
+    equilibrium) link it as the master does, not take the SSD's binding of the default line."""
+    from .ump import WIRING
     values = {name: dict(comp.parameters) for name, comp in system.components.items()}
+    for _source, (inst, name) in WIRING.parameter_links:
+        if name not in given.get(inst, {}):
+            values.get(inst, {}).pop(name, None)
     for inst, these in given.items():
         values.setdefault(inst, {}).update(these)
     return values
