@@ -474,3 +474,36 @@ def test_the_reference_and_modes_link_the_top_node_mass_as_the_master_does(tmp_p
     assert main(["modes", "--out", str(tmp_path / "modes"), *sets]) == 0
     record = json.loads((tmp_path / "modes" / "modes.json").read_text())
     assert record["parameters"]["platform.top_node_mass"] == pytest.approx(by_hand, rel=1e-12)
+
+
+# -- checkpoint times --------------------------------------------------------------------------
+@pytest.mark.parametrize("every, interval, expected", [
+    ("2.5", None, [2.5, 5.0, 7.5]),        # every multiple strictly inside the run: none at 0 or at the stop
+    ("9.9", None, [9.9]),                  # one step before the stop
+    ("10", None, []),                      # the stop itself: the run is done, nothing to resume
+    ("20", None, []),                      # beyond the stop
+    ("1.5", "0.5", [1.5, 3.0, 4.5, 6.0, 7.5, 9.0]),   # a whole number of output intervals, each on a row
+])
+def test_checkpoints_are_saved_at_each_multiple_inside_the_run(tmp_path, monkeypatch, every, interval, expected):
+    """Each checkpoint is of the time it is due at, holds the rows up to it (results.csv's bytes
+    to the row of that time) and the last row's time; none at the start or the stop."""
+    import umpcosim.master as master
+    saved = []
+    real = master.save_checkpoint
+
+    def spy(path, data):
+        saved.append((data["k"], data["last_time"], data["csv_bytes"], data["rows"]))
+        return real(path, data)
+    monkeypatch.setattr(master, "save_checkpoint", spy)
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "10", "--step", "0.1", "--checkpoint-every", every, "--no-plots", "--out",
+                 str(out), *(["--output-interval", interval] if interval else [])]) == 0
+    assert [round(k * 0.1, 9) for k, *_ in saved] == pytest.approx(expected, abs=1e-9)
+    text = (out / "results.csv").read_bytes()
+    lines = text.split(b"\n")[1:-1]
+    for k, last_time, csv_bytes, rows in saved:
+        assert last_time == pytest.approx(k * 0.1, abs=1e-9)
+        upto = text[:csv_bytes].split(b"\n")
+        assert upto[-1] == b"" and len(upto) - 2 == rows                 # header + rows, whole lines
+        assert float(lines[rows - 1].split(b",")[0]) == pytest.approx(last_time, abs=1e-9)
+    assert (out / "checkpoint.ump").exists() == bool(expected)
