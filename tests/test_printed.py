@@ -507,3 +507,16 @@ def test_checkpoints_are_saved_at_each_multiple_inside_the_run(tmp_path, monkeyp
         assert upto[-1] == b"" and len(upto) - 2 == rows                 # header + rows, whole lines
         assert float(lines[rows - 1].split(b",")[0]) == pytest.approx(last_time, abs=1e-9)
     assert (out / "checkpoint.ump").exists() == bool(expected)
+
+
+def test_a_sweep_names_its_window_as_a_run_does(tmp_path, capsys):
+    """The parameter plot's axis names the window as summary.json's `summary_window` of its
+    cases does, on both sides of 100 s (a run of exactly 100 s: the last 100 s)."""
+    from umpcosim.sweep import _window_text
+    for stop, name in ((99.9, "whole run"), (100.0, "last 100 s"), (100.1, "last 100 s")):
+        out = tmp_path / f"r{stop:g}"
+        assert main(["run", "--stop-time", f"{stop:g}", "--step", "0.1", "--output-interval", "10", "--no-plots",
+                     "--out", str(out)]) == 0
+        assert json.loads((out / "summary.json").read_text())["summary_window"] == name
+        assert _window_text([{"stop_time": stop}]) == name
+    assert _window_text([{"stop_time": 50.0}, {"stop_time": 150.0}]) == "last 100 s or whole run"

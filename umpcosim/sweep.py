@@ -1172,13 +1172,15 @@ def _axis_label(name: str) -> str:
 
 
 def _window_text(specs: list[dict]) -> str:
-    """What the cases' means are over: `last 100 s`, or `whole run` for runs of 100 s or less."""
+    """What the cases' means are over, named as a run's summary names it (summary.json's
+    `summary_window`): `last 100 s` for runs of 100 s or more, `whole run` for shorter ones."""
     from . import ssp
     from .runner import SSP_DIR
     stops = {s["stop_time"] for s in specs}
     if None in stops:
         stops = (stops - {None}) | {ssp.read_ssd(SSP_DIR).stop_time}
-    return "last 100 s" if min(stops) > 100.0 else "whole run" if max(stops) <= 100.0 else "last 100 s or whole run"
+    return ("last 100 s" if min(stops) >= 100.0 - 1e-9 else "whole run" if max(stops) < 100.0 - 1e-9
+            else "last 100 s or whole run")
 
 
 def plot_parameters(rows: list[dict], grid, specs: list[dict], out: Path) -> list[Path]:
