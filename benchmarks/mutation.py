@@ -129,6 +129,8 @@ MUTATIONS = [
      "modes prints the damped period as the natural period"),
     ("umpcosim/runner.py", "            values.get(inst, {}).pop(name, None)\n", "",
      "the reference and modes carry the SSD's top_node_mass of the default line, the master the cable's"),
+    ("umpcosim/plots.py", "np.concatenate((base + lo, base + hi, np.arange(m, n)))",
+     "np.concatenate((base + lo, np.arange(m, n)))", "a long trajectory drawn through its buckets' minima: peaks lost"),
 ]
 
 

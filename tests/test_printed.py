@@ -520,3 +520,24 @@ def test_a_sweep_names_its_window_as_a_run_does(tmp_path, capsys):
         assert json.loads((out / "summary.json").read_text())["summary_window"] == name
         assert _window_text([{"stop_time": stop}]) == name
     assert _window_text([{"stop_time": 50.0}, {"stop_time": 150.0}]) == "last 100 s or whole run"
+
+
+def test_a_trajectory_of_more_rows_than_a_figure_draws_keeps_every_peak(tmp_path, monkeypatch):
+    """More rows than a line is drawn with (plots.envelope's max_points, here made 400 for a run
+    of 1001 rows instead of 4000): each panel draws rows of results.csv, in order, from the
+    first, and its extremes are the column's (the smallest and largest of each bucket)."""
+    import umpcosim.plots as plots
+    monkeypatch.setattr(plots.envelope, "__defaults__", (400,))
+    drawn = Drawn(monkeypatch)
+    out = tmp_path / "r"
+    assert main(["run", "--stop-time", "100", "--step", "0.1", "--out", str(out)]) == 0
+    columns, rows = read_rows(out / "results.csv")
+    axes = drawn.of(out / "trajectory.png")
+    check_trajectory_drawn(axes, columns, rows, every_row=False)
+    for ax in axes:
+        name, scale = PANELS[ax["ylabel"]]
+        (x, y, _), = ax["lines"]
+        assert len(x) <= 400 + 2 and np.all(np.diff(x) > 0)
+        col = column(columns, rows, name) * scale
+        assert y.max() == pytest.approx(col.max(), rel=1e-10, abs=1e-12), name
+        assert y.min() == pytest.approx(col.min(), rel=1e-10, abs=1e-12), name
