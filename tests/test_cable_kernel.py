@@ -87,17 +87,21 @@ def test_segment_law_by_hand(along):
     np.testing.assert_allclose(loads.force[1], -tension * axis + share, rtol=1e-9, atol=1e-9)
 
 
-def test_seabed_contact_by_hand():
+@pytest.mark.parametrize("given, d, l0", [({}, 0.008, 1.0),
+                                           ({"length": 18.0, "segments": 12, "diameter": 0.012}, 0.012, 1.5)])
+def test_seabed_contact_by_hand(given, d, l0):
     """A free node 1 cm into the seabed, sinking at 2 cm/s, gets MoorDyn's upward contact force
     kBot d l0 depth - cBot d l0 v_y (kBot 3e6 Pa/m, cBot 3e5 Pa.s/m) on top of its segment loads;
-    the end nodes, prescribed, get none."""
-    m = model()
+    the end nodes, prescribed, get none. The default line's segments are 1 m long, which would
+    hide a dropped l0: also a line of 1.5 m segments and another diameter."""
+    m = model(**given)
+    assert (m.diameter, m.l0) == (d, pytest.approx(l0, rel=1e-15))
     rr = np.array([[0.0, -13.0, 0.0], [0.0, -13.0 - m.l0, 0.0], [0.0, -13.0 - 2.0 * m.l0, 0.0]])
     vv = np.array([[0.0, 0.0, 0.0], [0.0, -0.02, 0.0], [0.0, 0.0, 0.0]])
     floor = dataclasses.replace(m, seabed_depth=13.0 + m.l0 - 0.01)      # node 1 is 1 cm below it
     deep = dataclasses.replace(m, seabed_depth=1e3)
     extra = floor.segment_loads(rr, vv).force - deep.segment_loads(rr, vv).force
-    expected = 3e6 * m.diameter * m.l0 * 0.01 - 3e5 * m.diameter * m.l0 * (-0.02)
+    expected = 3e6 * d * l0 * 0.01 - 3e5 * d * l0 * (-0.02)
     assert extra[1, 1] == pytest.approx(expected, rel=1e-9)
     extra[1, 1] = 0.0
     assert np.abs(extra).max() == 0.0
