@@ -1,13 +1,15 @@
 """A small mutation run: plausible bugs put into the code one at a time, the test suite run after
 each; a bug the suite does not notice (a survivor) is a test that is missing.
 
-    python benchmarks/mutation.py [--only N ...] [--marker "not slow"] [--list]
+    python benchmarks/mutation.py [--only N ...] [--marker "not slow"] [--first FILE ...] [--list]
 
 Each mutation is an exact text replacement in one file of a private copy of this checkout (the
 checkout itself is never touched); the suite (`python -m pytest -x -m MARKER` in that copy) is
 run after each, and the mutation is killed when it fails. Mutations of the kernels change the
 FMUs' build id, so each such run rebuilds the FMUs and numba compiles their loops again (about
-a minute each). Prints one line per mutation and the score.
+a minute each). `--first` runs the named test files before the rest of the suite (the whole
+suite all the same: a survivor has passed every test; a killed mutation is found sooner). Prints
+one line per mutation and the score.
 """
 from __future__ import annotations
 
@@ -144,6 +146,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", type=int, nargs="*", help="numbers of the mutations to run (default all)")
     ap.add_argument("--marker", default="not slow", help="pytest -m expression (default: the default selection)")
+    ap.add_argument("--first", nargs="*", default=[], metavar="FILE",
+                    help="test files to run before the rest of the suite (e.g. tests/test_printed.py)")
     ap.add_argument("--list", action="store_true")
     args = ap.parse_args()
     chosen = [(i, m) for i, m in enumerate(MUTATIONS, 1) if not args.only or i in args.only]
@@ -163,8 +167,10 @@ def main():
                 continue
             path.write_text(text.replace(old, new))
             t = time.perf_counter()
+            order = [*args.first, *(str(f.relative_to(work)) for f in sorted((work / "tests").glob("test_*.py"))
+                                    if str(f.relative_to(work)) not in args.first)] if args.first else []
             res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m",
-                                  args.marker], cwd=work, env=env, capture_output=True, text=True)
+                                  args.marker, *order], cwd=work, env=env, capture_output=True, text=True)
             path.write_text(text)
             dead = res.returncode != 0
             killed += dead
