@@ -129,7 +129,7 @@ MUTATIONS = [
      "the sweep prints the mean X as the final X"),
     ("umpcosim/modes.py", "natural = f\"{m['natural_period_s']:.3f}\"", "natural = f\"{m['period_s']:.3f}\"",
      "modes prints the damped period as the natural period"),
-    ("umpcosim/runner.py", "            values.get(inst, {}).pop(name, None)\n", "",
+    ("umpcosim/runner.py", "            values.get(inst, {}).pop(name, None)\n", "            pass\n",
      "the reference and modes carry the SSD's top_node_mass of the default line, the master the cable's"),
     ("umpcosim/plots.py", "np.concatenate((base + lo, base + hi, np.arange(m, n)))",
      "np.concatenate((base + lo, np.arange(m, n)))", "a long trajectory drawn through its buckets' minima: peaks lost"),
