@@ -137,7 +137,7 @@ def check_cable_drawn(axes: list[dict], columns, rows, label=None):
     np.testing.assert_allclose(y, [last[1 + columns.index(f"cable.shape[{k}].y")] for k in range(21)], rtol=1e-10)
 
 
-def check_summary_printed(text: str, out: Path, command: str = "run", step: float | None = None):
+def check_summary_printed(text: str, out: Path, step: float | None = None):
     """Every number of the summary `umpcosim run` (resume, reference) prints, against summary.json
     and against results.csv's rows recomputed here. Returns the printed lines."""
     s = json.loads((out / "summary.json").read_text())
@@ -249,7 +249,7 @@ def test_a_run_that_keeps_fewer_rows_than_it_writes(tmp_path, capsys, monkeypatc
     """A run longer than the rows kept in memory (recording.MAX_KEPT, here made small) draws
     every n-th row of results.csv, from the first; its summary still covers every row of the
     last 100 s, at full resolution."""
-    import umpcosim.recording as recording
+    from umpcosim import recording
     monkeypatch.setattr(recording, "MAX_KEPT", 400)
     drawn = Drawn(monkeypatch)
     out = tmp_path / "r"
@@ -292,7 +292,7 @@ def test_reference_prints_and_draws_what_its_rows_say(tmp_path, capsys, monkeypa
     drawn = Drawn(monkeypatch)
     out = tmp_path / "ref"
     assert main(["reference", "--stop-time", "10", "--step", "0.1", "--out", str(out)]) == 0
-    check_summary_printed(capsys.readouterr().out, out, command="reference")
+    check_summary_printed(capsys.readouterr().out, out)
     check_window(out, 0.0, 10.0)
     columns, rows = read_rows(out / "results.csv")
     check_trajectory_drawn(drawn.of(out / "trajectory.png"), columns, rows)
@@ -487,7 +487,7 @@ def test_the_reference_and_modes_link_the_top_node_mass_as_the_master_does(tmp_p
 def test_checkpoints_are_saved_at_each_multiple_inside_the_run(tmp_path, monkeypatch, every, interval, expected):
     """Each checkpoint is of the time it is due at, holds the rows up to it (results.csv's bytes
     to the row of that time) and the last row's time; none at the start or the stop."""
-    import umpcosim.master as master
+    from umpcosim import master
     saved = []
     real = master.save_checkpoint
 
@@ -526,7 +526,7 @@ def test_a_trajectory_of_more_rows_than_a_figure_draws_keeps_every_peak(tmp_path
     """More rows than a line is drawn with (plots.envelope's max_points, here made 400 for a run
     of 1001 rows instead of 4000): each panel draws rows of results.csv, in order, from the
     first, and its extremes are the column's (the smallest and largest of each bucket)."""
-    import umpcosim.plots as plots
+    from umpcosim import plots
     monkeypatch.setattr(plots.envelope, "__defaults__", (400,))
     drawn = Drawn(monkeypatch)
     out = tmp_path / "r"
