@@ -1,13 +1,15 @@
 """A small mutation run: plausible bugs put into the code one at a time, the test suite run after
 each; a bug the suite does not notice (a survivor) is a test that is missing.
 
-    python benchmarks/mutation.py [--only N ...] [--marker "not slow"] [--list]
+    python benchmarks/mutation.py [--only N ...] [--marker "not slow"] [--first FILE ...] [--list]
 
 Each mutation is an exact text replacement in one file of a private copy of this checkout (the
 checkout itself is never touched); the suite (`python -m pytest -x -m MARKER` in that copy) is
 run after each, and the mutation is killed when it fails. Mutations of the kernels change the
 FMUs' build id, so each such run rebuilds the FMUs and numba compiles their loops again (about
-a minute each). Prints one line per mutation and the score.
+a minute each). `--first` runs the named test files before the rest of the suite (the whole
+suite all the same: a survivor has passed every test; a killed mutation is found sooner). Prints
+one line per mutation and the score.
 """
 from __future__ import annotations
 
@@ -78,6 +80,60 @@ MUTATIONS = [
     ("umpcosim/physics/rotor.py", "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - v_prev, out[:14])",
      "step_kernel(k, table, travel, u[0:3], u[3:6], h, w, w - w_prev, u[3:6] - u[3:6], out[:14])",
      "with relative inflow, the inflow ahead at the hub velocity held"),
+    # -- (1) a piece the reference (and any oracle that took it) shares with what it checks
+    ("umpcosim/physics/cable.py", "return 0.5 * self.l0 * (self.mu + self.rho * self.area * self.ca_n)",
+     "return 0.5 * self.l0 * (self.mu + self.rho * self.area * self.ca_t)",
+     "the top node's added mass with the tangential coefficient (master and reference both carry it)"),
+    ("umpcosim/physics/platform.py", 'point_mass_matrix(p["top_node_mass"], r_c)',
+     'point_mass_matrix(p["top_node_mass"], r_g)',
+     "the cable's top node carried at the CG, not at the fairlead (FMU and reference share the matrix)"),
+    # -- (2) a term that vanishes at a parameter's default
+    ("umpcosim/physics/rotor.py", "math.sin(phase + k[K_PHQ])", "math.sin(phase)",
+     "the torque ripple's phase ignored (no effect at ripple_phase = 0)"),
+    ("umpcosim/physics/rotor.py", "    out[8] = torque * speed0 * u / k[K_UREF]", "    out[8] = torque * speed0",
+     "the power without the rotor speed's inflow factor (no effect at U = U0)"),
+    ("umpcosim/physics/rotor.py", "    scale = ratio * abs(ratio)", "    scale = ratio * ratio",
+     "the loads' inflow scale even in the inflow (a flow from behind still pushes downstream)"),
+    ("umpcosim/physics/cable.py", "return SEABED_STIFFNESS * self.diameter * self.l0",
+     "return SEABED_STIFFNESS * self.diameter", "the seabed stiffness per node without the segment length (1 m by default)"),
+    ("umpcosim/physics/cable.py", "np.array([self.ea / self.l0, self.ba / self.l0,",
+     "np.array([self.ea, self.ba / self.l0,", "the segment stiffness EA, not EA / l0 (l0 = 1 m by default)"),
+    ("umpcosim/physics/platform.py", "cd_axial * abs(ua) * ua", "cd_axial * ua * ua",
+     "the hull's axial drag even in the axial flow (never driven negative by default)"),
+    # -- (4) generated files by their meaning
+    ("umpcosim/build.py", '            sv.set("initial", "exact")', '            sv.set("initial", "approx")',
+     "parameters declared initial=approx in the model description"),
+    ("umpcosim/build.py", "index[name] for name in feedthrough.get(v.name, ())", "index[name] for name in ()",
+     "outputs declared without their direct dependencies on inputs"),
+    ("umpcosim/ssp.py", '    return t in ("true", "1")', '    return t == "true"', "an SSV's xs:boolean 1 read as false"),
+    ("umpcosim/ssp.py", "    if isinstance(value, float):\n        return repr(value)",
+     "    if isinstance(value, float):\n        return f\"{value:g}\"",
+     "the SSD and SSV written with six significant digits"),
+    # -- (3) what the user reads against its source
+    ("umpcosim/runner.py", "    mask = t >= t[-1] - window - 1e-9", "    mask = t > t[-1] - window",
+     "the summary window without its first row (the row at exactly t_end - 100 s)"),
+    ("umpcosim/recording.py", "math.ceil(WINDOW / (grid.every * grid.h)) + 1)", "math.ceil(WINDOW / (grid.every * grid.h)))",
+     "the kept window one row short of 100 s"),
+    ("umpcosim/runner.py", 'if t[-1] - start >= window - 1e-9 else "whole run"',
+     'if t[-1] - t[mask][0] >= window - 1e-9 else "whole run"',
+     "the window's name from its span: a run of 150 s with rows every 0.7 s said to be summarised whole"),
+    ("umpcosim/cli.py", "yaw mean {_angle_text(m['platform.yaw'])}", "yaw mean {_angle_text(f['platform.yaw'])}",
+     "the printed yaw mean is the final yaw"),
+    ("umpcosim/plots.py", '("platform.pitch", "pitch (deg)", 180 / np.pi)', '("platform.pitch", "pitch (deg)", 1.0)',
+     "the trajectory's pitch drawn in radians on a degree axis"),
+    ("umpcosim/runner.py", 'plot_trajectory([(case, result["time"], result["data"], result["columns"])], tmp)',
+     'plot_trajectory([(case, result["window_time"], result["window_data"], result["columns"])], tmp)',
+     "the trajectory drawn over the last 100 s only"),
+    ("umpcosim/recording.py", '        self.kept[:len(saved["kept"])] = saved["kept"]\n        self.kept_t[:len(saved["kept_t"])] = saved["kept_t"]\n',
+     "", "a resumed run's trajectory without the rows before the checkpoint"),
+    ("umpcosim/cli.py", "final X {r['final.platform.x']:7.3f} m", "final X {r['mean.platform.x']:7.3f} m",
+     "the sweep prints the mean X as the final X"),
+    ("umpcosim/modes.py", "natural = f\"{m['natural_period_s']:.3f}\"", "natural = f\"{m['period_s']:.3f}\"",
+     "modes prints the damped period as the natural period"),
+    ("umpcosim/runner.py", "            values.get(inst, {}).pop(name, None)\n", "            pass\n",
+     "the reference and modes carry the SSD's top_node_mass of the default line, the master the cable's"),
+    ("umpcosim/plots.py", "np.concatenate((base + lo, base + hi, np.arange(m, n)))",
+     "np.concatenate((base + lo, np.arange(m, n)))", "a long trajectory drawn through its buckets' minima: peaks lost"),
 ]
 
 
@@ -91,6 +147,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", type=int, nargs="*", help="numbers of the mutations to run (default all)")
     ap.add_argument("--marker", default="not slow", help="pytest -m expression (default: the default selection)")
+    ap.add_argument("--first", nargs="*", default=[], metavar="FILE",
+                    help="test files to run before the rest of the suite (e.g. tests/test_printed.py)")
     ap.add_argument("--list", action="store_true")
     args = ap.parse_args()
     chosen = [(i, m) for i, m in enumerate(MUTATIONS, 1) if not args.only or i in args.only]
@@ -110,8 +168,10 @@ def main():
                 continue
             path.write_text(text.replace(old, new))
             t = time.perf_counter()
+            order = [*args.first, *(str(f.relative_to(work)) for f in sorted((work / "tests").glob("test_*.py"))
+                                    if str(f.relative_to(work)) not in args.first)] if args.first else []
             res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m",
-                                  args.marker], cwd=work, env=env, capture_output=True, text=True)
+                                  args.marker, *order], cwd=work, env=env, capture_output=True, text=True)
             path.write_text(text)
             dead = res.returncode != 0
             killed += dead
