@@ -39,8 +39,10 @@ def test_the_benchmarks_still_run(script, args, words, tmp_path):
     against the current master and slaves (they subclass and replay them)."""
     import subprocess
     import sys
+    import os
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr[-2000:]
     assert words in done.stdout
 
