@@ -3,7 +3,6 @@ MoorDyn's own reader and statics, imported back and run to the same results; eve
 import cannot represent refused by name."""
 from __future__ import annotations
 
-import contextlib
 import os
 import subprocess
 import sys
@@ -19,6 +18,7 @@ from umpcosim.physics.statics import static_shape
 
 moordyn = pytest.importorskip("moordyn")
 pytest.importorskip("moorpy")
+from test_moordyn import quiet_fd  # noqa: E402 (MoorDyn's console output silenced)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -27,21 +27,6 @@ def cli(*args, cwd):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.run([sys.executable, "-c", "import sys; from umpcosim.cli import entry; entry(sys.argv[1:])",
                            *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
-
-
-@contextlib.contextmanager
-def quiet_fd():
-    saved = [os.dup(1), os.dup(2)]
-    with open(os.devnull, "w") as null:
-        try:
-            os.dup2(null.fileno(), 1)
-            os.dup2(null.fileno(), 2)
-            yield
-        finally:
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for s in saved:
-                os.close(s)
 
 
 def moordyn_force_at_rest(path: Path, fairlead_md, settle: float) -> np.ndarray:
