@@ -89,7 +89,7 @@ def test_an_exported_case_imported_back_runs_bit_for_bit_as_the_case(tmp_path, c
     done = cli("import-moordyn", str(path), "--out", "imported", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     ssv = tmp_path / "imported" / "lines.ssv"
-    assert done.stdout.strip() == f"wrote imported/lines.ssv; run it with: umpcosim run --case imported/lines.ssv"
+    assert done.stdout.strip() == "wrote imported/lines.ssv; run it with: umpcosim run --case imported/lines.ssv"
     assert done.stderr.strip() == ("umpcosim: note: MoorDyn's file gives no breaking load: the case keeps "
                                    "cable.breaking_load = 3920.7 N (the paper's line); add the line's own to the case file")
     for label, which in (("a", case), ("b", str(ssv))):
