@@ -81,7 +81,8 @@ def pytest_sessionfinish(session, exitstatus):
 
 def pytest_unconfigure(config):
     """After the last report: end the process past pythonfmu's exit-time destructors, which can
-    abort it after every test has passed (umpcosim.fmu.exit_process; docs/hosts.md, "Ending the process")."""
-    if "status" in _EXIT:
+    abort it after every test has passed (umpcosim.fmu.exit_process; docs/hosts.md, "Ending the process").
+    Not under mutmut, which runs pytest in its own process and goes on after it (docs/testing.md)."""
+    if "status" in _EXIT and "mutmut" not in sys.modules:
         from umpcosim.fmu import exit_process
         exit_process(_EXIT["status"])
