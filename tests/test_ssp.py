@@ -238,3 +238,83 @@ def test_a_non_finite_real_is_read_and_then_refused_by_every_physical_parameters
             if v.causality == "parameter" and v.type == "Real":
                 msg = v.check(value)
                 assert msg and f"parameter {v.name} = " in msg and "outside the allowed range" in msg, (model, v.name)
+
+
+# -- what the mutation tool (mutmut, docs/testing.md) found no test for ---------------------------
+@pytest.mark.parametrize("read, text, message", [
+    (ssp.xs_double, None, "None is not an xs:double"), (ssp.xs_double, "1,5", "'1,5' is not an xs:double"),
+    (ssp.xs_int, None, "None is not an xs:int"), (ssp.xs_int, "0x14", "'0x14' is not an xs:int"),
+    (ssp.xs_int, "2147483648", "'2147483648' is outside xs:int's range"),
+    (ssp.xs_boolean, None, "None is not an xs:boolean"), (ssp.xs_boolean, "yes", "'yes' is not an xs:boolean"),
+    # XML collapses space, tab, CR and LF only: a form feed, vertical tab or no-break space is part of the text
+    (ssp.xs_double, "\f1", "'\\x0c1' is not an xs:double"), (ssp.xs_double, "1\xa0", "'1\\xa0' is not an xs:double"),
+    (ssp.xs_int, "\v5", "'\\x0b5' is not an xs:int"), (ssp.xs_boolean, "\ftrue", "'\\x0ctrue' is not an xs:boolean")])
+def test_the_xs_readers_refuse_with_the_text_named(read, text, message):
+    with pytest.raises(ValueError) as e:
+        read(text)
+    assert str(e.value) == message
+
+
+def test_an_undeclared_value_is_written_with_the_ssv_type_of_its_python_type_and_read_back(tmp_path):
+    values = {"b": True, "i": 3, "s": "a b", "r": 2.5}
+    tree = ssp.ssv_tree(values)
+    root = tree.getroot()
+    assert root.get("name") == "parameters" and root.find(ssp.q("ssv", "Units")) is None
+    kinds = {p.get("name"): [(c.tag, c.get("value")) for c in p] for p in root.iter(ssp.q("ssv", "Parameter"))}
+    assert kinds == {"b": [(ssp.q("ssv", "Boolean"), "true")], "i": [(ssp.q("ssv", "Integer"), "3")],
+                     "s": [(ssp.q("ssv", "String"), "a b")], "r": [(ssp.q("ssv", "Real"), "2.5")]}
+    tree.write(tmp_path / "p.ssv", encoding="UTF-8", xml_declaration=True)
+    back = ssp.read_ssv(tmp_path / "p.ssv")
+    assert back == values and [type(v) for v in back.values()] == [bool, int, str, float]
+
+
+def _ssv_body(tmp_path, parameters: str):
+    f = tmp_path / "p.ssv"
+    f.write_text('<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+                 f'version="1.0" name="t"><ssv:Parameters>{parameters}</ssv:Parameters></ssv:ParameterSet>')
+    return f
+
+
+@pytest.mark.parametrize("parameters, message", [
+    ('<ssv:Parameter name="p"><ssv:Real /></ssv:Parameter>', "<Real >: missing value"),
+    ('<ssv:Parameter name="p"><ssv:Real value="1,5" /></ssv:Parameter>', "<Real value='1,5'>: '1,5' is not a Real"),
+    ('<ssv:Parameter><ssv:Real value="1" /></ssv:Parameter>',
+     "<Parameter >: a parameter needs a name and one typed value"),
+    ('<ssv:Parameter name="p"><ssv:Real value="1" /><ssv:Real value="2" /></ssv:Parameter>',
+     "<Parameter name='p'>: a parameter needs a name and one typed value"),
+    ('<ssv:Parameter name="p" />', "<Parameter name='p'>: a parameter needs a name and one typed value")])
+def test_a_bad_parameter_is_refused_with_the_file_and_the_element_named(tmp_path, parameters, message):
+    f = _ssv_body(tmp_path, parameters)
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssv(f)
+    assert str(e.value) == f"{f}: {message}"
+
+
+def test_a_parameter_set_that_is_not_xml_is_refused_with_the_file_named(tmp_path):
+    f = tmp_path / "p.ssv"
+    f.write_text("not xml")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssv(f)
+    assert str(e.value).startswith(f"{f}: cannot read parameter set: syntax error")
+
+
+def test_write_ssp_sources_returns_every_file_it_writes_and_writes_again_over_them(tmp_path):
+    expected = [tmp_path / "SystemStructure.ssd", *[tmp_path / "parameters" / f"{i}.ssv" for i in ssp.INSTANCES]]
+    for name in ssp.VARIANTS:
+        base = tmp_path / "variants" / name
+        expected += [base / "SystemStructure.ssd", *[base / "parameters" / f"{i}.ssv" for i in ssp.instances(name)]]
+    first = ssp.write_ssp_sources(tmp_path)
+    assert first == expected and all(p.is_file() for p in first)
+    texts = [p.read_text() for p in first]
+    assert ssp.write_ssp_sources(tmp_path) == expected and [p.read_text() for p in expected] == texts
+    assert sorted(p for p in tmp_path.rglob("*") if p.is_file()) == sorted(expected)
+
+
+def test_resolve_takes_the_source_as_written_when_it_exists(tmp_path):
+    (tmp_path / "resources" / "parameters").mkdir(parents=True)
+    (tmp_path / "parameters").mkdir()
+    (tmp_path / "parameters" / "a.ssv").write_text("")
+    assert ssp.resolve(tmp_path, "resources/parameters/a.ssv") == tmp_path / "parameters" / "a.ssv"
+    (tmp_path / "resources" / "parameters" / "a.ssv").write_text("")
+    assert ssp.resolve(tmp_path, "resources/parameters/a.ssv") == tmp_path / "resources" / "parameters" / "a.ssv"
+    assert ssp.resolve(tmp_path, "resources/b.ssv") == tmp_path / "resources" / "b.ssv"
