@@ -318,3 +318,128 @@ def test_resolve_takes_the_source_as_written_when_it_exists(tmp_path):
     (tmp_path / "resources" / "parameters" / "a.ssv").write_text("")
     assert ssp.resolve(tmp_path, "resources/parameters/a.ssv") == tmp_path / "resources" / "parameters" / "a.ssv"
     assert ssp.resolve(tmp_path, "resources/b.ssv") == tmp_path / "resources" / "b.ssv"
+
+
+_NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+       'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+       'xmlns:osp="https://opensimulationplatform.com/SSP/1.0"')
+_A = ('<ssd:Component name="a" source="a.fmu"><ssd:Connectors>'
+      '<ssd:Connector name="y" kind="output"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="k" kind="output"><ssc:Integer /></ssd:Connector>'
+      '<ssd:Connector name="p" kind="parameter"><ssc:Real unit="m" /></ssd:Connector>'
+      '</ssd:Connectors>{bindings}</ssd:Component>')
+_B = ('<ssd:Component name="b"><ssd:Connectors>'
+      '<ssd:Connector name="u" kind="input"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="m" kind="input"><ssc:Real unit="m" /></ssd:Connector>'
+      '<ssd:Connector name="w" kind="input" />'
+      '</ssd:Connectors></ssd:Component>')
+
+
+def _ssd(tmp_path, connections="", bindings="", experiment="", elements=None):
+    """A hand-written two-component SSD: a (outputs y [N], k [Integer], parameter p [m]) and b (inputs u [N],
+    m [m], w untyped), with the connections, a's bindings and the experiment given."""
+    f = tmp_path / "SystemStructure.ssd"
+    comps = elements if elements is not None else _A.format(bindings=bindings) + _B
+    f.write_text(f'<ssd:SystemStructureDescription {_NS} version="1.0" name="s"><ssd:System name="s">'
+                 f'<ssd:Elements>{comps}<ssd:Other name="x" /></ssd:Elements>'
+                 f'<ssd:Connections>{connections}</ssd:Connections></ssd:System>{experiment}'
+                 '</ssd:SystemStructureDescription>')
+    return f
+
+
+def _con(a, ac, b, bc, inner=""):
+    return (f'<ssd:Connection startElement="{a}" startConnector="{ac}" endElement="{b}" endConnector="{bc}">'
+            f'{inner}</ssd:Connection>')
+
+
+def test_a_hand_written_ssd_is_read_as_written(tmp_path):
+    inline = ('<ssd:ParameterBinding prefix="a."><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i">'
+              '<ssv:Parameters><ssv:Parameter name="a.p"><ssv:Real value="2.5" /></ssv:Parameter>'
+              '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+              '<ssd:ParameterBinding />')
+    lin = '<ssc:LinearTransformation factor="2" offset="-1" />'
+    f = _ssd(tmp_path, _con("a", "y", "b", "u", lin) + _con("a", "y", "b", "w")
+             + _con("a", "y", "b", "u", '<ssc:LinearTransformation />'), inline)
+    system = ssp.read_ssd(f)
+    assert list(system.components) == ["a", "b"] and system.path == f
+    a, b = system.components["a"], system.components["b"]
+    assert a.source == "a.fmu" and b.source == "" and a.parameters == {"p": 2.5} and b.parameters == {}
+    assert a.connectors == {"y": ("output", "Real", "N"), "k": ("output", "Integer", ""), "p": ("parameter", "Real", "m")}
+    assert b.connectors["w"] == ("input", "Real", "")
+    assert [(c.start, c.end, c.factor, c.offset) for c in system.connections] == [
+        (("a", "y"), ("b", "u"), 2.0, -1.0), (("a", "y"), ("b", "w"), 1.0, 0.0), (("a", "y"), ("b", "u"), 1.0, 0.0)]
+    assert (system.start_time, system.stop_time, system.step_size) == (0.0, 600.0, None)
+
+
+def test_an_ssd_experiment_is_read_with_the_defaults_for_what_it_leaves_out(tmp_path):
+    exp = ('<ssd:DefaultExperiment stopTime="12.5"><ssd:Annotations><ssc:Annotation type="x">'
+           '<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.25" /></osp:Algorithm>'
+           '</ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>')
+    system = ssp.read_ssd(_ssd(tmp_path, experiment=exp))
+    assert (system.start_time, system.stop_time, system.step_size) == (ssp.START_TIME, 12.5, 0.25)
+    system = ssp.read_ssd(_ssd(tmp_path, experiment='<ssd:DefaultExperiment startTime="3" />'))
+    assert (system.start_time, system.stop_time, system.step_size) == (3.0, ssp.STOP_TIME, None)
+
+
+@pytest.mark.parametrize("connections, bindings, experiment, message", [
+    (_con("c", "y", "b", "u"), "", "", "<Connection startElement='c' startConnector='y' endElement='b' "
+     "endConnector='u'>: unknown component 'c'"),
+    (_con("a", "y", "c", "u"), "", "", "<Connection startElement='a' startConnector='y' endElement='c' "
+     "endConnector='u'>: unknown component 'c'"),
+    (_con("a", "z", "b", "u"), "", "", "<Connection startElement='a' startConnector='z' endElement='b' "
+     "endConnector='u'>: component 'a' has no connector 'z'"),
+    (_con("a", "y", "b", "z"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
+     "endConnector='z'>: component 'b' has no connector 'z'"),
+    (_con("a", "k", "b", "u"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
+     "endConnector='u'>: type mismatch, a.k is Integer but b.u is Real"),
+    (_con("a", "p", "b", "m"), "", "", "<Connection startElement='a' startConnector='p' endElement='b' "
+     "endConnector='m'>: a connection runs from an output (a.p is parameter) to an input (b.m is input)"),
+    (_con("b", "u", "b", "m"), "", "", "<Connection startElement='b' startConnector='u' endElement='b' "
+     "endConnector='m'>: a connection runs from an output (b.u is input) to an input (b.m is input)"),
+    (_con("a", "y", "a", "k"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='k'>: type mismatch, a.y is Real but a.k is Integer"),
+    (_con("a", "k", "b", "w"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
+     "endConnector='w'>: type mismatch, a.k is Integer but b.w is Real"),
+    (_con("a", "y", "a", "p"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='p'>: unit mismatch, a.y is in N but a.p in m"),
+    (_con("a", "y", "b", "m"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
+     "endConnector='m'>: unit mismatch, a.y is in N but b.m in m"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="q"><ssv:Real value="1" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "",
+     "<ParameterBinding >: parameter 'q' is not a connector of component 'a'"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="p"><ssv:Real value="x" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "", "<Real value='x'>: 'x' is not a Real"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="-1" /></ssd:DefaultExperiment>',
+     "step size -1.0 must be positive"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="INF" /></ssd:DefaultExperiment>',
+     "step size inf must be positive"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="0" /></ssd:DefaultExperiment>',
+     "step size 0.0 must be positive")])
+def test_a_bad_ssd_is_refused_with_the_file_and_the_element_named(tmp_path, connections, bindings, experiment,
+                                                                   message):
+    f = _ssd(tmp_path, connections, bindings, experiment)
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(f)
+    assert str(e.value) == f"{f}: {message}"
+
+
+def test_an_ssd_without_a_system_or_that_is_not_xml_is_refused_with_the_file_named(tmp_path):
+    f = tmp_path / "SystemStructure.ssd"
+    f.write_text(f"<ssd:SystemStructureDescription {_NS} />")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(tmp_path)
+    assert str(e.value) == f"{f}: no <ssd:System>"
+    f.write_text("<")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(f)
+    assert str(e.value).startswith(f"{f}: cannot read system structure: ")
+
+
+def test_an_ssd_without_elements_or_connections_is_an_empty_system(tmp_path):
+    f = tmp_path / "s.ssd"
+    f.write_text(f'<ssd:SystemStructureDescription {_NS}><ssd:System name="s" /></ssd:SystemStructureDescription>')
+    system = ssp.read_ssd(f)
+    assert system.components == {} and system.connections == [] and system.step_size is None
