@@ -76,3 +76,35 @@ def test_each_bound_and_just_beyond_it(model, var, value, inside, tmp_path):
     else:
         assert not stepped
         assert any(f"parameter {var.name} = " in m and "outside the allowed range" in m for m in errors), messages
+
+
+# -- the declaration's own check, message and helpers, by hand (mutmut's survivors; docs/testing.md) --
+def test_a_declared_range_is_checked_with_its_open_or_closed_lower_bound_and_named_with_its_unit():
+    d = interface.P("d", "m", "", 1.0, minimum=0.0, maximum=10.0, positive=True)
+    k = interface.P("k", "1", "", 1.0, minimum=0.0, maximum=10.0)
+    n = interface.P("n", "", "", 1.0, minimum=-2.5, maximum=1e6)
+    free = interface.P("f", "N", "", 0.0)
+    assert [d.range_text(), k.range_text(), n.range_text()] == ["(0, 10]", "[0, 10]", "[-2.5, 1e+06]"]
+    assert [d.check(x) for x in (1e-300, 5, 10)] == [None] * 3
+    assert d.check(0.0) == "parameter d = 0.0 is outside the allowed range (0, 10] m"
+    assert d.check(10.5) == "parameter d = 10.5 is outside the allowed range (0, 10] m"
+    assert [k.check(x) for x in (0, 10.0)] == [None, None]
+    assert k.check(-1) == "parameter k = -1 is outside the allowed range [0, 10]"
+    assert n.check(1000001) == "parameter n = 1000001 is outside the allowed range [-2.5, 1e+06]"
+    assert [free.check(x) for x in (-1e308, 0.0, 1e308)] == [None] * 3
+    for x in (math.inf, -math.inf, math.nan):
+        assert free.check(x) == f"parameter f = {x!r} is outside the allowed range [-inf, inf] N"
+    s = interface.Var("s", "parameter", "", "", "", type="String")
+    b = interface.Var("b", "parameter", "", "", True, type="Boolean")
+    assert s.check("not a number") is None and b.check("not a number") is None
+
+
+def test_flat_names_and_default_parameters_by_hand():
+    import numpy as np
+    assert interface.flat_names("t", 1.0) == ["t"] and interface.flat_names("t", np.float64(1.0)) == ["t"]
+    assert interface.flat_names("v", np.zeros(3)) == ["v.x", "v.y", "v.z"]
+    assert interface.flat_names("s", np.zeros((2, 3))) == ["s[0].x", "s[0].y", "s[0].z", "s[1].x", "s[1].y", "s[1].z"]
+    variables = [interface.P("a", "m", "", 2.0), interface.Var("o", "output", "m", ""),
+                 interface.Var("c", "parameter", "", "", "x", type="String")]
+    assert interface.parameters(variables) == {"a": 2.0, "c": "x"}
+    assert interface.by_name(variables) == {"a": variables[0], "o": variables[1], "c": variables[2]}

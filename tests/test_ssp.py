@@ -326,23 +326,29 @@ _NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
        'xmlns:osp="https://opensimulationplatform.com/SSP/1.0"')
 _A = ('<ssd:Component name="a" source="a.fmu"><ssd:Connectors>'
       '<ssd:Connector name="y" kind="output"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="z" kind="output"><ssc:Real unit="N" /></ssd:Connector>'
       '<ssd:Connector name="k" kind="output"><ssc:Integer /></ssd:Connector>'
       '<ssd:Connector name="p" kind="parameter"><ssc:Real unit="m" /></ssd:Connector>'
+      '<ssd:Connector name="n" kind="parameter"><ssc:Integer /></ssd:Connector>'
+      '<ssd:Connector name="flag" kind="parameter"><ssc:Boolean /></ssd:Connector>'
+      '<ssd:Connector name="label" kind="parameter"><ssc:String /></ssd:Connector>'
       '</ssd:Connectors>{bindings}</ssd:Component>')
 _B = ('<ssd:Component name="b"><ssd:Connectors>'
       '<ssd:Connector name="u" kind="input"><ssc:Real unit="N" /></ssd:Connector>'
       '<ssd:Connector name="m" kind="input"><ssc:Real unit="m" /></ssd:Connector>'
       '<ssd:Connector name="w" kind="input" />'
-      '</ssd:Connectors></ssd:Component>')
+      '</ssd:Connectors></ssd:Component>'
+      '<ssd:Component name="e" />')     # no connectors declared: any name is taken, untyped
 
 
 def _ssd(tmp_path, connections="", bindings="", experiment="", elements=None):
-    """A hand-written two-component SSD: a (outputs y [N], k [Integer], parameter p [m]) and b (inputs u [N],
-    m [m], w untyped), with the connections, a's bindings and the experiment given."""
+    """A hand-written SSD: a (outputs y, z [N], k [Integer], parameters p [m], n [Integer], flag [Boolean],
+    label [String]), b (inputs u [N], m [m], w untyped) and e (no connectors declared), after an element
+    that is not a component, with the connections, a's bindings and the experiment given."""
     f = tmp_path / "SystemStructure.ssd"
     comps = elements if elements is not None else _A.format(bindings=bindings) + _B
     f.write_text(f'<ssd:SystemStructureDescription {_NS} version="1.0" name="s"><ssd:System name="s">'
-                 f'<ssd:Elements>{comps}<ssd:Other name="x" /></ssd:Elements>'
+                 f'<ssd:Elements><ssd:Other name="x" />{comps}</ssd:Elements>'
                  f'<ssd:Connections>{connections}</ssd:Connections></ssd:System>{experiment}'
                  '</ssd:SystemStructureDescription>')
     return f
@@ -354,21 +360,29 @@ def _con(a, ac, b, bc, inner=""):
 
 
 def test_a_hand_written_ssd_is_read_as_written(tmp_path):
+    def value(name, kind, text):
+        return f'<ssv:Parameter name="{name}"><ssv:{kind} value="{text}" /></ssv:Parameter>'
     inline = ('<ssd:ParameterBinding prefix="a."><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i">'
-              '<ssv:Parameters><ssv:Parameter name="a.p"><ssv:Real value="2.5" /></ssv:Parameter>'
-              '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+              '<ssv:Parameters>' + value("a.p", "Real", "2.5") + value("a.n", "Integer", "7")
+              + value("a.label", "String", "x y") + value("flag", "Boolean", "true")    # no prefix: taken as named
+              + '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
               '<ssd:ParameterBinding />')
     lin = '<ssc:LinearTransformation factor="2" offset="-1" />'
     f = _ssd(tmp_path, _con("a", "y", "b", "u", lin) + _con("a", "y", "b", "w")
-             + _con("a", "y", "b", "u", '<ssc:LinearTransformation />'), inline)
+             + _con("a", "y", "b", "u", '<ssc:LinearTransformation />') + _con("a", "y", "e", "in")
+             + _con("e", "out", "b", "u"), inline)
     system = ssp.read_ssd(f)
-    assert list(system.components) == ["a", "b"] and system.path == f
-    a, b = system.components["a"], system.components["b"]
-    assert a.source == "a.fmu" and b.source == "" and a.parameters == {"p": 2.5} and b.parameters == {}
-    assert a.connectors == {"y": ("output", "Real", "N"), "k": ("output", "Integer", ""), "p": ("parameter", "Real", "m")}
-    assert b.connectors["w"] == ("input", "Real", "")
+    assert list(system.components) == ["a", "b", "e"] and system.path == f
+    a, b, e = (system.components[n] for n in "abe")
+    assert (a.name, b.name, e.name) == ("a", "b", "e") and (a.source, b.source) == ("a.fmu", "")
+    assert a.parameters == {"p": 2.5, "n": 7, "label": "x y", "flag": True} and b.parameters == {}
+    assert a.connectors == {"y": ("output", "Real", "N"), "z": ("output", "Real", "N"), "k": ("output", "Integer", ""),
+                            "p": ("parameter", "Real", "m"), "n": ("parameter", "Integer", ""),
+                            "flag": ("parameter", "Boolean", ""), "label": ("parameter", "String", "")}
+    assert b.connectors["w"] == ("input", "Real", "") and e.connectors == {}
     assert [(c.start, c.end, c.factor, c.offset) for c in system.connections] == [
-        (("a", "y"), ("b", "u"), 2.0, -1.0), (("a", "y"), ("b", "w"), 1.0, 0.0), (("a", "y"), ("b", "u"), 1.0, 0.0)]
+        (("a", "y"), ("b", "u"), 2.0, -1.0), (("a", "y"), ("b", "w"), 1.0, 0.0), (("a", "y"), ("b", "u"), 1.0, 0.0),
+        (("a", "y"), ("e", "in"), 1.0, 0.0), (("e", "out"), ("b", "u"), 1.0, 0.0)]
     assert (system.start_time, system.stop_time, system.step_size) == (0.0, 600.0, None)
 
 
@@ -387,8 +401,8 @@ def test_an_ssd_experiment_is_read_with_the_defaults_for_what_it_leaves_out(tmp_
      "endConnector='u'>: unknown component 'c'"),
     (_con("a", "y", "c", "u"), "", "", "<Connection startElement='a' startConnector='y' endElement='c' "
      "endConnector='u'>: unknown component 'c'"),
-    (_con("a", "z", "b", "u"), "", "", "<Connection startElement='a' startConnector='z' endElement='b' "
-     "endConnector='u'>: component 'a' has no connector 'z'"),
+    (_con("a", "q", "b", "u"), "", "", "<Connection startElement='a' startConnector='q' endElement='b' "
+     "endConnector='u'>: component 'a' has no connector 'q'"),
     (_con("a", "y", "b", "z"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
      "endConnector='z'>: component 'b' has no connector 'z'"),
     (_con("a", "k", "b", "u"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
@@ -401,6 +415,16 @@ def test_an_ssd_experiment_is_read_with_the_defaults_for_what_it_leaves_out(tmp_
      "endConnector='k'>: type mismatch, a.y is Real but a.k is Integer"),
     (_con("a", "k", "b", "w"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
      "endConnector='w'>: type mismatch, a.k is Integer but b.w is Real"),
+    (_con("a", "y", "a", "z"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='z'>: a connection runs from an output (a.y is output) to an input (a.z is output)"),
+    (_con("e", "out", "a", "k"), "", "", "<Connection startElement='e' startConnector='out' endElement='a' "
+     "endConnector='k'>: a connection runs from an output (e.out is ) to an input (a.k is output)"),
+    (_con("a", "p", "e", "in"), "", "", "<Connection startElement='a' startConnector='p' endElement='e' "
+     "endConnector='in'>: a connection runs from an output (a.p is parameter) to an input (e.in is )"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="XXXXp"><ssv:Real value="1" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "",
+     "<ParameterBinding >: parameter 'XXXXp' is not a connector of component 'a'"),
     (_con("a", "y", "a", "p"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
      "endConnector='p'>: unit mismatch, a.y is in N but a.p in m"),
     (_con("a", "y", "b", "m"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
