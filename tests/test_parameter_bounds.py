@@ -99,7 +99,7 @@ def test_a_declared_range_is_checked_with_its_open_or_closed_lower_bound_and_nam
     assert s.check("not a number") is None and b.check("not a number") is None
 
 
-def test_flat_names_and_default_parameters_by_hand():
+def test_flat_names_default_parameters_and_a_parameter_declaration_by_hand():
     import numpy as np
     assert interface.flat_names("t", 1.0) == ["t"] and interface.flat_names("t", np.float64(1.0)) == ["t"]
     assert interface.flat_names("v", np.zeros(3)) == ["v.x", "v.y", "v.z"]
@@ -108,3 +108,5 @@ def test_flat_names_and_default_parameters_by_hand():
                  interface.Var("c", "parameter", "", "", "x", type="String")]
     assert interface.parameters(variables) == {"a": 2.0, "c": "x"}
     assert interface.by_name(variables) == {"a": variables[0], "o": variables[1], "c": variables[2]}
+    assert interface.P("a", "m", "an a", 2.0, maximum=3.0) == interface.Var("a", "parameter", "m", "an a", 2.0,
+                                                                         maximum=3.0)
