@@ -110,3 +110,17 @@ def test_flat_names_default_parameters_and_a_parameter_declaration_by_hand():
     assert interface.by_name(variables) == {"a": variables[0], "o": variables[1], "c": variables[2]}
     assert interface.P("a", "m", "an a", 2.0, maximum=3.0) == interface.Var("a", "parameter", "m", "an a", 2.0,
                                                                          maximum=3.0)
+
+
+def test_a_vector_declaration_and_the_turbines_retold_descriptions_by_hand():
+    """vec3 and _retold run while the declarations are built; called here, so that mutmut can test them."""
+    assert interface.vec3("v", "output", "m/s", "a speed", start=(1.0, 2.0, 3.0), maximum=9.0) == [
+        interface.Var("v.x", "output", "m/s", "a speed (x component)", 1.0, maximum=9.0),
+        interface.Var("v.y", "output", "m/s", "a speed (y component)", 2.0, maximum=9.0),
+        interface.Var("v.z", "output", "m/s", "a speed (z component)", 3.0, maximum=9.0)]
+    assert [v.start for v in interface.vec3("w", "input", "N", "")] == [0.0, 0.0, 0.0]
+    force = "Rotor force on the platform at the hub, inertial: the thrust along the shaft axis"
+    told = [interface._retold(interface.Var(n, "output", "N", "old")) for n in ("force.y", "force", "force.w", "other.x")]
+    assert [v.description for v in told] == [f"{force} (y component)", force, "old", "old"]
+    assert [v.name for v in told] == ["force.y", "force", "force.w", "other.x"]
+    assert all(v.unit == "N" and v.causality == "output" for v in told)
