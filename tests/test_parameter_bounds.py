@@ -124,3 +124,4 @@ def test_a_vector_declaration_and_the_turbines_retold_descriptions_by_hand():
     assert [v.description for v in told] == [f"{force} (y component)", force, "old", "old"]
     assert [v.name for v in told] == ["force.y", "force", "force.w", "other.x"]
     assert all(v.unit == "N" and v.causality == "output" for v in told)
+    assert interface._vec("hub") == ("hub.x", "hub.y", "hub.z")

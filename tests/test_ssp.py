@@ -298,6 +298,10 @@ def test_a_parameter_set_that_is_not_xml_is_refused_with_the_file_named(tmp_path
     assert str(e.value).startswith(f"{f}: cannot read parameter set: syntax error")
 
 
+def test_a_vector_connection_is_its_three_components_in_order():
+    assert ssp._vec("s", "d") == [("s.x", "d.x"), ("s.y", "d.y"), ("s.z", "d.z")]
+
+
 def test_write_ssp_sources_returns_every_file_it_writes_and_writes_again_over_them(tmp_path):
     expected = [tmp_path / "SystemStructure.ssd", *[tmp_path / "parameters" / f"{i}.ssv" for i in ssp.INSTANCES]]
     for name in ssp.VARIANTS:
