@@ -238,3 +238,236 @@ def test_a_non_finite_real_is_read_and_then_refused_by_every_physical_parameters
             if v.causality == "parameter" and v.type == "Real":
                 msg = v.check(value)
                 assert msg and f"parameter {v.name} = " in msg and "outside the allowed range" in msg, (model, v.name)
+
+
+# -- what the mutation tool (mutmut, docs/testing.md) found no test for ---------------------------
+@pytest.mark.parametrize("read, text, message", [
+    (ssp.xs_double, None, "None is not an xs:double"), (ssp.xs_double, "1,5", "'1,5' is not an xs:double"),
+    (ssp.xs_int, None, "None is not an xs:int"), (ssp.xs_int, "0x14", "'0x14' is not an xs:int"),
+    (ssp.xs_int, "2147483648", "'2147483648' is outside xs:int's range"),
+    (ssp.xs_boolean, None, "None is not an xs:boolean"), (ssp.xs_boolean, "yes", "'yes' is not an xs:boolean"),
+    # XML collapses space, tab, CR and LF only: a form feed, vertical tab or no-break space is part of the text
+    (ssp.xs_double, "\f1", "'\\x0c1' is not an xs:double"), (ssp.xs_double, "1\xa0", "'1\\xa0' is not an xs:double"),
+    (ssp.xs_int, "\v5", "'\\x0b5' is not an xs:int"), (ssp.xs_boolean, "\ftrue", "'\\x0ctrue' is not an xs:boolean")])
+def test_the_xs_readers_refuse_with_the_text_named(read, text, message):
+    with pytest.raises(ValueError) as e:
+        read(text)
+    assert str(e.value) == message
+
+
+def test_an_undeclared_value_is_written_with_the_ssv_type_of_its_python_type_and_read_back(tmp_path):
+    values = {"b": True, "i": 3, "s": "a b", "r": 2.5}
+    tree = ssp.ssv_tree(values)
+    root = tree.getroot()
+    assert root.get("name") == "parameters" and root.find(ssp.q("ssv", "Units")) is None
+    kinds = {p.get("name"): [(c.tag, c.get("value")) for c in p] for p in root.iter(ssp.q("ssv", "Parameter"))}
+    assert kinds == {"b": [(ssp.q("ssv", "Boolean"), "true")], "i": [(ssp.q("ssv", "Integer"), "3")],
+                     "s": [(ssp.q("ssv", "String"), "a b")], "r": [(ssp.q("ssv", "Real"), "2.5")]}
+    tree.write(tmp_path / "p.ssv", encoding="UTF-8", xml_declaration=True)
+    back = ssp.read_ssv(tmp_path / "p.ssv")
+    assert back == values and [type(v) for v in back.values()] == [bool, int, str, float]
+
+
+def _ssv_body(tmp_path, parameters: str):
+    f = tmp_path / "p.ssv"
+    f.write_text('<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+                 f'version="1.0" name="t"><ssv:Parameters>{parameters}</ssv:Parameters></ssv:ParameterSet>')
+    return f
+
+
+@pytest.mark.parametrize("parameters, message", [
+    ('<ssv:Parameter name="p"><ssv:Real /></ssv:Parameter>', "<Real >: missing value"),
+    ('<ssv:Parameter name="p"><ssv:Real value="1,5" /></ssv:Parameter>', "<Real value='1,5'>: '1,5' is not a Real"),
+    ('<ssv:Parameter><ssv:Real value="1" /></ssv:Parameter>',
+     "<Parameter >: a parameter needs a name and one typed value"),
+    ('<ssv:Parameter name="p"><ssv:Real value="1" /><ssv:Real value="2" /></ssv:Parameter>',
+     "<Parameter name='p'>: a parameter needs a name and one typed value"),
+    ('<ssv:Parameter name="p" />', "<Parameter name='p'>: a parameter needs a name and one typed value")])
+def test_a_bad_parameter_is_refused_with_the_file_and_the_element_named(tmp_path, parameters, message):
+    f = _ssv_body(tmp_path, parameters)
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssv(f)
+    assert str(e.value) == f"{f}: {message}"
+
+
+def test_a_parameter_set_that_is_not_xml_is_refused_with_the_file_named(tmp_path):
+    f = tmp_path / "p.ssv"
+    f.write_text("not xml")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssv(f)
+    assert str(e.value).startswith(f"{f}: cannot read parameter set: syntax error")
+
+
+def test_a_vector_connection_is_its_three_components_in_order():
+    assert ssp._vec("s", "d") == [("s.x", "d.x"), ("s.y", "d.y"), ("s.z", "d.z")]
+
+
+def test_write_ssp_sources_returns_every_file_it_writes_and_writes_again_over_them(tmp_path):
+    expected = [tmp_path / "SystemStructure.ssd", *[tmp_path / "parameters" / f"{i}.ssv" for i in ssp.INSTANCES]]
+    for name in ssp.VARIANTS:
+        base = tmp_path / "variants" / name
+        expected += [base / "SystemStructure.ssd", *[base / "parameters" / f"{i}.ssv" for i in ssp.instances(name)]]
+    first = ssp.write_ssp_sources(tmp_path)
+    assert first == expected and all(p.is_file() for p in first)
+    texts = [p.read_text() for p in first]
+    assert ssp.write_ssp_sources(tmp_path) == expected and [p.read_text() for p in expected] == texts
+    assert sorted(p for p in tmp_path.rglob("*") if p.is_file()) == sorted(expected)
+
+
+def test_resolve_takes_the_source_as_written_when_it_exists(tmp_path):
+    (tmp_path / "resources" / "parameters").mkdir(parents=True)
+    (tmp_path / "parameters").mkdir()
+    (tmp_path / "parameters" / "a.ssv").write_text("")
+    assert ssp.resolve(tmp_path, "resources/parameters/a.ssv") == tmp_path / "parameters" / "a.ssv"
+    (tmp_path / "resources" / "parameters" / "a.ssv").write_text("")
+    assert ssp.resolve(tmp_path, "resources/parameters/a.ssv") == tmp_path / "resources" / "parameters" / "a.ssv"
+    assert ssp.resolve(tmp_path, "resources/b.ssv") == tmp_path / "resources" / "b.ssv"
+
+
+_NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+       'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+       'xmlns:osp="https://opensimulationplatform.com/SSP/1.0"')
+_A = ('<ssd:Component name="a" source="a.fmu"><ssd:Connectors>'
+      '<ssd:Connector name="y" kind="output"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="z" kind="output"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="k" kind="output"><ssc:Integer /></ssd:Connector>'
+      '<ssd:Connector name="p" kind="parameter"><ssc:Real unit="m" /></ssd:Connector>'
+      '<ssd:Connector name="n" kind="parameter"><ssc:Integer /></ssd:Connector>'
+      '<ssd:Connector name="flag" kind="parameter"><ssc:Boolean /></ssd:Connector>'
+      '<ssd:Connector name="label" kind="parameter"><ssc:String /></ssd:Connector>'
+      '</ssd:Connectors>{bindings}</ssd:Component>')
+_B = ('<ssd:Component name="b"><ssd:Connectors>'
+      '<ssd:Connector name="u" kind="input"><ssc:Real unit="N" /></ssd:Connector>'
+      '<ssd:Connector name="m" kind="input"><ssc:Real unit="m" /></ssd:Connector>'
+      '<ssd:Connector name="w" kind="input" />'
+      '</ssd:Connectors></ssd:Component>'
+      '<ssd:Component name="e" />')     # no connectors declared: any name is taken, untyped
+
+
+def _ssd(tmp_path, connections="", bindings="", experiment="", elements=None):
+    """A hand-written SSD: a (outputs y, z [N], k [Integer], parameters p [m], n [Integer], flag [Boolean],
+    label [String]), b (inputs u [N], m [m], w untyped) and e (no connectors declared), after an element
+    that is not a component, with the connections, a's bindings and the experiment given."""
+    f = tmp_path / "SystemStructure.ssd"
+    comps = elements if elements is not None else _A.format(bindings=bindings) + _B
+    f.write_text(f'<ssd:SystemStructureDescription {_NS} version="1.0" name="s"><ssd:System name="s">'
+                 f'<ssd:Elements><ssd:Other name="x" />{comps}</ssd:Elements>'
+                 f'<ssd:Connections>{connections}</ssd:Connections></ssd:System>{experiment}'
+                 '</ssd:SystemStructureDescription>')
+    return f
+
+
+def _con(a, ac, b, bc, inner=""):
+    return (f'<ssd:Connection startElement="{a}" startConnector="{ac}" endElement="{b}" endConnector="{bc}">'
+            f'{inner}</ssd:Connection>')
+
+
+def test_a_hand_written_ssd_is_read_as_written(tmp_path):
+    def value(name, kind, text):
+        return f'<ssv:Parameter name="{name}"><ssv:{kind} value="{text}" /></ssv:Parameter>'
+    inline = ('<ssd:ParameterBinding prefix="a."><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i">'
+              '<ssv:Parameters>' + value("a.p", "Real", "2.5") + value("a.n", "Integer", "7")
+              + value("a.label", "String", "x y") + value("flag", "Boolean", "true")    # no prefix: taken as named
+              + '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+              '<ssd:ParameterBinding />')
+    lin = '<ssc:LinearTransformation factor="2" offset="-1" />'
+    f = _ssd(tmp_path, _con("a", "y", "b", "u", lin) + _con("a", "y", "b", "w")
+             + _con("a", "y", "b", "u", '<ssc:LinearTransformation />') + _con("a", "y", "e", "in")
+             + _con("e", "out", "b", "u"), inline)
+    system = ssp.read_ssd(f)
+    assert list(system.components) == ["a", "b", "e"] and system.path == f
+    a, b, e = (system.components[n] for n in "abe")
+    assert (a.name, b.name, e.name) == ("a", "b", "e") and (a.source, b.source) == ("a.fmu", "")
+    assert a.parameters == {"p": 2.5, "n": 7, "label": "x y", "flag": True} and b.parameters == {}
+    assert a.connectors == {"y": ("output", "Real", "N"), "z": ("output", "Real", "N"), "k": ("output", "Integer", ""),
+                            "p": ("parameter", "Real", "m"), "n": ("parameter", "Integer", ""),
+                            "flag": ("parameter", "Boolean", ""), "label": ("parameter", "String", "")}
+    assert b.connectors["w"] == ("input", "Real", "") and e.connectors == {}
+    assert [(c.start, c.end, c.factor, c.offset) for c in system.connections] == [
+        (("a", "y"), ("b", "u"), 2.0, -1.0), (("a", "y"), ("b", "w"), 1.0, 0.0), (("a", "y"), ("b", "u"), 1.0, 0.0),
+        (("a", "y"), ("e", "in"), 1.0, 0.0), (("e", "out"), ("b", "u"), 1.0, 0.0)]
+    assert (system.start_time, system.stop_time, system.step_size) == (0.0, 600.0, None)
+
+
+def test_an_ssd_experiment_is_read_with_the_defaults_for_what_it_leaves_out(tmp_path):
+    exp = ('<ssd:DefaultExperiment stopTime="12.5"><ssd:Annotations><ssc:Annotation type="x">'
+           '<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.25" /></osp:Algorithm>'
+           '</ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>')
+    system = ssp.read_ssd(_ssd(tmp_path, experiment=exp))
+    assert (system.start_time, system.stop_time, system.step_size) == (ssp.START_TIME, 12.5, 0.25)
+    system = ssp.read_ssd(_ssd(tmp_path, experiment='<ssd:DefaultExperiment startTime="3" />'))
+    assert (system.start_time, system.stop_time, system.step_size) == (3.0, ssp.STOP_TIME, None)
+
+
+@pytest.mark.parametrize("connections, bindings, experiment, message", [
+    (_con("c", "y", "b", "u"), "", "", "<Connection startElement='c' startConnector='y' endElement='b' "
+     "endConnector='u'>: unknown component 'c'"),
+    (_con("a", "y", "c", "u"), "", "", "<Connection startElement='a' startConnector='y' endElement='c' "
+     "endConnector='u'>: unknown component 'c'"),
+    (_con("a", "q", "b", "u"), "", "", "<Connection startElement='a' startConnector='q' endElement='b' "
+     "endConnector='u'>: component 'a' has no connector 'q'"),
+    (_con("a", "y", "b", "z"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
+     "endConnector='z'>: component 'b' has no connector 'z'"),
+    (_con("a", "k", "b", "u"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
+     "endConnector='u'>: type mismatch, a.k is Integer but b.u is Real"),
+    (_con("a", "p", "b", "m"), "", "", "<Connection startElement='a' startConnector='p' endElement='b' "
+     "endConnector='m'>: a connection runs from an output (a.p is parameter) to an input (b.m is input)"),
+    (_con("b", "u", "b", "m"), "", "", "<Connection startElement='b' startConnector='u' endElement='b' "
+     "endConnector='m'>: a connection runs from an output (b.u is input) to an input (b.m is input)"),
+    (_con("a", "y", "a", "k"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='k'>: type mismatch, a.y is Real but a.k is Integer"),
+    (_con("a", "k", "b", "w"), "", "", "<Connection startElement='a' startConnector='k' endElement='b' "
+     "endConnector='w'>: type mismatch, a.k is Integer but b.w is Real"),
+    (_con("a", "y", "a", "z"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='z'>: a connection runs from an output (a.y is output) to an input (a.z is output)"),
+    (_con("e", "out", "a", "k"), "", "", "<Connection startElement='e' startConnector='out' endElement='a' "
+     "endConnector='k'>: a connection runs from an output (e.out is ) to an input (a.k is output)"),
+    (_con("a", "p", "e", "in"), "", "", "<Connection startElement='a' startConnector='p' endElement='e' "
+     "endConnector='in'>: a connection runs from an output (a.p is parameter) to an input (e.in is )"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="XXXXp"><ssv:Real value="1" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "",
+     "<ParameterBinding >: parameter 'XXXXp' is not a connector of component 'a'"),
+    (_con("a", "y", "a", "p"), "", "", "<Connection startElement='a' startConnector='y' endElement='a' "
+     "endConnector='p'>: unit mismatch, a.y is in N but a.p in m"),
+    (_con("a", "y", "b", "m"), "", "", "<Connection startElement='a' startConnector='y' endElement='b' "
+     "endConnector='m'>: unit mismatch, a.y is in N but b.m in m"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="q"><ssv:Real value="1" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "",
+     "<ParameterBinding >: parameter 'q' is not a connector of component 'a'"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="p"><ssv:Real value="x" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "", "<Real value='x'>: 'x' is not a Real"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="-1" /></ssd:DefaultExperiment>',
+     "step size -1.0 must be positive"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="INF" /></ssd:DefaultExperiment>',
+     "step size inf must be positive"),
+    ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="0" /></ssd:DefaultExperiment>',
+     "step size 0.0 must be positive")])
+def test_a_bad_ssd_is_refused_with_the_file_and_the_element_named(tmp_path, connections, bindings, experiment,
+                                                                   message):
+    f = _ssd(tmp_path, connections, bindings, experiment)
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(f)
+    assert str(e.value) == f"{f}: {message}"
+
+
+def test_an_ssd_without_a_system_or_that_is_not_xml_is_refused_with_the_file_named(tmp_path):
+    f = tmp_path / "SystemStructure.ssd"
+    f.write_text(f"<ssd:SystemStructureDescription {_NS} />")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(tmp_path)
+    assert str(e.value) == f"{f}: no <ssd:System>"
+    f.write_text("<")
+    with pytest.raises(ssp.SSPError) as e:
+        ssp.read_ssd(f)
+    assert str(e.value).startswith(f"{f}: cannot read system structure: ")
+
+
+def test_an_ssd_without_elements_or_connections_is_an_empty_system(tmp_path):
+    f = tmp_path / "s.ssd"
+    f.write_text(f'<ssd:SystemStructureDescription {_NS}><ssd:System name="s" /></ssd:SystemStructureDescription>')
+    system = ssp.read_ssd(f)
+    assert system.components == {} and system.connections == [] and system.step_size is None
