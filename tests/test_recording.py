@@ -117,6 +117,9 @@ def test_the_grid_times_rows_and_checkpoint_intervals():
         "--checkpoint-every 2 s is not a whole number of output intervals of 1.5 s (the nearest are 1.5 s and 3 s)")
     assert refused(grid.interval_steps, "--checkpoint-every", -1) == (
         "--checkpoint-every -1 must be a positive, finite number of seconds")
+    two = TimeGrid(0.0, 0.5, 8, 2)         # rows every 2 steps: the unit is still output intervals
+    assert refused(two.interval_steps, "c", 1.5) == (
+        "c 1.5 s is not a whole number of output intervals of 1 s (the nearest are 1 s and 2 s)")
     one = TimeGrid(0.0, 0.5, 8, 1)
     assert one.interval_steps("c", 2.0) == 4
     assert refused(one.interval_steps, "c", 0.75) == (
@@ -215,6 +218,16 @@ class Sums:
         self.t = float(saved[0])
 
 
+def test_a_recorder_that_keeps_no_column_still_counts_its_rows_and_a_new_one_has_no_time():
+    rec = Recorder(grid_of(3), ["a", "b", "c"], ["zz"])
+    assert math.isnan(rec.state()["last_time"]) and rec.state()["rows"] == 0
+    for k in range(4):
+        rec.add(0.25 * k, row(k))
+    r = rec.result()
+    assert r.columns == [] and r.data.shape == (4, 0) and r.time.tolist() == [0.0, 0.25, 0.5, 0.75]
+    assert r.last == {"a": 3.0, "b": 30.0, "c": 300.0}
+
+
 def test_the_monitor_gets_every_row_once_in_order():
     rec = Recorder(grid_of(300), ["a", "b", "c"], ["a"], monitor=Sums)
     for k in range(301):
@@ -236,23 +249,25 @@ def test_state_and_restore_continue_the_recording_exactly(monkeypatch, tmp_path)
     whole.close()
     first = Recorder(grid_of(10), ["a", "b", "c"], ["a", "c"], tmp_path / "results.csv", monitor=Sums)
     first.open()
-    for k in range(5):
+    for k in range(7):
         first.add(0.25 * k, row(k))
     first.flush()
     saved = first.state()
-    first.add(1.25, row(99))               # written after the checkpoint: the resume drops it
+    first.add(1.75, row(99))               # written after the checkpoint: the resume drops it
     first.close()
-    header = len("time,a,b,c\n")
-    assert saved["rows"] == 5 and saved["last_time"] == 1.0
-    assert saved["csv_bytes"] == header + len("0,0,0,0\n0.25,1,10,100\n0.5,2,20,200\n0.75,3,30,300\n1,4,40,400\n")
-    assert saved["kept_t"].tolist() == [0.0, 0.75] and saved["kept"].tolist() == [[0.0, 0.0], [3.0, 300.0]]
-    assert saved["row"].tolist() == [4.0, 40.0, 400.0]
-    assert saved["window"][1].tolist() == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert saved["rows"] == 7 and saved["last_time"] == 1.5
+    assert saved["csv_bytes"] == len("time,a,b,c\n0,0,0,0\n0.25,1,10,100\n0.5,2,20,200\n0.75,3,30,300\n1,4,40,400\n"
+                                     "1.25,5,50,500\n1.5,6,60,600\n")
+    assert saved["kept_t"].tolist() == [0.0, 0.75, 1.5]
+    assert saved["kept"].tolist() == [[0.0, 0.0], [3.0, 300.0], [6.0, 600.0]]
+    assert saved["row"].tolist() == [6.0, 60.0, 600.0]
+    assert saved["window"][1].tolist() == [1.25, 1.5, 0.5, 0.75, 1.0]     # row k at k % 5
     again = Recorder(grid_of(10), ["a", "b", "c"], ["a", "c"], tmp_path / "results.csv", monitor=Sums)
     again.restore(saved)
+    assert again.last_time == 1.5 and again.rows == 7
     again.open(resume_bytes=saved["csv_bytes"])
     assert again.tell() == saved["csv_bytes"]
-    for k in range(5, 11):
+    for k in range(7, 11):
         again.add(0.25 * k, row(k))
     again.close()
     assert (tmp_path / "results.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
@@ -290,6 +305,31 @@ def test_results_csv_is_a_header_then_every_row_as_12_significant_digits(tmp_pat
     assert rec.tell() == len(text)
     rec.close()                            # a second close does nothing
     assert path.read_text() == text
+
+
+def test_rows_wait_in_the_block_until_it_is_full_or_more_than_a_second_has_passed(monkeypatch, tmp_path):
+    clock = Clock()
+    clock.now = 100.0
+    monkeypatch.setattr(recording, "time", clock)
+    path = tmp_path / "results.csv"
+    rec = Recorder(grid_of(2000), ["x"], ["x"], path, monitor=Sums)
+    rec.open()
+    for k in range(255):
+        rec.add(0.25 * k, np.array([1.0]))
+    assert rec.monitor.seen == [] and path.read_text() == "time,x\n"
+    rec.add(0.25 * 255, np.array([1.0]))   # the block is full: to memory and the monitor, not yet to the file
+    assert len(rec.monitor.seen) == 256 and path.read_text() == "time,x\n"
+    clock.now = 101.0                      # not more than FLUSH_SECONDS
+    rec.add(64.0, np.array([1.0]))
+    assert len(rec.monitor.seen) == 256 and path.read_text() == "time,x\n"
+    clock.now = 101.25
+    rec.add(64.25, np.array([1.0]))
+    assert len(rec.monitor.seen) == 258 and path.read_text().count("\n") == 1 + 258
+    for k in range(258, 513):
+        rec.add(0.25 * k, np.array([1.0]))
+    clock.now = 102.25                     # a full block, 1 s after the last flush: not written
+    rec.add(0.25 * 513, np.array([1.0]))
+    assert len(rec.monitor.seen) == 514 and path.read_text().count("\n") == 1 + 258
 
 
 def test_a_recorder_without_a_file_writes_nothing(tmp_path):
@@ -333,26 +373,20 @@ def test_rows_reach_the_file_after_a_second_or_a_full_block(monkeypatch, tmp_pat
     assert path.read_text().count("\n") == 1 + 260 and path.read_text().endswith("\n1000,4\n")
 
 
-def test_rows_reach_the_file_when_a_full_block_holds_more_than_the_flush_bytes(monkeypatch, tmp_path):
+def test_rows_reach_the_file_when_the_blocks_waiting_hold_more_than_the_flush_bytes(monkeypatch, tmp_path):
+    """Blocks of 2 rows "1,1\\n", 8 bytes; at most 8 bytes wait: every second block is written."""
     monkeypatch.setattr(recording, "time", Clock())
     monkeypatch.setattr(recording, "BLOCK", 2)
-    monkeypatch.setattr(recording, "FLUSH_BYTES", 11)         # "0,1\n0.25,2\n" is 11 bytes: not more
+    monkeypatch.setattr(recording, "FLUSH_BYTES", 8)
     path = tmp_path / "results.csv"
     rec = Recorder(grid_of(20), ["x"], ["x"], path)
     rec.open()
-    rec.add(0.0, np.array([1.0]))
-    rec.add(0.25, np.array([2.0]))
-    assert path.read_text() == "time,x\n"
-    rec.add(0.5, np.array([3.0]))
-    rec.add(0.75, np.array([4.0]))        # 11 + "0.5,3\n0.75,4\n" = 24 bytes waiting
-    assert path.read_text() == "time,x\n0,1\n0.25,2\n0.5,3\n0.75,4\n"
-    monkeypatch.setattr(recording, "FLUSH_BYTES", 10)
-    rec = Recorder(grid_of(20), ["x"], ["x"], path)
-    rec.open()
-    rec.add(0.0, np.array([1.0]))
-    assert path.read_text() == "time,x\n"
-    rec.add(0.25, np.array([2.0]))
-    assert path.read_text() == "time,x\n0,1\n0.25,2\n"
+    lines = []
+    for _ in range(5):
+        for _ in range(2):
+            rec.add(1.0, np.array([1.0]))
+        lines.append(path.read_text().count("\n") - 1)
+    assert lines == [0, 4, 4, 8, 8]
 
 
 class Disk:
@@ -411,11 +445,36 @@ def test_a_short_write_is_continued_and_a_failed_one_undone_to_the_last_whole_bl
     assert str(info.value) == f"cannot write {path}: No space left on device (it holds the rows up to t = 0.25 s)"
     assert (info.value.errno, info.value.filename) == (errno.ENOSPC, str(path))
     assert disk.truncated == [18] and rec.tell() == 18
+    rec.flush()                            # nothing waits: the file still holds the rows up to 0.25 s
+    rec.add(0.625, np.array([5.0]))
+    with pytest.raises(OutputError) as info:
+        rec.flush()
+    assert str(info.value).endswith("(it holds the rows up to t = 0.25 s)")
+    assert disk.truncated == [18, 18]
     # the rows it could not write are not tried again (the file ends on the last whole block)
     disk.full = False
     rec.add(0.75, np.array([4.0]))
     rec.close()
     assert bytes(disk.data) == b"time,x\n0,1\n0.25,2\n0.75,4\n" and disk.closed
+
+
+def test_a_resumed_recorder_that_cannot_write_names_the_checkpoints_last_row(monkeypatch, tmp_path):
+    rec = Recorder(grid_of(10), ["x"], ["x"])
+    for k in range(3):
+        rec.add(0.25 * k, np.array([1.0]))
+    saved = rec.state()
+    disk = Disk()
+    opened = on_disk(monkeypatch, disk)
+    path = tmp_path / "results.csv"
+    again = Recorder(grid_of(10), ["x"], ["x"], path)
+    again.restore(saved)
+    again.open(resume_bytes=20)
+    assert opened == [(str(path), "r+b", 0)] and disk.truncated == [20] and again.tell() == 20
+    again.add(0.75, np.array([2.0]))
+    disk.full = True
+    with pytest.raises(OutputError) as info:
+        again.flush()
+    assert str(info.value) == f"cannot write {path}: No space left on device (it holds the rows up to t = 0.5 s)"
 
 
 def test_a_disk_full_before_any_row_says_so_and_a_failed_truncate_is_not_raised(monkeypatch, tmp_path):
@@ -459,8 +518,10 @@ def test_open_to_resume_cuts_the_file_at_the_checkpoint_and_writes_on(tmp_path):
     rec.open(resume_bytes=len(b"time,x\n0,1\n"))
     assert path.read_bytes() == b"time,x\n0,1\n" and rec.tell() == 11
     rec.add(0.25, np.array([7.0]))
-    rec.close()
+    rec.flush()                            # on disk at once, as a new file's rows are
     assert path.read_bytes() == b"time,x\n0,1\n0.25,7\n" and rec.tell() == 18
+    rec.close()
+    assert path.read_bytes() == b"time,x\n0,1\n0.25,7\n"
     rec = Recorder(grid_of(10), ["x"], ["x"], path)
     rec.open(resume_bytes=0)               # 0 is an offset, not "no resume": no header is written
     rec.close()
@@ -542,6 +603,12 @@ def test_results_problem_names_what_is_wrong(tmp_path):
                  ROWS[:-1] + b"x"):
         path.write_bytes(text)
         assert results_problem(path, checkpoint_of(len(text), 1.0 / 3.0)) == altered(len(text)), text
+    # an empty line at the offset, or the header alone, is not the checkpoint's row
+    for text, last_time in ((b"time,a,b\n0,1,2\n\n", 0.0), (b"time,a,b\n", 0.0)):
+        path.write_bytes(text)
+        assert results_problem(path, checkpoint_of(len(text), last_time)) == (
+            "results.csv does not hold the checkpoint's last row where it should (the checkpoint continues after "
+            f"its row of t = 0 s, at byte {len(text)}): it was altered"), text
     path.write_bytes(ROWS)
     assert results_problem(path, checkpoint_of(len(ROWS), 1.0 / 3.0, ("a", "c"))) == (
         "results.csv does not begin with this run's header line")
