@@ -387,6 +387,7 @@ def test_rows_reach_the_file_when_the_blocks_waiting_hold_more_than_the_flush_by
             rec.add(1.0, np.array([1.0]))
         lines.append(path.read_text().count("\n") - 1)
     assert lines == [0, 4, 4, 8, 8]
+    assert path.read_text() == "time,x\n" + "1,1\n" * 8      # two blocks at a time, joined as they are
 
 
 class Disk:
