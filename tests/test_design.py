@@ -303,3 +303,331 @@ def test_format_design_prints_its_lines():
     assert f"mean power {energy / 3.0:.1f} W, energy {energy:.0f} J" in lines[2]
     c.pop("rotor.electrical_power")                     # the paper's rotor: no generator
     assert "mean power -, energy -" in design.format_design(design_summary(accumulate(t, c), 19604.0))[2]
+
+
+# -- exact behaviour at the edges (each case worked by hand; mutmut's survivors, docs/testing.md) --------------
+def test_a_run_without_a_tension_column_has_no_tension_numbers():
+    """No top tension (another SSD): every number that needs it is null, the fatigue block too."""
+    t = np.arange(3.0)
+    d = design_summary(accumulate(t, {"platform.roll": np.radians([1.0, -2.0, 0.5])}), 20000.0, "chain", 0.01)
+    for key in ("top_tension_max_N", "top_tension_min_N", "top_tension_mean_N", "top_tension_std_N", "snap_events",
+                "snap_load_max_N", "snap_threshold_N", "safety_factor", "uls_cc1_utilisation", "slack_dynamic_N",
+                "slack_limit_N", "slack_margin_N"):
+        assert d[key] is None, key
+    assert d["fatigue"] == dict.fromkeys(design.FATIGUE_KEYS)
+    assert d["roll_max_deg"] == pytest.approx(2.0, rel=1e-14) and d["breaking_load_N"] == 20000.0
+    # a tension column of NaN only: no tension row either
+    d = design_summary(accumulate(t, {"cable.top_tension": np.full(3, math.nan)}), 20000.0)
+    assert d["top_tension_max_N"] is None and d["top_tension_mean_N"] is None and d["snap_events"] == 0
+
+
+def test_one_row_and_a_constant_tension():
+    """One row: the window is [t, t], its tension is the extremes and the mean, std 0, no cycle;
+    the power is the row's (no duration to average over), the energy 0. A constant tension over
+    several rows: std 0, free amplitude 0, no cycle, damage 0, no life."""
+    d = design_summary(accumulate([7.0], {"cable.top_tension": [300.0], "rotor.electrical_power": [42.0],
+                                          "cable.top_node_mass": [0.5]}), 600.0, "chain", 0.01)
+    assert d["window_s"] == [7.0, 7.0] and d["snap_threshold_N"] == 1.0 + 9.81 * 0.5
+    assert (d["top_tension_max_N"], d["top_tension_min_N"], d["top_tension_std_N"]) == (300.0, 300.0, 0.0)
+    assert d["safety_factor"] == 2.0 and d["power_mean_W"] == 42.0 and d["energy_J"] == 0.0
+    assert d["top_tension_free_amplitude_N"] == 0.0
+    f = d["fatigue"]
+    assert f["cycles"] == 0.0 and f["equivalent_cycles"] == 0.0 and f["del_m3_N"] is None
+    assert f["damage_per_year"] is None and f["curve"] == "DNV-OS-E301 studless chain"
+    t = np.arange(4.0)
+    d = design_summary(accumulate(t, {"cable.top_tension": np.full(4, 250.0)}), 500.0, "chain", 0.01)
+    assert d["top_tension_std_N"] == 0.0 and d["top_tension_free_amplitude_N"] == 0.0
+    f = d["fatigue"]
+    assert (f["cycles"], f["equivalent_cycles"], f["del_m3_N"], f["del_m5_N"]) == (0.0, 3.0, 0.0, 0.0)
+    assert f["damage_per_year"] == 0.0 and f["life_years"] is None
+
+
+def test_power_over_one_second_and_nan_power_rows():
+    """Power 10 W then 30 W one second apart: 20 J over 1 s, 20 W. A NaN power row at the start or
+    the end is skipped (the trapezoid over the others)."""
+    d = design_summary(accumulate([0.0, 1.0], {"rotor.electrical_power": [10.0, 30.0]}))
+    assert d["energy_J"] == 20.0 and d["power_mean_W"] == 20.0
+    for p in ([math.nan, 10.0, 30.0], [10.0, 30.0, math.nan]):
+        t = [0.0, 1.0, 2.0] if p[0] == p[0] else [-1.0, 0.0, 1.0]
+        d = design_summary(accumulate(t, {"rotor.electrical_power": p}))
+        assert d["energy_J"] == 20.0, p
+
+
+def test_breaking_loads_at_the_edges():
+    """A breaking load of 0 or below is none; 1 N is one; a top tension of at most 0 gives no
+    safety factor, of 0.5 N a factor 2 on 1 N."""
+    t = np.arange(2.0)
+    for mbl in (0.0, -5.0):
+        d = design_summary(accumulate(t, {"cable.top_tension": [400.0, 600.0]}), mbl, "polyester")
+        assert d["breaking_load_N"] is None and d["safety_factor"] is None and d["uls_cc2_utilisation"] is None
+        assert d["fatigue"]["note"] == "no breaking load: the polyester curve needs it"
+        assert d["fatigue"]["damage_per_year"] is None
+    d = design_summary(accumulate(t, {"cable.top_tension": [0.25, 0.5]}), 1.0)
+    assert d["breaking_load_N"] == 1.0 and d["safety_factor"] == 2.0
+    d = design_summary(accumulate(t, {"cable.top_tension": [0.0, 0.0]}), 1.0)
+    assert d["safety_factor"] is None and d["breaking_load_N"] == 1.0
+
+
+def test_uls_class_1_at_a_mean_of_exactly_two_thirds_of_the_dynamic_part():
+    """T_mean = 2 N, T_dyn = 3 N: 2/3 x 3 = 2 exactly, not above: the two factors, 1.1 x 2 + 1.5 x 3."""
+    assert design.uls_utilisation(2.0, 3.0, 100.0, 1) == pytest.approx(6.7 / 95.0, rel=1e-15)
+    assert design.uls_utilisation(2.0, 3.0, 100.0, 2) == pytest.approx((1.4 * 2 + 2.1 * 3) / 95.0, rel=1e-15)
+
+
+def test_one_snap_has_its_load_and_the_window_can_be_empty():
+    d = design_summary(accumulate(np.arange(3.0), {"cable.top_tension": [0.5, 80.0, 60.0]}))
+    assert d["snap_events"] == 1 and d["snap_load_max_N"] == 80.0
+    # a window that starts after the last row has none; the whole run has them
+    totals = accumulate(np.arange(3.0), {"cable.top_tension": [0.5, 80.0, 60.0], "rotor.electrical_power": [1.0] * 3},
+                        window_start=5.0)
+    d, whole = design_summary(totals), design_summary(totals, whole=True)
+    assert d["window_s"] is None and d["energy_J"] is None and d["power_mean_W"] is None
+    assert d["snap_threshold_N"] is None and d["top_tension_max_N"] is None
+    assert whole["window_s"] == [0.0, 2.0] and whole["energy_J"] == 2.0
+    # an infinite start: -inf takes every row, +inf none
+    for start, rows in ((-math.inf, [0.0, 2.0]), (math.inf, None)):
+        assert design_summary(accumulate(np.arange(3.0), {"cable.top_tension": [1.0] * 3},
+                                         window_start=start))["window_s"] == rows
+
+
+def test_the_window_start_tolerance_is_1e_9_relative_with_1_s_at_least():
+    """A row belongs to the window if it is at most 1e-9 max(1 s, |start|) before the start."""
+    T = {"cable.top_tension": [5.0, 5.0]}
+    first = lambda t, start: design_summary(accumulate(t, T, window_start=start))["window_s"][0]   # noqa: E731
+    assert first([40.0, 41.0], 40.0 + 1e-9) == 40.0              # 1e-9 < 4e-8
+    assert first([40.0, 41.0], 40.0 + 1e-7) == 41.0
+    assert first([1.0, 2.0], 1.0 + 1.5e-9) == 2.0                # 1.5e-9 > 1e-9 x 1 s
+    assert first([1.0, 2.0], 1.0 + 0.5e-9) == 1.0
+    assert first([-1e-9, 1.0], 0.0) == -1e-9                     # exactly at the tolerance: in
+
+
+def test_each_column_is_found_in_the_first_place_too():
+    """A column recognised at index 0 of the row as anywhere else (the accumulator's -1 is 'absent')."""
+    n = 3
+    t = np.arange(float(n))
+    for name, key in (("platform.roll", "roll_max_deg"), ("platform.pitch", "pitch_max_deg"),
+                      ("platform.yaw", "yaw_max_deg"), ("rotor.electrical_power", "energy_J")):
+        d = design_summary(accumulate(t, {name: np.radians([1.0, 3.0, 2.0]), "cable.top_tension": np.ones(n)}))
+        assert d[key] is not None, name
+    axis = {"platform.shaft_axis.x": np.full(n, 0.6), "platform.shaft_axis.y": np.full(n, 0.8),
+            "platform.shaft_axis.z": np.zeros(n)}
+    # the axis (0.6, 0.8, 0) is atan2(0.8, 0.6) = 53.13 deg off x, also without a power column
+    assert design_summary(accumulate(t, axis))["misalignment_max_deg"] == pytest.approx(
+        math.degrees(math.atan2(0.8, 0.6)), rel=1e-14)
+    axis["platform.shaft_axis.y"], axis["platform.shaft_axis.z"] = np.zeros(n), np.full(n, -0.8)
+    assert design_summary(accumulate(t, axis))["misalignment_max_deg"] == pytest.approx(
+        math.degrees(math.atan2(0.8, 0.6)), rel=1e-14)
+    del axis["platform.shaft_axis.x"]
+    assert design_summary(accumulate(t, axis))["misalignment_max_deg"] is None
+    d = design_summary(accumulate(t, {"cable.top_node_mass": np.full(n, 2.0), "cable.top_tension": np.ones(n)}))
+    assert d["snap_threshold_N"] == 1.0 + 9.81 * 2.0
+
+
+def test_three_rows_fit_the_ripple_exactly():
+    """x = 10 + 3 sin wt + 4 cos wt at t = 0, 1, 2 s, f = 0.1 Hz: three unknowns, three rows, an
+    exact fit: forced 5, free 0; the whole run's block fits the ripple as the window's does."""
+    w = 2 * math.pi * 0.1
+    t = np.array([0.0, 1.0, 2.0])
+    x = 10 + 3 * np.sin(w * t) + 4 * np.cos(w * t)
+    totals = accumulate(t, {"cable.top_tension": x}, ripple_hz=0.1)
+    for whole in (False, True):
+        d = design_summary(totals, whole=whole)
+        assert d["top_tension_forced_amplitude_N"] == pytest.approx(5.0, rel=1e-12)
+        assert d["top_tension_free_amplitude_N"] == pytest.approx(0.0, abs=1e-6)
+    # two rows are too few: nothing
+    d = design_summary(accumulate(t[:2], {"cable.top_tension": x[:2]}, ripple_hz=0.1))
+    assert d["top_tension_forced_amplitude_N"] is None and d["top_tension_free_amplitude_N"] is None
+    # rows at one phase only (t = k/f): the ripple cannot be told from the mean
+    d = design_summary(accumulate([0.0, 10.0, 20.0, 30.0], {"cable.top_tension": [1.0, 2.0, 3.0, 4.0]}, ripple_hz=0.1))
+    assert d["top_tension_forced_amplitude_N"] is None
+    # a ripple of 0 Hz is no ripple
+    assert design_summary(accumulate(t, {"cable.top_tension": x}, ripple_hz=0.0))["ripple_frequency_Hz"] is None
+
+
+def test_the_fit_against_numpy_least_squares():
+    """Seven irregular rows, one NaN among them (skipped): forced and free against np.linalg.lstsq
+    of x ~ a + b sin + c cos over the others (free: sqrt(2 SSR / n))."""
+    rng = np.random.default_rng(3)
+    t = np.sort(rng.uniform(0.0, 9.0, 8))
+    x = 50.0 + rng.normal(scale=4.0, size=8)
+    x[4] = math.nan
+    w = 2 * math.pi * 0.13
+    d = design_summary(accumulate(t, {"cable.top_tension": x}, ripple_hz=0.13))
+    ok = x == x
+    a = np.column_stack([np.ones(ok.sum()), np.sin(w * t[ok]), np.cos(w * t[ok])])
+    beta, ssr, *_ = np.linalg.lstsq(a, x[ok], rcond=None)
+    assert d["top_tension_forced_amplitude_N"] == pytest.approx(math.hypot(beta[1], beta[2]), rel=1e-9)
+    assert d["top_tension_free_amplitude_N"] == pytest.approx(math.sqrt(2 * ssr[0] / ok.sum()), rel=1e-9)
+    # without a ripple: sqrt(2) x the standard deviation of the values that are not NaN
+    d = design_summary(accumulate(t, {"cable.top_tension": x}))
+    assert d["top_tension_free_amplitude_N"] == pytest.approx(math.sqrt(2) * np.std(x[ok]), rel=1e-12)
+
+
+def test_turning_points_of_short_series():
+    """The reversals ASTM E1049 counts: first and last points and every change of direction; a
+    repeated value is no point."""
+    rev = lambda T: list(accumulate(np.arange(float(len(T))), {"cable.top_tension": T})["whole"]["reversals"])  # noqa
+    assert rev([1.0, 2.0, 3.0, 2.0, 1.0]) == [1.0, 3.0, 1.0]
+    assert rev([1.0, 1.0, 2.0, 2.0, 0.0]) == [1.0, 2.0, 0.0]
+    assert rev([5.0, 5.0]) == [5.0] and rev([5.0]) == [5.0]
+
+
+def test_fatigue_of_two_and_three_turning_points():
+    """Two points 100 N apart: one half cycle of 100 N (ASTM), over 1 s: DEL_3 = (0.5 x 100^3)^(1/3).
+    Three (100, 300, 200): rainflow's halves of 200 and 100 N. One point: nothing."""
+    f = design.fatigue_block(np.array([100.0, 200.0]), 1.0, 1e4, "chain", 0.01)
+    assert f["cycles"] == 0.5 and f["del_m3_N"] == pytest.approx((0.5 * 100.0 ** 3) ** (1 / 3), rel=1e-14)
+    area = 2 * math.pi * 10.0 ** 2 / 4
+    assert f["damage_per_year"] == pytest.approx(0.5 * (100.0 / area) ** 3 / 6e10 * design.YEAR_S, rel=1e-12)
+    f = design.fatigue_block(np.array([100.0, 300.0, 200.0]), 2.0, 1e4, "chain", 0.01)
+    assert f["cycles"] == 1.0
+    assert f["del_m5_N"] == pytest.approx(((0.5 * 200.0 ** 5 + 0.5 * 100.0 ** 5) / 2.0) ** 0.2, rel=1e-14)
+    f = design.fatigue_block(np.array([100.0]), 2.0, 1e4, "chain", 0.01)
+    assert (f["cycles"], f["del_m3_N"], f["damage_per_year"], f["life_years"]) == (0.0, 0.0, 0.0, None)
+    f = design.fatigue_block(np.array([100.0]), 0.0, 1e4, "chain", 0.01)     # no duration: no rates
+    assert (f["equivalent_cycles"], f["del_m3_N"], f["damage_per_year"]) == (0.0, None, None)
+
+
+def test_fatigue_notes_say_what_is_missing():
+    rev = np.array([100.0, 200.0])
+    assert design.fatigue_block(rev, 1.0, 1e4, "chain", None)["note"] == \
+        "no nominal diameter: the steel curves need the area"
+    assert design.fatigue_block(rev, 1.0, None, "polyester", 0.01)["note"] == \
+        "no breaking load: the polyester curve needs it"
+    assert design.fatigue_block(rev, 1.0, 1e4, "nylon", 0.01)["note"] == (
+        "no DNV-OS-E301 T-N curve for 'nylon' (it gives chain, wire and polyester; the paper's line is taken as nylon)")
+    assert design.fatigue_block(rev, 1.0, 1e4, None, 0.01)["note"] == \
+        "the line's material is not known (cable.line_type): no T-N curve"
+    assert set(design.fatigue_block(rev, 1.0, 1e4, "wire", None)) == set(design.FATIGUE_KEYS)
+
+
+def test_settle_messages():
+    with pytest.raises(ValueError, match=r"^--settle -1: the settle time must be >= 0 and below the run's length "
+                                         r"\(600 s\)$"):
+        design.settle_time(0.0, 600.0, settle=-1.0)
+    with pytest.raises(ValueError, match=r"^--settle 'x': the settle time"):
+        design.settle_time(0.0, 600.0, settle="x")
+    with pytest.raises(ValueError, match=r"^unknown start 'moon'$"):
+        design.settle_time(0.0, 600.0, "moon")
+    assert design.settle_time(0.0, 600.0, "equilibrium", ramp=0.5)[0] == 0.5
+
+
+def test_ripple_frequency_edges(tmp_path):
+    """No force_table key is no table; a table from 1 to 3 s has a period of 2 s; a table of one
+    period of 1 s gives 1 Hz at U0; no current, no ripple."""
+    p = {"current_speed": 0.514, "reference_speed": 0.514, "ripple_frequency": 0.262, "thrust_ripple": 0.2,
+         "torque_ripple": 0.0}
+    assert design.ripple_frequency("Rotor", p) == pytest.approx(0.262, rel=1e-15)
+    assert design.ripple_frequency("Rotor", {**p, "current_speed": 0.0}) is None
+    table = tmp_path / "t.csv"
+    table.write_text("time,thrust,torque\n1,180,148\n2,200,150\n3,180,148\n")
+    assert design.ripple_frequency("Rotor", {**p, "force_table": str(table)}) == pytest.approx(0.5, rel=1e-15)
+    assert design.ripple_frequency("Rotor", {**p, "force_table": str(table), "current_speed": 0.0}) is None
+    table.write_text("time,thrust,torque\n0,180,148\n1,200,150\n")
+    assert design.ripple_frequency("Rotor", {**p, "force_table": str(table)}) == pytest.approx(1.0, rel=1e-15)
+
+
+def test_line_of_material_and_missing_entries():
+    assert design.line_of({}) == (None, None, None)
+    assert design.line_of({"material": "wire", "line_type": "wire_6x36"}) == (None, "wire", None)
+
+
+def test_state_checks_name_what_is_wrong():
+    """restore() refuses another run's totals with the numbers that differ; a state without a
+    ripple (NaN in it) goes back into an accumulator without one."""
+    names = ["cable.top_tension"]
+    acc = DesignAccumulator(names, window_start=10.0)
+    for k in range(5):
+        acc.add(float(k) * 5, [100.0 + k])
+    s = acc.state()
+    other = DesignAccumulator(names, window_start=10.0)
+    other.restore(s)
+    assert np.array_equal(other.state(), s, equal_nan=True)
+    with pytest.raises(ValueError, match=r"^design totals of window start 10 s and ripple nan Hz, not 10 s and 0.3 Hz$"):
+        DesignAccumulator(names, window_start=10.0, ripple_hz=0.3).restore(s)
+    with pytest.raises(ValueError, match=r"^design totals of window start 20 s and ripple 0.3 Hz, not 10 s and nan Hz$"):
+        acc.restore(DesignAccumulator(names, window_start=20.0, ripple_hz=0.3).state())
+    with pytest.raises(ValueError, match=r"^design totals have shape \(1, \d+\), not a vector$"):
+        other.restore(s.reshape(1, -1))
+    fixed = design._FIXED
+    with pytest.raises(ValueError, match=rf"^design totals have 0 entries, fewer than {fixed + 1}$"):
+        other.restore(s[:2])
+    with pytest.raises(ValueError, match=rf"^design totals have {fixed} entries, fewer than {fixed + 1}$"):
+        other.restore(s[:2 + fixed])
+    with pytest.raises(ValueError, match=r"^design totals have 1 entries too many$"):
+        other.restore(np.append(s, 0.0))
+    empty = DesignAccumulator(names).state()           # no rows: no reversals in either block
+    assert empty[2 + fixed] == 0.0 and len(empty) == 2 * (fixed + 1) + 2
+    for n_rev, shown in ((1.0, "1.0"), (0.5, "0.5"), (-1.0, "-1.0"), (math.nan, "nan"), (math.inf, "inf")):
+        bad = empty.copy()
+        bad[-1] = n_rev
+        with pytest.raises(ValueError, match=rf"^design totals: {shown} reversals in 0 entries$"):
+            DesignAccumulator(names).restore(bad)
+    assert DesignAccumulator(names).totals()["rule"] == "from the first row"
+
+
+def test_design_blocks_table_entries_and_monitor():
+    """design_blocks: the window's block and the whole run's with the cable's line; table_entries:
+    the sweep table's keys, None where the block has none; monitor: the factory with the window's
+    rule and the rotor's ripple."""
+    t = np.arange(6.0)
+    totals = accumulate(t, {"cable.top_tension": [100.0, 300.0, 200.0, 300.0, 100.0, 200.0]}, window_start=2.0,
+                        rule="test")
+    window, whole = design.design_blocks(totals, {"breaking_load": 900.0, "line_type": "chain",
+                                                  "nominal_diameter": 0.01})
+    assert window == design_summary(totals, 900.0, "chain", 0.01)
+    assert whole == design_summary(totals, 900.0, "chain", 0.01, whole=True)
+    assert window["safety_factor"] == 3.0 and window["window_s"] == [2.0, 5.0] and whole["window_s"] == [0.0, 5.0]
+    row = design.table_entries(window)
+    assert list(row) == list(design.TABLE_KEYS)
+    assert row["window_start_s"] == 2.0 and row["window_end_s"] == 5.0 and row["safety_factor"] == 3.0
+    assert row["fatigue.del_m3_N"] == window["fatigue"]["del_m3_N"] > 0
+    assert row["fatigue.damage_per_year"] == window["fatigue"]["damage_per_year"] > 0
+    assert design.table_entries(whole, design.WHOLE_RUN_TABLE_KEYS) == {
+        k: whole[k] for k in design.WHOLE_RUN_TABLE_KEYS}
+    assert design.table_entries(None) == dict.fromkeys(design.TABLE_KEYS)
+    assert design.table_entries({"window_s": None, "fatigue": None}) == dict.fromkeys(design.TABLE_KEYS)
+    rotor = {"current_speed": 0.514, "reference_speed": 0.514, "ripple_frequency": 0.25, "thrust_ripple": 0.1,
+             "torque_ripple": 0.0, "ripple_ramp": 60.0}
+    make = design.monitor({"rotor": rotor}, "Rotor", 0.0, 600.0, "equilibrium")
+    acc = make(["cable.top_tension"])
+    assert (acc.window_start, acc.ripple_hz) == (60.0, 0.25)
+    assert acc.rule == "the ripple's ramp, min(rotor.ripple_ramp = 60 s, 0.5 x run) = 60 s after t0"
+    acc = design.monitor({"rotor": rotor}, "Turbine", 10.0, 610.0, settle=100.0)(["cable.top_tension"])
+    assert (acc.window_start, acc.ripple_hz, acc.rule) == (110.0, None, "--settle 100")
+    acc = design.monitor({}, "Rotor", 0.0, 600.0)(["cable.top_tension"])
+    assert (acc.window_start, acc.ripple_hz) == (300.0, None)
+
+
+def test_format_design_lines_exactly():
+    """The printed lines of a hand-made block, character for character; a block of nulls prints
+    "-"; the warning when the safety factor is below 1 (the whole run's when given), with the
+    breaking load when known."""
+    d = {"window_s": [300.0, 600.0], "top_tension_min_N": 10.4, "top_tension_max_N": 1234.6,
+         "top_tension_mean_N": 700.25, "top_tension_std_N": 12.34, "snap_events": 3, "safety_factor": 15.891,
+         "uls_cc2_utilisation": 0.0815, "slack_margin_N": 879.4, "pitch_forced_amplitude_deg": 0.2241,
+         "pitch_free_amplitude_deg": 0.2039, "roll_forced_amplitude_deg": 0.2173, "roll_free_amplitude_deg": 0.0891,
+         "roll_max_deg": 0.456, "pitch_max_deg": 0.333, "yaw_max_deg": 1.25, "misalignment_max_deg": 2.75,
+         "power_mean_W": 81.26, "energy_J": 24378.4, "fatigue": {"del_m3_N": 19.13, "damage_per_year": 1.23456e-5}}
+    whole = {"top_tension_max_N": 1822.6, "snap_events": 1, "snap_load_max_N": 1822.6, "safety_factor": 2.151}
+    assert design.format_design(d, 3920.7, whole) == [
+        "design (300-600 s): top tension 10 .. 1235 N (mean 700.2, std 12.3), snap events 3, safety factor 15.89, "
+        "ULS CC2 0.082, slack margin 879 N",
+        "        pitch forced 0.224 + free 0.204 deg, roll 0.217 + 0.089 deg; max |roll| 0.46, |pitch| 0.33, "
+        "|yaw| 1.2, misalignment 2.8 deg",
+        "        DEL m=3 19.1 N, damage/year 1.23e-05; mean power 81.3 W, energy 24378 J",
+        "        whole run: top tension max 1823 N, snap events 1 (max 1823 N), safety factor 2.15"]
+    assert design.format_design({}) == [
+        "design (-): top tension - .. - N (mean -, std -), snap events -, safety factor -, ULS CC2 -, slack margin -",
+        "        pitch forced - + free - deg, roll - + - deg; max |roll| -, |pitch| -, |yaw| -, misalignment - deg",
+        "        DEL m=3 -, damage/year -; mean power -, energy -"]
+    assert design.format_design({"window_s": None}, None, {})[3] == (
+        "        whole run: top tension max -, snap events - (max -), safety factor -")
+    broken = {"top_tension_max_N": 25000.4, "safety_factor": 0.784}
+    warning = ("warning: the top tension reached 25000 N, above cable.breaking_load = 19604 N (safety factor 0.78): "
+               "the line would break")
+    assert design.format_design(d, 19604.0, broken)[-1] == warning          # the whole run's, not the window's
+    assert design.format_design(broken, 19604.0)[-1] == warning
+    assert design.format_design(broken)[-1] == warning.replace(" = 19604 N", "")
+    for factor in (1.0, 1.5):                        # 1 is not below 1
+        assert len(design.format_design(dict(broken, safety_factor=factor), 19604.0)) == 3

@@ -281,8 +281,8 @@ class _Block:
         """Take this block's entries from the front of saved; returns how many it took."""
         if len(saved) < _FIXED + 1:
             raise ValueError(f"design totals have {len(saved)} entries, fewer than {_FIXED + 1}")
-        n_rev = saved[_FIXED]
-        if not (n_rev == int(n_rev) and 0 <= n_rev <= len(saved) - _FIXED - 1):
+        n_rev = float(saved[_FIXED])
+        if not (math.isfinite(n_rev) and n_rev == int(n_rev) and 0 <= n_rev <= len(saved) - _FIXED - 1):
             raise ValueError(f"design totals: {n_rev!r} reversals in {len(saved) - _FIXED - 1} entries")
         n_rev = int(n_rev)
         values = [float(x) for x in saved[:_FIXED + 1 + n_rev]]
@@ -320,8 +320,9 @@ class DesignAccumulator:
         omega = 2.0 * math.pi * ripple_hz if ripple_hz else None
         self.whole, self.window = _Block(self.present, omega), _Block(self.present, omega)
         # a row at the window's start by the time grid's rounding belongs to it
+        # (an infinite start is itself: -inf takes every row, +inf none)
         self._from = self.window_start - 1e-9 * max(1.0, abs(self.window_start)) if math.isfinite(window_start) \
-            else -math.inf
+            else self.window_start
 
     def add(self, t: float, row) -> None:
         """One row (all columns, in order) at time t."""
