@@ -549,6 +549,8 @@ def test_state_checks_name_what_is_wrong():
         acc.restore(DesignAccumulator(names, window_start=20.0, ripple_hz=0.3).state())
     with pytest.raises(ValueError, match=r"^design totals have shape \(1, \d+\), not a vector$"):
         other.restore(s.reshape(1, -1))
+    with pytest.raises(ValueError, match=r"^design totals have shape \(\d+, 1\), not a vector$"):
+        other.restore(s.reshape(-1, 1))
     fixed = design._FIXED
     with pytest.raises(ValueError, match=rf"^design totals have 0 entries, fewer than {fixed + 1}$"):
         other.restore(s[:2])
@@ -597,6 +599,8 @@ def test_design_blocks_table_entries_and_monitor():
     assert (acc.window_start, acc.ripple_hz, acc.rule) == (110.0, None, "--settle 100")
     acc = design.monitor({}, "Rotor", 0.0, 600.0)(["cable.top_tension"])
     assert (acc.window_start, acc.ripple_hz) == (300.0, None)
+    acc = design.monitor({"rotor": {}}, "Rotor", 0.0, 600.0, "equilibrium")(["cable.top_tension"])
+    assert acc.window_start == 300.0                   # no ripple_ramp: no ramp, as the paper's start
 
 
 def test_format_design_lines_exactly():
