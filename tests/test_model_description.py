@@ -102,7 +102,7 @@ def test_input_start_values_are_the_fmus_own(built, model):
     assert [float(v.start) for v in inputs] == held == [decl[v.name].start for v in inputs]
 
 
-# -- every attribute, by its meaning (issue 21, part 4) ----------------------------------------
+# -- every attribute, by its meaning ----------------------------------------
 # The SI base-unit exponents each unit name means, written out by hand from the names (not
 # from interface.UNITS, which build.py writes them from): N = kg m s-2, Pa = N/m2, W = J/s, ...
 SI_EXPONENTS = {

@@ -100,7 +100,7 @@ def test_dependencies_are_exactly_what_moves(built, model):
 
 
 def test_declarations_as_measured_on_main():
-    """The issue's measurement: Cable fairlead_force.*, top_tension, shape[0].* and Rotor moment.*
+    """The measurement: Cable fairlead_force.*, top_tension, shape[0].* and Rotor moment.*
     react at the defaults; the platform has no feedthrough; step means never react."""
     cable, rotor = interface.DEPENDENCIES["Cable"], interface.DEPENDENCIES["Rotor"]
     assert interface.DEPENDENCIES["Platform"] == {}

@@ -19,7 +19,7 @@ before t = 0; ours starts straight from the anchor to the fairlead at rest. The 
 (up to 240 N in the slack case) is gone after 20 s; the comparison uses t in [24, 60] s
 (6 surge periods, 9 heave periods).
 
-Tolerances (the project issue): after the start-up, the mean of the fairlead tension within 1 % of
+Tolerances: after the start-up, the mean of the fairlead tension within 1 % of
 MoorDyn's, its oscillation amplitude (half peak-to-peak) within 3 % of MoorDyn's, and the RMS of the
 tension difference within 3 % of MoorDyn's amplitude.
 """

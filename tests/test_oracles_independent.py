@@ -1,4 +1,4 @@
-"""The oracles share no code with what they check (issue 21, part 1).
+"""The oracles share no code with what they check.
 
 tests/oracles.py and tests/cable_ros2_oracle.py are what the kernels are tested against; a bug
 in a piece they took from the package would be in both and invisible. Each is parsed (not

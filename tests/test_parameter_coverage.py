@@ -1,4 +1,4 @@
-"""Every declared parameter of every FMU is exercised (issue 21, part 2): some test sets it away
+"""Every declared parameter of every FMU is exercised: some test sets it away
 from its default and checks an output it drives against an independent value. EXERCISED names
 that test for each (FMU, parameter); EXEMPT gives the few that cannot be, and why. A parameter
 added to umpcosim/physics/interface.py without either fails here, and so does a named test that

@@ -1,5 +1,5 @@
 """Each declared parameter moved away from its default changes the output it drives by what the
-equations of docs/physics.md say, computed here by hand (issue 21, part 2): a parameter left at a
+equations of docs/physics.md say, computed here by hand: a parameter left at a
 default of 1, 0 or U0 hides a missing factor, an ignored phase or a dropped speed ratio.
 
 Kernel level (no FMU): the platform's accelerations at rest against Newton-Euler written out

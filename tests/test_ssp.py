@@ -160,7 +160,7 @@ def test_committed_input_start_values_are_up_to_date():
     assert fx > 0.0 and -10.0 < fy < 0.0 and fz == 0.0    # downstream and down, a few newtons
 
 
-# -- the SSV reader on every spelling the SSP standard allows (issue 21, part 4) ----------------
+# -- the SSV reader on every spelling the SSP standard allows ----------------
 # The SSP 1.0 schemas type ssv:Real/@value as xs:double, ssv:Integer as xs:int, ssv:Boolean as
 # xs:boolean and ssv:String as xs:string (XML Schema 1.0 part 2; whitespace collapses for all but
 # the string). Each spelling with its value, or None for one the standard refuses, written from
