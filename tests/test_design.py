@@ -351,6 +351,9 @@ def test_power_over_one_second_and_nan_power_rows():
         t = [0.0, 1.0, 2.0] if p[0] == p[0] else [-1.0, 0.0, 1.0]
         d = design_summary(accumulate(t, {"rotor.electrical_power": p}))
         assert d["energy_J"] == 20.0, p
+    # a NaN row inside: the trapezoid joins the rows on each side of it, 10 W for 2 s
+    d = design_summary(accumulate([0.0, 1.0, 2.0], {"rotor.electrical_power": [10.0, math.nan, 10.0]}))
+    assert d["energy_J"] == 20.0 and d["power_mean_W"] == 10.0
 
 
 def test_breaking_loads_at_the_edges():

@@ -175,11 +175,11 @@ def monitor(parameters: dict[str, dict], rotor: str, t0: float, stop: float, sta
 # -- the running totals ---------------------------------------------------------------------
 # a block's totals, in the order of its state vector
 FIELDS = ("rows", "t_first", "t_last", "n", "mean", "m2", "t_max", "t_min", "slack", "taut_episode", "snaps",
-          "snap_max", "roll_max", "pitch_max", "yaw_max", "mis_max", "p_prev", "energy", "slack_n")
+          "snap_max", "roll_max", "pitch_max", "yaw_max", "mis_max", "p_prev", "energy", "slack_n", "p_time")
 FIT_FIELDS = ("n", "ref", "s", "c", "ss", "cc", "sc", "x", "xs", "xc", "xx")
 TRACK = ("last", "cand", "dir")            # the reversal tracker: last reversal, candidate, direction
 _START = [0.0, math.nan, math.nan, 0.0, 0.0, 0.0, -math.inf, math.inf, 0.0, 0.0, 0.0, -math.inf, -math.inf,
-          -math.inf, -math.inf, -math.inf, math.nan, 0.0, math.nan]
+          -math.inf, -math.inf, -math.inf, math.nan, 0.0, math.nan, math.nan]
 _NF, _NFIT, _NT = len(FIELDS), len(FIT_FIELDS), len(TRACK)
 _FIXED = _NF + len(FITTED) * _NFIT + _NT
 
@@ -227,9 +227,9 @@ class _Block:
             if angle == angle:
                 v[15] = max(v[15], angle)
         if self.present["power"] and power == power:
-            if v[16] == v[16] and not first:
-                v[17] += 0.5 * (v[16] + power) * dt
-            v[16] = power
+            if v[16] == v[16] and not first:          # trapezoid from the last row with a power (p_time)
+                v[17] += 0.5 * (v[16] + power) * (t - v[19])
+            v[16], v[19] = power, t
         if self.omega is not None:
             s, c = math.sin(self.omega * t), math.cos(self.omega * t)
         else:
