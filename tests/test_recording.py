@@ -488,13 +488,19 @@ def test_a_disk_full_before_any_row_says_so_and_a_failed_truncate_is_not_raised(
     assert str(info.value) == f"cannot write {path}: No space left on device (it holds no rows)"
 
 
-def test_a_failed_close_closes_the_file_once(monkeypatch, tmp_path):
+def one_row_then_a_full_disk(monkeypatch, tmp_path):
+    """A recorder on the fake disk with one row added (not yet flushed), and the disk then full."""
     disk = Disk()
     on_disk(monkeypatch, disk)
     rec = Recorder(grid_of(10), ["x"], ["x"], tmp_path / "results.csv")
     rec.open()
     rec.add(0.0, np.array([1.0]))
     disk.full = True
+    return disk, rec
+
+
+def test_a_failed_close_closes_the_file_once(monkeypatch, tmp_path):
+    disk, rec = one_row_then_a_full_disk(monkeypatch, tmp_path)
     with pytest.raises(OutputError):
         rec.close()
     assert disk.closed
@@ -553,12 +559,7 @@ def test_a_session_closes_the_file_and_a_failed_run_carries_what_it_recorded(tmp
 
 
 def test_attach_keeps_the_first_error_when_the_file_cannot_be_closed(monkeypatch, tmp_path):
-    disk = Disk()
-    on_disk(monkeypatch, disk)
-    rec = Recorder(grid_of(10), ["x"], ["x"], tmp_path / "results.csv")
-    rec.open()
-    rec.add(0.0, np.array([1.0]))
-    disk.full = True
+    disk, rec = one_row_then_a_full_disk(monkeypatch, tmp_path)
     error = SimulationError("the first")
     rec.attach(error, 0.0)
     assert disk.closed and error.time == 0.0 and error.result.rows == 1
