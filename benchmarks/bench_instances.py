@@ -40,6 +40,8 @@ import tempfile
 import textwrap
 from pathlib import Path
 
+from procstatus import status_kb      # benchmarks/procstatus.py, beside this script
+
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("Platform", "Cable", "Rotor", "Turbine")
 
@@ -60,15 +62,6 @@ class Minimal(Fmi2Slave):
         self.time = current_time + step_size
         return True
 '''
-
-
-def status_kb(field: str) -> int:
-    """A field of /proc/self/status in kB (VmRSS, VmHWM, ...)."""
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith(field + ":"):
-                return int(line.split()[1])
-    raise KeyError(field)
 
 
 def build_minimal(dest: Path) -> Path:

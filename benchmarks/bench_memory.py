@@ -21,18 +21,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from procstatus import status_kb      # benchmarks/procstatus.py, beside this script
 
 from umpcosim import master
 from umpcosim.runner import SSP_DIR, case_parameters, distribute, ensure_built
-
-
-def status_kb(field: str) -> int:
-    """A field of /proc/self/status in kB (VmRSS, VmHWM, ...)."""
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith(field + ":"):
-                return int(line.split()[1])
-    raise KeyError(field)
 
 
 def mb(kb: int) -> float:
