@@ -41,20 +41,20 @@ import numpy as np
 
 from .errors import SimulationError
 from .physics import interface
+from .physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
 
 CABLE_MODEL = "Cable"
 PLATFORM = "platform"
 MAX_LINES = 1                       # the attachments Platform.fmu has (fairlead_location)
 DTM, SCHEME = 0.001, "RK2"          # MoorDyn's step and scheme of the comparison (VALIDATION.md section 2)
-KBOT, CBOT = 3.0e6, 3.0e5           # MoorDyn's defaults, which our seabed contact uses
+# MoorDyn's default kBot and cBot, which our seabed contact uses
+KBOT, CBOT = SEABED_STIFFNESS, SEABED_DAMPING
 CURRENT_FILE = "current_profile.txt"
-SECTIONS = ("LINE TYPES", "LINE DICTIONARY", "POINTS", "POINT LIST", "POINT PROPERTIES", "CONNECTION PROPERTIES",
-            "NODE PROPERTIES", "LINES", "LINE LIST", "LINE PROPERTIES", "OPTIONS", "BODIES", "BODY LIST",
-            "BODY PROPERTIES", "RODS", "ROD LIST", "ROD PROPERTIES", "ROD TYPES", "ROD DICTIONARY", "OUTPUTS")
-UNSUPPORTED_SECTIONS = ("FAILURE", "CONTROL", "EXTERNAL LOADS", "EXTERNAL")
-# options MoorDyn has that change the physics in a way we cannot follow
+UNSUPPORTED_SECTIONS = ("FAILURE", "CONTROL", "EXTERNAL")      # EXTERNAL LOADS among them
+# options MoorDyn has that change the physics in a way we cannot follow (Currents is read: a
+# uniform profile along +X)
 UNSUPPORTED_OPTIONS = {"wavekin": "wave kinematics", "seafloorfile": "a bathymetry file",
-                       "seafloor": "a bathymetry file", "currents": None}
+                       "seafloor": "a bathymetry file"}
 
 
 class MoorDynFileError(SimulationError):
@@ -92,7 +92,6 @@ def lines_of(params: dict[str, dict], models: dict[str, str], rotor: str = "Roto
     fairlead = system.platform.kinematics(system.platform.initial)["fairlead"]
     out = []
     for inst in cables:
-        from .physics.cable import CableModel
         p = dict(interface.parameters(interface.CABLE), **params.get(inst, {}))
         model = CableModel.from_parameters(p)
         out.append(ExportedLine(inst, p, model, np.array(fairlead, dtype=float),
@@ -213,8 +212,6 @@ def read_text(text: str, where: str, current_profile: str | None = None) -> dict
     options = {row[1].lower(): row[0] for row in _section_rows(text, ("OPTIONS",)) if len(row) >= 2}
     for key, what in UNSUPPORTED_OPTIONS.items():
         if key in options and options[key] not in ("0", "0.0"):
-            if key == "currents":
-                continue       # read below: a uniform profile along +X only
             raise MoorDynFileError(f"{where}: option {key} = {options[key]}: {what} (umpcosim's sea is still, with "
                                    "a uniform current)")
     system = _moorpy_load(text, where)
