@@ -25,7 +25,7 @@ def _fmt_summary(s: dict) -> str:
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
         f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
         *_line_text(s.get("line")),
-        *(f"  {line}" for line in (format_design(s["design"], _breaking_load(s), s.get("design_whole_run"))
+        *(f"  {line}" for line in (format_design(s["design"], whole=s.get("design_whole_run"))
                                    if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
@@ -38,15 +38,6 @@ def _line_text(line: dict | None) -> list[str]:
     return [f"  line: {line['line_type']} {line['nominal_diameter_m'] * 1e3:g} mm (MoorPy's database): "
             f"{line['mass_per_length_kg_m']:.4g} kg/m, wet {line['wet_weight_N_m']:.4g} N/m, diameter "
             f"{line['diameter_m'] * 1e3:.4g} mm, EA {line['axial_stiffness_N']:.4g} N, MBL {line['breaking_load_N']:.4g} N"]
-
-
-def _breaking_load(s: dict) -> float | None:
-    """The cable's breaking load of a summary's run: its parameters' line resolved (a catalogue
-    line_type sets it; runner.resolved_cable)."""
-    from .runner import resolved_cable
-    cable = {k.removeprefix("cable."): v for k, v in s.get("parameters", {}).items() if k.startswith("cable.")}
-    line = resolved_cable({"cable": cable}) if cable else None
-    return line["breaking_load"] if line is not None else None
 
 
 def _warning_lines(warnings) -> list[str]:

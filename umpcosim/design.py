@@ -201,7 +201,6 @@ class _Block:
             v[18] = SLACK_N + (G * top_mass if self.present["top_mass"] and math.isfinite(top_mass) else 0.0)
             v[1] = t
         v[0] += 1.0
-        dt = t - v[2] if not first else 0.0
         v[2] = t
         if self.present["tension"] and tension == tension:
             v[3] += 1.0                                   # Welford
@@ -528,7 +527,8 @@ def format_design(design: dict, breaking_load: float | None = None, whole: dict 
     """The CLI summary's lines of the design block (the window), with the whole run's tension
     extremes and snaps when given, and a warning when the top tension went above the cable's
     breaking load anywhere in the run (a safety factor below 1): the Cable FMU's own warning
-    goes to its host's logger, which `umpcosim run` does not print."""
+    goes to its host's logger, which `umpcosim run` does not print. breaking_load (N) names the
+    line's in the warning; by default the block's own `breaking_load_N`."""
     def f(key, fmt, unit="", d=design):
         x = d.get(key)
         return "-" if x is None else (fmt % x) + unit
@@ -553,6 +553,8 @@ def format_design(design: dict, breaking_load: float | None = None, whole: dict 
     worst = whole if whole is not None else design
     factor = worst.get("safety_factor")
     if factor is not None and factor < 1.0:
+        if breaking_load is None:
+            breaking_load = worst.get("breaking_load_N")        # the line's, as the blocks took it
         load = f" = {breaking_load:g} N" if breaking_load is not None else ""
         lines.append(f"warning: the top tension reached {f('top_tension_max_N', '%.0f', '', worst)} N, above "
                      f"cable.breaking_load{load} (safety factor {factor:.2f}): the line would break")
