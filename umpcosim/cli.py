@@ -167,7 +167,7 @@ def _version() -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    from .runner import DEFAULT_CASE, DEFAULT_ROTOR, ROTORS, case_names
+    from .runner import DEFAULT_CASE, DEFAULT_MOORING, DEFAULT_ROTOR, MOORINGS, ROTORS, case_names
 
     ap = _Parser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
                  "with a current turbine (three FMUs, one SSP, an fmpy master).",
@@ -191,6 +191,12 @@ def parser() -> argparse.ArgumentParser:
                        help="the rotor: the paper's prescribed loads (Rotor.fmu, ssp/SystemStructure.ssd) or the "
                             "physical turbine (Turbine.fmu, ssp/variants/turbine/SystemStructure.ssd); default "
                             f"{DEFAULT_ROTOR}")
+        mooring_option(p)
+
+    def mooring_option(p, what="the mooring"):
+        p.add_argument("--mooring", default=DEFAULT_MOORING, metavar="|".join(MOORINGS) + "|DIR",
+                       help=f"{what}: {', '.join(MOORINGS)} (docs/mooring.md; default {DEFAULT_MOORING}), or a "
+                            "folder holding a SystemStructure.ssd (umpcosim import-moordyn writes one)")
 
     def start_option(p):
         p.add_argument("--start", choices=("paper", "equilibrium"), default="paper",
@@ -244,6 +250,7 @@ def parser() -> argparse.ArgumentParser:
     md.add_argument("--out", default=None, metavar="DIR", help="folder for modes.json (default runs/CASE_modes "
                     "under the current folder); it must not hold another run's files")
     md.add_argument("--overwrite", action="store_true", help="replace the files of an earlier run in --out")
+    mooring_option(md)
     sw = sub.add_parser("sweep", help="run the Cartesian grid of parameter values over a case, on a Dask cluster")
     sw.add_argument("--grid", action="append", default=[], required=True, metavar="INSTANCE.VARIABLE=V1,V2,...",
                     help="swept values of one parameter; repeatable (the grid is their Cartesian product); "
@@ -259,6 +266,7 @@ def parser() -> argparse.ArgumentParser:
                     help="rows in results.csv every S s (a whole number of steps)")
     sw.add_argument("--rotor", choices=list(ROTORS), default=DEFAULT_ROTOR,
                     help=f"the rotor of every case, as for run (default {DEFAULT_ROTOR})")
+    mooring_option(sw, "the mooring of every case, as for run")
     start_option(sw)
     settle_option(sw)
     where = sw.add_mutually_exclusive_group()
@@ -294,6 +302,7 @@ def parser() -> argparse.ArgumentParser:
     ex.add_argument("--set", action="append", default=[], metavar="INSTANCE.VARIABLE=VALUE",
                     help="override a parameter (repeatable)")
     ex.add_argument("--rotor", choices=list(ROTORS), default=DEFAULT_ROTOR, help="the rotor (its system description)")
+    mooring_option(ex, "the lines to write")
     ex.add_argument("--out", required=True, metavar="FILE", help="the MoorDyn input file to write "
                     "(with a current, current_profile.txt is written beside it)")
     ex.add_argument("--overwrite", action="store_true", help="replace FILE if it exists")
@@ -393,7 +402,7 @@ def main(argv=None) -> int:
             return _check_fmu(args)
         if args.command == "export-moordyn":
             from .moordyn_file import export
-            for path in export(args.case, args.set, args.rotor, args.out, args.overwrite):
+            for path in export(args.case, args.set, args.rotor, args.out, args.overwrite, mooring=args.mooring):
                 _say(f"wrote {path}")
             return 0
         if args.command == "import-moordyn":
@@ -406,13 +415,14 @@ def main(argv=None) -> int:
             from .reference import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
                                     plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite,
-                                    start=args.start, rotor=args.rotor, space_check=not args.no_space_check,
+                                    start=args.start, rotor=args.rotor, mooring=args.mooring,
+                                    space_check=not args.no_space_check,
                                     notify=lambda text: _say(f"umpcosim: {text}", err=True))
             _say(_fmt_summary(summary))
             return 0
         if args.command == "modes":
             from .modes import run_modes
-            _say("\n".join(run_modes(args.case, args.set, args.out, args.overwrite)[1]))
+            _say("\n".join(run_modes(args.case, args.set, args.out, args.overwrite, mooring=args.mooring)[1]))
             return 0
         if args.command == "sweep":
             return _sweep(args)
@@ -420,12 +430,13 @@ def main(argv=None) -> int:
             from .runner import resume
             summary = resume(args.resume, plots=not args.no_plots)
             return _finished(summary)
-        from .runner import DEFAULT_ROTOR, rotor_system, run_case
+        from .runner import DEFAULT_MOORING, DEFAULT_ROTOR, run_case, system_folder
         summary = run_case(checkpoint_every=args.checkpoint_every,
                            case=args.case, sets=args.set, stop_time=args.stop_time, step=args.step,
                            algorithm=args.algorithm, out=args.out, output_interval=args.output_interval,
                            plots=not args.no_plots, overwrite=args.overwrite, start=args.start,
-                           settle=args.settle, system_path=None if args.rotor == DEFAULT_ROTOR else rotor_system(args.rotor),
+                           settle=args.settle, system_path=None if (args.rotor, args.mooring) == (DEFAULT_ROTOR, DEFAULT_MOORING)
+                           else system_folder(args.rotor, args.mooring),
                            space_check=not args.no_space_check, notify=lambda text: _say(f"umpcosim: {text}", err=True))
         return _finished(summary)
     except SimulationError as e:

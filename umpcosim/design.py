@@ -42,9 +42,10 @@ import numpy as np
 
 SLACK_N = 1.0         # margin of the slack threshold over the top node's weight (N)
 G = 9.81              # m/s2, for the top node's weight
-TOP_NODE_MASS = "cable.top_node_mass"
+LINE = "cable"            # the instance of the default system's line
+TOP_NODE_MASS = f"{LINE}.top_node_mass"
 
-TENSION = "cable.top_tension"
+TENSION = f"{LINE}.top_tension"
 ANGLES = ("platform.roll", "platform.pitch", "platform.yaw")
 AXIS = ("platform.shaft_axis.x", "platform.shaft_axis.y", "platform.shaft_axis.z")
 POWER = "rotor.electrical_power"      # the turbine's generator output; the paper's Rotor has none
@@ -63,14 +64,14 @@ KEYS = ("window_s", "window_rule", "top_tension_max_N", "top_tension_min_N", "to
         "top_tension_std_N", "snap_events", "snap_load_max_N", "snap_threshold_N", "roll_max_deg", "pitch_max_deg",
         "yaw_max_deg", "misalignment_max_deg", "power_mean_W", "energy_J", "ripple_frequency_Hz", *AMPLITUDE_KEYS,
         "breaking_load_N", "safety_factor", "uls_cc1_utilisation", "uls_cc2_utilisation", "slack_dynamic_N",
-        "slack_limit_N", "slack_margin_N", "fatigue")
+        "slack_limit_N", "slack_margin_N", "fatigue", "line")
 FATIGUE_KEYS = ("del_m3_N", "del_m5_N", "equivalent_cycles", "cycles", "material", "curve", "a_D", "m",
                 "damage_per_year", "life_years", "note")
 
 # the sweep table's design columns (design.<key>): the numbers of a block, the window's bounds and
 # fatigue's apart; and of the whole run's block (design_whole_run.<key>) the extremes and the checks
 TABLE_KEYS = ("window_start_s", "window_end_s",
-              *(k for k in KEYS if k not in ("window_s", "window_rule", "fatigue")),
+              *(k for k in KEYS if k not in ("window_s", "window_rule", "fatigue", "line")),
               "fatigue.del_m3_N", "fatigue.del_m5_N", "fatigue.damage_per_year")
 WHOLE_RUN_TABLE_KEYS = ("top_tension_max_N", "top_tension_min_N", "snap_events", "snap_load_max_N", "safety_factor",
                         "uls_cc1_utilisation", "uls_cc2_utilisation", "pitch_max_deg", "roll_max_deg")
@@ -165,11 +166,14 @@ def line_of(cable_params: dict) -> tuple[float | None, str | None, float | None]
 
 
 def monitor(parameters: dict[str, dict], rotor: str, t0: float, stop: float, start: str = "paper",
-            settle: float | None = None):
-    """The DesignAccumulator factory (columns -> accumulator) of a run with these parameters."""
+            settle: float | None = None, lines: tuple[str, ...] = (LINE,)):
+    """The accumulator factory (columns -> accumulator) of a run with these parameters: a
+    DesignAccumulator of the one line `cable`, else a LinesAccumulator of the lines (instances)."""
     window_start, rule = settle_time(t0, stop, start, settle, float(parameters.get("rotor", {}).get("ripple_ramp", 0.0)))
-    return partial(DesignAccumulator, window_start=window_start, ripple_hz=ripple_frequency(rotor, parameters.get("rotor", {})),
-                   rule=rule)
+    window = dict(window_start=window_start, ripple_hz=ripple_frequency(rotor, parameters.get("rotor", {})), rule=rule)
+    if tuple(lines) == (LINE,):
+        return partial(DesignAccumulator, **window)
+    return partial(LinesAccumulator, lines=tuple(lines), **window)
 
 
 # -- the running totals ---------------------------------------------------------------------
@@ -305,12 +309,13 @@ class DesignAccumulator:
     vector (checkpoints)."""
 
     def __init__(self, columns: list[str], window_start: float = -math.inf, ripple_hz: float | None = None,
-                 rule: str = "from the first row"):
+                 rule: str = "from the first row", line: str = LINE):
         columns = list(columns)
         pick = lambda name: columns.index(name) if name in columns else -1     # noqa: E731
-        self.idx = [pick(TENSION), *(pick(a) for a in ANGLES), *(pick(a) for a in AXIS), pick(POWER),
-                    pick(TOP_NODE_MASS), pick(SURGE)]
-        fitted = [pick(col) >= 0 for _n, col, _f, _u in FITTED]
+        self.idx = [pick(f"{line}.top_tension"), *(pick(a) for a in ANGLES), *(pick(a) for a in AXIS), pick(POWER),
+                    pick(f"{line}.top_node_mass"), pick(SURGE)]
+        fitted_columns = {TENSION: f"{line}.top_tension"}
+        fitted = [pick(fitted_columns.get(col, col)) >= 0 for _n, col, _f, _u in FITTED]
         self.present = {"tension": self.idx[0] >= 0, "angles": [i >= 0 for i in self.idx[1:4]],
                         "axis": all(i >= 0 for i in self.idx[4:7]), "power": self.idx[7] >= 0,
                         "top_mass": self.idx[8] >= 0, "fitted": fitted}
@@ -358,6 +363,52 @@ class DesignAccumulator:
                **{name: ok for (name, *_), ok in zip(FITTED, self.present["fitted"])}}
         return {"whole": self.whole.totals(), "window": self.window.totals(), "has": has,
                 "window_start": self.window_start, "ripple_hz": self.ripple_hz, "rule": self.rule}
+
+
+class LinesAccumulator:
+    """A DesignAccumulator per mooring line (lines: the Cable instances), with the same window;
+    the platform's quantities are the same in each. state()/restore() as DesignAccumulator's: the
+    lines' vectors one after the other, each behind its length."""
+
+    def __init__(self, columns: list[str], lines: tuple[str, ...], **window):
+        self.lines = {inst: DesignAccumulator(columns, line=inst, **window) for inst in lines}
+
+    def add(self, t: float, row) -> None:
+        for acc in self.lines.values():
+            acc.add(t, row)
+
+    def state(self) -> np.ndarray:
+        parts = [acc.state() for acc in self.lines.values()]
+        return np.concatenate([[len(parts)], *([len(p), *p] for p in parts)]).astype(np.float64)
+
+    def restore(self, saved: np.ndarray) -> None:
+        saved = np.asarray(saved, dtype=np.float64)
+        if saved.ndim != 1 or len(saved) < 1 or saved[0] != len(self.lines):
+            raise ValueError(f"design totals of {saved[0] if saved.ndim == 1 and len(saved) else '?'} lines, "
+                             f"not {len(self.lines)}")
+        at = 1
+        for acc in self.lines.values():
+            n = saved[at] if at < len(saved) else math.nan
+            if not (n == n and n == int(n) and 0 <= n <= len(saved) - at - 1):
+                raise ValueError(f"design totals: a line's entry count {n!r} does not fit the {len(saved)} entries")
+            acc.restore(saved[at + 1:at + 1 + int(n)])
+            at += 1 + int(n)
+        if at != len(saved):
+            raise ValueError(f"design totals have {len(saved) - at} entries too many")
+
+    def totals(self) -> dict:
+        """{"lines": {instance: DesignAccumulator.totals()}}."""
+        return {"lines": {inst: acc.totals() for inst, acc in self.lines.items()}}
+
+
+def most_loaded(blocks: dict[str, dict]) -> str:
+    """The line (instance) of a {instance: design block} whose top tension comes nearest its
+    breaking load: the lowest safety factor; a line without one (no breaking load, no taut row)
+    after every line with one, by its highest maximum; the first line of equals."""
+    def load(block):
+        factor, t_max = block.get("safety_factor"), block.get("top_tension_max_N")
+        return (1, -factor) if factor is not None else (0, t_max if t_max is not None else -math.inf)
+    return max(blocks, key=lambda inst: load(blocks[inst]))
 
 
 def accumulate(time, columns: dict[str, np.ndarray], **window) -> dict:
@@ -454,11 +505,11 @@ def fatigue_block(reversals: np.ndarray, duration: float, mbl: float | None, mat
 
 
 def design_summary(totals: dict, breaking_load: float | None = None, material: str | None = None,
-                   diameter: float | None = None, whole: bool = False) -> dict:
+                   diameter: float | None = None, whole: bool = False, line: str = LINE) -> dict:
     """The design block (KEYS, units in the names) of the window (whole=False) or of the whole
     run, from an accumulator's totals and the line's breaking load (N), material and nominal
-    diameter (m) (line_of). What the run did not record is null: power_mean_W and energy_J
-    without a POWER column (the paper's rotor)."""
+    diameter (m) (line_of); `line` names the line's instance. What the run did not record is
+    null: power_mean_W and energy_J without a POWER column (the paper's rotor)."""
     has = totals["has"]
     b = totals["whole" if whole else "window"]
     n = b["n"]
@@ -503,14 +554,16 @@ def design_summary(totals: dict, breaking_load: float | None = None, material: s
     out["slack_margin_N"] = _num(SLACK_FRACTION * mean - (mean - t_min))
     out["fatigue"] = (fatigue_block(b["reversals"], duration, breaking_load if strong else None, material, diameter)
                       if taut else dict.fromkeys(FATIGUE_KEYS))
+    out["line"] = line
     return {k: out[k] for k in KEYS}
 
 
-def design_blocks(totals: dict, cable_params: dict) -> tuple[dict, dict]:
-    """summary.json's ("design", "design_whole_run") from the totals and the cable's parameters."""
+def design_blocks(totals: dict, cable_params: dict, line: str = LINE) -> tuple[dict, dict]:
+    """summary.json's ("design", "design_whole_run") of a line from its accumulator's totals and
+    the cable's parameters (resolved: runner.resolved_cable)."""
     mbl, material, diameter = line_of(cable_params)
-    return (design_summary(totals, mbl, material, diameter),
-            design_summary(totals, mbl, material, diameter, whole=True))
+    return (design_summary(totals, mbl, material, diameter, line=line),
+            design_summary(totals, mbl, material, diameter, whole=True, line=line))
 
 
 def table_entries(block: dict | None, keys=TABLE_KEYS) -> dict:

@@ -60,12 +60,14 @@ def check_rotor(rotor: str, what: str = "the equilibrium") -> None:
                                f"(use --start paper)")
 
 
-def coupled(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> CoupledSystem:
+def coupled(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor",
+            lines=(("cable", 1),)) -> CoupledSystem:
     """The coupled system at mean rotor loads; EquilibriumError for parameters a kernel refuses
-    or a rotor model (the rotor instance's FMU) that is not the paper's Rotor."""
+    or a rotor model (the rotor instance's FMU) that is not the paper's Rotor. lines: the mooring
+    lines (CoupledSystem's)."""
     check_rotor(rotor, what)
     try:
-        return CoupledSystem(mean_load_parameters(params, what))
+        return CoupledSystem(mean_load_parameters(params, what), lines=lines)
     except ValueError as e:
         raise EquilibriumError(str(e)) from None
 
@@ -73,38 +75,55 @@ def coupled(params: dict[str, dict], what: str = "the equilibrium", rotor: str =
 @dataclass
 class Equilibrium:
     """A settled state of a CoupledSystem: `state` is its full state vector (velocities 0,
-    rotor travel 0)."""
+    rotor travel 0); per line (its instance) the free-node positions, the top tension and the
+    fairlead."""
 
     state: np.ndarray
     pose: np.ndarray           # X, Y, Z (m), roll, yaw, pitch (rad)
-    cable: np.ndarray          # free-node positions (n-1, 3), m
+    shapes: dict               # {line: free-node positions (n-1, 3), m}
     platform_residual: float   # largest generalised force left on the platform (N, N.m)
-    cable_residual: float      # largest net force left on a free cable node (N)
-    top_tension: float         # N
-    fairlead: np.ndarray       # m
+    cable_residual: float      # largest net force left on a free node of any line (N)
+    top_tensions: dict         # {line: N}
+    fairleads: dict            # {line: (3,) m}
+
+    @property
+    def top_tension(self) -> float:
+        """The largest top tension of the lines (N)."""
+        return max(self.top_tensions.values())
 
     def initial_sets(self) -> list[str]:
         """The platform's initial pose as --set items (exact round trip of the floats)."""
         return [f"platform.initial.{k}={float(v)!r}" for k, v in zip(POSE, self.pose)]
 
     def as_dict(self) -> dict:
-        return {"pose": dict(zip(POSE, map(float, self.pose))), "fairlead": list(map(float, self.fairlead)),
-                "top_tension_N": self.top_tension, "platform_residual": self.platform_residual,
-                "cable_residual_N": self.cable_residual}
+        out = {"pose": dict(zip(POSE, map(float, self.pose))), "top_tension_N": self.top_tension,
+               "platform_residual": self.platform_residual, "cable_residual_N": self.cable_residual,
+               "lines": {inst: {"top_tension_N": float(self.top_tensions[inst]),
+                                "fairlead": list(map(float, self.fairleads[inst]))} for inst in self.top_tensions}}
+        if len(self.fairleads) == 1:
+            out["fairlead"] = list(map(float, next(iter(self.fairleads.values()))))
+        return out
 
 
 def _mass_matrix(system: CoupledSystem) -> np.ndarray:
     return system.platform.m_body + system.platform.m_added
 
 
+def _at_rest(system: CoupledSystem, x: np.ndarray) -> dict:
+    """Every line straight from its fairlead at platform state x, at rest ({line: (r, v)})."""
+    k = system.platform.kinematics(x)
+    return {inst: (cable.straight_line(system.top(k, inst)[0]), np.zeros((system.nf[inst], 3)))
+            for inst, cable in system.cables.items()}
+
+
 def _other_loads(system: CoupledSystem):
     """(pose x, kinematics, force): the resultant (inertial, N) of every load on the platform
-    but the cable's, at its initial pose at rest."""
+    but the lines', at its initial pose at rest."""
     x = system.platform.initial.copy()
     x[6:] = 0.0
-    k, loads, _ = system.loads(x, system.cable.straight_line(system.platform.kinematics(x)["fairlead"]),
-                               np.zeros((system.nf, 3)), system.rotor_block.initial())
-    loads[:3] = 0.0                                   # everything but the cable
+    k, loads, _ = system.loads(x, _at_rest(system, x), system.rotor_block.initial())
+    loads[:3] = 0.0                                   # everything but the lines
+    loads[9:] = 0.0
     other = _mass_matrix(system) @ system.platform.derivative(x, loads)[6:12]
     from .physics.frames import rotation_entries
     r = np.array(rotation_entries(*x[3:6])).reshape(3, 3)
@@ -114,11 +133,12 @@ def _other_loads(system: CoupledSystem):
 def _on_the_seabed(system: CoupledSystem, problem: str) -> str | None:
     """Why the search for the equilibrium met the seabed, in the user's terms, when the platform's
     lift cannot hold the whole line up (else None): how much of the line it holds, where the
-    fairlead would settle (a catenary touching down, docs/physics.md section 9.5) and what works."""
-    if "below the seabed" not in problem:
+    fairlead would settle (a catenary touching down, docs/physics.md section 9.5) and what works.
+    For the single line only."""
+    if "below the seabed" not in problem or len(system.cables) != 1:
         return None
     _x, _k, force = _other_loads(system)
-    cable = system.cable
+    cable = next(iter(system.cables.values()))
     w = cable.wet_weight                              # N/m
     length = cable.n * cable.l0
     lift, pull = float(force[1]), float(math.hypot(force[0], force[2]))
@@ -138,19 +158,30 @@ def _on_the_seabed(system: CoupledSystem, problem: str) -> str | None:
 
 
 def _first_guess(system: CoupledSystem) -> np.ndarray:
-    """The initial pose moved so that the fairlead sits on a straight line from the anchor along
-    the other loads' resultant, stretched by it; EquilibriumError if that resultant points down."""
+    """The initial pose moved against the other loads' resultant: with one line, so that the
+    fairlead sits on a straight line from the anchor along it, stretched by it; with several,
+    by the displacement the lines, as axial springs EA/L along their chords, take it with (the
+    least-squares one where they give no stiffness). EquilibriumError if that resultant points
+    down."""
     x, k, force = _other_loads(system)
     if not force[1] > 0.0:
         raise EquilibriumError(
             f"no equilibrium: the platform's net buoyancy with the rotor's mean loads is {force[1]:.6g} N "
-            f"(platform.net_buoyancy = {system.p['platform']['net_buoyancy']:.6g} N): it sinks, the line can "
+            f"(platform.net_buoyancy = {system.p['platform']['net_buoyancy']:.6g} N): it sinks, the lines can "
             f"only pull it down and the model has no seabed contact for the platform (net_buoyancy must be > 0)")
-    cable = system.cable
-    length = cable.n * cable.l0
-    pull = float(np.linalg.norm(force))
-    fairlead = cable.anchor + length * (1.0 + pull / cable.ea) * force / pull
-    x[:3] += fairlead - k["fairlead"]
+    if len(system.cables) == 1:
+        (inst, cable), = system.cables.items()
+        length = cable.n * cable.l0
+        pull = float(np.linalg.norm(force))
+        fairlead = cable.anchor + length * (1.0 + pull / cable.ea) * force / pull
+        x[:3] += fairlead - system.top(k, inst)[0]
+        return x[:6]
+    stiffness = np.zeros((3, 3))
+    for inst, cable in system.cables.items():
+        chord = system.top(k, inst)[0] - cable.anchor
+        span = float(np.linalg.norm(chord))
+        stiffness += cable.ea / (cable.n * cable.l0) * np.outer(chord, chord) / span ** 2
+    x[:3] += np.linalg.lstsq(stiffness, force, rcond=None)[0]
     return x[:6]
 
 
@@ -168,28 +199,32 @@ def _free_pose(jac: np.ndarray, force: np.ndarray) -> np.ndarray:
 
 def solve(system: CoupledSystem) -> Equilibrium:
     """The equilibrium of a coupled system (at the loads its parameters give; see `coupled`)."""
-    cable, platform = system.cable, system.platform
+    platform = system.platform
     mass = _mass_matrix(system)
-    zero_v = np.zeros((system.nf, 3))
+    zero_v = {inst: np.zeros((system.nf[inst], 3)) for inst in system.cables}
     rotor0 = system.rotor_block.initial()          # the rotor's state at t0 (its travel 0)
-    last = {"r": None}
+    last = dict.fromkeys(system.cables)
+    left_on_nodes = {}
 
     def state(pose):
         x = np.zeros(12)
         x[:6] = pose
         return x
 
-    def shape(x):
-        top = platform.kinematics(x)["fairlead"]
-        cable.check_initial(top)
-        r, left = static_shape(cable, top, guess=last["r"])
-        last["r"] = r
-        return r, left
+    def shapes(x):
+        k = platform.kinematics(x)
+        out = {}
+        for inst, cable in system.cables.items():
+            top = system.top(k, inst)[0]
+            cable.check_initial(top)
+            r, left = static_shape(cable, top, guess=last[inst])
+            last[inst], out[inst], left_on_nodes[inst] = r, r, left
+        return out
 
     def generalised_force(pose):
         x = state(pose)
-        r, _ = shape(x)
-        _, loads, _ = system.loads(x, r, zero_v, rotor0)
+        r = shapes(x)
+        _, loads, _ = system.loads(x, {inst: (r[inst], zero_v[inst]) for inst in r}, rotor0)
         return mass @ platform.derivative(x, loads)[6:12]
 
     known = {}                       # the last Jacobian, by its pose
@@ -221,7 +256,8 @@ def solve(system: CoupledSystem) -> Equilibrium:
                        options={"xtol": 1e-13, "factor": 1.0})
         pose = full(sol.x)
         x = state(pose)
-        r, cable_left = shape(x)
+        r = shapes(x)
+        cable_left = max(left_on_nodes.values())
         left = float(np.abs(generalised_force(pose)).max())
     except (ValueError, StaticsError) as e:           # out of the line's reach, no static shape, the seabed
         raise EquilibriumError(_on_the_seabed(system, str(e)) or f"no equilibrium found: {e}") from None
@@ -230,19 +266,26 @@ def solve(system: CoupledSystem) -> Equilibrium:
     if not left <= FORCE_TOLERANCE:
         raise EquilibriumError(f"no equilibrium found: a generalised force of {left:.3g} N (or N.m) is left on "
                                f"the platform after {sol.nfev} evaluations ({sol.message.strip()})")
-    full = np.vstack((platform.kinematics(x)["fairlead"], r, cable.anchor))
-    strain = np.linalg.norm(np.diff(full, axis=0), axis=1).max() / cable.l0 - 1.0
-    if strain > EPS_MAX:
-        raise EquilibriumError(f"no equilibrium within the line's strain limit: the line would be strained "
-                               f"{strain:.3g} (limit {EPS_MAX:g}; youngs_modulus or length too small for the loads)")
-    y = np.concatenate((x, r.reshape(-1), np.zeros(3 * system.nf), rotor0))
-    top = platform.kinematics(x)["fairlead"]
-    _, tension, _ = cable.fairlead_force(top, np.zeros(3), r, zero_v)
-    return Equilibrium(state=y, pose=pose.copy(), cable=r, platform_residual=left, cable_residual=cable_left,
-                       top_tension=float(tension), fairlead=top)
+    k = platform.kinematics(x)
+    y = np.zeros(system.n_state)
+    y[:12] = x
+    tops, tensions = {}, {}
+    for inst, cable in system.cables.items():
+        top = system.top(k, inst)[0]
+        full_line = np.vstack((top, r[inst], cable.anchor))
+        strain = np.linalg.norm(np.diff(full_line, axis=0), axis=1).max() / cable.l0 - 1.0
+        if strain > EPS_MAX:
+            raise EquilibriumError(f"no equilibrium within the line's strain limit: {inst} would be strained "
+                                   f"{strain:.3g} (limit {EPS_MAX:g}; youngs_modulus or length too small for the loads)")
+        y[system.slices[inst][0]] = r[inst].reshape(-1)
+        tops[inst] = top
+        tensions[inst] = float(cable.fairlead_force(top, np.zeros(3), r[inst], zero_v[inst])[1])
+    y[system.n_state - system.rotor_block.n:] = rotor0
+    return Equilibrium(state=y, pose=pose.copy(), shapes=r, platform_residual=left, cable_residual=cable_left,
+                       top_tensions=tensions, fairleads=tops)
 
 
-def check_pose(params: dict[str, dict], eq: Equilibrium) -> None:
+def check_pose(params: dict[str, dict], eq: Equilibrium, lines=(("cable", 1),)) -> None:
     """EquilibriumError unless the platform can start at the equilibrium pose: not with its hull
     below the seabed (a net buoyancy that holds up only part of the line), nor above the sea
     surface (a line too long for the depth lets the platform float up)."""
@@ -257,17 +300,19 @@ def check_pose(params: dict[str, dict], eq: Equilibrium) -> None:
     p = copy.deepcopy(params)
     p.setdefault("platform", {}).update({f"initial.{k}": float(v) for k, v in zip(POSE, eq.pose)})
     try:
-        CoupledSystem(p)
+        CoupledSystem(p, lines=lines)
     except ValueError as e:
         raise EquilibriumError(f"no equilibrium under water: {e}") from None
 
 
-def find(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor") -> tuple[CoupledSystem, Equilibrium]:
+def find(params: dict[str, dict], what: str = "the equilibrium", rotor: str = "Rotor",
+         lines=(("cable", 1),)) -> tuple[CoupledSystem, Equilibrium]:
     """The coupled system at mean rotor loads and its equilibrium, checked (EquilibriumError);
-    rotor: the rotor instance's FMU (only the paper's Rotor has an equilibrium here)."""
-    system = coupled(params, what, rotor)
+    rotor: the rotor instance's FMU (only the paper's Rotor has an equilibrium here); lines: the
+    mooring lines (umpcosim.ump.mooring_lines)."""
+    system = coupled(params, what, rotor, lines)
     eq = solve(system)
-    check_pose(params, eq)
+    check_pose(params, eq, lines)
     if not all(math.isfinite(v) for v in eq.pose):
         raise EquilibriumError("no equilibrium found (non-finite pose)")
     return system, eq

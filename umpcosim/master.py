@@ -55,12 +55,15 @@ class Wiring:
     (the exact mean over the step just taken instead of a prediction of it).
     keep: the columns a run keeps in memory by default (empty: all of them).
     monitor: a factory of running statistics fed every recorded row (umpcosim.recording.Recorder),
-    or None."""
+    or None.
+    unrecorded: the outputs ("instance.output") left out of the rows (an output nothing uses: the
+    platform's unused attachment groups); none of them may be a coupling output."""
 
     parameter_links: tuple = ()
     mean_for_next: tuple | None = None
     keep: tuple = ()
     monitor: object = None
+    unrecorded: tuple = ()
 
 
 def __getattr__(name):            # POSE and SUMMARY_COLUMNS moved to umpcosim.ump
@@ -118,7 +121,8 @@ class Simulation:
 
     def __init__(self, system: ssp.System, parameters: dict[str, dict] | None = None, wiring: Wiring | None = None):
         if wiring is None:           # this package's system; Wiring() for another SSD
-            from .ump import WIRING as wiring
+            from .ump import wiring as ump_wiring
+            wiring = ump_wiring(system)
         self.wiring = wiring
         self.system = system
         self.units: dict[str, FmuInstance] = {}
@@ -201,7 +205,7 @@ class Simulation:
         if algorithm not in ALGORITHMS:
             raise SimulationError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
         grid = self.time_grid(stop_time, step_size, output_interval)
-        columns = [f"{u.name}.{o}" for u in self.units.values() for o in u.outputs]
+        columns = [f"{u.name}.{o}" for u in self.units.values() for o in self._recorded(u)]
         rec = Recorder(grid, columns, keep or list(self.wiring.keep) or columns, results_csv, self.wiring.monitor)
         settings = {"t0": grid.t0, "stop": grid.stop, "h": grid.h, "every": grid.every, "algorithm": algorithm,
                     "columns": columns, "keep": rec.keep, "parameters": self.parameters}
@@ -319,7 +323,7 @@ class Simulation:
             coupling = sorted({self._route(c, position).start[1] for c in conns if c.start[0] == u.name},
                               key=u.outputs.index)
             self._cpl_io[u.name] = u.real_io(coupling)
-            self._rec_io[u.name] = u.real_io(u.outputs)
+            self._rec_io[u.name] = u.real_io(self._recorded(u))
             self._steppers[u.name] = do_step(u)
         # the coupling values as one vector: each unit's coupling outputs a slice of it, each
         # unit's inputs gathered from it (with the connections' factors and offsets) by index
@@ -339,7 +343,8 @@ class Simulation:
             # a unit without direct feedthrough has its coupling outputs among all its outputs,
             # which do not change until it steps again: where a row is recorded after its step,
             # one getReal of all of them serves both (_read_coupling with whole=True)
-            self._cpl_in_all[u.name] = np.array([u.outputs.index(n) for n in self._cpl_io[u.name].names],
+            recorded = self._rec_io[u.name].names
+            self._cpl_in_all[u.name] = np.array([recorded.index(n) for n in self._cpl_io[u.name].names],
                                                 dtype=np.intp)
         # which units' coupling values each unit's inputs come from, and when they last changed
         # and were last sent (a counter of coupling reads): inputs unchanged since they were
@@ -348,6 +353,11 @@ class Simulation:
         self._tick = 0
         self._changed = {u.name: 0 for u in self.order}
         self._forget_sent()
+
+    def _recorded(self, u: FmuInstance) -> list[str]:
+        """u's outputs that go into the rows (all but Wiring.unrecorded's)."""
+        skip = self.wiring.unrecorded
+        return [o for o in u.outputs if f"{u.name}.{o}" not in skip] if skip else list(u.outputs)
 
     def _forget_sent(self):
         """Every unit's inputs to be set again before it steps, and its outputs read again."""

@@ -39,9 +39,8 @@ NEUTRAL = 1e-9           # |eigenvalue| below this fraction of the largest: a ne
 def jacobian(system, y0: np.ndarray) -> np.ndarray:
     """d(rhs)/dz at y0 over z = the state without the rotor travel (central differences)."""
     n = len(y0) - 1
-    nf3 = 3 * system.nf
     scale = np.ones(n)
-    positions = np.r_[0:3, 12:12 + nf3]
+    positions = np.concatenate([np.arange(3), *(np.arange(n)[pos] for pos, _vel in system.slices.values())])
     scale[positions] = np.maximum(1.0, np.abs(y0[positions]))
     jac = np.empty((n, n))
     for j in range(n):
@@ -79,14 +78,15 @@ def _energy_shares(system, vec: np.ndarray, moving: bool = True) -> tuple[np.nda
     """Kinetic-energy shares of a (complex) eigenvector: platform DOFs (6,), cable total, and the
     cable's by inertial axis (3,). For a mode that does not move (`moving` False: a zero
     eigenvalue, whose velocities vanish) the same mass-weighted shares of its displacement."""
-    nf3 = 3 * system.nf
     mass = np.diag(system.platform.m_body + system.platform.m_added)
     platform = mass * np.abs(vec[6:12] if moving else vec[0:6]) ** 2
-    alpha, _ = system.cable.mass_coefficients
-    part = vec[12 + nf3:12 + 2 * nf3] if moving else vec[12:12 + nf3]
-    nodes = alpha * np.abs(part.reshape(system.nf, 3)) ** 2
+    nodes = np.zeros(3)
+    for inst, (pos, vel) in system.slices.items():
+        alpha, _ = system.cables[inst].mass_coefficients
+        part = vec[vel] if moving else vec[pos]
+        nodes += (alpha * np.abs(part.reshape(-1, 3)) ** 2).sum(axis=0)
     total = platform.sum() + nodes.sum()
-    return platform / total, float(nodes.sum() / total), nodes.sum(axis=0) / total
+    return platform / total, float(nodes.sum() / total), nodes / total
 
 
 def _label(shares: np.ndarray) -> str:
@@ -98,9 +98,10 @@ def _label(shares: np.ndarray) -> str:
     return label
 
 
-def analyse(params: dict[str, dict]) -> dict:
-    """The equilibrium and the modes of a parameter set ({instance: {name: value}})."""
-    system, eq = equilibrium.find(params, "umpcosim modes")
+def analyse(params: dict[str, dict], lines=(("cable", 1),)) -> dict:
+    """The equilibrium and the modes of a parameter set ({instance: {name: value}}) with these
+    mooring lines (umpcosim.ump.mooring_lines)."""
+    system, eq = equilibrium.find(params, "umpcosim modes", lines=lines)
     lam, vecs = np.linalg.eig(jacobian(system, eq.state))
     platform, cable = [], []
     largest = np.abs(lam).max()
@@ -163,7 +164,9 @@ def table(result: dict) -> list[str]:
     p = eq["pose"]
     lines = [f"equilibrium: X = {p['x']:.4f} m, Y = {p['y']:.4f} m, Z = {p['z'] * 1e3:.2f} mm, roll "
              f"{math.degrees(p['roll']):.3f} deg, spin (yaw) {math.degrees(p['yaw']):.3f} deg, pitch "
-             f"{math.degrees(p['pitch']):.3f} deg; top tension {eq['top_tension_N']:.1f} N",
+             f"{math.degrees(p['pitch']):.3f} deg; top tension "
+             + (f"{eq['top_tension_N']:.1f} N" if len(eq["lines"]) == 1 else
+                ", ".join(f"{inst} {line['top_tension_N']:.1f} N" for inst, line in eq["lines"].items())),
              f"  (residual {eq['platform_residual']:.1e} N on the platform, {eq['cable_residual_N']:.1e} N on a cable node)",
              f"{'  mode':<30} {'period s':>9}  {'freq. Hz':>9}  {'natural s':>9}  {'damping':>8}"]
     lines += [row(m) for m in result["platform_modes"]]
@@ -177,18 +180,21 @@ def table(result: dict) -> list[str]:
 
 
 def run_modes(case: str, sets: list[str] | None = None, out: str | Path | None = None,
-              overwrite: bool = False) -> tuple[dict, list[str]]:
-    """`umpcosim modes`: the analysis of a case with overrides, written to out/modes.json
-    (default runs/CASE_modes; the folder rules of `umpcosim run`). Returns (result, lines)."""
+              overwrite: bool = False, mooring: str = "single") -> tuple[dict, list[str]]:
+    """`umpcosim modes`: the analysis of a case with overrides and a mooring (a layout or a layout
+    folder: runner.system_folder), written to out/modes.json (default runs/CASE_modes,
+    runs/CASE-bridle_modes, ...; the folder rules of `umpcosim run`). Returns (result, lines)."""
     from .folders import write_whole
-    from .runner import case_label, claim_out, parameter_values, plan, resolve_case
+    from .runner import case_label, claim_out, default_out, parameter_values, plan, resolve_case, system_folder
+    from .ump import mooring_lines
     case = resolve_case(case)
-    system_desc, overrides, _grid = plan(case, sets)
-    result = analyse(parameter_values(system_desc, overrides))
+    system_desc, overrides, _grid = plan(case, sets, system_path=system_folder(mooring=mooring))
+    result = analyse(parameter_values(system_desc, overrides), mooring_lines(system_desc))
     record = {"case": case, "sets": list(sets or ()),
               **{k: v for k, v in result.items() if k not in ("system", "eq")},
               "parameters": {f"{i}.{k}": v for i, vals in result["system"].p.items() for k, v in sorted(vals.items())}}
-    with claim_out(out if out is not None else Path("runs") / f"{case_label(case)}_modes", overwrite, "modes") as out:
+    out = out if out is not None else default_out(case_label(case), suffix="_modes", mooring=mooring)
+    with claim_out(out, overwrite, "modes") as out:
         try:
             write_whole(out / "modes.json", json.dumps(record, indent=2) + "\n")
         except OSError as e:

@@ -81,20 +81,21 @@ class ExportedLine:
     anchor: np.ndarray
 
 
-def lines_of(params: dict[str, dict], models: dict[str, str], rotor: str = "Rotor") -> tuple[list[ExportedLine], dict]:
-    """The lines of a system ({instance: model} models, full parameters by instance) and the
-    platform's parameters, with each fairlead where the platform's initial pose puts it."""
+def lines_of(params: dict[str, dict], models: dict[str, str], rotor: str = "Rotor",
+             lines=(("cable", 1),)) -> tuple[list[ExportedLine], dict]:
+    """The lines of a system ({instance: model} models, full parameters by instance; lines: each
+    Cable instance with the platform's attachment group it hangs from, umpcosim.ump.mooring_lines)
+    and the platform's parameters, with each fairlead where the platform's initial pose puts it."""
     from .reference import CoupledSystem
-    cables = [inst for inst, model in models.items() if model == CABLE_MODEL]
-    if not cables:
+    if not any(model == CABLE_MODEL for model in models.values()) or not lines:
         raise SimulationError("the system has no instance of Cable.fmu: nothing to export")
-    system = CoupledSystem(params, rotor)
-    fairlead = system.platform.kinematics(system.platform.initial)["fairlead"]
+    system = CoupledSystem(params, rotor, lines)
+    k = system.platform.kinematics(system.platform.initial)
     out = []
-    for inst in cables:
+    for inst, _group in lines:
         p = dict(interface.parameters(interface.CABLE), **params.get(inst, {}))
         model = CableModel.from_parameters(p)
-        out.append(ExportedLine(inst, p, model, np.array(fairlead, dtype=float),
+        out.append(ExportedLine(inst, p, model, np.array(system.top(k, inst)[0], dtype=float),
                                 np.array(model.anchor, dtype=float)))
     return out, system.p[PLATFORM]
 
@@ -382,19 +383,22 @@ def _refuse_existing(path: Path, overwrite: bool, option: str) -> None:
         raise SimulationError(f"{option} {path}: exists (--overwrite replaces it)")
 
 
-def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overwrite: bool = False) -> list[Path]:
-    """`umpcosim export-moordyn`: the case's lines as a MoorDyn v2 input file `out` (and
-    current_profile.txt beside it for a current). Returns the files written."""
+def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overwrite: bool = False,
+           mooring: str = "single") -> list[Path]:
+    """`umpcosim export-moordyn`: the case's lines (of the mooring layout or layout folder
+    `mooring`) as a MoorDyn v2 input file `out` (and current_profile.txt beside it for a current).
+    Returns the files written."""
     from . import folders
     from .reference import model_name
-    from .runner import parameter_values, plan, rotor_system
+    from .runner import parameter_values, plan, system_folder
+    from .ump import mooring_lines
     if not str(out).strip():
         raise SimulationError(f"--out {str(out)!r}: an empty file name")
-    system, over, _grid = plan(case, sets, system_path=rotor_system(rotor))
+    system, over, _grid = plan(case, sets, system_path=system_folder(rotor, mooring))
     params = parameter_values(system, over)
     models = {inst: model_name(comp) for inst, comp in system.components.items()}
     try:
-        lines, _platform = lines_of(params, models, models.get("rotor", "Rotor"))
+        lines, _platform = lines_of(params, models, models.get("rotor", "Rotor"), mooring_lines(system))
     except ValueError as e:          # a kernel refused its parameters
         raise SimulationError(str(e)) from None
     text, profile = export_text(lines, f"umpcosim case {case}" + (f" with {' '.join(sets)}" if sets else ""))

@@ -1,11 +1,12 @@
 """The single-process reference: the same coupled system as one ODE, no FMI, no coupling error.
 
-    y = [platform state (12), cable free-node positions (3(n-1)), velocities (3(n-1)), rotor states]
+    y = [platform state (12), per mooring line its free-node positions (3(n-1)) and velocities
+         (3(n-1)), rotor states]
 
 the rotor's states being the water's travel past it (1) for the paper's rotor (Rotor.fmu), the
 rotor speed and the electrical energy (2) for the physical turbine (Turbine.fmu, the SSD variant
-ssp/variants/turbine/). The platform, cable and rotor kernels are exactly those packed in the FMUs; here the top
-cable node is the platform's fairlead at every instant, so the only error left is the
+ssp/variants/turbine/). The platform, cable and rotor kernels are exactly those packed in the FMUs; here each
+line's top node is its fairlead on the platform at every instant, so the only error left is the
 integrator's. scipy's Radau (implicit, order 5, stiffly accurate) integrates it at tight
 tolerance, with the sparsity of the Jacobian declared (platform block, its coupling to the
 top cable node, block-tridiagonal cable) so that finite-difference Jacobians cost few
@@ -24,11 +25,11 @@ from . import design, interrupt, ssp
 from .design import DesignAccumulator
 from .errors import SimulationError, StepFailure
 from .master import _progress
-from .ump import SUMMARY_COLUMNS
+from .ump import summary_columns
 from .recording import Recorder, TimeGrid
 from .physics import interface
 from .physics.cable import EPS_MAX, CableModel
-from .physics.platform import PlatformModel
+from .physics.platform import N_LOADS, PlatformModel
 from .physics.rotor import RotorModel
 from .physics.turbine import TurbineModel
 
@@ -80,99 +81,156 @@ class Turbine:
 ROTOR_BLOCKS = {"Rotor": PaperRotor, "Turbine": Turbine}
 
 
+def load_slice(group: int) -> slice:
+    """Where the cable force of the platform's attachment group `group` sits in the platform's loads
+    vector (platform.N_LOADS: [cable_force, rotor_force, rotor_moment, cable_force2, ...])."""
+    start = 0 if group == 1 else 9 + 3 * (group - 2)
+    return slice(start, start + 3)
+
+
 class CoupledSystem:
-    """The three kernels joined as the SSD joins the FMUs (docs/physics.md section 8.3).
+    """The kernels joined as the SSD joins the FMUs (docs/physics.md section 8.3).
 
-    rotor: the rotor instance's FMU, "Rotor" (the paper's) or "Turbine" (ROTOR_BLOCKS)."""
+    rotor: the rotor instance's FMU, "Rotor" (the paper's) or "Turbine" (ROTOR_BLOCKS).
+    lines: (Cable instance, the platform's attachment group) of every mooring line
+    (umpcosim.ump.mooring_lines of the SSD; default: the single line `cable` on group 1).
 
-    def __init__(self, parameters: dict[str, dict], rotor: str = "Rotor"):
+    The state y is [platform (12), then per line its free-node positions (3 nf) and velocities
+    (3 nf), then the rotor's states]; `parts(y)` cuts it."""
+
+    def __init__(self, parameters: dict[str, dict], rotor: str = "Rotor", lines=(("cable", 1),)):
         if rotor not in ROTOR_BLOCKS:
             raise SimulationError(f"the reference has no rotor {rotor!r}; it knows {', '.join(ROTOR_BLOCKS)}")
+        self.lines = tuple((inst, int(group)) for inst, group in lines)
+        models = (("platform", "Platform"), *((inst, "Cable") for inst, _ in self.lines), ("rotor", rotor))
         self.p = {inst: dict(interface.parameters(interface.COMPONENTS[m]), **parameters.get(inst, {}))
-                  for inst, m in (("platform", "Platform"), ("cable", "Cable"), ("rotor", rotor))}
-        self.cable = CableModel.from_parameters(self.p["cable"])
-        if "top_node_mass" not in parameters.get("platform", {}):
-            self.p["platform"]["top_node_mass"] = self.cable.top_node_mass     # as the master does
+                  for inst, m in models}
+        self.cables = {inst: CableModel.from_parameters(self.p[inst]) for inst, _ in self.lines}
+        for inst, group in self.lines:
+            name = interface.attachment_name("top_node_mass", group)
+            if name not in parameters.get("platform", {}):
+                self.p["platform"][name] = self.cables[inst].top_node_mass     # as the master does
         self.platform = PlatformModel.from_parameters(self.p["platform"])
         self.rotor_block = ROTOR_BLOCKS[rotor](self.p["rotor"])
         self.rotor = self.rotor_block.model
-        self.nf = self.cable.n - 1
+        self.group = dict(self.lines)
+        self.nf = {inst: cable.n - 1 for inst, cable in self.cables.items()}    # free nodes per line
+        self.slices, at = {}, 12
+        for inst, _ in self.lines:
+            n3 = 3 * self.nf[inst]
+            self.slices[inst] = (slice(at, at + n3), slice(at + n3, at + 2 * n3))
+            at += 2 * n3
+        self.n_state = at + self.rotor_block.n
+
+    def top(self, k: dict, inst: str) -> tuple[np.ndarray, np.ndarray]:
+        """The fairlead position and velocity of line inst in the platform's kinematics k."""
+        group = self.group[inst]
+        return k[interface.attachment_name("fairlead", group)], k[interface.attachment_name("fairlead_velocity", group)]
 
     def initial_state(self) -> np.ndarray:
-        x0 = self.platform.initial.copy()
-        top = self.platform.kinematics(x0)["fairlead"]
-        if self.p["cable"].get("static_start"):         # as Cable.fmu does (statics.static_shape)
-            from .physics.statics import static_shape
-            r0 = static_shape(self.cable, top)[0]
-        else:
-            r0 = self.cable.straight_line(top)
-        return np.concatenate((x0, r0.reshape(-1), np.zeros(3 * self.nf), self.rotor_block.initial()))
+        y = np.zeros(self.n_state)
+        y[:12] = self.platform.initial
+        k = self.platform.kinematics(y[:12])
+        for inst, cable in self.cables.items():
+            top, _ = self.top(k, inst)
+            if self.p[inst].get("static_start"):         # as Cable.fmu does (statics.static_shape)
+                from .physics.statics import static_shape
+                r0 = static_shape(cable, top)[0]
+            else:
+                r0 = cable.straight_line(top)
+            y[self.slices[inst][0]] = r0.reshape(-1)
+        y[self.n_state - self.rotor_block.n:] = self.rotor_block.initial()
+        return y
 
-    def split(self, y):
-        """(platform state, free-node positions (n-1, 3), velocities (n-1, 3), rotor states)."""
-        nf3 = 3 * self.nf
-        return (y[:12], y[12:12 + nf3].reshape(self.nf, 3), y[12 + nf3:12 + 2 * nf3].reshape(self.nf, 3),
-                y[12 + 2 * nf3:])
+    def parts(self, y):
+        """(platform state, {line: (free-node positions (nf, 3), velocities (nf, 3))}, rotor states)."""
+        lines = {inst: (y[pos].reshape(-1, 3), y[vel].reshape(-1, 3)) for inst, (pos, vel) in self.slices.items()}
+        return y[:12], lines, y[self.n_state - self.rotor_block.n:]
 
-    def loads(self, x, r, v, z):
-        """The kinematics, the loads on the platform [cable force, rotor force, rotor moment] and the
-        rotor's outputs at the platform state x, the cable's r and v and the rotor states z."""
+    def loads(self, x, lines: dict, z):
+        """The kinematics, the loads on the platform (platform.N_LOADS: each line's force at its
+        group, the rotor's force and moment) and the rotor's outputs at the platform state x, the
+        lines' {inst: (r, v)} and the rotor states z."""
         k = self.platform.kinematics(x)
-        force, _, _ = self.cable.fairlead_force(k["fairlead"], k["fairlead_velocity"], r, v)
+        loads = np.zeros(N_LOADS)
+        for inst, (r, v) in lines.items():
+            top, top_v = self.top(k, inst)
+            loads[load_slice(self.group[inst])] += self.cables[inst].fairlead_force(top, top_v, r, v)[0]
         rot = self.rotor_block.outputs(z, k)
-        return k, np.concatenate((force, rot["force"], rot["moment"])), rot
+        loads[3:6], loads[6:9] = rot["force"], rot["moment"]
+        return k, loads, rot
 
     def rhs(self, t, y):
-        x, r, v, z = self.split(y)
-        k, loads, rot = self.loads(x, r, v, z)
-        acc = self.cable.acceleration(k["fairlead"], k["fairlead_velocity"], r, v)
-        return np.concatenate((self.platform.derivative(x, loads), v.reshape(-1), acc.reshape(-1),
-                               self.rotor_block.derivative(z, rot)))
+        x, lines, z = self.parts(y)
+        k, loads, rot = self.loads(x, lines, z)
+        out = np.empty(self.n_state)
+        out[:12] = self.platform.derivative(x, loads)
+        for inst, (r, v) in lines.items():
+            top, top_v = self.top(k, inst)
+            pos, vel = self.slices[inst]
+            out[pos] = v.reshape(-1)
+            out[vel] = self.cables[inst].acceleration(top, top_v, r, v).reshape(-1)
+        out[self.n_state - self.rotor_block.n:] = self.rotor_block.derivative(z, rot)
+        return out
 
     def sparsity(self):
         """Which state each derivative can depend on."""
-        nr = self.rotor_block.n
-        nf, n = self.nf, 12 + 6 * self.nf + nr
+        nr, n = self.rotor_block.n, self.n_state
         S = lil_matrix((n, n), dtype=bool)
-        pos = lambda i: 12 + 3 * i            # noqa: E731  free node i position block
-        vel = lambda i: 12 + 3 * nf + 3 * i   # noqa: E731
         S[0:12, 0:12] = True
-        S[6:12, pos(0):pos(0) + 3] = True     # cable force on the platform: top segment
-        S[6:12, vel(0):vel(0) + 3] = True
         S[6:12, n - nr:] = True               # the rotor's ripple phase or speed
         S[n - nr:, 0:12] = True
         if self.rotor_block.self_coupled:
             S[n - nr:, n - nr:] = True
-        for i in range(nf):
-            S[pos(i):pos(i) + 3, vel(i):vel(i) + 3] = True
-            for j in (i - 1, i, i + 1):
-                if 0 <= j < nf:
-                    S[vel(i):vel(i) + 3, pos(j):pos(j) + 3] = True
-                    S[vel(i):vel(i) + 3, vel(j):vel(j) + 3] = True
-        S[vel(0):vel(0) + 3, 0:12] = True     # node 1 feels the moving fairlead
+        for inst, (pos_all, vel_all) in self.slices.items():
+            nf = self.nf[inst]
+            pos = lambda i: pos_all.start + 3 * i     # noqa: E731  free node i position block
+            vel = lambda i: vel_all.start + 3 * i     # noqa: E731
+            S[6:12, pos(0):pos(0) + 3] = True     # the line's force on the platform: its top segment
+            S[6:12, vel(0):vel(0) + 3] = True
+            for i in range(nf):
+                S[pos(i):pos(i) + 3, vel(i):vel(i) + 3] = True
+                for j in (i - 1, i, i + 1):
+                    if 0 <= j < nf:
+                        S[vel(i):vel(i) + 3, pos(j):pos(j) + 3] = True
+                        S[vel(i):vel(i) + 3, vel(j):vel(j) + 3] = True
+            S[vel(0):vel(0) + 3, 0:12] = True     # node 1 feels the moving fairlead
         return S.tocsr()
 
-    def strain(self, y) -> float:
-        """The largest segment strain of the line at state y (Cable.fmu refuses a step beyond EPS_MAX)."""
-        x, r, _v, _z = self.split(y)
-        nodes = np.vstack((self.platform.kinematics(x)["fairlead"], r, self.cable.anchor))
-        return float(np.sqrt((np.diff(nodes, axis=0) ** 2).sum(axis=1)).max() / self.cable.l0 - 1.0)
+    def strain(self, y) -> tuple[float, str]:
+        """The largest segment strain of the lines at state y and the line's instance (Cable.fmu
+        refuses a step beyond EPS_MAX)."""
+        x, lines, _z = self.parts(y)
+        k = self.platform.kinematics(x)
+        worst = (-math.inf, self.lines[0][0])
+        for inst, (r, _v) in lines.items():
+            cable = self.cables[inst]
+            nodes = np.vstack((self.top(k, inst)[0], r, cable.anchor))
+            worst = max(worst, (float(np.sqrt((np.diff(nodes, axis=0) ** 2).sum(axis=1)).max() / cable.l0 - 1.0), inst))
+        return worst
 
     def output_row(self, y) -> dict:
-        """Every FMU output at state y, keyed instance.variable, as the co-simulation records it."""
-        x, r, v, z = self.split(y)
+        """Every FMU output at state y, keyed instance.variable, as the co-simulation records it
+        (the platform's unused attachment groups left out, as the master leaves them out: ump.wiring)."""
+        x, lines, z = self.parts(y)
         k = self.platform.kinematics(x)
-        parts = {
-            "cable": self.cable.outputs(k["fairlead"], k["fairlead_velocity"], r, v, interface.N_SHAPE),
-            "rotor": self.rotor_block.outputs(z, k),
-            "platform": self.platform.outputs(x),
-        }
+        parts = {inst: self.cables[inst].outputs(*self.top(k, inst), r, v, interface.N_SHAPE)
+                 for inst, (r, v) in lines.items()}
+        parts["rotor"] = self.rotor_block.outputs(z, k)
+        parts["platform"] = self.platform.outputs(x)
+        skip = set(self.unrecorded)
         row = {}
         for inst, outputs in parts.items():
             for key, value in outputs.items():
                 for name, val in zip(interface.flat_names(key, value), np.ravel(value).tolist()):
-                    row[f"{inst}.{name}"] = val
+                    if f"{inst}.{name}" not in skip:
+                        row[f"{inst}.{name}"] = val
         return row
+
+    @property
+    def unrecorded(self) -> tuple[str, ...]:
+        from .ump import unrecorded
+        return unrecorded(self.lines)
 
 
 def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: float = 1e-9,
@@ -186,7 +244,7 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
     y = system.initial_state()
     row = system.output_row(y)
     columns = list(row)
-    rec = Recorder(grid, columns, keep or SUMMARY_COLUMNS, results_csv, monitor or DesignAccumulator)
+    rec = Recorder(grid, columns, keep or summary_columns(system.lines), results_csv, monitor or DesignAccumulator)
     sparsity = system.sparsity()
     per_chunk = max(1, int(round(chunk / grid.h)))
     times = grid.t0 + np.arange(grid.n_steps + 1) * grid.h
@@ -207,9 +265,9 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
                         raise StepFailure(f"reference integration failed between t = {times[k]:g} and "
                                           f"{times[k_end]:g} s: {sol.message}")
                     for j in range(1, sol.y.shape[1]):
-                        strain = system.strain(sol.y[:, j])
+                        strain, line = system.strain(sol.y[:, j])
                         if strain > EPS_MAX:           # as Cable.fmu: the line has left the model's range
-                            raise StepFailure(f"reference: cable strain {strain:.3g} exceeds {EPS_MAX:g} at "
+                            raise StepFailure(f"reference: {line} strain {strain:.3g} exceeds {EPS_MAX:g} at "
                                               f"t = {times[k + j]:g} s")
                         below = system.platform.below_seabed(sol.y[:12, j])
                         if below is not None:          # as Platform.fmu: no hull-seabed contact in the model
@@ -245,28 +303,34 @@ def reference_estimate(system: CoupledSystem, grid: TimeGrid):
 def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
                   step: float | None = None, out: str | Path | None = None, plots: bool = True,
                   rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
-                  start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None) -> dict:
+                  start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None,
+                  mooring: str = "single") -> dict:
     """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
     (default folder runs/CASE_reference under the current folder, runs/CASE-turbine_reference and
     so on for the variants: runner.default_out). The same checks as
     `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
     start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS);
-    space_check and notify as in runner.run_case (reference_estimate)."""
+    mooring: a layout or a layout folder (runner.system_folder); space_check and notify as in
+    runner.run_case (reference_estimate)."""
     from .runner import (case_label, check_space, claim_out, default_out, finish_run, parameter_values, plan,
-                         resolve_case, rotor_system, start_sets, units_of)
+                         resolve_case, start_sets, system_folder, units_of)
+    from .ump import mooring_lines
     if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
         raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
     case = resolve_case(case)
-    sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
-    system_desc, overrides, grid = plan(case, sets, stop_time, step, system_path=rotor_system(rotor))
+    folder = system_folder(rotor, mooring)
+    sets = start_sets(start, case, sets, stop_time, step, system_path=folder)
+    system_desc, overrides, grid = plan(case, sets, stop_time, step, system_path=folder)
     params = parameter_values(system_desc, overrides)
+    lines = mooring_lines(system_desc)
+    rotor_model = model_name(system_desc.components["rotor"])
     try:
-        coupled = CoupledSystem(params, model_name(system_desc.components["rotor"]))
+        coupled = CoupledSystem(params, rotor_model, lines)
         coupled.initial_state()
     except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
         raise SimulationError(str(e)) from None
-    window = design.monitor(coupled.p, model_name(system_desc.components["rotor"]), grid.t0, grid.stop, start)
-    out = out if out is not None else default_out(case_label(case), rotor, start, "_reference")
+    window = design.monitor(coupled.p, rotor_model, grid.t0, grid.stop, start, lines=tuple(i for i, _ in lines))
+    out = out if out is not None else default_out(case_label(case), rotor, start, "_reference", mooring)
     est = reference_estimate(coupled, grid)
     if space_check:
         check_space(out, est, overwrite)

@@ -22,25 +22,47 @@ from pathlib import Path
 
 import numpy as np
 
-from . import design, folders, paths, ssp
+from . import design, folders, moorings, paths, ssp
 from .errors import Interrupted, SimulationError, StepFailure
 from .master import Simulation, load_system, time_grid
+from .ump import mooring_lines
 from .physics import interface, line_types
 
 SSP_DIR = paths.SSP_DIR
 CASES_DIR = paths.CASES_DIR
 DEFAULT_CASE = "paper_n1000_u0514"
-# `--rotor`: the system whose rotor is the paper's (Rotor.fmu, ssp/) or the physical turbine
-# (Turbine.fmu, the SSD variant ssp/variants/turbine/)
-ROTORS = {"paper": SSP_DIR, **{name: SSP_DIR / "variants" / name for name in ssp.VARIANTS}}
-DEFAULT_ROTOR = "paper"
+# `--rotor`: the paper's rotor (Rotor.fmu) or the physical turbine (Turbine.fmu); `--mooring`: a
+# layout of umpcosim.moorings (single, bridle, spread) or a folder holding a SystemStructure.ssd
+# (umpcosim import-moordyn makes one). The default system is ssp/, every other choice of the two
+# the SSD variant ssp/variants/NAME/ (ssp.variant_name: turbine, bridle, spread-turbine, ...).
+ROTORS = tuple(ssp.ROTOR_MODELS)
+DEFAULT_ROTOR = ssp.DEFAULT_ROTOR
+MOORINGS = tuple(moorings.LAYOUTS)
+DEFAULT_MOORING = moorings.DEFAULT_LAYOUT
+
+
+def system_folder(rotor: str = DEFAULT_ROTOR, mooring: str = DEFAULT_MOORING) -> Path:
+    """The system description folder of a `--rotor` and a `--mooring` choice."""
+    if rotor not in ROTORS:
+        raise SimulationError(f"--rotor {rotor!r}: not one of {', '.join(ROTORS)}")
+    if mooring in MOORINGS:
+        name = ssp.variant_name(mooring, rotor)
+        return SSP_DIR if name is None else SSP_DIR / "variants" / name
+    folder = Path(mooring)
+    if not (folder / "SystemStructure.ssd").is_file():
+        raise SimulationError(f"--mooring {mooring!r}: not one of {', '.join(MOORINGS)}, nor a folder holding a "
+                              f"SystemStructure.ssd (umpcosim import-moordyn writes one)")
+    if rotor != DEFAULT_ROTOR:
+        raise SimulationError(f"--rotor {rotor} with --mooring {mooring}: the folder's system has its own rotor; "
+                              f"a layout folder runs with the paper's rotor")
+    return folder
 
 
 def rotor_system(rotor: str) -> Path:
-    """The system description folder of a `--rotor` choice (ROTORS)."""
-    if rotor not in ROTORS:
-        raise SimulationError(f"--rotor {rotor!r}: not one of {', '.join(ROTORS)}")
-    return ROTORS[rotor]
+    """The system description folder of a `--rotor` choice with the single line."""
+    return system_folder(rotor)
+
+
 CHECKPOINT_FILE = "checkpoint.ump"
 # the files a run writes into its folder: a folder that holds any of them holds a run
 RUN_FILES = ("results.csv", "summary.json", "trajectory.png", "cable_shape.png", "run.json", CHECKPOINT_FILE,
@@ -458,26 +480,26 @@ def overrides(system: ssp.System, case: str, sets: list[str] | None) -> dict[str
     return linked(system, params)
 
 
-# Parameters of two FMUs that are one quantity of the system: the seabed the line lies on is the
-# one the hull must stay above (the Platform has its own copy, so that it refuses the seabed in any
-# host; here it follows the Cable's, or the Cable the Platform's, whichever the user set).
-LINKED = ((("platform", "seabed_depth"), ("cable", "seabed_depth")),)
+# Parameters of several FMUs that are one quantity of the system: the seabed each line lies on is
+# the one the hull must stay above (the Platform has its own copy, so that it refuses the seabed in
+# any host; here each follows the one set, whichever the user set: the platform's or a line's).
+LINKED = (("Platform", "seabed_depth"), ("Cable", "seabed_depth"))
 
 
 def linked(system: ssp.System, params: dict[str, dict]) -> dict[str, dict]:
-    """params with each LINKED pair given one value: the one set (by the case or --set) copied to
-    the other; a SimulationError if both are set to different values."""
-    for a, b in LINKED:
-        if not all(inst in system.components for inst, _ in (a, b)):
-            continue
-        va, vb = params.get(a[0], {}).get(a[1]), params.get(b[0], {}).get(b[1])
-        if va is not None and vb is not None and not same_value(va, vb):
-            raise SimulationError(f"{a[0]}.{a[1]} = {va!r} and {b[0]}.{b[1]} = {vb!r}: they are one seabed; give "
-                                  f"them one value (a bare {a[1]}=VALUE sets both)")
-        if va is not None and vb is None:
-            params.setdefault(b[0], {})[b[1]] = va
-        elif vb is not None and va is None:
-            params.setdefault(a[0], {})[a[1]] = vb
+    """params with the LINKED parameters of every instance whose FMU has one given one value: the
+    one set (by the case or --set) copied to the others; a SimulationError if two are set to
+    different values."""
+    places = [(inst, name) for model, name in LINKED for inst, comp in system.components.items()
+              if Path(comp.source).stem == model]
+    given = [(inst, name, params[inst][name]) for inst, name in places if name in params.get(inst, {})]
+    for (ia, na, va), (ib, nb, vb) in zip(given, given[1:]):
+        if not same_value(va, vb):
+            raise SimulationError(f"{ia}.{na} = {va!r} and {ib}.{nb} = {vb!r}: they are one seabed; give "
+                                  f"them one value (a bare {na}=VALUE sets all of them)")
+    if given and len(places) > 1:
+        for inst, name in places:
+            params.setdefault(inst, {})[name] = given[0][2]
     return params
 
 
@@ -489,12 +511,12 @@ def _text(value) -> str:
 def parameter_values(system: ssp.System, given: dict[str, dict]) -> dict[str, dict]:
     """{instance: {variable: value}}: the SSD's parameter bindings with `given` (a case's and the
     --set values, `overrides`) over them. A parameter the master links from another unit's output
-    (umpcosim.ump.WIRING: the platform's top_node_mass, the cable's) is left out unless given,
+    (umpcosim.ump.wiring: the platform's top_node_mass of each line, the line's) is left out unless given,
     so that the single-process models (reference.CoupledSystem: the reference, modes, the
     equilibrium) link it as the master does, not take the SSD's binding of the default line."""
-    from .ump import WIRING
+    from .ump import wiring
     values = {name: dict(comp.parameters) for name, comp in system.components.items()}
-    for _source, (inst, name) in WIRING.parameter_links:
+    for _source, (inst, name) in wiring(system).parameter_links:
         if name not in given.get(inst, {}):
             values.get(inst, {}).pop(name, None)
     for inst, these in given.items():
@@ -585,8 +607,8 @@ def check_start(start: str, system: ssp.System, sets: list[str] | None, option: 
     for item in parse_sets(sets, option):
         if item.startswith(("initial.", "platform.initial.")):
             raise SimulationError(f"{option} {item}: --start equilibrium sets the platform's initial pose itself")
-        if item in ("static_start", "cable.static_start"):
-            raise SimulationError(f"{option} {item}: --start equilibrium sets cable.static_start=true itself")
+        if item.partition("=")[0].rpartition(".")[2] == "static_start":
+            raise SimulationError(f"{option} {item}: --start equilibrium sets every line's static_start=true itself")
     from .equilibrium import check_rotor
     check_rotor(Path(system.components["rotor"].source).stem, "--start equilibrium")
 
@@ -594,17 +616,19 @@ def check_start(start: str, system: ssp.System, sets: list[str] | None, option: 
 def start_sets(start: str, case: str, sets: list[str] | None, stop_time=None, step=None, system_path=None) -> list[str]:
     """The --set items of a run that starts as `start` asks: "paper" (the initial pose, the
     straight line) adds none; "equilibrium" the platform's equilibrium pose (platform.initial.*),
-    cable.static_start=true and, unless one is given, rotor.ripple_ramp=EQUILIBRIUM_RIPPLE_RAMP
-    (umpcosim.equilibrium; EquilibriumError if there is none)."""
+    static_start=true of every line (cable.static_start=true for the single one) and, unless one is
+    given, rotor.ripple_ramp=EQUILIBRIUM_RIPPLE_RAMP (umpcosim.equilibrium; EquilibriumError if there
+    is none)."""
     sets = list(sets or ())
     if start == "paper":
         return sets
     system, params, _grid = plan(case, sets, stop_time, step, system_path=system_path)
     check_start(start, system, sets)
     from .equilibrium import find
-    _system, eq = find(parameter_values(system, params), "--start equilibrium", Path(system.components["rotor"].source).stem)
+    _system, eq = find(parameter_values(system, params), "--start equilibrium", Path(system.components["rotor"].source).stem,
+                       lines=mooring_lines(system))
     ramp = [] if "ripple_ramp" in params.get("rotor", {}) else [f"rotor.ripple_ramp={EQUILIBRIUM_RIPPLE_RAMP:g}"]
-    return sets + eq.initial_sets() + ["cable.static_start=true"] + ramp
+    return sets + eq.initial_sets() + [f"{inst}.static_start=true" for inst, _ in mooring_lines(system)] + ramp
 
 
 # The ripple's ramp (s) of a run started at the equilibrium (rotor.ripple_ramp, unless the case or
@@ -619,6 +643,34 @@ def _angle_text(rad: float) -> str:
     turns = round(deg / 360.0)
     rest = deg - 360.0 * turns
     return f"{rest:.3f} deg" + (f" (+{turns} turns)" if turns > 0 else f" ({turns} turns)" if turns else "")
+
+
+def _design_of(totals: dict | None, parameters: dict[str, dict]) -> dict:
+    """summary.json's `design`, `design_whole_run` and `line` of a run's monitor totals (the one
+    line `cable`), or, with several lines (design.LinesAccumulator), also `design_lines` (each line's
+    two blocks) and `lines` (each line's properties), `design` and `design_whole_run` then being
+    the blocks of the most loaded line (design.most_loaded), which their `line` names."""
+    per_line = totals["lines"] if totals is not None and "lines" in totals else {design.LINE: totals}
+    resolved = {}
+    for inst in per_line:
+        try:
+            resolved[inst] = resolved_cable(parameters, inst)
+        except SimulationError:  # a line the Cable FMU refused, which the run's error says: none to report
+            resolved[inst] = None
+    blocks = {inst: design.design_blocks(t, parameters.get(inst, {}) if resolved[inst] is None else resolved[inst], inst)
+              for inst, t in per_line.items() if t is not None and t["whole"]["rows"] > 0}
+    out = {}
+    if blocks:
+        window = design.most_loaded({inst: b[0] for inst, b in blocks.items()})
+        whole = design.most_loaded({inst: b[1] for inst, b in blocks.items()})
+        out["design"], out["design_whole_run"] = blocks[window][0], blocks[whole][1]
+    if len(per_line) > 1:
+        out["design_lines"] = {inst: {"design": d, "design_whole_run": w} for inst, (d, w) in blocks.items()}
+        out["lines"] = {inst: line_summary(line) for inst, line in resolved.items() if line is not None}
+    line = resolved[out["design"]["line"] if blocks else next(iter(per_line))]
+    if line is not None:
+        out["line"] = line_summary(line)
+    return out
 
 
 def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: float, step: float,
@@ -646,16 +698,7 @@ def write_run(out: Path, case: str, result, parameters: dict[str, dict], wall: f
     if result is not None and len(result["time"]):
         summary.update(summarise(result))
         summary["units"] = {c: (units or {}).get(c, "") for c in result["columns"]}
-    totals = result.get("monitor") if result is not None else None
-    try:
-        line = resolved_cable(parameters)
-    except SimulationError:      # a line the Cable FMU refused, which the run's error says: none to report
-        line = None
-    if totals is not None and totals["whole"]["rows"] > 0:
-        summary["design"], summary["design_whole_run"] = design.design_blocks(
-            totals, line if line is not None else parameters.get("cable", {}))
-    if line is not None:
-        summary["line"] = line_summary(line)
+    summary.update(_design_of(result.get("monitor") if result is not None else None, parameters))
     summary["parameters"] = {f"{i}.{k}": v for i, values in parameters.items() for k, v in sorted(values.items())}
     folders.write_whole(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if plots and result is not None and len(result["time"]) > 1:
@@ -744,9 +787,9 @@ def estimate(system: ssp.System, params: dict[str, dict], grid) -> Estimate:
     columns = 1 + len(units_of(system))
     header = sum(len(c) + 1 for c in units_of(system)) + 5
     rows = grid.n_rows
-    segments = params.get("cable", {}).get("segments", system.components["cable"].parameters.get("segments", 20)) \
-        if "cable" in system.components else 20
-    per_step = STEP_SECONDS[0] + STEP_SECONDS[1] * float(segments)
+    segments = sum(params.get(inst, {}).get("segments", system.components[inst].parameters.get("segments", 20))
+                   for inst in cable_instances(system))
+    per_step = STEP_SECONDS[0] * max(1, len(cable_instances(system))) + STEP_SECONDS[1] * float(segments)
     if "rotor" in system.components and Path(system.components["rotor"].source).stem == "Turbine":
         per_step *= TURBINE_STEP_FACTOR
     return Estimate(rows, columns, header + rows * columns * BYTES_PER_VALUE, grid.n_steps * per_step)
@@ -791,7 +834,7 @@ def step_warning(system: ssp.System, params: dict[str, dict], h: float) -> str |
         return None
     from .modes import analyse
     try:
-        result = analyse(parameter_values(system, params))
+        result = analyse(parameter_values(system, params), lines=mooring_lines(system))
     except (SimulationError, ValueError, ArithmeticError, np.linalg.LinAlgError):
         return None
     modes = [m for m in result["platform_modes"] if m["natural_period_s"]]
@@ -830,11 +873,12 @@ def run_case(case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time:
     case = resolve_case(case)
     system, params, grid = plan(case, sets, stop_time, step, output_interval, checkpoint_every, system_path)
     check_settle(grid, start, settle)
-    out = out if out is not None else default_out(case_label(case), rotor_of(system_path), start)
+    mooring, rotor = variant_of(system_path)
+    out = out if out is not None else default_out(case_label(case), rotor, start, mooring=mooring)
     est = estimate(system, params, grid)
     if space_check:
         check_space(out, est, overwrite)
-    if notify is not None and system_path is None:      # the paper's rotor, whose equilibrium modes computes
+    if notify is not None and rotor == DEFAULT_ROTOR:   # the paper's rotor, whose equilibrium modes computes
         warning = step_warning(system, params, grid.h)
         if warning:
             notify(warning)
@@ -856,19 +900,34 @@ def check_settle(grid, start: str, settle: float | None) -> None:
         raise SimulationError(str(e)) from None
 
 
+def variant_of(system_path: str | Path | None) -> tuple[str, str]:
+    """The (`--mooring`, `--rotor`) choices whose system is system_path: the defaults for None, a
+    folder's own path as its mooring for an SSD that is none of ours (a layout folder)."""
+    if system_path is None:
+        return DEFAULT_MOORING, DEFAULT_ROTOR
+    here = Path(system_path).resolve()
+    if here == SSP_DIR.resolve():
+        return DEFAULT_MOORING, DEFAULT_ROTOR
+    for name, (mooring, rotor) in ssp.VARIANTS.items():
+        if (SSP_DIR / "variants" / name).resolve() == here:
+            return mooring, rotor
+    return str(system_path), DEFAULT_ROTOR
+
+
 def rotor_of(system_path: str | Path | None) -> str:
     """The `--rotor` choice whose system is system_path (DEFAULT_ROTOR for None or another SSD)."""
-    if system_path is None:
-        return DEFAULT_ROTOR
-    here = Path(system_path).resolve()
-    return next((name for name, p in ROTORS.items() if p.resolve() == here), DEFAULT_ROTOR)
+    return variant_of(system_path)[1]
 
 
-def default_out(case: str, rotor: str = DEFAULT_ROTOR, start: str = "paper", suffix: str = "") -> Path:
+def default_out(case: str, rotor: str = DEFAULT_ROTOR, start: str = "paper", suffix: str = "",
+                mooring: str = DEFAULT_MOORING) -> Path:
     """The default folder of a command: runs/CASE (run), runs/CASE_reference (suffix
-    "_reference"), with the variant between them when it is not the default one: runs/CASE-turbine,
-    runs/CASE-equilibrium (so that `run` and `run --rotor turbine` do not meet in one folder)."""
-    variant = "".join(f"-{v}" for v, default in ((rotor, DEFAULT_ROTOR), (start, "paper")) if v != default)
+    "_reference"), with the variant between them when it is not the default one: runs/CASE-bridle,
+    runs/CASE-turbine, runs/CASE-equilibrium, runs/CASE-spread-turbine-equilibrium (so that `run` and
+    `run --rotor turbine` do not meet in one folder); a layout folder's name stands for its mooring."""
+    mooring = mooring if mooring in MOORINGS else Path(mooring).name
+    variant = "".join(f"-{v}" for v, default in ((mooring, DEFAULT_MOORING), (rotor, DEFAULT_ROTOR), (start, "paper"))
+                      if v != default)
     return Path("runs") / f"{case}{variant}{suffix}"
 
 
@@ -999,7 +1058,8 @@ def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resum
     sim = Simulation(system, overrides(system, st.case, st.sets))
     grid = sim.time_grid(st.stop_time, st.step, st.output_interval)
     sim.wiring = replace(sim.wiring, monitor=design.monitor(sim.parameters, Path(system.components["rotor"].source).stem,
-                                                            grid.t0, grid.stop, st.start, st.settle))
+                                                            grid.t0, grid.stop, st.start, st.settle,
+                                                            tuple(inst for inst, _ in mooring_lines(system))))
     _write_record(out, st, "running")
 
     def run():

@@ -3,9 +3,10 @@
 `ssp/SystemStructure.ssd` (components, connectors with units, connections, parameter
 bindings, DefaultExperiment with the step size libcosim reads) and the default parameter
 files `ssp/parameters/<instance>.ssv` are generated here (`python build_fmu.py --ssp-only`),
-and so is each variant of the system, `ssp/variants/<variant>/` (the same SSD with other FMUs
-for some instances: `turbine` has the physical Turbine.fmu as its rotor); a test checks that
-the committed files match. Named cases are SSV files in `ssp/cases/`
+and so is each variant of the system, `ssp/variants/<variant>/`: another mooring layout
+(umpcosim.moorings: `bridle`, `spread`, each line an instance of Cable.fmu on its own attachment
+group of the platform) and/or the physical Turbine.fmu as the rotor (`turbine`, `bridle-turbine`,
+...); a test checks that the committed files match. Named cases are SSV files in `ssp/cases/`
 whose parameter names are `instance.variable`, or a bare `variable` that sets it on every
 component that has it.
 """
@@ -17,6 +18,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import moorings
 from .physics import interface
 
 NS = {
@@ -29,9 +31,34 @@ NS = {
 for _p, _u in NS.items():
     ET.register_namespace(_p, _u)
 
-INSTANCES = {"cable": "Cable", "rotor": "Rotor", "platform": "Platform"}  # Gauss-Seidel order
-# variants of the system: the instances whose FMU differs from INSTANCES' (same connections)
-VARIANTS = {"turbine": {"rotor": "Turbine"}}
+ROTOR_MODELS = {"paper": "Rotor", "turbine": "Turbine"}    # `--rotor`: the rotor instance's FMU
+DEFAULT_ROTOR = "paper"
+
+
+def variant_name(mooring: str = moorings.DEFAULT_LAYOUT, rotor: str = DEFAULT_ROTOR) -> str | None:
+    """The variant folder's name of a mooring layout and a rotor (None: the default system), the
+    choices that are not the default joined by '-': `turbine`, `bridle`, `spread-turbine`, ..."""
+    parts = [v for v, default in ((mooring, moorings.DEFAULT_LAYOUT), (rotor, DEFAULT_ROTOR)) if v != default]
+    return "-".join(parts) or None
+
+
+# variants of the system: {name: (mooring layout, rotor)} for every choice but the default's
+VARIANTS = {variant_name(m, r): (m, r) for m in moorings.LAYOUTS for r in ROTOR_MODELS
+            if variant_name(m, r) is not None}
+
+
+def _choice(variant: str | None) -> tuple[str, str]:
+    return VARIANTS[variant] if variant else (moorings.DEFAULT_LAYOUT, DEFAULT_ROTOR)
+
+
+def instances(variant: str | None = None) -> dict[str, str]:
+    """{instance: model} of the system, or of one of its VARIANTS, in Gauss-Seidel order: the
+    lines, the rotor, the platform."""
+    mooring, rotor = _choice(variant)
+    return {**{line.instance: "Cable" for line in moorings.LAYOUTS[mooring]}, "rotor": ROTOR_MODELS[rotor],
+            "platform": "Platform"}
+
+
 START_TIME, STOP_TIME, STEP_SIZE = 0.0, 600.0, 0.05
 
 
@@ -81,17 +108,32 @@ def _vec(src, dst):
 # (`*_next`), which is right for an importer that steps all FMUs from the same instant (Jacobi,
 # libcosim). Our Gauss-Seidel master steps the sources first and gives the platform their exact
 # means over that very step (`*_mean`) instead (umpcosim.ump, Wiring.mean_for_next; docs/VALIDATION.md).
-CONNECTIONS = [
-    *[("platform", s, "cable", d) for s, d in _vec("fairlead", "fairlead")],
-    *[("platform", s, "cable", d) for s, d in _vec("fairlead_velocity", "fairlead_velocity")],
-    *[("platform", s, "cable", d) for s, d in _vec("fairlead_acceleration", "fairlead_acceleration")],
-    *[("cable", s, "platform", d) for s, d in _vec("fairlead_force_next", "cable_force")],
+def line_connections(instance: str, group: int) -> list[tuple[str, str, str, str]]:
+    """The connections of a line (a Cable instance) on the platform's attachment group `group`."""
+    at = lambda base: interface.attachment_name(base, group)   # noqa: E731
+    return [*[("platform", s, instance, d) for s, d in _vec(at("fairlead"), "fairlead")],
+            *[("platform", s, instance, d) for s, d in _vec(at("fairlead_velocity"), "fairlead_velocity")],
+            *[("platform", s, instance, d) for s, d in _vec(at("fairlead_acceleration"), "fairlead_acceleration")],
+            *[(instance, s, "platform", d) for s, d in _vec("fairlead_force_next", at("cable_force"))]]
+
+
+ROTOR_CONNECTIONS = [
     *[("rotor", s, "platform", d) for s, d in _vec("force_next", "rotor_force")],
     *[("rotor", s, "platform", d) for s, d in _vec("moment_next", "rotor_moment")],
     *[("platform", s, "rotor", d) for s, d in _vec("shaft_axis", "shaft_axis")],
     *[("platform", s, "rotor", d) for s, d in _vec("hub_velocity", "hub_velocity")],
     *[("platform", s, "rotor", d) for s, d in _vec("angular_velocity_inertial", "angular_velocity")],
 ]
+
+
+def connections(variant: str | None = None) -> list[tuple[str, str, str, str]]:
+    """(start instance, connector, end instance, connector) of the system or a variant."""
+    lines = moorings.LAYOUTS[_choice(variant)[0]]
+    return [c for line in lines for c in line_connections(line.instance, line.group)] + ROTOR_CONNECTIONS
+
+
+INSTANCES = instances()
+CONNECTIONS = connections()
 
 
 class SSPError(ValueError):
@@ -152,17 +194,13 @@ def ssv_tree(values: dict[str, object], variables: dict[str, interface.Var] | No
     return ET.ElementTree(root)
 
 
-def instances(variant: str | None = None) -> dict[str, str]:
-    """{instance: model} of the system, or of one of its VARIANTS."""
-    return {**INSTANCES, **(VARIANTS[variant] if variant else {})}
-
-
 def ssd_tree(variant: str | None = None) -> ET.ElementTree:
-    """The system (or a variant): three components, their connectors, connections, bindings and experiment."""
+    """The system (or a variant): its components (the lines, the rotor, the platform), their connectors,
+    connections, bindings and experiment."""
     root = ET.Element(q("ssd", "SystemStructureDescription"), version="1.0", name="UMPSystem")
     what = "Underwater moored platform with a current turbine (Tian, Mao & Song 2018)"
     if variant:
-        what += f"; variant {variant}: " + ", ".join(f"{i} is {m}.fmu" for i, m in VARIANTS[variant].items())
+        what += f"; variant {variant}: mooring {VARIANTS[variant][0]}, rotor {instances(variant)['rotor']}.fmu"
     system = ET.SubElement(root, q("ssd", "System"), name="UMPSystem", description=what)
     elements = ET.SubElement(system, q("ssd", "Elements"))
     units = set()
@@ -177,9 +215,9 @@ def ssd_tree(variant: str | None = None) -> ET.ElementTree:
                 units.add(var.unit)
         bindings = ET.SubElement(comp, q("ssd", "ParameterBindings"))
         ET.SubElement(bindings, q("ssd", "ParameterBinding"), source=f"resources/parameters/{instance}.ssv")
-    connections = ET.SubElement(system, q("ssd", "Connections"))
-    for a, ac, b, bc in CONNECTIONS:
-        ET.SubElement(connections, q("ssd", "Connection"), startElement=a, startConnector=ac,
+    wires = ET.SubElement(system, q("ssd", "Connections"))
+    for a, ac, b, bc in connections(variant):
+        ET.SubElement(wires, q("ssd", "Connection"), startElement=a, startConnector=ac,
                       endElement=b, endConnector=bc)
     root.append(_units_element("ssd", units))
     exp = ET.SubElement(root, q("ssd", "DefaultExperiment"), startTime=_fmt(START_TIME), stopTime=_fmt(STOP_TIME))
@@ -198,10 +236,12 @@ def write_ssp_sources(folder: Path, variant: str | None = None) -> list[Path]:
     (folder / "parameters").mkdir(parents=True, exist_ok=True)
     written = [folder / "SystemStructure.ssd"]
     ssd_tree(variant).write(written[0], encoding="UTF-8", xml_declaration=True)
+    layout = moorings.parameters(_choice(variant)[0])
     for instance, model in instances(variant).items():
         variables = interface.by_name(interface.COMPONENTS[model])
         path = folder / "parameters" / f"{instance}.ssv"
-        ssv_tree(interface.parameters(interface.COMPONENTS[model]), variables, name=instance).write(
+        values = {**interface.parameters(interface.COMPONENTS[model]), **layout.get(instance, {})}
+        ssv_tree(values, variables, name=instance).write(
             path, encoding="UTF-8", xml_declaration=True)
         written.append(path)
     if variant is None:
