@@ -23,12 +23,31 @@ def _fmt_summary(s: dict) -> str:
         f"  final X = {f['platform.x']:.3f} m, Y = {f['platform.y']:.3f} m, Z = {f['platform.z'] * 1e3:.2f} mm",
         f"  {window}: roll mean {_angle_text(m['platform.roll'])}, amplitude {a['platform.roll'] * deg:.3f} deg; "
         f"yaw mean {_angle_text(m['platform.yaw'])}; pitch mean {_angle_text(m['platform.pitch'])}",
-        f"  top tension mean {m['cable.top_tension']:.1f} N, amplitude {a['cable.top_tension']:.1f} N",
+        *_tension_text(m, a),
         *_line_text(s.get("line")),
+        *_most_loaded_text(s),
         *(f"  {line}" for line in (format_design(s["design"], whole=s.get("design_whole_run"))
                                    if s.get("design") else [])),
         f"  written to {s['out']}/ ({', '.join(sorted(p.name for p in Path(s['out']).iterdir() if p.is_file()))})",
     ])
+
+
+def _tension_text(mean: dict, amplitude: dict) -> list[str]:
+    """The top tension's mean and amplitude over the summary window: of the one line, or of each."""
+    lines = [c[:-len(".top_tension")] for c in mean if c.endswith(".top_tension")]
+    if len(lines) == 1:
+        c = f"{lines[0]}.top_tension"
+        return [f"  top tension mean {mean[c]:.1f} N, amplitude {amplitude[c]:.1f} N"]
+    return ["  top tension mean (amplitude): " + ", ".join(
+        f"{inst} {mean[f'{inst}.top_tension']:.1f} N ({amplitude[f'{inst}.top_tension']:.1f} N)" for inst in lines)]
+
+
+def _most_loaded_text(s: dict) -> list[str]:
+    """With several lines, which one the design lines below are of."""
+    if not s.get("design_lines") or not s.get("design"):
+        return []
+    return [f"  the design lines are of the most loaded line, {s['design']['line']} (of {len(s['design_lines'])}; "
+            f"the whole run's: {s['design_whole_run']['line']}); each line's are in summary.json's design_lines"]
 
 
 def _line_text(line: dict | None) -> list[str]:

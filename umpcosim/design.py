@@ -610,5 +610,5 @@ def format_design(design: dict, breaking_load: float | None = None, whole: dict 
             breaking_load = worst.get("breaking_load_N")        # the line's, as the blocks took it
         load = f" = {breaking_load:g} N" if breaking_load is not None else ""
         lines.append(f"warning: the top tension reached {f('top_tension_max_N', '%.0f', '', worst)} N, above "
-                     f"cable.breaking_load{load} (safety factor {factor:.2f}): the line would break")
+                     f"{worst.get('line') or LINE}.breaking_load{load} (safety factor {factor:.2f}): the line would break")
     return lines

@@ -32,6 +32,8 @@ from .reference import CoupledSystem
 
 POSE = ("x", "y", "z", "roll", "yaw", "pitch")
 FORCE_TOLERANCE = 1e-6      # N (and N.m): the largest generalised force left on the platform
+# the diagonal of the quasi-static stiffness (Equilibrium.stiffness), by pose coordinate and unit
+STIFFNESS_KEYS = ("surge_N_m", "heave_N_m", "sway_N_m", "roll_N_m_rad", "yaw_N_m_rad", "pitch_N_m_rad")
 
 
 class EquilibriumError(SimulationError):
@@ -85,6 +87,7 @@ class Equilibrium:
     cable_residual: float      # largest net force left on a free node of any line (N)
     top_tensions: dict         # {line: N}
     fairleads: dict            # {line: (3,) m}
+    stiffness: np.ndarray      # (6, 6) -d(generalised force)/d(pose) with the lines static: N/m, N, N.m/rad
 
     @property
     def top_tension(self) -> float:
@@ -102,6 +105,7 @@ class Equilibrium:
                                 "fairlead": list(map(float, self.fairleads[inst]))} for inst in self.top_tensions}}
         if len(self.fairleads) == 1:
             out["fairlead"] = list(map(float, next(iter(self.fairleads.values()))))
+        out["stiffness"] = {name: float(self.stiffness[i, i]) for i, name in enumerate(STIFFNESS_KEYS)}
         return out
 
 
@@ -281,8 +285,10 @@ def solve(system: CoupledSystem) -> Equilibrium:
         tops[inst] = top
         tensions[inst] = float(cable.fairlead_force(top, np.zeros(3), r[inst], zero_v[inst])[1])
     y[system.n_state - system.rotor_block.n:] = rotor0
+    with np.errstate(all="ignore"):
+        stiffness = -jacobian(pose)
     return Equilibrium(state=y, pose=pose.copy(), shapes=r, platform_residual=left, cable_residual=cable_left,
-                       top_tensions=tensions, fairleads=tops)
+                       top_tensions=tensions, fairleads=tops, stiffness=stiffness)
 
 
 def check_pose(params: dict[str, dict], eq: Equilibrium, lines=(("cable", 1),)) -> None:

@@ -168,6 +168,10 @@ def table(result: dict) -> list[str]:
              + (f"{eq['top_tension_N']:.1f} N" if len(eq["lines"]) == 1 else
                 ", ".join(f"{inst} {line['top_tension_N']:.1f} N" for inst, line in eq["lines"].items())),
              f"  (residual {eq['platform_residual']:.1e} N on the platform, {eq['cable_residual_N']:.1e} N on a cable node)",
+             f"  stiffness, the lines static: surge {eq['stiffness']['surge_N_m']:.4g} N/m, heave "
+             f"{eq['stiffness']['heave_N_m']:.4g} N/m, sway {eq['stiffness']['sway_N_m']:.4g} N/m, roll "
+             f"{eq['stiffness']['roll_N_m_rad']:.4g} N.m/rad, spin (yaw) {eq['stiffness']['yaw_N_m_rad']:.4g} N.m/rad, "
+             f"pitch {eq['stiffness']['pitch_N_m_rad']:.4g} N.m/rad",
              f"{'  mode':<30} {'period s':>9}  {'freq. Hz':>9}  {'natural s':>9}  {'damping':>8}"]
     lines += [row(m) for m in result["platform_modes"]]
     lines.append("  the cable's own lowest modes:")

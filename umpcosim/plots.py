@@ -116,20 +116,26 @@ def _save(fig, path, tight: bool = True) -> None:
         plt.close(fig)
 
 
-def shape_of(last: dict) -> np.ndarray:
-    """(21, 3) cable stations from a results row given as {column: value}."""
-    return np.array([[last[f"cable.shape[{k}].{a}"] for a in "xyz"] for k in range(N_SHAPE)])
+def shape_of(last: dict, line: str = "cable") -> np.ndarray:
+    """(21, 3) stations of the line (its Cable instance) from a results row given as {column: value}."""
+    return np.array([[last[f"{line}.shape[{k}].{a}"] for a in "xyz"] for k in range(N_SHAPE)])
+
+
+def lines_in(last: dict) -> list[str]:
+    """The lines (Cable instances) whose shape a results row holds, in its order."""
+    return [c[:-len(".shape[0].x")] for c in last if c.endswith(".shape[0].x")]
 
 
 def plot_cable_shape(runs, path: str | Path, colour_by=None):
-    """runs: [(label, last row {column: value})]; the line at the final time in the X-Y plane.
+    """runs: [(label, last row {column: value})]; the lines at the final time in the X-Y plane.
     colour_by: as for plot_trajectory."""
     with one_line_warnings(path):
         colours, bar = _colours(runs, colour_by)
         fig, ax = plt.subplots(figsize=(5, 7), layout="constrained" if bar else None)
         for (label, last), colour in zip(runs, colours):
-            s = shape_of(last)
-            ax.plot(s[:, 0], s[:, 1], "-o", ms=2.5, lw=1, label=label, color=colour)
+            for k, line in enumerate(lines_in(last)):       # every line of the run in its colour
+                s = shape_of(last, line)
+                ax.plot(s[:, 0], s[:, 1], "-o", ms=2.5, lw=1, label=label if k == 0 else None, color=colour)
         ax.set_aspect("equal", adjustable="datalim")     # drawn to scale: a metre is a metre both ways
         ax.set_xlabel("X (m)")
         ax.set_ylabel("Y (m)")
