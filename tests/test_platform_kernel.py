@@ -113,7 +113,7 @@ def test_kinematic_outputs_are_the_derivatives_of_their_integrals():
     for _ in range(n):
         x, acc = model.step(x, loads, h)
         k = model.kinematics(x)
-        rows.append({**k, "x": x[:3].copy(), "fairlead_acceleration": acc})
+        rows.append({**k, "x": x[:3].copy(), "fairlead_acceleration": acc[0]})
     series = {key: np.array([r[key] for r in rows]) for key in rows[0]}
     assert np.ptp(np.array([r["shaft_axis"] for r in rows]), axis=0).max() > 0.5     # it does tumble
 

@@ -15,6 +15,10 @@ the cable's and the rotor's initial loads for the platform), with one exception:
   loads, is not 0: a host that does not give the cable that output before the cable's first step
   starts it with the fairlead at rest instead (docs/hosts.md).
 
+An input that no output is connected to in the default system (the platform's cable_force2 to
+cable_force4: the single line uses mooring group 1 alone) starts at 0: nothing ever sets it, and
+0 is a group without a line, no force.
+
 The values are derived here, never typed in: the default parameters (interface.py), the
 connections (ssp.CONNECTIONS) and the FMUs' own code (the slave classes of fmu_src/, in this
 process), settled at t0: the outputs passed to the inputs connected to them until nothing
@@ -37,6 +41,9 @@ from .physics import interface
 
 # inputs that start at rest instead of at their connected output's value (see above)
 AT_REST = {("Cable", "fairlead_acceleration")}
+# an input connected to no output in the default system (the platform's mooring groups 2 and up,
+# which the single line leaves free): nothing sets it, so its start value is what it holds, no load
+UNCONNECTED = 0.0
 MAX_ROUNDS = 10     # exchanges until the settled values repeat (three suffice: platform, loads, platform)
 
 
@@ -89,7 +96,7 @@ def settled_outputs() -> dict[tuple[str, str], float]:
 
 def input_starts() -> dict[str, dict[str, tuple[float, float, float]]]:
     """{model: {input vector: (x, y, z)}}: the start value of every input of the default system's
-    FMUs (each input is a component of a vector, and each one is connected)."""
+    FMUs (each input is a component of a vector; one connected to no output starts at UNCONNECTED)."""
     values = settled_outputs()
     given = {}
     for a, ac, b, bc in ssp.CONNECTIONS:
@@ -99,10 +106,7 @@ def input_starts() -> dict[str, dict[str, tuple[float, float, float]]]:
     starts = {}
     for model in ssp.INSTANCES.values():
         names = [v.name for v in interface.COMPONENTS[model] if v.causality == "input"]
-        missing = [n for n in names if (model, n) not in given]
-        if missing:
-            raise RuntimeError(f"{model}'s inputs {', '.join(missing)} are connected to no output (ssp.CONNECTIONS)")
-        starts[model] = {base: tuple(given[(model, f"{base}.{a}")] for a in "xyz")
+        starts[model] = {base: tuple(given.get((model, f"{base}.{a}"), UNCONNECTED) for a in "xyz")
                          for base in (n.rpartition(".")[0] for n in names[::3])}
     return starts
 

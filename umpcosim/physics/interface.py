@@ -58,6 +58,19 @@ class Var:
 
 AXES = ("x", "y", "z")
 
+# The platform's mooring attachment groups: each has its point in the body frame, the top-node mass
+# it carries, its cable force input and its kinematic outputs; one Cable.fmu connects to one group.
+# Group 1 keeps the single line's names (fairlead_location, cable_force, fairlead, ...); an
+# unconnected group carries no force and no mass.
+ATTACHMENTS = 4
+
+
+def attachment_name(base: str, k: int) -> str:
+    """The name of group k's (1-based) variable of base name `base`: `base` for group 1, `base` + k after."""
+    if not 1 <= k <= ATTACHMENTS:
+        raise ValueError(f"attachment group {k!r} is outside 1..{ATTACHMENTS}")
+    return base if k == 1 else f"{base}{k}"
+
 
 def vec3(name, causality, unit, description, start=(0.0, 0.0, 0.0), **kw) -> list[Var]:
     """Three variables name.x, name.y, name.z for a vector quantity."""
@@ -96,6 +109,13 @@ PLATFORM = [
     *vec3("rotor_location", "parameter", "m", "Rotor hub in the body frame", (0.6, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
     *vec3("fairlead_location", "parameter", "m", "Cable attachment point in the body frame (on the axis at the CB; Table 1's (0.25, 0, 0) is the literal_* cases)", (0.0, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
     P("top_node_mass", "kg", "Mass plus added mass of the cable's top node, carried by the platform (eq. 14); the default cable's value", 0.6257610597594363, minimum=0.0, maximum=1e6),
+    *(v for k in range(2, ATTACHMENTS + 1) for v in (
+        *vec3(attachment_name("fairlead_location", k), "parameter", "m",
+              f"Attachment point of mooring group {k} in the body frame (its cable_force{k} acts there)",
+              (0.0, 0.0, 0.0), minimum=-1000.0, maximum=1000.0),
+        P(attachment_name("top_node_mass", k), "kg", f"Mass plus added mass of the top node of mooring group {k}'s "
+          f"cable, carried by the platform at fairlead_location{k} (eq. 14); 0 without a line there", 0.0,
+          minimum=0.0, maximum=1e6))),
     P("seabed_depth", "m", "Depth of the seabed below the surface (Y = -depth), the Cable's parameter of the same "
       "name: a hull that starts or steps below it is refused (no hull-seabed contact is modelled)", 33.5,
       minimum=0.0, maximum=1e5),
@@ -111,6 +131,10 @@ PLATFORM = [
           INPUT_STARTS["Platform"]["rotor_force"]),
     *vec3("rotor_moment", "input", "N.m", "Rotor moment on the platform about the hub, inertial",
           INPUT_STARTS["Platform"]["rotor_moment"]),
+    *(v for k in range(2, ATTACHMENTS + 1) for v in vec3(
+        attachment_name("cable_force", k), "input", "N",
+        f"Cable force on the platform at fairlead_location{k} (mooring group {k}), inertial; 0 without a line there",
+        INPUT_STARTS["Platform"][attachment_name("cable_force", k)])),
     Var("x", "output", "m", "X of the CB, inertial"),
     Var("y", "output", "m", "Y of the CB, inertial"),
     Var("z", "output", "m", "Z of the CB, inertial"),
@@ -127,6 +151,13 @@ PLATFORM = [
     *vec3("fairlead_acceleration", "output", "m/s2",
           "Fairlead acceleration, inertial, at the end of the last step under the loads held during it"),
     *vec3("angular_velocity_inertial", "output", "rad/s", "Angular velocity, inertial"),
+    *(v for k in range(2, ATTACHMENTS + 1) for v in (
+        *vec3(attachment_name("fairlead", k), "output", "m", f"Position of attachment point {k} (fairlead_location{k}), "
+              "inertial"),
+        *vec3(attachment_name("fairlead_velocity", k), "output", "m/s", f"Velocity of attachment point {k}, inertial"),
+        *vec3(attachment_name("fairlead_acceleration", k), "output", "m/s2",
+              f"Acceleration of attachment point {k}, inertial, at the end of the last step under the loads held "
+              "during it"))),
 ]
 
 N_SHAPE = 21  # stations of the published cable shape, fairlead (0) to anchor (20)

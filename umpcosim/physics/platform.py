@@ -9,11 +9,14 @@ Equation of motion (Fossen's relative-velocity form, body frame, about the CB):
     (M_RB + M_A + M_1*) dV/dt = -C_RB(V) V - C_A(V_r) V_r + F_m(V_r) + F_G + F_rot + F_c + F_cur
 
 with V_r = V - [R^T u_c; 0], F_cur = -M_A [w x R^T u_c; 0] for a steady current u_c = (U, 0, 0),
-M_1* the top cable node carried as a point mass at the fairlead (eq. 14), F_m the strip
-(cross-flow) hull model of docs/physics.md section 5.3 and
+F_c = sum_k [R^T F_k; r_c,k x R^T F_k] the cable forces F_k of the ATTACHMENTS mooring groups at
+their points r_c,k (group 1 the single line's fairlead; a group without a line has F_k = 0),
+M_1* = sum_k the top cable node of group k carried as a point mass at r_c,k (eq. 14), F_m the
+strip (cross-flow) hull model of docs/physics.md section 5.3 and
 F_G = [R^T (0, N, 0); r_g x R^T (0, -G, 0)].
-Integrated by classical RK4 with the loads held over the step; the fairlead acceleration at the
-end of the step (from RK4's last stage) is an output, for the cable to follow within its step.
+Integrated by classical RK4 with the loads held over the step; each attachment point's
+acceleration at the end of the step (from RK4's last stage) is an output, for its cable to follow
+within its step.
 
 The hull is a cylinder of `length` and `diameter` about body y, the CB at mid-length. Besides
 the declared ranges, from_parameters refuses (PlatformError, a ValueError naming the
@@ -34,9 +37,13 @@ from functools import cached_property
 import numpy as np
 
 from .frames import rotation_entries, skew
+from .interface import ATTACHMENTS, attachment_name
 from .jit import njit
 
 N_STRIPS = 20
+# The loads, inertial: [cable_force, rotor_force, rotor_moment, cable_force2 .. cable_forceN] (the
+# Platform FMU's inputs in their declaration order); the single line's 9 are its first
+N_LOADS = 9 + 3 * (ATTACHMENTS - 1)
 STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "wy", "wz")
 
 
@@ -161,21 +168,29 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 # The platform's constants, packed for the compiled functions (PlatformModel.kernel_parameters):
-# rho, current, length, diameter, Cd_n, Cd_a, spin damping, net buoyancy, weight, r_fairlead (3),
-# r_rotor (3), r_g (3), diag M_A (6), M_RB + M_1* (36, row-major), (M_RB + M_A + M_1*)^-1 (36).
+# rho, current, length, diameter, Cd_n, Cd_a, spin damping, net buoyancy, weight, the attachment
+# points r_c,k (3 per group, group 1 first), r_rotor (3), r_g (3), diag M_A (6), M_RB + M_1* (36,
+# row-major), (M_RB + M_A + M_1*)^-1 (36); M_1* holds every group's top node.
 K_RHO, K_U, K_LEN, K_DIA, K_CDN, K_CDA, K_SPIN, K_NB, K_WT = range(9)
-K_RC, K_RR, K_RG, K_MA, K_MB, K_MINV, K_SIZE = 9, 12, 15, 18, 24, 60, 96
+K_RC = 9
+K_RR = K_RC + 3 * ATTACHMENTS
+K_RG, K_MA = K_RR + 3, K_RR + 6
+K_MB = K_MA + 6
+K_MINV = K_MB + 36
+K_SIZE = K_MINV + 36
 
 
 @njit(cache=True)
 def derivative_kernel(x, loads, held, k, yj, out):
-    """d(state)/dt into out (12,) for state x (12,), the 9 inertial loads [cable_force,
-    rotor_force, rotor_moment] and packed constants k (K_*); with held (6,) not NaN, held is the
-    rotor force and moment in the body frame, replacing R^T rotor_force and R^T rotor_moment.
-    The terms, in the body frame:
+    """d(state)/dt into out (12,) for state x (12,), the N_LOADS inertial loads [cable_force,
+    rotor_force, rotor_moment, cable_force2, ...] and packed constants k (K_*); with held (6,) not
+    NaN, held is the rotor force and moment in the body frame, replacing R^T rotor_force and
+    R^T rotor_moment. The terms, in the body frame:
       -C_RB(V)V - C_A(V_r)V_r = [a1 x w ; a1 x v + a2 x w] with a = M nu, for both matrices;
       F_G = [N up_b ; -G r_g x up_b],  up_b = R^T e_Y;   F_cur = -M_A [w x u_c,b ; 0];
-      cable and rotor: f_b = R^T F, moments r x f_b (+ R^T M_rotor).
+      cables: sum over the groups of f_b,k = R^T F_k and r_c,k x f_b,k (group 1 first, the others
+      added to it, so that groups without a force leave every rounding as with one line);
+      rotor: R^T F at r_rotor (+ R^T M_rotor).
     """
     roll, yaw, pitch = x[3], x[4], x[5]
     v0, v1, v2, w0, w1, w2 = x[6], x[7], x[8], x[9], x[10], x[11]
@@ -183,7 +198,15 @@ def derivative_kernel(x, loads, held, k, yj, out):
     u = k[K_U]
     cb = (u * r[0], u * r[1], u * r[2])                 # R^T (U, 0, 0)
     up = (r[3], r[4], r[5])                             # R^T (0, 1, 0)
-    fc = _mtv(r, loads[0], loads[1], loads[2])
+    f0, f1, f2 = _mtv(r, loads[0], loads[1], loads[2])
+    m0, m1, m2 = _cross(k[K_RC], k[K_RC + 1], k[K_RC + 2], f0, f1, f2)
+    for g in range(1, ATTACHMENTS):
+        j, q = 9 + 3 * (g - 1), K_RC + 3 * g
+        fg = _mtv(r, loads[j], loads[j + 1], loads[j + 2])
+        mg_ = _cross(k[q], k[q + 1], k[q + 2], fg[0], fg[1], fg[2])
+        f0, f1, f2 = f0 + fg[0], f1 + fg[1], f2 + fg[2]
+        m0, m1, m2 = m0 + mg_[0], m1 + mg_[1], m2 + mg_[2]
+    fc, mc = (f0, f1, f2), (m0, m1, m2)
     if math.isnan(held[0]):
         fr = _mtv(r, loads[3], loads[4], loads[5])
         mr = _mtv(r, loads[6], loads[7], loads[8])
@@ -205,7 +228,6 @@ def derivative_kernel(x, loads, held, k, yj, out):
     a1v = _cross(a[0], a[1], a[2], v0, v1, v2)
     b1v = _cross(b[0], b[1], b[2], vr[0], vr[1], vr[2])
     a2w = _cross(a[3] + b[3], a[4] + b[4], a[5] + b[5], w0, w1, w2)
-    mc = _cross(k[K_RC], k[K_RC + 1], k[K_RC + 2], fc[0], fc[1], fc[2])
     mrot = _cross(k[K_RR], k[K_RR + 1], k[K_RR + 2], fr[0], fr[1], fr[2])
     mg = _cross(k[K_RG], k[K_RG + 1], k[K_RG + 2], up[0], up[1], up[2])
     wc = _cross(w0, w1, w2, cb[0], cb[1], cb[2])
@@ -233,7 +255,8 @@ def derivative_kernel(x, loads, held, k, yj, out):
 def step_kernel(x, loads, k, yj, h, x_new, acc):
     """One classical RK4 step of h (s) with the loads held (the rotor force and moment held in
     the body frame, see PlatformModel.step): the new state into x_new (12,), and the inertial
-    fairlead acceleration at the end of the step, from RK4's last stage, into acc (3,)."""
+    acceleration of every attachment point at the end of the step, from RK4's last stage, into
+    acc (ATTACHMENTS, 3)."""
     r = rotation_entries(x[3], x[4], x[5])
     held = np.empty(6)
     held[0], held[1], held[2] = _mtv(r, loads[3], loads[4], loads[5])
@@ -244,17 +267,20 @@ def step_kernel(x, loads, k, yj, h, x_new, acc):
     derivative_kernel(x + 0.5 * h * k2, loads, held, k, yj, k3)
     derivative_kernel(x + h * k3, loads, held, k, yj, k4)
     x_new[:] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    fairlead_acceleration_kernel(x_new, k4, k, acc)
+    fairlead_accelerations_kernel(x_new, k4, k, acc)
 
 
+# The kinematic outputs: the single line's seven, then each further group's point and its velocity
 KINEMATICS = ("velocity", "fairlead", "fairlead_velocity", "hub", "hub_velocity", "shaft_axis",
-              "angular_velocity_inertial")
+              "angular_velocity_inertial",
+              *(attachment_name(base, g) for g in range(2, ATTACHMENTS + 1) for base in ("fairlead", "fairlead_velocity")))
 
 
 @njit(cache=True)
 def kinematics_kernel(x, k, out):
-    """The rows of out (7, 3), in the order of KINEMATICS, for state x (inertial; m, m/s, unit):
-    R v, X + R r_c, R (v + w x r_c), X + R r_r, R (v + w x r_r), R e_x, R w."""
+    """The rows of out (len(KINEMATICS), 3), in the order of KINEMATICS, for state x (inertial; m,
+    m/s, unit): R v, X + R r_c, R (v + w x r_c), X + R r_r, R (v + w x r_r), R e_x, R w, then
+    X + R r_c,k and R (v + w x r_c,k) of the groups k = 2 .. ATTACHMENTS."""
     r = rotation_entries(x[3], x[4], x[5])
     v0, v1, v2, w0, w1, w2 = x[6], x[7], x[8], x[9], x[10], x[11]
     for row, (b0, b1, b2, pos) in enumerate((
@@ -274,18 +300,31 @@ def kinematics_kernel(x, k, out):
             out[row, 0] += x[0]
             out[row, 1] += x[1]
             out[row, 2] += x[2]
+    for g in range(1, ATTACHMENTS):
+        q, row = K_RC + 3 * g, 7 + 2 * (g - 1)
+        c0, c1, c2 = k[q], k[q + 1], k[q + 2]
+        b0, b1, b2 = v0 + (w1 * c2 - w2 * c1), v1 + (w2 * c0 - w0 * c2), v2 + (w0 * c1 - w1 * c0)
+        out[row, 0] = x[0] + (r[0] * c0 + r[1] * c1 + r[2] * c2)
+        out[row, 1] = x[1] + (r[3] * c0 + r[4] * c1 + r[5] * c2)
+        out[row, 2] = x[2] + (r[6] * c0 + r[7] * c1 + r[8] * c2)
+        out[row + 1, 0] = r[0] * b0 + r[1] * b1 + r[2] * b2
+        out[row + 1, 1] = r[3] * b0 + r[4] * b1 + r[5] * b2
+        out[row + 1, 2] = r[6] * b0 + r[7] * b1 + r[8] * b2
 
 
-# Every output of Platform.fmu, in the order output_kernel writes them (names of interface.PLATFORM)
+# Every output of Platform.fmu, in the order output_kernel writes them (names of interface.PLATFORM):
+# the single line's 33, then per group k = 2 .. ATTACHMENTS its point, velocity and acceleration
 OUTPUTS = ("x", "y", "z", "roll", "yaw", "pitch", *(f"{v}.{a}" for v in ("velocity", "angular_velocity") for a in "xyz"),
            *(f"{v}.{a}" for v in KINEMATICS[1:6] for a in "xyz"),
-           *(f"fairlead_acceleration.{a}" for a in "xyz"), *(f"angular_velocity_inertial.{a}" for a in "xyz"))
+           *(f"fairlead_acceleration.{a}" for a in "xyz"), *(f"angular_velocity_inertial.{a}" for a in "xyz"),
+           *(f"{attachment_name(v, g)}.{a}" for g in range(2, ATTACHMENTS + 1)
+             for v in ("fairlead", "fairlead_velocity", "fairlead_acceleration") for a in "xyz"))
 
 
 @njit(cache=True)
 def output_kernel(x, acc, k, kin, out):
-    """Every output (OUTPUTS' order, 33) of state x with fairlead acceleration acc into out; kin
-    (7, 3) is scratch for kinematics_kernel."""
+    """Every output (OUTPUTS' order) of state x with the attachment points' accelerations acc
+    (ATTACHMENTS, 3) into out; kin (len(KINEMATICS), 3) is scratch for kinematics_kernel."""
     kinematics_kernel(x, k, kin)
     for i in range(6):
         out[i] = x[i]
@@ -294,8 +333,13 @@ def output_kernel(x, acc, k, kin, out):
         out[9 + a] = x[9 + a]            # angular velocity, body
         for row in range(1, 6):          # fairlead .. shaft_axis
             out[12 + 3 * (row - 1) + a] = kin[row, a]
-        out[27 + a] = acc[a]
+        out[27 + a] = acc[0, a]
         out[30 + a] = kin[6, a]          # angular velocity, inertial
+        for g in range(1, ATTACHMENTS):  # the further groups: point, velocity, acceleration
+            base, row = 33 + 9 * (g - 1), 7 + 2 * (g - 1)
+            out[base + a] = kin[row, a]
+            out[base + 3 + a] = kin[row + 1, a]
+            out[base + 6 + a] = acc[g, a]
 
 
 @njit(cache=True)
@@ -306,11 +350,20 @@ def step_outputs_kernel(x, loads, k, yj, h, x_new, acc, kin, out):
 
 
 @njit(cache=True)
-def fairlead_acceleration_kernel(x, d, k, acc):
-    """Inertial acceleration of the fairlead (m/s2) into acc, in state x with state derivative d:
+def fairlead_accelerations_kernel(x, d, k, acc):
+    """Inertial acceleration of every attachment point (m/s2) into the rows of acc (ATTACHMENTS,
+    3), in state x with state derivative d (fairlead_acceleration_kernel)."""
+    for g in range(ATTACHMENTS):
+        fairlead_acceleration_kernel(x, d, k, K_RC + 3 * g, acc[g])
+
+
+@njit(cache=True)
+def fairlead_acceleration_kernel(x, d, k, q, acc):
+    """Inertial acceleration (m/s2) into acc (3,) of the attachment point r_c at k[q:q + 3] (group
+    1's at K_RC), in state x with state derivative d:
     d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
     r = rotation_entries(x[3], x[4], x[5])
-    rc0, rc1, rc2 = k[K_RC], k[K_RC + 1], k[K_RC + 2]
+    rc0, rc1, rc2 = k[q], k[q + 1], k[q + 2]
     wr = _cross(x[9], x[10], x[11], rc0, rc1, rc2)
     rel = (x[6] + wr[0], x[7] + wr[1], x[8] + wr[2])
     t1 = _cross(x[9], x[10], x[11], rel[0], rel[1], rel[2])
@@ -319,6 +372,17 @@ def fairlead_acceleration_kernel(x, d, k, acc):
     acc[0] = r[0] * b0 + r[1] * b1 + r[2] * b2
     acc[1] = r[3] * b0 + r[4] * b1 + r[5] * b2
     acc[2] = r[6] * b0 + r[7] * b1 + r[8] * b2
+
+
+def full_loads(loads) -> np.ndarray:
+    """The N_LOADS inertial loads from N_LOADS or the single line's 9 (the other groups' forces 0)."""
+    loads = np.asarray(loads, dtype=float)
+    if loads.shape == (9,):
+        return np.concatenate((loads, np.zeros(N_LOADS - 9)))
+    if loads.shape != (N_LOADS,):
+        raise ValueError(f"the platform's loads have shape {loads.shape}, not ({N_LOADS},) or (9,): "
+                         "[cable_force, rotor_force, rotor_moment, cable_force2, ...]")
+    return loads
 
 
 @dataclass(frozen=True)
@@ -335,7 +399,8 @@ class PlatformModel:
     net_buoyancy: float
     r_g: np.ndarray
     r_rotor: np.ndarray
-    r_fairlead: np.ndarray
+    r_fairleads: np.ndarray     # (ATTACHMENTS, 3): every group's attachment point, body frame (m)
+    top_node_masses: np.ndarray  # (ATTACHMENTS,): the top-node mass each group carries (kg)
     cd_normal: float
     cd_axial: float
     spin_damping: float
@@ -345,6 +410,11 @@ class PlatformModel:
     initial: np.ndarray
     strips: np.ndarray      # strip centres y_j (m)
     seabed_depth: float = math.inf
+
+    @property
+    def r_fairlead(self) -> np.ndarray:
+        """Group 1's attachment point (fairlead_location), body frame (m)."""
+        return self.r_fairleads[0]
 
     def below_seabed(self, state: np.ndarray) -> str | None:
         """Why a state is refused, when the bottom of the hull (hull_reach) is below the seabed
@@ -365,10 +435,14 @@ class PlatformModel:
                 f"net_buoyancy = {n!r} N leaves a mass of {mass:.6g} kg; it must stay below "
                 f"water_density*gravity*displaced_volume = {rho * g * p['displaced_volume']:.6g} N")
         vec = lambda name: np.array([p[f"{name}.{a}"] for a in "xyz"], dtype=float)  # noqa: E731
-        r_g, r_c = vec("cg"), vec("fairlead_location")
+        r_g = vec("cg")
+        r_cs = np.array([vec(attachment_name("fairlead_location", g)) for g in range(1, ATTACHMENTS + 1)])
+        top_masses = np.array([float(p[attachment_name("top_node_mass", g)]) for g in range(1, ATTACHMENTS + 1)])
         _check_layout(p, vec("rotor_location"))
         inertia = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
-        m_body = rigid_body_mass_matrix(mass, r_g, inertia) + point_mass_matrix(p["top_node_mass"], r_c)
+        m_body = rigid_body_mass_matrix(mass, r_g, inertia)
+        for m_k, r_k in zip(top_masses, r_cs):      # group 1 first: as the single line's
+            m_body = m_body + point_mass_matrix(m_k, r_k)
         l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
         m_added = np.diag([l11, l22, l11, l44, l55, l44])
         m_total = m_body + m_added
@@ -381,7 +455,7 @@ class PlatformModel:
         initial[:6] = [p[f"initial.{k}"] for k in ("x", "y", "z", "roll", "yaw", "pitch")]
         return cls(rho=rho, g=g, current=p["current_speed"], length=p["length"], diameter=p["diameter"],
                    mass=mass, weight=mass * g, net_buoyancy=n, r_g=r_g, r_rotor=vec("rotor_location"),
-                   r_fairlead=r_c, cd_normal=p["cd_normal"], cd_axial=p["cd_axial"],
+                   r_fairleads=r_cs, top_node_masses=top_masses, cd_normal=p["cd_normal"], cd_axial=p["cd_axial"],
                    spin_damping=p["spin_damping"], m_body=m_body, m_added=m_added,
                    m_inv=np.linalg.inv(m_total), initial=initial, strips=strip_positions(p["length"]),
                    seabed_depth=p["seabed_depth"])
@@ -392,19 +466,21 @@ class PlatformModel:
         k = np.empty(K_SIZE)
         k[:K_RC] = (self.rho, self.current, self.length, self.diameter, self.cd_normal, self.cd_axial,
                     self.spin_damping, self.net_buoyancy, self.weight)
-        k[K_RC:K_RC + 3], k[K_RR:K_RR + 3], k[K_RG:K_RG + 3] = self.r_fairlead, self.r_rotor, self.r_g
+        k[K_RC:K_RR] = self.r_fairleads.reshape(-1)
+        k[K_RR:K_RR + 3], k[K_RG:K_RG + 3] = self.r_rotor, self.r_g
         k[K_MA:K_MB] = np.diag(self.m_added)
         k[K_MB:K_MINV] = self.m_body.reshape(-1)
         k[K_MINV:] = self.m_inv.reshape(-1)
         return k
 
     def derivative(self, state: np.ndarray, loads_inertial: np.ndarray, rotor_loads_body=None) -> np.ndarray:
-        """d(state)/dt for the 9 inertial load components [cable_force, rotor_force, rotor_moment];
-        with rotor_loads_body (the rotor force and moment in the body frame, 6 floats) given,
-        those replace R^T rotor_force and R^T rotor_moment (derivative_kernel)."""
+        """d(state)/dt for the inertial loads [cable_force, rotor_force, rotor_moment, cable_force2,
+        ...] (N_LOADS, or the single line's 9: no force on the other groups); with
+        rotor_loads_body (the rotor force and moment in the body frame, 6 floats) given, those
+        replace R^T rotor_force and R^T rotor_moment (derivative_kernel)."""
         out = np.empty(12)
         held = np.full(6, np.nan) if rotor_loads_body is None else np.asarray(rotor_loads_body, dtype=float)
-        derivative_kernel(np.asarray(state, dtype=float), np.asarray(loads_inertial, dtype=float), held,
+        derivative_kernel(np.asarray(state, dtype=float), full_loads(loads_inertial), held,
                           self.kernel_parameters, self.strips, out)
         return out
 
@@ -415,45 +491,56 @@ class PlatformModel:
         frame, their direction would lag the body's rotation by half a step, which in the
         paper's start-up, spinning +-117 deg, was the largest coupling error of all).
 
-        Returns the new state and the inertial fairlead acceleration at the end of the step
-        (from RK4's last stage derivative, to O(h^4) in the state)."""
-        x_new, acc = np.empty(12), np.empty(3)
-        step_kernel(np.asarray(state, dtype=float), np.asarray(loads_inertial, dtype=float),
+        The loads are N_LOADS (or the single line's 9, see derivative). Returns the new state and
+        the inertial acceleration of every attachment point at the end of the step, (ATTACHMENTS,
+        3), group 1's first (from RK4's last stage derivative, to O(h^4) in the state)."""
+        x_new, acc = np.empty(12), np.empty((ATTACHMENTS, 3))
+        step_kernel(np.asarray(state, dtype=float), full_loads(loads_inertial),
                     self.kernel_parameters, self.strips, float(h), x_new, acc)
         return x_new, acc
 
     def step_into(self, state: np.ndarray, loads_inertial: np.ndarray, h: float, x_new: np.ndarray,
                   acc: np.ndarray, out: np.ndarray) -> None:
-        """step(), into x_new (12,) and acc (3,), and every output of the new state into out
-        (OUTPUTS' order, 33) (step_outputs_kernel)."""
+        """step() with N_LOADS loads, into x_new (12,) and acc (ATTACHMENTS, 3), and every output
+        of the new state into out (OUTPUTS' order) (step_outputs_kernel)."""
         step_outputs_kernel(state, loads_inertial, self.kernel_parameters, self.strips, float(h), x_new, acc,
                             np.empty((len(KINEMATICS), 3)), out)
 
     def output_vector(self, state: np.ndarray, acc: np.ndarray) -> np.ndarray:
-        """Every output of a state with fairlead acceleration acc (OUTPUTS' order, 33)."""
+        """Every output of a state with the attachment points' accelerations acc (ATTACHMENTS, 3)
+        (OUTPUTS' order)."""
         out = np.empty(len(OUTPUTS))
         output_kernel(np.asarray(state, dtype=float), np.asarray(acc, dtype=float), self.kernel_parameters,
                       np.empty((len(KINEMATICS), 3)), out)
         return out
 
     def fairlead_acceleration(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Inertial acceleration of the fairlead (m/s2) in state with state derivative d:
+        """Inertial acceleration of group 1's fairlead (m/s2) in state with state derivative d:
         d/dt R (v + w x r_c) = R [w x (v + w x r_c) + dv/dt + dw/dt x r_c]."""
         acc = np.empty(3)
         fairlead_acceleration_kernel(np.asarray(state, dtype=float), np.asarray(d, dtype=float),
-                                     self.kernel_parameters, acc)
+                                     self.kernel_parameters, K_RC, acc)
+        return acc
+
+    def fairlead_accelerations(self, state: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Inertial acceleration of every attachment point (ATTACHMENTS, 3; m/s2), group 1's first,
+        in state with state derivative d (fairlead_acceleration)."""
+        acc = np.empty((ATTACHMENTS, 3))
+        fairlead_accelerations_kernel(np.asarray(state, dtype=float), np.asarray(d, dtype=float),
+                                      self.kernel_parameters, acc)
         return acc
 
     def outputs(self, state: np.ndarray) -> dict:
-        """Every output of Platform.fmu (interface.PLATFORM) from a state."""
+        """Every output of Platform.fmu (interface.PLATFORM) that a state gives, of every group
+        (the accelerations need the state's derivative too: fairlead_accelerations)."""
         out = dict(zip(("x", "y", "z", "roll", "yaw", "pitch"), state[:6].tolist()))
         out["angular_velocity"] = state[9:12]
         out.update(self.kinematics(state))
         return out
 
     def kinematics(self, state: np.ndarray) -> dict[str, np.ndarray]:
-        """Inertial velocity, fairlead, hub and shaft axis of a state (m, m/s, unit vector);
-        kinematics_kernel."""
+        """Inertial velocity, every group's fairlead and its velocity, hub and shaft axis of a state
+        (m, m/s, unit vector), by the names of KINEMATICS; kinematics_kernel."""
         out = np.empty((len(KINEMATICS), 3))
         kinematics_kernel(np.asarray(state, dtype=float), self.kernel_parameters, out)
         return dict(zip(KINEMATICS, out))
