@@ -26,22 +26,45 @@ def rotated(axis, omega, h: float) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(omega, dtype=float) * h).apply(np.asarray(axis, dtype=float))
 
 
+def group_names(p: dict) -> list[tuple[str, str]]:
+    """(attachment point, top-node mass) parameter names of every mooring group that p holds,
+    group 1 first: `fairlead_location`, `top_node_mass`, then the same with 2, 3, ... appended
+    (docs/fmus/Platform.md), as far as p has them."""
+    groups, k = [("fairlead_location", "top_node_mass")], 2
+    while f"top_node_mass{k}" in p:
+        groups.append((f"fairlead_location{k}", f"top_node_mass{k}"))
+        k += 1
+    return groups
+
+
+def attachment_points(p: dict) -> list[np.ndarray]:
+    """Every group's attachment point (m, body frame) of Platform parameters p, group 1 first."""
+    return [np.array([p[f"{loc}.{a}"] for a in "xyz"], dtype=float) for loc, _ in group_names(p)]
+
+
+def top_node_masses(p: dict) -> list[float]:
+    return [float(p[mass]) for _, mass in group_names(p)]
+
+
 def newton_euler_at_rest_residual(p: dict, accel: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """What is left of the body-frame load tau (6,: force, moment about the CB) after the forces
     that the body-frame accelerations accel (6,) of a platform at rest need, written from
     docs/physics.md 2.2 without its matrices, for Platform parameters p: the hull's mass
     (rho V - N/g) at the CG with the inertia about the CG, the cable's top-node mass at the
-    fairlead and the diagonal added mass (l11 = l33, l44 = l66). At rest no Coriolis term acts."""
+    fairlead (each mooring group's at its point) and the diagonal added mass (l11 = l33,
+    l44 = l66). At rest no Coriolis term acts."""
     dv, dw = np.asarray(accel[:3], dtype=float), np.asarray(accel[3:], dtype=float)
     mass = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
     r_g = np.array([p[f"cg.{a}"] for a in "xyz"])
-    r_c = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
     inertia = np.array([p[f"inertia.{a}{a}"] for a in "xyz"])
     l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
-    a_g, a_c = dv + np.cross(dw, r_g), dv + np.cross(dw, r_c)            # accelerations of the CG, fairlead
-    force = mass * a_g + p["top_node_mass"] * a_c + np.array([l11, l22, l11]) * dv
-    moment = (inertia * dw + mass * np.cross(r_g, a_g) + p["top_node_mass"] * np.cross(r_c, a_c)
-              + np.array([l44, l55, l44]) * dw)
+    a_g = dv + np.cross(dw, r_g)                                          # acceleration of the CG
+    force = mass * a_g + np.array([l11, l22, l11]) * dv
+    moment = inertia * dw + mass * np.cross(r_g, a_g) + np.array([l44, l55, l44]) * dw
+    for r_c, m_c in zip(attachment_points(p), top_node_masses(p)):
+        a_c = dv + np.cross(dw, r_c)                                      # acceleration of the fairlead
+        force = force + m_c * a_c
+        moment = moment + m_c * np.cross(r_c, a_c)
     return np.asarray(tau, dtype=float) - np.concatenate([force, moment])
 
 
@@ -73,25 +96,42 @@ def m2c(M, nu):
     return np.block([[Z, -skew(a1)], [-skew(a1), -skew(a2)]])
 
 
+def platform_mass_matrices(p: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M_RB (the hull's mass at the CG, its inertia about the CG), M_1* (every mooring group's
+    top-node mass, a point mass at its attachment point) and the diagonal M_A of Platform
+    parameters p, about the CB in the body frame (docs/physics.md 2.2, eq. 14)."""
+    m = p["water_density"] * p["displaced_volume"] - p["net_buoyancy"] / p["gravity"]
+    rg = np.array([p[f"cg.{a}"] for a in "xyz"])
+    Icg = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
+    S = skew(rg)
+    Mrb = np.block([[m * np.eye(3), -m * S], [m * S, Icg - m * S @ S]])
+    M1 = np.zeros((6, 6))
+    for rc, m1 in zip(attachment_points(p), top_node_masses(p)):
+        Sc = skew(rc)
+        M1 += np.block([[m1 * np.eye(3), -m1 * Sc], [m1 * Sc, -m1 * Sc @ Sc]])
+    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
+    Ma = np.diag([l11, l22, l11, l44, l55, l44])
+    return Mrb, M1, Ma
+
+
 def platform_derivative(p: dict, state, loads) -> np.ndarray:
     """d(state)/dt of the platform (12: position, Euler angles, body v, w) under the inertial
-    loads (9: cable force at the fairlead, rotor force at the hub, rotor moment), assembled from
-    full 6x6 matrices (docs/physics.md 2-5, 8): rigid body + top-node mass + diagonal added mass,
-    Fossen's m2c for both, the strip model strip by strip, axial drag, spin damping, weight and
-    buoyancy, and the current's term, for Platform parameters p."""
+    loads (cable force at the fairlead, rotor force at the hub, rotor moment, then the cable
+    force of each further mooring group: 9 + 3 per further group, or 9 alone for forces of 0
+    there), assembled from full 6x6 matrices (docs/physics.md 2-5, 8): rigid body + top-node
+    masses + diagonal added mass, Fossen's m2c for both, the strip model strip by strip, axial
+    drag, spin damping, weight and buoyancy, the cables' forces and moments r_k x f_k, and the
+    current's term, for Platform parameters p."""
     rho, g, N = p["water_density"], p["gravity"], p["net_buoyancy"]
     m = rho * p["displaced_volume"] - N / g
     G = m * g
     rg = np.array([p[f"cg.{a}"] for a in "xyz"])
-    rc = np.array([p[f"fairlead_location.{a}"] for a in "xyz"])
     rr = np.array([p[f"rotor_location.{a}"] for a in "xyz"])
-    Icg = np.diag([p["inertia.xx"], p["inertia.yy"], p["inertia.zz"]])
-    S = skew(rg)
-    Mrb = np.block([[m * np.eye(3), -m * S], [m * S, Icg - m * S @ S]])
-    m1, Sc = p["top_node_mass"], skew(rc)
-    M1 = np.block([[m1 * np.eye(3), -m1 * Sc], [m1 * Sc, -m1 * Sc @ Sc]])
-    l11, l22, l44, l55 = (p[f"added_mass.{k}"] for k in ("l11", "l22", "l44", "l55"))
-    Ma = np.diag([l11, l22, l11, l44, l55, l44])
+    points = attachment_points(p)
+    loads = np.asarray(loads, dtype=float)
+    cable = [loads[0:3]] + [loads[9 + 3 * i:12 + 3 * i] if len(loads) > 9 else np.zeros(3)
+                            for i in range(len(points) - 1)]
+    Mrb, M1, Ma = platform_mass_matrices(p)
     R = rotation(*state[3:6])
     nu = np.asarray(state[6:], dtype=float)
     vc = R.T @ np.array([p["current_speed"], 0, 0])
@@ -111,9 +151,13 @@ def platform_derivative(p: dict, state, loads) -> np.ndarray:
     F[4] -= p["spin_damping"] * nu[4]
     F[:3] += R.T @ np.array([0, N, 0])
     F[3:] += np.cross(rg, R.T @ np.array([0, -G, 0]))
-    fc, fr, mr = R.T @ loads[0:3], R.T @ loads[3:6], R.T @ loads[6:9]
-    F[:3] += fc + fr
-    F[3:] += np.cross(rc, fc) + np.cross(rr, fr) + mr
+    fr, mr = R.T @ loads[3:6], R.T @ loads[6:9]
+    F[:3] += fr
+    F[3:] += np.cross(rr, fr) + mr
+    for rc, f in zip(points, cable):
+        fc = R.T @ f
+        F[:3] += fc
+        F[3:] += np.cross(rc, fc)
     F -= Ma @ np.concatenate((np.cross(nu[3:], vc), np.zeros(3)))
     rhs = -m2c(Mrb + M1, nu) @ nu - m2c(Ma, nu_r) @ nu_r + F
     out = np.empty(12)
