@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from umpcosim.fmu import FmuInstance
-from umpcosim.physics import interface
+from umpcosim.physics import interface, platform
 
 pytestmark = pytest.mark.fmu
 P = interface.parameters(interface.PLATFORM)
@@ -59,3 +59,59 @@ def test_constant_force_at_fairlead_gives_outputs_in_inertial_frame(built):
         np.testing.assert_allclose(f.get_vector("velocity"), 0.0, atol=1e-9)
         np.testing.assert_allclose(f.get_vector("fairlead"), [0.0, -13.5, 0.0], atol=1e-9)
         np.testing.assert_allclose(f.get_vector("shaft_axis"), [1.0, 0.0, 0.0], atol=1e-12)
+
+
+GROUP3 = {"current_speed": 0.0, "fairlead_location3.x": -0.25, "fairlead_location3.y": -2.0,
+          "fairlead_location3.z": 0.15, "top_node_mass3": 1.7}
+PULL3 = {"cable_force3.x": 150.0, "cable_force3.y": -600.0, "cable_force3.z": -250.0}
+
+
+def test_a_force_on_group_3_moves_the_platform_as_the_kernel_does(built):
+    """cable_force3 at fairlead_location3 (with top_node_mass3 carried there), through fmpy: every
+    output after 2 s equals the kernel's stepped with the same loads (index 12-14 of its 18), and
+    the motion is that of a force at group 3's point: rolled and pitched, unlike the same force
+    at group 1's point on the axis."""
+    names = platform.OUTPUTS
+    n, h = 40, 0.05
+    with FmuInstance(built["Platform"], "platform") as f:
+        f.initialise(GROUP3, stop_time=n * h, inputs={**NO_LOADS, **PULL3})
+        _, got = f.record(names, n, h)
+    model = platform.PlatformModel.from_parameters({**P, **GROUP3})
+    loads = np.zeros(platform.N_LOADS)
+    loads[12:15] = [PULL3[f"cable_force3.{a}"] for a in "xyz"]
+    x = model.initial.copy()
+    for _ in range(n):
+        x, acc = model.step(x, loads, h)
+    np.testing.assert_allclose(got[-1], model.output_vector(x, acc), rtol=1e-12, atol=1e-12)
+    out = dict(zip(names, got[-1]))
+    at_group1 = platform.PlatformModel.from_parameters({**P, "current_speed": 0.0, "top_node_mass3": 1.7})
+    moved = np.zeros(platform.N_LOADS)
+    moved[0:3] = loads[12:15]
+    x1 = at_group1.initial.copy()
+    for _ in range(n):
+        x1, _acc = at_group1.step(x1, moved, h)
+    assert abs(out["roll"] - x1[3]) > 1e-3 and abs(out["pitch"] - x1[5]) > 1e-3
+    # group 3's outputs are its point's kinematics: X + R r_3
+    np.testing.assert_allclose([out[f"fairlead3.{a}"] for a in "xyz"], model.kinematics(x)["fairlead3"], atol=1e-12)
+
+
+def test_an_unconnected_group_changes_nothing(built):
+    """Groups 2-4 with their points moved but no force and no mass: every output of the single
+    line identical, to the last bit, to the default FMU's under the same cable and rotor loads;
+    and a force on group 2 put at group 1's point is the same force as on group 1 (its input
+    is read as group 2's, nothing else)."""
+    loads = {**NO_LOADS, "cable_force.x": 40.0, "cable_force.y": -900.0, "rotor_force.x": 181.0,
+             "rotor_moment.x": 148.0}
+    names = platform.OUTPUTS[:33]
+    placed = {"fairlead_location2.x": 0.3, "fairlead_location2.y": 2.5, "fairlead_location3.z": -0.4,
+              "fairlead_location4.y": -3.0}
+
+    def run_with(params, inputs):
+        with FmuInstance(built["Platform"], "platform") as f:
+            f.initialise(params, stop_time=2.0, inputs=inputs)
+            return f.record(names, 40, 0.05)[1]
+
+    single = run_with({}, loads)
+    np.testing.assert_array_equal(run_with(placed, loads), single)
+    swapped = {**loads, "cable_force.x": 0.0, "cable_force.y": 0.0, "cable_force2.x": 40.0, "cable_force2.y": -900.0}
+    np.testing.assert_allclose(run_with({}, swapped), single, rtol=1e-12, atol=1e-12)

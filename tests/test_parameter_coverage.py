@@ -24,6 +24,7 @@ SEABED = f"{EFFECTS}::test_seabed_depth_sets_where_the_contact_starts"
 ROTOR = f"{EFFECTS}::test_rotor_loads_at_another_speed_with_a_phase"
 STEADY = f"{EFFECTS}::test_turbine_steady_power_with_its_parameters_moved"
 GENERATOR = f"{EFFECTS}::test_generator_torque_from_the_design_point_given"
+GROUPS = "tests/test_platform_kernel.py::test_forces_on_several_groups_give_the_matrix_forms_derivative"
 
 EXERCISED: dict[tuple[str, str], str] = {
     **{("Platform", n): AT_REST for n in (
@@ -32,6 +33,10 @@ EXERCISED: dict[tuple[str, str], str] = {
         "added_mass.l44", "added_mass.l55", "cd_normal", "rotor_location.x", "rotor_location.y",
         "rotor_location.z", "fairlead_location.x", "fairlead_location.y", "fairlead_location.z", "top_node_mass")},
     ("Platform", "cd_axial"): AXIAL, ("Platform", "spin_damping"): AXIAL,
+    # mooring groups 2-4: their points and top-node masses against the oracle's sum over the groups
+    **{("Platform", n): GROUPS for k in range(2, interface.ATTACHMENTS + 1)
+       for n in (*(f"{interface.attachment_name('fairlead_location', k)}.{a}" for a in "xyz"),
+                 interface.attachment_name("top_node_mass", k))},
     **{("Platform", f"initial.{k}"): POSE for k in ("x", "y", "z", "roll", "yaw", "pitch")},
     **{("Cable", n): LINE for n in (
         "water_density", "gravity", "length", "segments", "mass_per_length", "diameter", "youngs_modulus",
