@@ -25,7 +25,9 @@ def _inputs(model: str, k: int) -> dict:
     if model == "Platform":
         return {"cable_force.x": -120.0 * s, "cable_force.y": -990.0, "cable_force.z": 35.0 * s,
                 "rotor_force.x": 181.0 * s, "rotor_force.y": 3.0, "rotor_force.z": -4.0,
-                "rotor_moment.x": 148.0, "rotor_moment.y": 6.0 * s, "rotor_moment.z": -5.0}
+                "rotor_moment.x": 148.0, "rotor_moment.y": 6.0 * s, "rotor_moment.z": -5.0,
+                **{f"cable_force{g}.{a}": (40.0 + 7.0 * g) * (1.0 + i) * (-1.0) ** i * s
+                   for g in range(2, interface.ATTACHMENTS + 1) for i, a in enumerate("xyz")}}
     if model == "Cable":
         return {"fairlead.x": 0.6 + 0.01 * k, "fairlead.y": -13.2, "fairlead.z": 0.15 * s,
                 "fairlead_velocity.x": 0.05, "fairlead_velocity.y": 0.02 * s, "fairlead_velocity.z": -0.03,
@@ -38,7 +40,7 @@ def _inputs(model: str, k: int) -> dict:
 
 
 CONFIGS = {
-    "Platform": [{}],
+    "Platform": [{}, {"fairlead_location3.x": 0.3, "top_node_mass2": 0.5}],
     "Cable": [{}, {"segments": 2}],
     "Rotor": [{}, {"relative_inflow": True}],
     "Turbine": [{"initial_rotor_speed": 3.0}, {"relative_inflow": False}],
