@@ -41,7 +41,7 @@ class Platform(_slave.ComponentSlave, component="Platform"):
     def advance(self, model, state, loads, t, h):
         # the attachment points' accelerations under the loads held over this step: outputs without feedthrough
         x, acc = model.step(state["x"], loads, h)
-        if not _slave.all_finite(x.tolist() + acc.tolist()):
+        if not _slave.all_finite(x.tolist() + acc.ravel().tolist()):
             raise ArithmeticError("non-finite platform state")
         self._refuse_below_seabed(model, x)
         return {"x": x, "acc": acc}

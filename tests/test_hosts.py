@@ -27,6 +27,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from umpcosim import ssp
 from umpcosim.build import SCRIPTS
+from umpcosim.physics import interface
 
 pytestmark = pytest.mark.fmu
 
@@ -243,7 +244,10 @@ def test_input_start_values_are_the_outputs_connected_to_them_at_t0(built, tmp_p
     from umpcosim.master import Simulation, load_system
     units, connections = _coupled_units(built, tmp_path / "units")
     start = {(u.name, n): float(v.start) for u in units for n, v in u.vars.items() if v.causality == "input"}
-    assert set(start) == {end for _, end in connections}             # every input is connected
+    connected = {end for _, end in connections}
+    free = {("platform", f"cable_force{g}.{a}") for g in range(2, interface.ATTACHMENTS + 1) for a in "xyz"}
+    assert set(start) == connected | free and not connected & free   # all but mooring groups 2-4
+    assert all(start[end] == 0.0 for end in free)                     # no line there: no force
     run = Simulation(load_system(built["ssp"], workdir=tmp_path / "ssp")).run(
         stop_time=STEP, algorithm="jacobi", keep=[f"{a}.{ac}" for (a, ac), _ in connections], progress=False)
     at_t0 = dict(zip(((a, ac) for (a, ac), _ in connections), run["data"][0].tolist()))

@@ -156,6 +156,8 @@ def test_committed_input_start_values_are_up_to_date():
     r = interface.parameters(interface.ROTOR)
     assert starts["Platform"]["rotor_force"] == (r["mean_thrust"], 0.0, 0.0)
     assert starts["Platform"]["rotor_moment"] == (r["mean_torque"], 0.0, 0.0)
+    for g in range(2, interface.ATTACHMENTS + 1):     # connected to no output: no line at those groups
+        assert starts["Platform"][f"cable_force{g}"] == (0.0, 0.0, 0.0)
     fx, fy, fz = starts["Platform"]["cable_force"]
     assert fx > 0.0 and -10.0 < fy < 0.0 and fz == 0.0    # downstream and down, a few newtons
 
