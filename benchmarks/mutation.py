@@ -84,8 +84,8 @@ MUTATIONS = [
     ("umpcosim/physics/cable.py", "return 0.5 * self.l0 * (self.mu + self.rho * self.area * self.ca_n)",
      "return 0.5 * self.l0 * (self.mu + self.rho * self.area * self.ca_t)",
      "the top node's added mass with the tangential coefficient (master and reference both carry it)"),
-    ("umpcosim/physics/platform.py", 'point_mass_matrix(p["top_node_mass"], r_c)',
-     'point_mass_matrix(p["top_node_mass"], r_g)',
+    ("umpcosim/physics/platform.py", 'point_mass_matrix(m_k, r_k)',
+     'point_mass_matrix(m_k, r_g)',
      "the cable's top node carried at the CG, not at the fairlead (FMU and reference share the matrix)"),
     # -- (2) a term that vanishes at a parameter's default
     ("umpcosim/physics/rotor.py", "math.sin(phase + k[K_PHQ])", "math.sin(phase)",
