@@ -504,7 +504,13 @@ class PlatformModel:
         """step() with N_LOADS loads, into x_new (12,) and acc (ATTACHMENTS, 3), and every output
         of the new state into out (OUTPUTS' order) (step_outputs_kernel)."""
         step_outputs_kernel(state, loads_inertial, self.kernel_parameters, self.strips, float(h), x_new, acc,
-                            np.empty((len(KINEMATICS), 3)), out)
+                            self._kinematics_scratch, out)
+
+    @cached_property
+    def _kinematics_scratch(self) -> np.ndarray:
+        """Scratch rows for kinematics_kernel inside step_into (overwritten by every call: the step
+        loop allocates nothing for them)."""
+        return np.empty((len(KINEMATICS), 3))
 
     def output_vector(self, state: np.ndarray, acc: np.ndarray) -> np.ndarray:
         """Every output of a state with the attachment points' accelerations acc (ATTACHMENTS, 3)
