@@ -203,9 +203,9 @@ def derivative_kernel(x, loads, held, k, yj, out):
     for g in range(1, ATTACHMENTS):
         j, q = 9 + 3 * (g - 1), K_RC + 3 * g
         fg = _mtv(r, loads[j], loads[j + 1], loads[j + 2])
-        mg_ = _cross(k[q], k[q + 1], k[q + 2], fg[0], fg[1], fg[2])
+        mk = _cross(k[q], k[q + 1], k[q + 2], fg[0], fg[1], fg[2])
         f0, f1, f2 = f0 + fg[0], f1 + fg[1], f2 + fg[2]
-        m0, m1, m2 = m0 + mg_[0], m1 + mg_[1], m2 + mg_[2]
+        m0, m1, m2 = m0 + mk[0], m1 + mk[1], m2 + mk[2]
     fc, mc = (f0, f1, f2), (m0, m1, m2)
     if math.isnan(held[0]):
         fr = _mtv(r, loads[3], loads[4], loads[5])
@@ -273,7 +273,8 @@ def step_kernel(x, loads, k, yj, h, x_new, acc):
 # The kinematic outputs: the single line's seven, then each further group's point and its velocity
 KINEMATICS = ("velocity", "fairlead", "fairlead_velocity", "hub", "hub_velocity", "shaft_axis",
               "angular_velocity_inertial",
-              *(attachment_name(base, g) for g in range(2, ATTACHMENTS + 1) for base in ("fairlead", "fairlead_velocity")))
+              *(attachment_name(base, g) for g in range(2, ATTACHMENTS + 1)
+                for base in ("fairlead", "fairlead_velocity")))
 
 
 @njit(cache=True)
