@@ -262,6 +262,8 @@ def test_outputs_order_and_names():
                                                                    "fairlead_acceleration2") for a in "xyz")
     assert [interface.attachment_name("cable_force", g) for g in (1, 2, 4)] == ["cable_force", "cable_force2",
                                                                                 "cable_force4"]
+    with pytest.raises(ValueError, match="numbered from 1"):
+        interface.attachment_name("cable_force", 0)
     inputs = [v.name for v in interface.PLATFORM if v.causality == "input"]
     assert inputs[9:] == [f"cable_force{g}.{a}" for g in range(2, interface.ATTACHMENTS + 1) for a in "xyz"]
     assert len(inputs) == platform.N_LOADS == 18

@@ -66,9 +66,10 @@ ATTACHMENTS = 4
 
 
 def attachment_name(base: str, k: int) -> str:
-    """The name of group k's (1-based) variable of base name `base`: `base` for group 1, `base` + k after."""
-    if not 1 <= k <= ATTACHMENTS:
-        raise ValueError(f"attachment group {k!r} is outside 1..{ATTACHMENTS}")
+    """The name of group k's (1-based) variable of base name `base`: `base` for group 1, `base` + k after
+    (the Platform has groups 1 .. ATTACHMENTS)."""
+    if k < 1:
+        raise ValueError(f"attachment group {k!r}: the groups are numbered from 1")
     return base if k == 1 else f"{base}{k}"
 
 
