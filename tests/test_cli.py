@@ -327,13 +327,13 @@ def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatc
     est = runner.estimate(system, params, grid)
     assert est.large and est.rows == 1_000_001 and est.bytes > 1e9
     assert est.text("runs/x").startswith("this run writes about ") and " GB to runs/x/results.csv (1,000,001 rows of " \
-        "160 values) and takes about " in est.text("runs/x")
+        "133 values) and takes about " in est.text("runs/x")
     system, params, grid = runner.plan(stop_time=600.0)
     assert not runner.estimate(system, params, grid).large          # the baseline says nothing
     monkeypatch.setattr(runner, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
     assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("umpcosim: this run writes about ") and "11 rows of 160" in err[0], err
+    assert len(err) == 1 and err[0].startswith("umpcosim: this run writes about ") and "11 rows of 133" in err[0], err
 
 
 # -- output folders --------------------------------------------------------------------------

@@ -739,11 +739,10 @@ class RunSettings:
 
 # What a run costs, to say before it starts (docs/outputs.md, "How large, how long"). Measured on
 # full 600 s runs at 0.05 s (12001 rows) on a 2-core machine: results.csv's values (C's %.12g, a
-# comma or newline each) take 15.44 bytes on average (the baseline, 160 columns: 29.66 MB;
-# the turbine, 165: 15.83; 100 cable segments: 15.43; a row a second: 15.41); a step takes
-# 0.17-0.19 ms of wall time (the baseline), 0.28 ms with the turbine, 0.40 ms with 100 segments
-# (measured with 133 columns, before the platform's mooring groups 2-4).
-BYTES_PER_VALUE = 15.5
+# comma or newline each) take 15.25 bytes on average (the baseline, 133 columns: 24.35 MB;
+# the turbine, 138: 15.6; 100 cable segments: 15.25; a row a second: 15.2); a step takes
+# 0.17-0.19 ms of wall time (the baseline), 0.28 ms with the turbine, 0.40 ms with 100 segments.
+BYTES_PER_VALUE = 15.3
 STEP_SECONDS = (1.5e-4, 2.5e-6)      # wall seconds a step: fixed, and per cable segment (the paper's rotor)
 TURBINE_STEP_FACTOR = 1.5
 LARGE_BYTES, LARGE_SECONDS = 1e9, 600.0   # an estimate above either is said before the run

@@ -125,8 +125,8 @@ def static_shape(model, fairlead, guess: np.ndarray | None = None, tolerance: fl
                 raise StaticsError("the pseudo-time flow did not settle")
             return residual(y) / c
 
-        def settled(_tau, y):
-            return worst(y) - tol
+        def settled(_tau, y):            # at half the tolerance: the event's root is located only
+            return worst(y) - 0.5 * tol   # approximately, and may end just short of the tolerance
         settled.terminal = True
         sol = solve_ivp(flow, (0.0, 1e12), q0, method="BDF", rtol=1e-6, atol=1e-9 * model.l0,
                         jac_sparsity=_sparsity(nf), events=settled)
