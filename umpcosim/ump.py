@@ -20,9 +20,10 @@ platform of ssp/SystemStructure.ssd and its variants; nothing here is needed to 
 from __future__ import annotations
 
 import re
+from functools import partial
 from pathlib import Path
 
-from .design import DesignAccumulator
+from .design import DesignAccumulator, LinesAccumulator
 from .master import Wiring
 from .physics import interface
 
@@ -71,7 +72,9 @@ def wiring(system=None) -> Wiring:
                                          ("platform", interface.attachment_name("top_node_mass", group)))
                                         for inst, group in lines),
                   mean_for_next=("_next", "_mean"), keep=tuple(summary_columns(lines)),
-                  monitor=DesignAccumulator, unrecorded=unrecorded(lines))
+                  monitor=DesignAccumulator if lines == SINGLE else
+                  partial(LinesAccumulator, lines=tuple(inst for inst, _ in lines)),
+                  unrecorded=unrecorded(lines))
 
 
 WIRING = wiring()
