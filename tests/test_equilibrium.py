@@ -64,7 +64,8 @@ def test_equilibrium_is_at_rest_and_independent_of_the_guess_but_for_a_neutral_h
     assert eq.pose[4] == 0.0 and eq3.pose[4] == 0.3 and eq3.platform_residual < 1e-6
     assert eq3.pose[2] < -0.5                                  # the thrust along the turned shaft pushes -Z
     # the line's pull balances the buoyancy and the thrust: its vertical part is near the net buoyancy
-    force = system.cable.fairlead_force(eq.fairlead, np.zeros(3), eq.cable, np.zeros_like(eq.cable))[0]
+    line = eq.shapes["cable"]
+    force = system.cables["cable"].fairlead_force(eq.fairleads["cable"], np.zeros(3), line, np.zeros_like(line))[0]
     assert -force[1] == pytest.approx(1000.0, rel=0.02)
     assert -force[0] == pytest.approx(181.0, rel=0.06)       # the thrust (plus the small hull drag)
 
@@ -123,8 +124,9 @@ def test_heave_period_from_the_line_stiffness():
     stiffness, softened a little by its lean and sag (docs/physics.md 9.4)."""
     system, eq = equilibrium.find({})
     heave = next(m for m in modes.analyse({})["platform_modes"] if m["dof"] == "heave Y")
-    m = system.platform.mass + system.p["platform"]["added_mass.l22"] + system.cable.top_node_mass
-    k = system.cable.ea / (system.cable.n * system.cable.l0)
+    cable = system.cables["cable"]
+    m = system.platform.mass + system.p["platform"]["added_mass.l22"] + cable.top_node_mass
+    k = cable.ea / (cable.n * cable.l0)
     estimate = 2 * np.pi * np.sqrt(m / k)
     assert estimate < heave["natural_period_s"] < 1.1 * estimate
 

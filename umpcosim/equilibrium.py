@@ -164,9 +164,9 @@ def _on_the_seabed(system: CoupledSystem, problem: str) -> str | None:
 def _first_guess(system: CoupledSystem) -> np.ndarray:
     """The initial pose moved against the other loads' resultant: with one line, so that the
     fairlead sits on a straight line from the anchor along it, stretched by it; with several,
-    by the displacement the lines, as axial springs EA/L along their chords, take it with (the
-    least-squares one where they give no stiffness). EquilibriumError if that resultant points
-    down."""
+    by the displacement the lines take it with as springs: EA/L along their chords, and across
+    them a pendulum's T/L with the resultant shared evenly (T). EquilibriumError if that
+    resultant points down."""
     x, k, force = _other_loads(system)
     if not force[1] > 0.0:
         raise EquilibriumError(
@@ -180,12 +180,14 @@ def _first_guess(system: CoupledSystem) -> np.ndarray:
         fairlead = cable.anchor + length * (1.0 + pull / cable.ea) * force / pull
         x[:3] += fairlead - system.top(k, inst)[0]
         return x[:6]
+    share = float(np.linalg.norm(force)) / len(system.cables)       # each line's tension, guessed
     stiffness = np.zeros((3, 3))
     for inst, cable in system.cables.items():
         chord = system.top(k, inst)[0] - cable.anchor
-        span = float(np.linalg.norm(chord))
-        stiffness += cable.ea / (cable.n * cable.l0) * np.outer(chord, chord) / span ** 2
-    x[:3] += np.linalg.lstsq(stiffness, force, rcond=None)[0]
+        length = cable.n * cable.l0
+        along = np.outer(chord, chord) / float(chord @ chord)
+        stiffness += cable.ea / length * along + share / length * (np.eye(3) - along)   # axial, pendulum
+    x[:3] += np.linalg.solve(stiffness, force)
     return x[:6]
 
 
