@@ -105,7 +105,7 @@ class Drawn:
         drawn = self
 
         def savefig(fig, fname, *args, **kw):
-            from umpcosim.sweep import _user_path
+            from umpcosim.sweeps.files import _user_path
             name = str(_user_path(Path(fname)))
             drawn.figures[name] = [{"ylabel": ax.get_ylabel(), "xlabel": ax.get_xlabel(),
                                     "lines": [(np.asarray(line.get_xdata(), dtype=float),
@@ -539,7 +539,7 @@ def test_checkpoints_are_saved_at_each_multiple_inside_the_run(tmp_path, monkeyp
 def test_a_sweep_names_its_window_as_a_run_does(tmp_path, capsys):
     """The parameter plot's axis names the window as summary.json's `summary_window` of its
     cases does, on both sides of 100 s (a run of exactly 100 s: the last 100 s)."""
-    from umpcosim.sweep import _window_text
+    from umpcosim.sweeps.plots import _window_text
     for stop, name in ((99.9, "whole run"), (100.0, "last 100 s"), (100.1, "last 100 s")):
         out = tmp_path / f"r{stop:g}"
         assert main(["run", "--stop-time", f"{stop:g}", "--step", "0.1", "--output-interval", "10", "--no-plots",

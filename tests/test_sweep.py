@@ -213,7 +213,7 @@ def test_cable_shape_is_drawn_to_scale(tmp_path, monkeypatch):
 
 
 def test_sweep_axis_labels_carry_units_and_the_window():
-    from umpcosim.sweep import _axis_label, _window_text
+    from umpcosim.sweeps.plots import _axis_label, _window_text
     assert _axis_label("platform.net_buoyancy") == "platform.net_buoyancy (N)"
     assert _axis_label("current_speed") == "current_speed (m/s)"
     assert _axis_label("cable.segments") == "cable.segments"           # a count has no unit

@@ -40,7 +40,7 @@ def one_line_warnings(path):
         finally:
             said = set()
             if caught:
-                from .sweep import _user_path       # a sweep draws into a temporary name beside the file
+                from .sweeps.files import _user_path       # a sweep draws into a temporary name beside the file
                 path = _user_path(path)
             for w in caught:
                 text = " ".join(str(w.message).split())
