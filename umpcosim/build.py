@@ -319,11 +319,11 @@ def case_parameters(case: str) -> dict[str, dict]:
     """{instance: {variable: value}} of a named case (ssp/cases/CASE.ssv) over the SSD's bindings,
     with platform.top_node_mass the case's cable's (what our master copies at initialisation and
     an SSP importer cannot)."""
-    from . import runner
+    from . import parameters
     from .physics.cable import CableModel
     system = ssp.read_ssd(paths.SSP_DIR / "SystemStructure.ssd")
-    case_values = runner.overrides(system, case, None)
-    values = runner.parameter_values(system, case_values)
+    case_values = parameters.overrides(system, case, None)
+    values = parameters.parameter_values(system, case_values)
     models = {name: Path(comp.source).stem for name, comp in system.components.items()}
     cable = next(n for n, m in models.items() if m == "Cable")
     platform = next(n for n, m in models.items() if m == "Platform")

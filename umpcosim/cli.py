@@ -139,7 +139,7 @@ def _argument(cast, noun: str, ok, need: str, unit: str = ""):
         try:
             value = cast(text)
         except ValueError:
-            from .runner import number_hint
+            from .parameters import number_hint
             raise argparse.ArgumentTypeError(f"{text!r} is not {noun}{number_hint(text, unit)}") from None
         if not ok(value):
             raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
@@ -167,7 +167,8 @@ def _version() -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    from .runner import DEFAULT_CASE, DEFAULT_ROTOR, ROTORS, case_names
+    from .parameters import case_names
+    from .runner import DEFAULT_CASE, DEFAULT_ROTOR, ROTORS
 
     ap = _Parser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
                  "with a current turbine (three FMUs, one SSP, an fmpy master).",

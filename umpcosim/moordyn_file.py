@@ -387,7 +387,8 @@ def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overw
     current_profile.txt beside it for a current). Returns the files written."""
     from . import folders
     from .reference import model_name
-    from .runner import parameter_values, plan, rotor_system
+    from .parameters import parameter_values
+    from .runner import plan, rotor_system
     if not str(out).strip():
         raise SimulationError(f"--out {str(out)!r}: an empty file name")
     system, over, _grid = plan(case, sets, system_path=rotor_system(rotor))

@@ -220,7 +220,8 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
 
 def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers, scheduler,
                client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start, settle):
-    from .runner import ensure_built, resolve_case
+    from .parameters import resolve_case
+    from .runner import ensure_built
     case = resolve_case(case)                # a case file: its absolute path, for every worker
     validate(grid, case, sets, stop_time, step, output_interval, rotor, start, settle)
     out = Path(out)

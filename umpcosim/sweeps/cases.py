@@ -17,7 +17,8 @@ from pathlib import Path
 from .. import folders, ssp
 from ..design import TABLE_KEYS as DESIGN_KEYS, WHOLE_RUN_TABLE_KEYS, table_entries
 from ..errors import Interrupted, OutputError, SimulationError
-from ..runner import DEFAULT_ROTOR, parse_value
+from ..parameters import parse_value
+from ..runner import DEFAULT_ROTOR
 from ..ump import SUMMARY_COLUMNS
 from .files import CASE_FILE, OLD_PREFIX, TMP_PREFIX, _cannot_write
 from .signals import WRITE_ERRNOS, _INTERRUPTED

@@ -69,7 +69,8 @@ def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop
     for --start equilibrium, what runner.check_start refuses (an initial pose set or swept, a
     rotor without an equilibrium); a --settle outside the run. SimulationError with one line. Whether each case has an
     equilibrium is found when it runs (a case without one fails alone)."""
-    from ..runner import check_settle, check_start, plan, rotor_system, same_value, targets
+    from ..parameters import same_value, targets
+    from ..runner import check_settle, check_start, plan, rotor_system
     system, _params, time_grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
     check_settle(time_grid, start, settle)
     owner: dict[tuple[str, str], str] = {}          # (instance, variable) -> the --set or --grid that sets it

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import folders
 from ..design import TABLE_KEYS as DESIGN_KEYS, WHOLE_RUN_TABLE_KEYS
-from ..runner import parse_value
+from ..parameters import parse_value
 from ..ump import SUMMARY_COLUMNS
 
 
