@@ -322,7 +322,7 @@ def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeyp
 
 
 def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatch):
-    from umpcosim import runner
+    from umpcosim import estimate, runner
     system, params, grid = runner.plan(stop_time=1e6, output_interval=1.0)
     est = runner.estimate(system, params, grid)
     assert est.large and est.rows == 1_000_001 and est.bytes > 1e9
@@ -330,7 +330,7 @@ def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatc
         "133 values) and takes about " in est.text("runs/x")
     system, params, grid = runner.plan(stop_time=600.0)
     assert not runner.estimate(system, params, grid).large          # the baseline says nothing
-    monkeypatch.setattr(runner, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
+    monkeypatch.setattr(estimate, "LARGE_SECONDS", 0.0)                # every run is large: the line is said
     assert main(["run", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("umpcosim: this run writes about ") and "11 rows of 133" in err[0], err

@@ -231,7 +231,7 @@ def test_the_reference_stops_at_the_seabed_as_the_platform_fmu_does(tmp_path):
     """A sinking hull (net_buoyancy -500 N): the reference stops at the first row with the hull's
     bottom below the seabed, as Platform.fmu refuses that step, keeping the rows before it."""
     from umpcosim.errors import StepFailure
-    from umpcosim.reference import run_reference
+    from umpcosim.runner import run_reference
     with pytest.raises(StepFailure, match=r"reference at t = [0-9.]+ s: the bottom of the hull reached Y = -33\.5"):
         run_reference("paper_n1000_u0514", ["platform.net_buoyancy=-500"], stop_time=20.0, out=tmp_path / "ref",
                       plots=False, progress=False)
@@ -245,7 +245,7 @@ def test_the_reference_refuses_an_overstretched_line_as_the_cable_fmu_does(tmp_p
     stops there with the strain and the time, as Cable.fmu refuses that step, and keeps the rows
     before it (summary status "failed")."""
     from umpcosim.errors import StepFailure
-    from umpcosim.reference import run_reference
+    from umpcosim.runner import run_reference
     with pytest.raises(StepFailure, match=r"cable strain [0-9.]+ exceeds 1 at t = ") as err:
         run_reference("paper_n1000_u0514", ["rotor.mean_thrust=1e6"], stop_time=2.0, out=tmp_path / "ref",
                       plots=False, progress=False)

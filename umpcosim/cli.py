@@ -404,7 +404,7 @@ def main(argv=None) -> int:
             _say(f"umpcosim: note: {note}", err=True)
             return 0
         if args.command == "reference":
-            from .reference import run_reference
+            from .runner import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
                                     plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite,
                                     start=args.start, rotor=args.rotor, space_check=not args.no_space_check,
@@ -412,7 +412,7 @@ def main(argv=None) -> int:
             _say(_fmt_summary(summary))
             return 0
         if args.command == "modes":
-            from .modes import run_modes
+            from .runner import run_modes
             _say("\n".join(run_modes(args.case, args.set, args.out, args.overwrite)[1]))
             return 0
         if args.command == "sweep":

@@ -30,7 +30,6 @@ import sys
 import time
 import zipfile
 from time import perf_counter
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,34 +39,9 @@ from .errors import Interrupted, OutputError, SimulationError, StepFailure
 from .fmu import FMICallException, FmuInstance, do_step
 from .physics import datafile
 from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid
+from .wiring import Wiring
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
-
-
-@dataclass(frozen=True)
-class Wiring:
-    """What a system asks of the master beyond its SSD (this package's: umpcosim.ump.WIRING).
-
-    parameter_links: ((source instance, output), (destination instance, parameter)) pairs: the
-    output's value is given to the parameter before initialisation ends, unless the user set it.
-    mean_for_next: (next, mean) name suffixes: in Gauss-Seidel, a connection from `<x><next>.a`
-    of a unit that steps before its destination is served from `<x><mean>.a` when that exists
-    (the exact mean over the step just taken instead of a prediction of it).
-    keep: the columns a run keeps in memory by default (empty: all of them).
-    monitor: a factory of running statistics fed every recorded row (umpcosim.recording.Recorder),
-    or None."""
-
-    parameter_links: tuple = ()
-    mean_for_next: tuple | None = None
-    keep: tuple = ()
-    monitor: object = None
-
-
-def __getattr__(name):            # POSE and SUMMARY_COLUMNS moved to umpcosim.ump
-    if name in ("POSE", "SUMMARY_COLUMNS"):
-        from . import ump
-        return getattr(ump, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["ALGORITHMS", "Wiring", "Simulation", "SimulationError", "StepFailure", "OutputError", "Interrupted", "MAX_KEPT",

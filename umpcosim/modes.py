@@ -21,14 +21,11 @@ are the cable's own modes, of which the lowest are reported.
 """
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 from . import equilibrium
-from .errors import OutputError
 
 DOFS = ("surge X", "heave Y", "sway Z", "roll", "spin", "pitch")
 CABLE_MODES = 4          # the cable's own lowest modes reported
@@ -174,23 +171,3 @@ def table(result: dict) -> list[str]:
     if not result["stable"]:
         lines.append("warning: an eigenvalue has a positive real part: the equilibrium is unstable")
     return lines
-
-
-def run_modes(case: str, sets: list[str] | None = None, out: str | Path | None = None,
-              overwrite: bool = False) -> tuple[dict, list[str]]:
-    """`umpcosim modes`: the analysis of a case with overrides, written to out/modes.json
-    (default runs/CASE_modes; the folder rules of `umpcosim run`). Returns (result, lines)."""
-    from .folders import write_whole
-    from .runner import case_label, claim_out, parameter_values, plan, resolve_case
-    case = resolve_case(case)
-    system_desc, overrides, _grid = plan(case, sets)
-    result = analyse(parameter_values(system_desc, overrides))
-    record = {"case": case, "sets": list(sets or ()),
-              **{k: v for k, v in result.items() if k not in ("system", "eq")},
-              "parameters": {f"{i}.{k}": v for i, vals in result["system"].p.items() for k, v in sorted(vals.items())}}
-    with claim_out(out if out is not None else Path("runs") / f"{case_label(case)}_modes", overwrite, "modes") as out:
-        try:
-            write_whole(out / "modes.json", json.dumps(record, indent=2) + "\n")
-        except OSError as e:
-            raise OutputError(f"cannot write {out / 'modes.json'}: {e.strerror or e}") from None
-    return result, table(result) + [f"written to {out}/modes.json"]

@@ -13,16 +13,16 @@ evaluations. The run is integrated in chunks and written as it goes.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
-from . import design, interrupt, ssp
+from . import interrupt, ssp
 from .design import DesignAccumulator
 from .errors import SimulationError, StepFailure
+from .estimate import BYTES_PER_VALUE, Estimate
 from .master import _progress
 from .ump import SUMMARY_COLUMNS
 from .recording import Recorder, TimeGrid
@@ -228,53 +228,14 @@ def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: f
 
 # wall seconds of Radau: a start (the snap at t = 0 is the costly part) and a rate per simulated
 # second, measured on the baseline (60 s in 14.9 s, 600 s in 32.5 s on a 2-core machine); the
-# rows take runner.BYTES_PER_VALUE a value, as the co-simulation's
+# rows take estimate.BYTES_PER_VALUE a value, as the co-simulation's
 REFERENCE_WALL = (13.0, 0.033)
 
 
 def reference_estimate(system: CoupledSystem, grid: TimeGrid):
-    """results.csv's size and the wall time of `umpcosim reference` on grid (runner.Estimate)."""
-    from .runner import BYTES_PER_VALUE, Estimate
+    """results.csv's size and the wall time of `umpcosim reference` on grid (estimate.Estimate)."""
     names = list(system.output_row(system.initial_state()))
     columns = 1 + len(names)
     header = sum(len(c) + 1 for c in names) + 5
     return Estimate(grid.n_rows, columns, header + grid.n_rows * columns * BYTES_PER_VALUE,
                     REFERENCE_WALL[0] + (grid.stop - grid.t0) * REFERENCE_WALL[1])
-
-
-def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
-                  step: float | None = None, out: str | Path | None = None, plots: bool = True,
-                  rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
-                  start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None) -> dict:
-    """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
-    (default folder runs/CASE_reference under the current folder, runs/CASE-turbine_reference and
-    so on for the variants: runner.default_out). The same checks as
-    `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
-    start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS);
-    space_check and notify as in runner.run_case (reference_estimate)."""
-    from .runner import (case_label, check_space, claim_out, default_out, finish_run, parameter_values, plan,
-                         resolve_case, rotor_system, start_sets, units_of)
-    if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
-        raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
-    case = resolve_case(case)
-    sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
-    system_desc, overrides, grid = plan(case, sets, stop_time, step, system_path=rotor_system(rotor))
-    params = parameter_values(system_desc, overrides)
-    try:
-        coupled = CoupledSystem(params, model_name(system_desc.components["rotor"]))
-        coupled.initial_state()
-    except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
-        raise SimulationError(str(e)) from None
-    window = design.monitor(coupled.p, model_name(system_desc.components["rotor"]), grid.t0, grid.stop, start)
-    out = out if out is not None else default_out(case_label(case), rotor, start, "_reference")
-    est = reference_estimate(coupled, grid)
-    if space_check:
-        check_space(out, est, overwrite)
-    algorithm = f"reference (Radau, rtol {rtol:g})"
-    with claim_out(out, overwrite, "reference") as out:
-        if notify is not None and est.large:
-            notify(est.text(out))
-        return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol,
-                                                       results_csv=out / "results.csv", progress=progress,
-                                                       monitor=window),
-                          coupled.p, grid, algorithm, plots, units_of(system_desc))

@@ -1,5 +1,8 @@
 """One complete run with its files (results, summary, plots), the checks before it, and its
-output folder; the cases and the parameter values it runs are umpcosim.parameters'.
+output folder: `umpcosim run` (run_case, resume), `umpcosim reference` (run_reference, the
+system as one ODE: umpcosim.reference) and `umpcosim modes` (run_modes: umpcosim.modes). The
+cases and the parameter values they run are umpcosim.parameters', what a run will cost
+umpcosim.estimate's.
 
 An output folder holds the files of one run only (`prepare_out`).
 """
@@ -8,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import time
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields, replace
@@ -18,9 +20,11 @@ import numpy as np
 
 from . import design, folders, paths, ssp
 from .errors import Interrupted, SimulationError, StepFailure
+from .estimate import check_space, estimate
 from .master import Simulation, load_system, time_grid
-from .physics import interface, line_types
 from .parameters import _text, case_label, overrides, parameter_values, parse_sets, resolve_case
+from .physics import interface, line_types
+from .ssp import units_of
 # imported from here by the tests, the benchmarks and the validation scripts
 from .parameters import case_names, case_parameters, checked_sets, distribute, linked, typed_value  # noqa: F401
 
@@ -148,12 +152,6 @@ def _check_and_clear(out: Path, overwrite: bool, option: str) -> None:
         probe.unlink()
     except OSError as e:
         raise SimulationError(f"{option} {out}: cannot write there ({e.strerror or e})") from None
-
-
-def units_of(system: ssp.System) -> dict[str, str]:
-    """instance.variable -> unit of every output of the system (from the SSD's connectors)."""
-    return {f"{c}.{n}": unit for c, comp in system.components.items()
-            for n, (kind, _t, unit) in comp.connectors.items() if kind == "output"}
 
 
 def summarise(result, window: float = 100.0) -> dict:
@@ -367,88 +365,6 @@ class RunSettings:
         if not isinstance(data, dict) or set(data) - {f.name for f in fields(cls)}:
             raise ValueError("not the settings of a run")
         return cls(**{**data, "sets": tuple(data.get("sets") or ())})
-
-
-# What a run costs, to say before it starts (docs/outputs.md, "How large, how long"). Measured on
-# full 600 s runs at 0.05 s (12001 rows) on a 2-core machine: results.csv's values (C's %.12g, a
-# comma or newline each) take 15.25 bytes on average (the baseline, 133 columns: 24.35 MB;
-# the turbine, 138: 15.6; 100 cable segments: 15.25; a row a second: 15.2); a step takes
-# 0.17-0.19 ms of wall time (the baseline), 0.28 ms with the turbine, 0.40 ms with 100 segments.
-BYTES_PER_VALUE = 15.3
-STEP_SECONDS = (1.5e-4, 2.5e-6)      # wall seconds a step: fixed, and per cable segment (the paper's rotor)
-TURBINE_STEP_FACTOR = 1.5
-LARGE_BYTES, LARGE_SECONDS = 1e9, 600.0   # an estimate above either is said before the run
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """What a run will write and take, estimated before it starts (estimate())."""
-
-    rows: int
-    columns: int          # of results.csv, time included
-    bytes: float          # results.csv
-    seconds: float        # wall time of the steps
-
-    @property
-    def large(self) -> bool:
-        return self.bytes >= LARGE_BYTES or self.seconds >= LARGE_SECONDS
-
-    def text(self, out) -> str:
-        return (f"this run writes about {_size_text(self.bytes)} to {Path(out) / 'results.csv'} ({self.rows:,} rows "
-                f"of {self.columns} values) and takes about {_duration_text(self.seconds)} "
-                "(--output-interval writes fewer rows)")
-
-
-def _size_text(n: float) -> str:
-    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
-        if n >= size:
-            return f"{n / size:.3g} {unit}"
-    return f"{n:.0f} bytes"
-
-
-def _duration_text(s: float) -> str:
-    for unit, size in (("years", 365.25 * 86400), ("days", 86400), ("h", 3600), ("min", 60)):
-        if s >= size:
-            return f"{s / size:.3g} {unit}"
-    return f"{s:.2g} s"
-
-
-def estimate(system: ssp.System, params: dict[str, dict], grid) -> Estimate:
-    """results.csv's size and the steps' wall time of a run of `system` with the overrides
-    `params` on `grid`, from the measured BYTES_PER_VALUE and STEP_SECONDS."""
-    columns = 1 + len(units_of(system))
-    header = sum(len(c) + 1 for c in units_of(system)) + 5
-    rows = grid.n_rows
-    segments = params.get("cable", {}).get("segments", system.components["cable"].parameters.get("segments", 20)) \
-        if "cable" in system.components else 20
-    per_step = STEP_SECONDS[0] + STEP_SECONDS[1] * float(segments)
-    if "rotor" in system.components and Path(system.components["rotor"].source).stem == "Turbine":
-        per_step *= TURBINE_STEP_FACTOR
-    return Estimate(rows, columns, header + rows * columns * BYTES_PER_VALUE, grid.n_steps * per_step)
-
-
-def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option: str = "--out") -> None:
-    """SimulationError when results.csv as estimated cannot fit the free space of the file
-    system that will hold `out` (the folder or its nearest existing parent; with overwrite, the
-    results.csv it replaces counts as free)."""
-    out = Path(out)
-    where = out
-    try:
-        while not where.exists() and where != where.parent:
-            where = where.parent
-        usage = shutil.disk_usage(where)
-        if usage.total == 0:
-            return                       # a pseudo file system (sysfs, procfs): prepare_out refuses it
-        free = usage.free
-        if overwrite and (out / "results.csv").is_file():
-            free += (out / "results.csv").stat().st_size
-    except OSError:
-        return                           # prepare_out says what is wrong with the folder
-    if est.bytes > free:
-        raise SimulationError(f"{option} {out}: this run would write about {_size_text(est.bytes)} to results.csv "
-                              f"({est.rows:,} rows of {est.columns} values), more than the {_size_text(free)} free "
-                              "there; write fewer rows (--output-interval), shorten it (--stop-time), or pass "
-                              "--no-space-check")
 
 
 STEP_CHECKED_ABOVE = 0.2   # s: shorter macro steps are not checked (the check linearises the system, about 0.5 s)
@@ -699,3 +615,61 @@ def _run(out: Path, st: RunSettings, fmu_dir: Path, plots: bool, progress, resum
             for name in ("run.json", "results.csv"):   # refused before the first row: leave no trace
                 (out / name).unlink(missing_ok=True)
         raise
+
+
+def run_reference(case: str, sets: list[str] | None = None, stop_time: float | None = None,
+                  step: float | None = None, out: str | Path | None = None, plots: bool = True,
+                  rtol: float = 1e-8, atol: float = 1e-9, overwrite: bool = False, progress: bool | None = None,
+                  start: str = "paper", rotor: str = "paper", space_check: bool = True, notify=None) -> dict:
+    """`umpcosim reference`: the case as one ODE; writes results.csv, summary.json and plots
+    (default folder runs/CASE_reference under the current folder, runs/CASE-turbine_reference and
+    so on for the variants: runner.default_out). The same checks as
+    `umpcosim run` come first (runner.plan), and the same refusals of a folder of another run;
+    start="equilibrium" as in runner.run_case; rotor: "paper" or "turbine" (runner.ROTORS);
+    space_check and notify as in runner.run_case (reference_estimate)."""
+    from .reference import CoupledSystem, integrate, model_name, reference_estimate
+    if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and 0 < rtol < 1):
+        raise SimulationError(f"--rtol {rtol!r} must be a number between 0 and 1 (exclusive)")
+    case = resolve_case(case)
+    sets = start_sets(start, case, sets, stop_time, step, system_path=rotor_system(rotor))
+    system_desc, overrides, grid = plan(case, sets, stop_time, step, system_path=rotor_system(rotor))
+    params = parameter_values(system_desc, overrides)
+    try:
+        coupled = CoupledSystem(params, model_name(system_desc.components["rotor"]))
+        coupled.initial_state()
+    except ValueError as e:           # a kernel refused its parameters (the FMUs' initialisation check)
+        raise SimulationError(str(e)) from None
+    window = design.monitor(coupled.p, model_name(system_desc.components["rotor"]), grid.t0, grid.stop, start)
+    out = out if out is not None else default_out(case_label(case), rotor, start, "_reference")
+    est = reference_estimate(coupled, grid)
+    if space_check:
+        check_space(out, est, overwrite)
+    algorithm = f"reference (Radau, rtol {rtol:g})"
+    with claim_out(out, overwrite, "reference") as out:
+        if notify is not None and est.large:
+            notify(est.text(out))
+        return finish_run(out, case, lambda: integrate(coupled, grid, rtol=rtol, atol=atol,
+                                                       results_csv=out / "results.csv", progress=progress,
+                                                       monitor=window),
+                          coupled.p, grid, algorithm, plots, units_of(system_desc))
+
+
+def run_modes(case: str, sets: list[str] | None = None, out: str | Path | None = None,
+              overwrite: bool = False) -> tuple[dict, list[str]]:
+    """`umpcosim modes`: the analysis of a case with overrides, written to out/modes.json
+    (default runs/CASE_modes; the folder rules of `umpcosim run`). Returns (result, lines)."""
+    from .errors import OutputError
+    from .folders import write_whole
+    from .modes import analyse, table
+    case = resolve_case(case)
+    system_desc, overrides, _grid = plan(case, sets)
+    result = analyse(parameter_values(system_desc, overrides))
+    record = {"case": case, "sets": list(sets or ()),
+              **{k: v for k, v in result.items() if k not in ("system", "eq")},
+              "parameters": {f"{i}.{k}": v for i, vals in result["system"].p.items() for k, v in sorted(vals.items())}}
+    with claim_out(out if out is not None else Path("runs") / f"{case_label(case)}_modes", overwrite, "modes") as out:
+        try:
+            write_whole(out / "modes.json", json.dumps(record, indent=2) + "\n")
+        except OSError as e:
+            raise OutputError(f"cannot write {out / 'modes.json'}: {e.strerror or e}") from None
+    return result, table(result) + [f"written to {out}/modes.json"]

@@ -371,3 +371,9 @@ def resolve(folder: Path, source: str) -> Path:
         if alt.exists():
             return alt
     return p
+
+
+def units_of(system: System) -> dict[str, str]:
+    """instance.variable -> unit of every output of the system (from the SSD's connectors)."""
+    return {f"{c}.{n}": unit for c, comp in system.components.items()
+            for n, (kind, _t, unit) in comp.connectors.items() if kind == "output"}

@@ -16,7 +16,7 @@ platform of ssp/SystemStructure.ssd; nothing here is needed to run another SSD.
 from __future__ import annotations
 
 from .design import DesignAccumulator
-from .master import Wiring
+from .wiring import Wiring
 
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
 SUMMARY_COLUMNS = POSE + ["cable.top_tension"]
