@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # (file, text, replacement, what the bug is)
 MUTATIONS = [
-    ("umpcosim/runner.py", "        params.setdefault(inst, {}).update(values)\n    return linked(system, params)",
+    ("umpcosim/parameters.py", "        params.setdefault(inst, {}).update(values)\n    return linked(system, params)",
      "        for k, v in values.items():\n            params.setdefault(inst, {}).setdefault(k, v)\n"
      "    return linked(system, params)",
      "--set loses to a value the case sets"),
@@ -54,7 +54,7 @@ MUTATIONS = [
      "        return k % self.every == 0", "the stop time missing from the rows"),
     ("umpcosim/recording.py", "                self._fh.truncate(self._good_bytes)", "                pass",
      "a failed write leaves half a row"),
-    ("umpcosim/runner.py", '"no": False, "off": False}', '"no": True, "off": False}', "'no' read as true"),
+    ("umpcosim/parameters.py", '"no": False, "off": False}', '"no": True, "off": False}', "'no' read as true"),
     ("umpcosim/physics/slave.py", "        if not self._finite_inputs():", "        if False:",
      "a NaN input is stepped"),
     ("umpcosim/physics/datafile.py", "    if hashlib.sha256(", "    if False and hashlib.sha256(",
@@ -130,7 +130,7 @@ MUTATIONS = [
      "the sweep prints the mean X as the final X"),
     ("umpcosim/modes.py", "natural = f\"{m['natural_period_s']:.3f}\"", "natural = f\"{m['period_s']:.3f}\"",
      "modes prints the damped period as the natural period"),
-    ("umpcosim/runner.py", "            values.get(inst, {}).pop(name, None)\n", "            pass\n",
+    ("umpcosim/parameters.py", "            values.get(inst, {}).pop(name, None)\n", "            pass\n",
      "the reference and modes carry the SSD's top_node_mass of the default line, the master the cable's"),
     ("umpcosim/plots.py", "np.concatenate((base + lo, base + hi, np.arange(m, n)))",
      "np.concatenate((base + lo, np.arange(m, n)))", "a long trajectory drawn through its buckets' minima: peaks lost"),

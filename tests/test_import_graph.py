@@ -132,3 +132,12 @@ def test_the_physics_kernels_import_nothing_of_the_package_beyond_them():
     outside = {a: sorted(b for b in edges if not b.startswith("umpcosim.physics") and b != "umpcosim")
                for a, edges in graph.items() if a.startswith("umpcosim.physics")}
     assert not {a: b for a, b in outside.items() if b}, outside
+
+
+def test_every_package_of_the_source_is_in_the_wheel():
+    """pyproject.toml lists the packages setuptools puts in the wheel: a new subpackage left out
+    of it imports from the checkout and fails only when installed (test_packaging.py, slow)."""
+    import tomllib
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    packages = {name for name, path in module_names(ROOT / "umpcosim").items() if path.name == "__init__.py"}
+    assert packages - listed == set()
