@@ -34,6 +34,7 @@ import zipfile
 from pathlib import Path
 
 from . import guard, paths, ssp
+from .parameters import case_names
 from .physics import interface
 
 PHYSICS = paths.PACKAGE / "physics"
@@ -355,10 +356,6 @@ def build_case_ssp(folder: Path, case: str, fmus: dict[str, Path]) -> Path:
             z.writestr(f"resources/parameters/{name}.ssv",
                        ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True))
     return target
-
-
-def case_names() -> list[str]:
-    return sorted(p.stem for p in (paths.SSP_DIR / "cases").glob("*.ssv"))
 
 
 def build(out: Path, quiet: bool = False, cases: bool = True) -> dict[str, Path]:

@@ -55,7 +55,7 @@ def exit_process(code: int) -> None:
 def end_now(code: int) -> None:
     """Free every live FMU instance, flush stdout and stderr and end the process at once
     (os._exit: no further exit handlers, no C destructors). For exit_process and for an exit
-    handler of its own (a Dask worker's, umpcosim.sweep)."""
+    handler of its own (a Dask worker's, umpcosim.sweeps.cases)."""
     _free_live_instances()
     for stream in (sys.stdout, sys.stderr):
         try:
