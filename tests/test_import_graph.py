@@ -7,6 +7,12 @@ module to each package it lives in (importing umpcosim.sweeps.grid runs
 umpcosim/sweeps/__init__.py first). A module named by a string (importlib.import_module) is
 not seen. The strongly connected components come from SciPy's csgraph; any with more than one
 module, or a module importing itself, is a cycle.
+
+The layers that result, each importing only from those before it: physics; errors, paths, ssp,
+recording, design, wiring (what a system asks of the master), folders, fmu, plots; ump (this
+package's Wiring); master (its default Wiring is ump's); parameters (cases and --set values),
+estimate (a run's cost); reference, then equilibrium, then modes; build; runner (the run,
+reference and modes commands with their files); sweep with sweeps/, moordyn_file; cli.
 """
 from __future__ import annotations
 
