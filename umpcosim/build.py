@@ -34,6 +34,7 @@ import zipfile
 from pathlib import Path
 
 from . import guard, paths, ssp
+from .parameters import case_names
 from .physics import interface
 
 PHYSICS = paths.PACKAGE / "physics"
@@ -319,11 +320,11 @@ def case_parameters(case: str) -> dict[str, dict]:
     """{instance: {variable: value}} of a named case (ssp/cases/CASE.ssv) over the SSD's bindings,
     with platform.top_node_mass the case's cable's (what our master copies at initialisation and
     an SSP importer cannot)."""
-    from . import runner
+    from . import parameters
     from .physics.cable import CableModel
     system = ssp.read_ssd(paths.SSP_DIR / "SystemStructure.ssd")
-    case_values = runner.overrides(system, case, None)
-    values = runner.parameter_values(system, case_values)
+    case_values = parameters.overrides(system, case, None)
+    values = parameters.parameter_values(system, case_values)
     models = {name: Path(comp.source).stem for name, comp in system.components.items()}
     cable = next(n for n, m in models.items() if m == "Cable")
     platform = next(n for n, m in models.items() if m == "Platform")
@@ -355,10 +356,6 @@ def build_case_ssp(folder: Path, case: str, fmus: dict[str, Path]) -> Path:
             z.writestr(f"resources/parameters/{name}.ssv",
                        ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True))
     return target
-
-
-def case_names() -> list[str]:
-    return sorted(p.stem for p in (paths.SSP_DIR / "cases").glob("*.ssv"))
 
 
 def build(out: Path, quiet: bool = False, cases: bool = True) -> dict[str, Path]:

@@ -158,7 +158,7 @@ def _argument(cast, noun: str, ok, need: str, unit: str = ""):
         try:
             value = cast(text)
         except ValueError:
-            from .runner import number_hint
+            from .parameters import number_hint
             raise argparse.ArgumentTypeError(f"{text!r} is not {noun}{number_hint(text, unit)}") from None
         if not ok(value):
             raise argparse.ArgumentTypeError(f"{text!r} must be {need}")
@@ -186,7 +186,8 @@ def _version() -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    from .runner import DEFAULT_CASE, DEFAULT_MOORING, DEFAULT_ROTOR, MOORINGS, ROTORS, case_names
+    from .parameters import case_names
+    from .runner import DEFAULT_CASE, DEFAULT_MOORING, DEFAULT_ROTOR, MOORINGS, ROTORS
 
     ap = _Parser(prog="umpcosim", description="Co-simulation of an underwater moored platform "
                  "with a current turbine (three FMUs, one SSP, an fmpy master).",
@@ -431,7 +432,7 @@ def main(argv=None) -> int:
             _say(f"umpcosim: note: {note}", err=True)
             return 0
         if args.command == "reference":
-            from .reference import run_reference
+            from .runner import run_reference
             summary = run_reference(args.case, args.set, args.stop_time, args.step, args.out,
                                     plots=not args.no_plots, rtol=args.rtol, overwrite=args.overwrite,
                                     start=args.start, rotor=args.rotor, mooring=args.mooring,
@@ -440,7 +441,7 @@ def main(argv=None) -> int:
             _say(_fmt_summary(summary))
             return 0
         if args.command == "modes":
-            from .modes import run_modes
+            from .runner import run_modes
             _say("\n".join(run_modes(args.case, args.set, args.out, args.overwrite, mooring=args.mooring)[1]))
             return 0
         if args.command == "sweep":

@@ -390,7 +390,8 @@ def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overw
     Returns the files written."""
     from . import folders
     from .reference import model_name
-    from .runner import parameter_values, plan, system_folder
+    from .parameters import parameter_values
+    from .runner import plan, system_folder
     from .ump import mooring_lines
     if not str(out).strip():
         raise SimulationError(f"--out {str(out)!r}: an empty file name")

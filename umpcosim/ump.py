@@ -24,7 +24,7 @@ from functools import partial
 from pathlib import Path
 
 from .design import DesignAccumulator, LinesAccumulator
-from .master import Wiring
+from .wiring import Wiring
 from .physics import interface
 
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
