@@ -273,12 +273,12 @@ def test_a_rotor_too_stiff_for_the_step_is_said_so_with_a_step_that_works(tmp_pa
 
 
 # -- how large, how long ---------------------------------------------------------------------
-@pytest.mark.parametrize("rotor", ["paper", "turbine"])
-def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor):
-    from umpcosim.runner import ROTORS, estimate, plan
+@pytest.mark.parametrize("rotor, mooring", [("paper", "single"), ("turbine", "single"), ("paper", "spread")])
+def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor, mooring):
+    from umpcosim.runner import estimate, plan, system_folder
     out = tmp_path / "r"
-    assert main(["run", "--rotor", rotor, "--stop-time", "30", "--no-plots", "--out", str(out)]) == 0
-    system, params, grid = plan(stop_time=30.0, system_path=ROTORS[rotor])
+    assert main(["run", "--rotor", rotor, "--mooring", mooring, "--stop-time", "30", "--no-plots", "--out", str(out)]) == 0
+    system, params, grid = plan(stop_time=30.0, system_path=system_folder(rotor, mooring))
     est = estimate(system, params, grid)
     assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
     assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)

@@ -409,8 +409,15 @@ def test_modes_prints_what_modes_json_holds(tmp_path, capsys):
     m = re.fullmatch(rf"  \(residual {NUM} N on the platform, {NUM} N on a cable node\)", lines[1])
     assert m, lines[1]
     as_printed(m.group(1).split("e")[0], eq["platform_residual"] / 10.0 ** int(m.group(1).split("e")[1]), "residual")
+    m = re.fullmatch(rf"  stiffness, the lines static: surge {NUM} N/m, heave {NUM} N/m, sway {NUM} N/m, roll {NUM} "
+                     rf"N.m/rad, spin \(yaw\) {NUM} N.m/rad, pitch {NUM} N.m/rad", lines[2])
+    assert m, lines[2]
+    for printed, key in zip(m.groups(), ("surge_N_m", "heave_N_m", "sway_N_m", "roll_N_m_rad", "yaw_N_m_rad",
+                                         "pitch_N_m_rad")):
+        assert float(printed) == pytest.approx(eq["stiffness"][key], rel=5e-4, abs=1e-12), key
     modes = rec["platform_modes"] + rec["cable_modes"]
-    rows = [line for line in lines if re.match(r"  \S", line) and not line.startswith(("  (", "  the cable", "  mode "))]
+    rows = [line for line in lines if re.match(r"  \S", line)
+            and not line.startswith(("  (", "  the cable", "  mode ", "  stiffness"))]
     assert len(rows) == len(modes)
     for line, mode in zip(rows, modes):
         assert line[2:].startswith(mode["label"]), (line, mode["label"])
