@@ -326,13 +326,14 @@ def parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True, metavar="FILE", help="the MoorDyn input file to write "
                     "(with a current, current_profile.txt is written beside it)")
     ex.add_argument("--overwrite", action="store_true", help="replace FILE if it exists")
-    im = sub.add_parser("import-moordyn", help="read a MoorDyn v2 input file into a case file that "
-                        "`umpcosim run --case DIR/NAME.ssv` runs (docs/mooring.md)")
+    im = sub.add_parser("import-moordyn", help="read a MoorDyn v2 input file into a layout folder that "
+                        "`umpcosim run --mooring DIR` runs (docs/mooring.md)")
     im.add_argument("file", metavar="FILE", help="a MoorDyn v2 input file (current_profile.txt beside it for a current)")
-    im.add_argument("--out", required=True, metavar="DIR", help="folder for NAME.ssv")
-    im.add_argument("--name", default=None, metavar="NAME", help="the case's name (default: FILE's name without "
-                    "its extension)")
-    im.add_argument("--overwrite", action="store_true", help="replace DIR/NAME.ssv if it exists")
+    im.add_argument("--out", required=True, metavar="DIR", help="the layout folder: DIR/SystemStructure.ssd and "
+                    "DIR/parameters/*.ssv (with --name: the folder for NAME.ssv)")
+    im.add_argument("--name", default=None, metavar="NAME", help="instead of a layout, write a file of one line as "
+                    "the case file DIR/NAME.ssv of the default system (`umpcosim run --case DIR/NAME.ssv`)")
+    im.add_argument("--overwrite", action="store_true", help="replace the files written before")
     check = sub.add_parser("check-fmu", help="tell whether this machine can run an FMU, in a Python host and in "
                            "others, and why not (docs/hosts.md)")
     check.add_argument("fmu", nargs="+", metavar="FMU", help="an FMU file built by umpcosim")
@@ -427,8 +428,8 @@ def main(argv=None) -> int:
             return 0
         if args.command == "import-moordyn":
             from .moordyn_file import import_moordyn
-            case, note = import_moordyn(args.file, args.out, args.name, args.overwrite)
-            _say(f"wrote {case}; run it with: umpcosim run --case {case}")
+            done, note = import_moordyn(args.file, args.out, args.name, args.overwrite)
+            _say(done)
             _say(f"umpcosim: note: {note}", err=True)
             return 0
         if args.command == "reference":

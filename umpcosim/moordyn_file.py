@@ -45,7 +45,7 @@ from .physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
 
 CABLE_MODEL = "Cable"
 PLATFORM = "platform"
-MAX_LINES = 1                       # the attachments Platform.fmu has (fairlead_location)
+MAX_LINES = interface.ATTACHMENTS   # the attachment groups Platform.fmu has (fairlead_location, fairlead_location2, ...)
 DTM, SCHEME = 0.001, "RK2"          # MoorDyn's step and scheme of the comparison (VALIDATION.md section 2)
 # MoorDyn's default kBot and cBot, which our seabed contact uses
 KBOT, CBOT = SEABED_STIFFNESS, SEABED_DAMPING
@@ -69,7 +69,8 @@ def to_md(p) -> list[float]:
 
 
 def from_md(p) -> np.ndarray:
-    return np.array([float(p[0]), float(p[2]), -float(p[1])])
+    """MoorDyn's frame to ours; no negative zeros."""
+    return np.array([float(p[0]) + 0.0, float(p[2]) + 0.0, -float(p[1]) + 0.0])
 
 
 @dataclass(frozen=True)
@@ -240,7 +241,8 @@ def read_text(text: str, where: str, current_profile: str | None = None) -> dict
             raise MoorDynFileError(f"{where}: point {pt.number} has a mass or volume (a clump weight or float): "
                                    "umpcosim's lines have none")
     if len(system.lineList) > MAX_LINES:
-        raise MoorDynFileError(f"{where}: {len(system.lineList)} lines: Platform.fmu takes {MAX_LINES}")
+        raise MoorDynFileError(f"{where}: {len(system.lineList)} lines: Platform.fmu takes at most {MAX_LINES} (its "
+                               "attachment groups)")
     if not system.lineList:
         raise MoorDynFileError(f"{where}: no lines")
     g = float(options.get("g", options.get("gravity", 9.81)))
@@ -280,16 +282,29 @@ def read_text(text: str, where: str, current_profile: str | None = None) -> dict
             "name": str(lt["name"]), "anchor": from_md(anchor_pt.r), "fairlead": fairlead, "attachment": attachment,
             "body": None if body is None else from_md(np.asarray(body.r6[:3], dtype=float)),
             "cable": {"length": float(line.L), "segments": int(line.nNodes - 1), "mass_per_length": float(lt["m"]),
-                      "diameter": d, "youngs_modulus": _shortest(float(lt["EA"]) / (0.25 * math.pi * d * d)),
+                      "diameter": d, "youngs_modulus": modulus(float(lt["EA"]), d),
                       "internal_damping": float(lt["BA"]), "cd_normal": float(lt["Cd"]), "ca_normal": float(lt["Ca"]),
                       "cd_tangential": float(lt["CdAx"]), "ca_tangential": float(lt["CaAx"])}})
     return {"lines": lines, "sea": {"gravity": g, "water_density": rho, "seabed_depth": depth, "current_speed": current}}
 
 
-def _shortest(x: float) -> float:
-    """x to 15 significant digits: E from EA / (pi d^2 / 4) carries the division's last-bit error,
-    which would make an exported and re-imported line differ from the original in the 17th digit."""
-    return float(f"{x:.15g}")
+def modulus(ea: float, d: float) -> float:
+    """The Young's modulus E whose E * (pi d^2 / 4), as the Cable's kernel computes EA
+    (CableModel.from_parameters), is ea exactly; of those near ea / (pi d^2 / 4), the one of fewest
+    significant digits (an exported E comes back as declared: the division alone carries its last-bit
+    error, and a catalogue line's E, itself a quotient, has a neighbour that gives the same EA)."""
+    area = 0.25 * np.pi * d ** 2
+    x = ea / area
+    near, lo, hi = [x], x, x
+    for _ in range(4):          # four floats either side
+        lo, hi = float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
+        near += [lo, hi]
+    for digits in range(1, 18):
+        for v in near:
+            short = float(f"{v:.{digits}g}")
+            if short * area == ea:
+                return short
+    return x
 
 
 def _uniform_current(text: str | None, where: str) -> float:
@@ -340,37 +355,79 @@ def read_file(path: str | Path) -> dict:
     return read_text(text, str(path), current)
 
 
-def case_values(mooring: dict, platform: dict, models: dict[str, str]) -> dict[str, object]:
-    """A case's parameters (instance.variable: value) for the mooring read by read_file, in a system
-    of {instance: model} models whose platform has the parameters `platform` (its initial pose
-    turns a Coupled fairlead into the body-frame attachment). The sea's values go to every
-    instance that declares them."""
+def _sea_values(mooring: dict, model: str) -> dict[str, object]:
+    """The sea's values (g, rho, seabed depth, current) that a model declares."""
+    declared = interface.parameters(interface.COMPONENTS[model])
+    return {k: v for k, v in mooring["sea"].items() if k in declared}
+
+
+def _pose(mooring: dict, platform: dict) -> tuple[np.ndarray, object]:
+    """The platform's initial position (the Coupled body's, if the lines hang from one) and rotation matrix."""
     from .physics.frames import rotation_matrix
+    bodies = [line["body"] for line in mooring["lines"] if line["attachment"] is not None]
+    pos = np.array(bodies[0] if bodies else [platform[f"initial.{a}"] for a in "xyz"], dtype=float)
+    return pos, np.asarray(rotation_matrix(platform["initial.roll"], platform["initial.yaw"], platform["initial.pitch"]))
+
+
+def _attachment(line: dict, pos: np.ndarray, r) -> np.ndarray:
+    """A line's attachment point in the body frame: a body's point as given, a Coupled point (the
+    fairlead at the start) placed on the body by the platform's initial pose: R^T (p - CB)."""
+    if line["attachment"] is not None:
+        return np.asarray(line["attachment"], dtype=float)
+    return r.T @ (np.asarray(line["fairlead"], dtype=float) - pos)
+
+
+def case_values(mooring: dict, platform: dict, models: dict[str, str]) -> dict[str, object]:
+    """A case's parameters (instance.variable: value) for the mooring of one line read by read_file,
+    in a system of {instance: model} models whose platform has the parameters `platform` (its initial
+    pose turns a Coupled fairlead into the body-frame attachment). The sea's values go to every
+    instance that declares them."""
     (line,) = mooring["lines"]
     cables = [inst for inst, model in models.items() if model == CABLE_MODEL]
     if len(cables) != 1:
         raise SimulationError(f"the system has {len(cables)} instances of Cable.fmu; import-moordyn fills one")
-    values = {}
-    for inst, model in models.items():
-        declared = interface.parameters(interface.COMPONENTS[model])
-        for k, v in mooring["sea"].items():
-            if k in declared:
-                values[f"{inst}.{k}"] = v
+    values = {f"{inst}.{k}": v for inst, model in models.items() for k, v in _sea_values(mooring, model).items()}
     for k, v in line["cable"].items():
         values[f"{cables[0]}.{k}"] = v
     for a, x in zip("xyz", line["anchor"]):
         values[f"{cables[0]}.anchor.{a}"] = float(x)
+    pos, r = _pose(mooring, platform)
     if line["attachment"] is not None:
-        for a, x in zip("xyz", line["body"]):
+        for a, x in zip("xyz", pos):
             values[f"{PLATFORM}.initial.{a}"] = float(x)
-        attachment = line["attachment"]
-    else:
-        pos = np.array([platform[f"initial.{a}"] for a in "xyz"])
-        r = rotation_matrix(platform["initial.roll"], platform["initial.yaw"], platform["initial.pitch"])
-        attachment = np.asarray(r).T @ (line["fairlead"] - pos)
-    for a, x in zip("xyz", attachment):
+    for a, x in zip("xyz", _attachment(line, pos, r)):
         values[f"{PLATFORM}.fairlead_location.{a}"] = float(x)
     return values
+
+
+def layout_values(mooring: dict, rotor: str = "Rotor") -> tuple[list[tuple[str, int]], dict[str, dict[str, object]]]:
+    """The lines and parameters of the layout folder of a mooring read by read_file: ((instance,
+    group), ...), the k-th line of the file as `cable`, `cable2`, ... on the platform's attachment
+    group k, and {instance: {name: value}} over the declared defaults: each line's properties,
+    length, segments and anchor; the platform's attachment points, the top-node masses it carries
+    (each line's, as moorings.parameters gives them) and, from a Coupled body, its initial position;
+    the sea on every instance that declares it."""
+    from .moorings import instance_name
+    platform = dict(interface.parameters(interface.PLATFORM))
+    pos, r = _pose(mooring, platform)
+    lines = [(instance_name(k), k) for k in range(1, len(mooring["lines"]) + 1)]
+    values: dict[str, dict[str, object]] = {
+        PLATFORM: {**_sea_values(mooring, "Platform"),
+                   **({f"initial.{a}": float(x) for a, x in zip("xyz", pos)}
+                      if any(line["attachment"] is not None for line in mooring["lines"]) else {})},
+        "rotor": _sea_values(mooring, rotor)}
+    for (inst, group), line in zip(lines, mooring["lines"]):
+        cable = {**_sea_values(mooring, CABLE_MODEL), **line["cable"],
+                 **{f"anchor.{a}": float(x) for a, x in zip("xyz", line["anchor"])}}
+        values[inst] = cable
+        try:
+            mass = CableModel.from_parameters({**interface.parameters(interface.CABLE), **cable}).top_node_mass
+        except ValueError as e:          # the kernel refuses the line (an anchor below the seabed, ...)
+            raise MoorDynFileError(f"line {group} ({inst}): {e}") from None
+        loc = interface.attachment_name("fairlead_location", group)
+        values[PLATFORM].update({f"{loc}.{a}": float(x) for a, x in zip("xyz", _attachment(line, pos, r))})
+        values[PLATFORM][interface.attachment_name("top_node_mass", group)] = float(mass)
+    return lines, values
 
 
 # ----------------------------------------------------------------------------------------------
@@ -419,20 +476,60 @@ def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overw
     return written
 
 
-def import_moordyn(path: str | Path, out: str | Path, name: str | None = None, overwrite: bool = False) -> Path:
-    """`umpcosim import-moordyn`: the MoorDyn file `path` as the case file OUT/NAME.ssv (NAME: the
-    file's stem), for the system's default platform. Returns the case file and a note for the
-    user: a MoorDyn file has no breaking load, so the case keeps the declared one."""
+def _note(lines: list[tuple[str, int]], where: str) -> str:
+    mbl = interface.parameters(interface.CABLE)["breaking_load"]
+    names = ", ".join(f"{inst}.breaking_load" for inst, _group in lines)
+    return (f"MoorDyn's file gives no breaking load: {names} = {mbl:g} N (the paper's line); give each line's own "
+            f"in {where}")
+
+
+def import_moordyn(path: str | Path, out: str | Path, name: str | None = None,
+                   overwrite: bool = False) -> tuple[str, str]:
+    """`umpcosim import-moordyn`: the MoorDyn file `path` as the layout folder `out`
+    (SystemStructure.ssd and parameters/<instance>.ssv, ssp.write_layout: up to
+    interface.ATTACHMENTS lines with the paper's rotor) that `umpcosim run --mooring OUT` runs; with
+    `name`, a file of one line as the case file OUT/NAME.ssv for the default system instead (`run
+    --case OUT/NAME.ssv`). Returns what was written, with the command that runs it, and a note for
+    the user: a MoorDyn file has no breaking load, so the lines keep the declared one."""
+    from . import ssp
+    mooring = read_file(path)
+    if name is not None:
+        return _import_case(path, mooring, out, name, overwrite)
+    lines, values = layout_values(mooring)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SimulationError(f"--out {out}: is a file, not a folder")
+    targets = [out / "SystemStructure.ssd", *[out / "parameters" / f"{inst}.ssv" for inst in values]]
+    for target in targets:
+        _refuse_existing(target, overwrite, "--out")
+    what = (f"{ssp.DESCRIPTION}; mooring of {len(lines)} line{'s' if len(lines) > 1 else ''} imported from "
+            f"{Path(path).name} by umpcosim import-moordyn")
+    try:
+        written = ssp.write_layout(out, lines, values, what=what)
+        if overwrite:               # a layout of more lines written here before: its other lines' files
+            stale = {p.name for p in (out / "parameters").glob("cable*.ssv")} - {p.name for p in written}
+            for p in stale:
+                (out / "parameters" / p).unlink()
+    except OSError as e:
+        raise SimulationError(f"--out {out}: cannot write the layout there ({e.strerror or e})") from None
+    return (f"wrote {out}/SystemStructure.ssd and {out}/parameters/ ({len(lines)} line{'s' if len(lines) > 1 else ''}: "
+            f"{', '.join(inst for inst, _ in lines)}); run it with: umpcosim run --mooring {out}",
+            _note(lines, f"{out}/parameters/<line>.ssv or with --set"))
+
+
+def _import_case(path, mooring: dict, out, name: str, overwrite: bool) -> tuple[str, str]:
+    """The one line of a MoorDyn file as the case file OUT/NAME.ssv of the default system."""
     from . import folders, ssp
     from .reference import model_name
     from .runner import SSP_DIR
-    mooring = read_file(path)
+    if len(mooring["lines"]) != 1:
+        raise MoorDynFileError(f"--name {name}: a case file holds one line for the default system, and {path} has "
+                               f"{len(mooring['lines'])}: leave --name out to write the layout folder {out}")
     system = ssp.read_ssd(SSP_DIR)
     models = {inst: model_name(comp) for inst, comp in system.components.items()}
     platform = dict(interface.parameters(interface.COMPONENTS[models[PLATFORM]]),
                     **system.components[PLATFORM].parameters)
     values = case_values(mooring, platform, models)
-    name = name or Path(path).stem
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
         raise SimulationError(f"--name {name!r}: letters, digits, '_', '.' and '-' only")
     target = Path(out) / f"{name}.ssv"
@@ -446,6 +543,4 @@ def import_moordyn(path: str | Path, out: str | Path, name: str | None = None, o
         folders.write_whole(target, text)
     except OSError as e:
         raise SimulationError(f"--out {out}: cannot write {target.name} there ({e.strerror or e})") from None
-    mbl = interface.parameters(interface.CABLE)["breaking_load"]
-    return target, (f"MoorDyn's file gives no breaking load: the case keeps cable.breaking_load = {mbl:g} N (the "
-                    "paper's line); add the line's own to the case file")
+    return f"wrote {target}; run it with: umpcosim run --case {target}", _note((("cable", 1),), "the case file")

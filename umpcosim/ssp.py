@@ -194,17 +194,29 @@ def ssv_tree(values: dict[str, object], variables: dict[str, interface.Var] | No
     return ET.ElementTree(root)
 
 
+DESCRIPTION = "Underwater moored platform with a current turbine (Tian, Mao & Song 2018)"
+
+
 def ssd_tree(variant: str | None = None) -> ET.ElementTree:
     """The system (or a variant): its components (the lines, the rotor, the platform), their connectors,
     connections, bindings and experiment."""
+    return layout_tree(instances(variant), connections(variant), description(variant))
+
+
+def description(variant: str | None = None) -> str:
+    """The SSD's description of the system or a variant."""
+    if not variant:
+        return DESCRIPTION
+    return f"{DESCRIPTION}; variant {variant}: mooring {VARIANTS[variant][0]}, rotor {instances(variant)['rotor']}.fmu"
+
+
+def layout_tree(components: dict[str, str], wires: list[tuple[str, str, str, str]], what: str) -> ET.ElementTree:
+    """An SSD of {instance: model} components (each bound to parameters/<instance>.ssv) and connections."""
     root = ET.Element(q("ssd", "SystemStructureDescription"), version="1.0", name="UMPSystem")
-    what = "Underwater moored platform with a current turbine (Tian, Mao & Song 2018)"
-    if variant:
-        what += f"; variant {variant}: mooring {VARIANTS[variant][0]}, rotor {instances(variant)['rotor']}.fmu"
     system = ET.SubElement(root, q("ssd", "System"), name="UMPSystem", description=what)
     elements = ET.SubElement(system, q("ssd", "Elements"))
     units = set()
-    for instance, model in instances(variant).items():
+    for instance, model in components.items():
         comp = ET.SubElement(elements, q("ssd", "Component"), name=instance,
                              type="application/x-fmu-sharedlibrary", source=f"resources/{model}.fmu")
         conns = ET.SubElement(comp, q("ssd", "Connectors"))
@@ -215,9 +227,9 @@ def ssd_tree(variant: str | None = None) -> ET.ElementTree:
                 units.add(var.unit)
         bindings = ET.SubElement(comp, q("ssd", "ParameterBindings"))
         ET.SubElement(bindings, q("ssd", "ParameterBinding"), source=f"resources/parameters/{instance}.ssv")
-    wires = ET.SubElement(system, q("ssd", "Connections"))
-    for a, ac, b, bc in connections(variant):
-        ET.SubElement(wires, q("ssd", "Connection"), startElement=a, startConnector=ac,
+    connected = ET.SubElement(system, q("ssd", "Connections"))
+    for a, ac, b, bc in wires:
+        ET.SubElement(connected, q("ssd", "Connection"), startElement=a, startConnector=ac,
                       endElement=b, endConnector=bc)
     root.append(_units_element("ssd", units))
     exp = ET.SubElement(root, q("ssd", "DefaultExperiment"), startTime=_fmt(START_TIME), stopTime=_fmt(STOP_TIME))
@@ -229,24 +241,37 @@ def ssd_tree(variant: str | None = None) -> ET.ElementTree:
     return ET.ElementTree(root)
 
 
+def write_layout(folder: Path, lines, values: dict[str, dict[str, object]], rotor: str = DEFAULT_ROTOR,
+                 what: str = DESCRIPTION) -> list[Path]:
+    """Write the system of mooring lines `lines` ((Cable instance, the platform's attachment group),
+    ...; in Gauss-Seidel order) with the `rotor` into folder: SystemStructure.ssd and
+    parameters/<instance>.ssv, each instance's declared defaults under `values` ({instance: {name:
+    value}}). The repository's variants and an imported MoorDyn layout are both written here."""
+    folder = Path(folder)
+    components = {**{inst: "Cable" for inst, _group in lines}, "rotor": ROTOR_MODELS[rotor], "platform": "Platform"}
+    tree = layout_tree(components, [c for inst, group in lines for c in line_connections(inst, group)]
+                       + ROTOR_CONNECTIONS, what)
+    (folder / "parameters").mkdir(parents=True, exist_ok=True)
+    written = [folder / "SystemStructure.ssd"]
+    tree.write(written[0], encoding="UTF-8", xml_declaration=True)
+    for instance, model in components.items():
+        variables = interface.by_name(interface.COMPONENTS[model])
+        path = folder / "parameters" / f"{instance}.ssv"
+        ssv_tree({**interface.parameters(interface.COMPONENTS[model]), **values.get(instance, {})}, variables,
+                 name=instance).write(path, encoding="UTF-8", xml_declaration=True)
+        written.append(path)
+    return written
+
+
 def write_ssp_sources(folder: Path, variant: str | None = None) -> list[Path]:
     """Write SystemStructure.ssd and parameters/<instance>.ssv into folder, and each variant's
     into folder/variants/<variant>/; return the paths."""
-    folder = Path(folder)
-    (folder / "parameters").mkdir(parents=True, exist_ok=True)
-    written = [folder / "SystemStructure.ssd"]
-    ssd_tree(variant).write(written[0], encoding="UTF-8", xml_declaration=True)
-    layout = moorings.parameters(_choice(variant)[0])
-    for instance, model in instances(variant).items():
-        variables = interface.by_name(interface.COMPONENTS[model])
-        path = folder / "parameters" / f"{instance}.ssv"
-        values = {**interface.parameters(interface.COMPONENTS[model]), **layout.get(instance, {})}
-        ssv_tree(values, variables, name=instance).write(
-            path, encoding="UTF-8", xml_declaration=True)
-        written.append(path)
+    mooring, rotor = _choice(variant)
+    lines = [(line.instance, line.group) for line in moorings.LAYOUTS[mooring]]
+    written = write_layout(folder, lines, moorings.parameters(mooring), rotor, description(variant))
     if variant is None:
         for name in VARIANTS:
-            written += write_ssp_sources(folder / "variants" / name, name)
+            written += write_ssp_sources(Path(folder) / "variants" / name, name)
     return written
 
 
