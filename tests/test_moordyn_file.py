@@ -1,6 +1,7 @@
-"""MoorDyn v2 input files (umpcosim/moordyn_file.py, docs/mooring.md): a case exported, read by
-MoorDyn's own reader and statics, imported back and run to the same results; every shape the
-import cannot represent refused by name."""
+"""MoorDyn v2 input files (umpcosim/moordyn_file.py, docs/mooring.md): a case and each mooring
+layout exported, read by MoorDyn's own reader and statics, imported back (a layout folder, or a
+case file of one line) and run to the same results; every shape the import cannot represent
+refused by name."""
 from __future__ import annotations
 
 import os
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from umpcosim import moordyn_file as mf
+from umpcosim import moorings, parameters, runner, ssp, ump
 from umpcosim.physics import interface
 from umpcosim.physics.cable import CableModel
 from umpcosim.physics.statics import static_shape
@@ -84,18 +86,77 @@ def test_moordyn_reads_every_exported_file_and_its_statics_agree_with_ours(tmp_p
 
 
 @pytest.mark.parametrize("case", ["paper_n1000_u0514", "literal_n1000_u0514"])
-def test_an_exported_case_imported_back_runs_bit_for_bit_as_the_case(tmp_path, case):
+def test_an_exported_case_imported_back_as_a_case_file_runs_bit_for_bit_as_the_case(tmp_path, case):
     path = exported(tmp_path, "--case", case)
-    done = cli("import-moordyn", str(path), "--out", "imported", cwd=tmp_path)
+    done = cli("import-moordyn", str(path), "--out", "imported", "--name", "lines", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     ssv = tmp_path / "imported" / "lines.ssv"
     assert done.stdout.strip() == "wrote imported/lines.ssv; run it with: umpcosim run --case imported/lines.ssv"
-    assert done.stderr.strip() == ("umpcosim: note: MoorDyn's file gives no breaking load: the case keeps "
-                                   "cable.breaking_load = 3920.7 N (the paper's line); add the line's own to the case file")
+    assert done.stderr.strip() == ("umpcosim: note: MoorDyn's file gives no breaking load: cable.breaking_load = "
+                                   "3920.7 N (the paper's line); give each line's own in the case file")
     for label, which in (("a", case), ("b", str(ssv))):
         run = cli("run", "--case", which, "--stop-time", "5", "--out", label, "--no-plots", cwd=tmp_path)
         assert run.returncode == 0, run.stderr
     assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+def _rows(text: str, word: str) -> list[list[str]]:
+    return [r.split() for r in text.splitlines() if f" {word} " in r]
+
+
+@pytest.mark.parametrize("layout", list(moorings.LAYOUTS))
+def test_each_layout_exported_is_read_by_moordyn_and_imported_back_runs_bit_for_bit_as_the_layout(tmp_path, layout):
+    """Every line with its own line type, anchor and fairlead; MoorDyn's reader takes the file (one
+    coupled point per line); the folder import-moordyn writes runs as the layout itself."""
+    path = tmp_path / "lines.dat"
+    mf.export("paper_n1000_u0514", None, "paper", path, mooring=layout)
+    text = path.read_text()
+    lines = moorings.LAYOUTS[layout]
+    fixed, coupled = _rows(text, "Fixed"), _rows(text, "Coupled")
+    assert len(fixed) == len(coupled) == len(lines)
+    for line, a, f in zip(lines, fixed, coupled):
+        assert mf.from_md([float(x) for x in a[2:5]]).tolist() == list(line.anchor)
+        assert mf.from_md([float(x) for x in f[2:5]]).tolist() == list(moorings.initial_fairlead(line))
+    types = [r.split() for r in text.splitlines() if r.split()[:1] in ([line.instance] for line in lines)]
+    assert [t[0] for t in types] == [line.instance for line in lines]
+    with quiet_fd():                # MoorDyn's reader (its initialisation: the statics test below)
+        system = moordyn.Create(str(path))
+        assert system is not None
+        assert (moordyn.GetNumberLines(system), moordyn.GetNumberPoints(system)) == (len(lines), 2 * len(lines))
+        moordyn.Close(system)
+    folder = tmp_path / "imported"
+    done, _note = mf.import_moordyn(path, folder)
+    assert done.endswith(f"run it with: umpcosim run --mooring {folder}")
+    assert [inst for inst, _g in ump.mooring_lines(ssp.read_ssd(folder))] == [line.instance for line in lines]
+    for label, system_path in (("a", runner.system_folder("paper", layout)), ("b", folder)):
+        runner.run_case("paper_n1000_u0514", stop_time=5.0, out=tmp_path / label, plots=False, progress=False,
+                        system_path=system_path)
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+# the spread's initialisation takes MoorDyn 30 s: its initial-condition solve steps at dtM (38 us for
+# the light nylon on the seabed, moordyn_step) until it settles
+@pytest.mark.parametrize("layout", ["bridle", pytest.param("spread", marks=pytest.mark.slow)])
+def test_moordyn_statics_of_each_exported_layout_pull_on_each_fairlead_as_ours(tmp_path, layout):
+    """MoorDyn's own initial condition of the file, held still 0.5 s: the force on each coupled point
+    is our static line's on its fairlead within 1 % of the line's tension (still water)."""
+    path = tmp_path / "lines.dat"
+    mf.export("paper_n1000_u0514", ["current_speed=0"], "paper", path, mooring=layout)
+    coupled = [[float(x) for x in f[2:5]] for f in _rows(path.read_text(), "Coupled")]
+    with quiet_fd():
+        system = moordyn.Create(str(path))
+        points = [v for f in coupled for v in f]
+        assert moordyn.Init(system, points, [0.0] * len(points)) == 0
+        force = moordyn.Step(system, points, [0.0] * len(points), 0.0, 0.5)
+        moordyn.Close(system)
+    params = parameters.parameter_values(ssp.read_ssd(runner.system_folder("paper", layout)), {})
+    for k, (line, fair) in enumerate(zip(moorings.LAYOUTS[layout], coupled)):
+        model = CableModel.from_parameters({**params[line.instance], "current_speed": 0.0})
+        top = mf.from_md(fair)
+        r = static_shape(model, top)[0]
+        ours = model.fairlead_force(top, np.zeros(3), r, np.zeros_like(r))[0]
+        theirs = mf.from_md(force[3 * k:3 * k + 3])
+        assert np.linalg.norm(theirs - ours) < 0.01 * np.linalg.norm(ours), (line.instance, ours, theirs)
 
 
 def test_a_fairlead_on_a_coupled_body_gives_the_platform_its_pose_and_the_attachment(tmp_path):
@@ -145,8 +206,19 @@ def _edit(text: str, kind: str) -> str:
         return "\n".join(lines[:opts_at] + rods + lines[opts_at:])
     if kind == "free":
         lines[fixed_at] = lines[fixed_at].replace(" Fixed ", " Free ")
-    elif kind == "two lines":
-        lines.insert(line_at + 1, lines[line_at].replace("1  cable ", "2  cable ", 1))
+    elif kind == "five lines":
+        for k in range(5, 1, -1):
+            lines.insert(line_at + 1, lines[line_at].replace("1  cable ", f"{k}  cable ", 1))
+    elif kind == "two bodies":
+        body = ["----------------------- BODIES -----", "ID Attachment X0 Y0 Z0 r0 p0 y0 Mass CG* I* Volume CdA* Ca*",
+                "(#) (-) (m) (m) (m) (deg) (deg) (deg) (kg) (m) (kg-m^2) (m^3) (m^2) (-)",
+                "1 Coupled 0 0 -13.5 0 0 0 0 0 0 0 0 0", "2 Coupled 5 0 -13.5 0 0 0 0 0 0 0 0 0"]
+        points_at = next(i for i, r in enumerate(lines) if "POINTS" in r)
+        lines[points_at:points_at] = body
+    elif kind == "below the seabed":
+        parts = lines[fixed_at].split()
+        parts[4] = "-40.0"
+        lines[fixed_at] = "  ".join(parts)
     elif kind == "two anchors":
         coupled = next(i for i, r in enumerate(lines) if " Coupled " in r)
         lines[coupled] = lines[coupled].replace(" Coupled ", " Fixed ")
@@ -174,7 +246,9 @@ def _edit(text: str, kind: str) -> str:
 
 
 @pytest.mark.parametrize("kind, words", [
-    ("rod", "rods"), ("free", "point 1 is free"), ("two lines", "2 lines: Platform.fmu takes 1"),
+    ("rod", "rods"), ("free", "point 1 is free"), ("five lines", "5 lines: Platform.fmu takes at most 4 (its attachment groups)"),
+    ("two bodies", "2 bodies: umpcosim takes one, the platform"),
+    ("below the seabed", "line 1 (cable): anchor.y = -40 m is below the seabed (seabed_depth = 33.5 m"),
     ("two anchors", "a line runs from a Fixed point to the platform"), ("EI", "no bending stiffness"),
     ("nonlinear", "nonlinear tension-strain table?); umpcosim's EA is linear"), ("clump", "clump weight or float"),
     ("failure", "section 'Failure'"), ("waves", "option wavekin = 1: wave kinematics"),
@@ -214,7 +288,29 @@ def test_the_commands_refuse_what_would_be_overwritten_or_misnamed(tmp_path):
     assert missing.returncode == 2 and missing.stderr.strip() == "umpcosim: error: nowhere.dat: cannot be read (No such file or directory)"
     assert cli("import-moordyn", str(path), "--out", "x", cwd=tmp_path).returncode == 0
     twice = cli("import-moordyn", str(path), "--out", "x", cwd=tmp_path)
-    assert twice.returncode == 2 and "x/lines.ssv: exists" in twice.stderr
+    assert twice.returncode == 2 and "--out x/SystemStructure.ssd: exists (--overwrite replaces it)" in twice.stderr
+    assert cli("import-moordyn", str(path), "--out", "y", "--name", "lines", cwd=tmp_path).returncode == 0
+    twice = cli("import-moordyn", str(path), "--out", "y", "--name", "lines", cwd=tmp_path)
+    assert twice.returncode == 2 and "y/lines.ssv: exists" in twice.stderr
+
+
+def test_a_layout_imported_over_one_of_more_lines_leaves_no_line_of_it_behind(tmp_path):
+    """--overwrite of a folder that held the spread with the bridle: cable3.ssv and cable4.ssv go;
+    a case file of one line (--name) is refused for a file of several, saying what to do instead."""
+    spread, bridle = tmp_path / "spread.dat", tmp_path / "bridle.dat"
+    mf.export("paper_n1000_u0514", ["current_speed=0"], "paper", spread, mooring="spread")
+    mf.export("paper_n1000_u0514", ["current_speed=0"], "paper", bridle, mooring="bridle")
+    mf.import_moordyn(spread, tmp_path / "x")
+    with pytest.raises(mf.SimulationError, match="exists"):
+        mf.import_moordyn(bridle, tmp_path / "x")
+    mf.import_moordyn(bridle, tmp_path / "x", overwrite=True)
+    assert sorted(p.name for p in (tmp_path / "x" / "parameters").iterdir()) == [
+        "cable.ssv", "cable2.ssv", "platform.ssv", "rotor.ssv"]
+    with pytest.raises(mf.MoorDynFileError) as e:
+        mf.import_moordyn(bridle, tmp_path / "y", name="bridle")
+    assert str(e.value) == (f"--name bridle: a case file holds one line for the default system, and {bridle} has 2: "
+                            f"leave --name out to write the layout folder {tmp_path / 'y'}")
+    assert not (tmp_path / "y").exists()
 
 
 def test_a_catalogue_line_is_exported_with_the_properties_it_resolves_to(tmp_path):

@@ -1,31 +1,36 @@
-"""MoorDyn v2 input files: a run's mooring written for MoorDyn, and a MoorDyn file read as a case.
+"""MoorDyn v2 input files: a run's mooring written for MoorDyn, and a MoorDyn file read as a layout.
 
-`umpcosim export-moordyn` writes the lines of a case (every instance of Cable.fmu in the system)
-as a MoorDyn v2 input file, so that MoorDyn can run the same lines driven by the same fairlead
-motion; `umpcosim import-moordyn` reads a MoorDyn v2 file (MoorPy's reader) into a case file
-(`NAME.ssv`) that `umpcosim run --case DIR/NAME.ssv` runs. docs/mooring.md has the mapping.
+`umpcosim export-moordyn` writes the lines of a case (every instance of Cable.fmu in the system
+of `--mooring`, each with its own line type, anchor and fairlead) as a MoorDyn v2 input file, so
+that MoorDyn can run the same lines driven by the same fairlead motion; `umpcosim import-moordyn`
+reads a MoorDyn v2 file (MoorPy's reader) into a layout folder (SystemStructure.ssd and
+parameters/*.ssv, written by ssp.write_layout as the repository's variants are) that `umpcosim run
+--mooring DIR` runs, or, with `--name`, a file of one line into a case file (`NAME.ssv`) for the
+default system. docs/mooring.md has the mapping.
 
 Frames: ours has Y up and Z across; MoorDyn Z up. Both right-handed: (x, y, z)_ours ->
 (x, -z, y)_MoorDyn. Depths: our seabed is at Y = -seabed_depth, MoorDyn's at z = -WtrDpth; both put
 the still surface at 0.
 
 What a file holds, in MoorDyn's terms:
-* a line type per line (`Diam` the volume-equivalent diameter, `Mass/m` in air, `EA`, `BA/-zeta`
-  read by its sign as ours, `EI` 0: no bending, `Cd`, `Ca`, `CdAx`, `CaAx`: MoorDyn's CdAx is on
-  the circumference as our cd_tangential);
+* a line type per line, named as its instance (`Diam` the volume-equivalent diameter, `Mass/m` in
+  air, `EA`, `BA/-zeta` read by its sign as ours, `EI` 0: no bending, `Cd`, `Ca`, `CdAx`, `CaAx`:
+  MoorDyn's CdAx is on the circumference as our cd_tangential);
 * per line a `Fixed` point (the anchor) and a `Coupled` point (the fairlead, where it is at the
   start: the platform's initial pose carries the body-frame attachment there);
 * the options g, rho, WtrDpth, MoorDyn's kBot and cBot (ours are MoorDyn's defaults), dtM and
   tScheme (0.001 s RK2, the settings of the comparison in docs/VALIDATION.md section 2), and with
   a current the steady profile file MoorDyn-C reads beside the input file (`Currents 1`,
-  current_profile.txt).
+  current_profile.txt). All lines share one sea.
 
-Import takes exactly that shape: one line from a Fixed point to a Coupled (or Vessel) point, or
-to a point on one Coupled body, the platform, with zero initial angles. What it cannot represent
-is refused by name, in one line (MoorDynFileError): rods, free (connection) points, bodies other
-than the platform, a line between two anchors or two fairleads, nonlinear stiffness tables, bending
-stiffness, more lines than the platform takes, sections this model has no counterpart of
-(failure, control, external loads), wave kinematics.
+Import takes exactly that shape: up to interface.ATTACHMENTS lines, each from a Fixed point to a
+Coupled (or Vessel) point, or to a point on one Coupled body, the platform, with zero initial
+angles; the k-th line of the file becomes `cable`, `cable2`, ... on the platform's attachment group
+k. What it cannot represent is refused by name, in one line (MoorDynFileError): rods, free
+(connection) points, clump weights and floats, bodies other than the platform, a line between two
+anchors or two fairleads, nonlinear stiffness tables, bending stiffness, more lines than the
+platform takes, sections this model has no counterpart of (failure, control, external loads),
+wave kinematics, a bathymetry file, a current that is not uniform along +X.
 """
 from __future__ import annotations
 
@@ -459,7 +464,8 @@ def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overw
         lines, _platform = lines_of(params, models, models.get("rotor", "Rotor"), mooring_lines(system))
     except ValueError as e:          # a kernel refused its parameters
         raise SimulationError(str(e)) from None
-    text, profile = export_text(lines, f"umpcosim case {case}" + (f" with {' '.join(sets)}" if sets else ""))
+    title = f"umpcosim case {case}" + (f" with {' '.join(sets)}" if sets else "") + f", mooring {mooring}"
+    text, profile = export_text(lines, title)
     out = Path(out)
     _refuse_existing(out, overwrite, "--out")
     if profile is not None:
