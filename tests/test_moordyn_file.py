@@ -177,6 +177,31 @@ def test_a_fairlead_on_a_coupled_body_gives_the_platform_its_pose_and_the_attach
     assert got == [1.5, -12.0, -2.0, 0.25, 0.3, 0.1]
 
 
+def test_lines_on_a_coupled_body_and_on_a_coupled_point_are_placed_by_the_body(tmp_path):
+    """A bridle whose first line hangs from Body1 and whose second from a Coupled point: the body
+    gives the platform's initial position, the Coupled point's attachment is taken from it."""
+    path = tmp_path / "lines.dat"
+    mf.export("paper_n1000_u0514", ["current_speed=0"], "paper", path, mooring="bridle")
+    text = path.read_text()
+    body = ("----------------------- BODIES ------------------------------------------------------\n"
+            "ID   Attachment  X0  Y0  Z0  r0  p0  y0  Mass  CG*  I*  Volume  CdA*  Ca*\n"
+            "(#)  (-)  (m)  (m)  (m)  (deg)  (deg)  (deg)  (kg)  (m)  (kg-m^2)  (m^3)  (m^2)  (-)\n"
+            "1  Coupled  1.0  2.0  -12.0  0  0  0  0  0  0  0  0  0\n")
+    first = next(r for r in text.splitlines() if " Coupled " in r)
+    second = [r for r in text.splitlines() if " Coupled " in r][1]
+    text = text.replace("---------------------- POINTS", body + "---------------------- POINTS")
+    text = text.replace(first, "2  Body1  -0.25  0.0  0.0  0  0  0  0")
+    text = text.replace(second, "4  Coupled  1.5  2.0  -12.0  0  0  0  0")
+    path.write_text(text)
+    lines, values = mf.layout_values(mf.read_file(path))
+    assert lines == [("cable", 1), ("cable2", 2)]
+    platform = values["platform"]
+    assert [platform[f"initial.{a}"] for a in "xyz"] == [1.0, -12.0, -2.0]
+    assert [platform[f"fairlead_location.{a}"] for a in "xyz"] == [-0.25, 0.0, 0.0]
+    assert [platform[f"fairlead_location2.{a}"] for a in "xyz"] == [0.5, 0.0, 0.0]
+    assert [values["cable2"][f"anchor.{a}"] for a in "xyz"] == [10.25, -33.5, 0.0]
+
+
 def test_a_coupled_fairlead_is_placed_on_the_body_by_the_platform_initial_pose():
     """A Coupled point is where the fairlead is at t0: R^T (p - CB) in the body frame."""
     from umpcosim.physics.frames import rotation_matrix
@@ -304,6 +329,9 @@ def test_a_layout_imported_over_one_of_more_lines_leaves_no_line_of_it_behind(tm
     with pytest.raises(mf.SimulationError, match="exists"):
         mf.import_moordyn(bridle, tmp_path / "x")
     mf.import_moordyn(bridle, tmp_path / "x", overwrite=True)
+    old_case = tmp_path / "x" / "bridle.ssv"        # where import-moordyn wrote a case before the layouts
+    with pytest.raises(mf.SimulationError, match=f"holds a system .* run it with --mooring {tmp_path / 'x'}$"):
+        parameters.resolve_case(str(old_case))
     assert sorted(p.name for p in (tmp_path / "x" / "parameters").iterdir()) == [
         "cable.ssv", "cable2.ssv", "platform.ssv", "rotor.ssv"]
     with pytest.raises(mf.MoorDynFileError) as e:

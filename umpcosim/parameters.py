@@ -217,6 +217,9 @@ def resolve_case(case: str) -> str:
     try:
         st = path.stat()
     except OSError as e:
+        if (path.parent / "SystemStructure.ssd").is_file():      # import-moordyn's folder, not its old case file
+            raise SimulationError(f"{what}; {e.strerror or e}: {path.parent} holds a system (umpcosim import-moordyn "
+                                  f"writes a layout folder): run it with --mooring {path.parent}") from None
         raise SimulationError(f"{what}; {e.strerror or e}") from None
     if not stat.S_ISREG(st.st_mode):
         raise SimulationError(f"{what}; this is not a regular file")

@@ -6,7 +6,9 @@ files `ssp/parameters/<instance>.ssv` are generated here (`python build_fmu.py -
 and so is each variant of the system, `ssp/variants/<variant>/`: another mooring layout
 (umpcosim.moorings: `bridle`, `spread`, each line an instance of Cable.fmu on its own attachment
 group of the platform) and/or the physical Turbine.fmu as the rotor (`turbine`, `bridle-turbine`,
-...); a test checks that the committed files match. Named cases are SSV files in `ssp/cases/`
+...); a test checks that the committed files match. `write_layout` writes any set of lines on
+the platform's groups as such a folder, the variants as well as a layout `umpcosim import-moordyn`
+reads from a MoorDyn file. Named cases are SSV files in `ssp/cases/`
 whose parameter names are `instance.variable`, or a bare `variable` that sets it on every
 component that has it.
 """
