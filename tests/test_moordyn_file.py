@@ -128,6 +128,10 @@ def test_each_layout_exported_is_read_by_moordyn_and_imported_back_runs_bit_for_
     done, _note = mf.import_moordyn(path, folder)
     assert done.endswith(f"run it with: umpcosim run --mooring {folder}")
     assert [inst for inst, _g in ump.mooring_lines(ssp.read_ssd(folder))] == [line.instance for line in lines]
+    again = tmp_path / "again" / "lines.dat"      # the folder exported: the same file but for its title
+    again.parent.mkdir()
+    mf.export("paper_n1000_u0514", None, "paper", again, mooring=str(folder))
+    assert again.read_text().replace(f"mooring {folder}", f"mooring {layout}") == text
     for label, system_path in (("a", runner.system_folder("paper", layout)), ("b", folder)):
         runner.run_case("paper_n1000_u0514", stop_time=5.0, out=tmp_path / label, plots=False, progress=False,
                         system_path=system_path)
