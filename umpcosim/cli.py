@@ -100,7 +100,7 @@ def _sweep(args) -> int:
                          step=args.step, algorithm=args.algorithm, output_interval=args.output_interval,
                          workers=args.workers, scheduler=args.scheduler, case_plots=not args.no_case_plots,
                          resume=not args.rerun, overwrite=args.overwrite, dashboard=args.dashboard,
-                         rotor=args.rotor, start=args.start, settle=args.settle)
+                         rotor=args.rotor, start=args.start, settle=args.settle, mooring=args.mooring)
     except (SweepStopped, SweepInterrupted) as e:
         rows, code, stop = e.rows, e.code, str(e)
     except KeyboardInterrupt:

@@ -70,7 +70,7 @@ from pathlib import Path
 
 from . import interrupt
 from .errors import SimulationError
-from .runner import DEFAULT_CASE, DEFAULT_ROTOR
+from .runner import DEFAULT_CASE, DEFAULT_MOORING, DEFAULT_ROTOR, MOORINGS
 from .ump import POSE
 from .sweeps.cases import (_read_record, _recorded_settings, _row, _row_of, _run_task, _settings, _standing_record,
                            run_one)
@@ -89,7 +89,7 @@ def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None
                stop_time: float | None = None, step: float | None = None, algorithm: str = "gauss-seidel",
                output_interval: float | None = None, case_plots: bool = True, sweep_id: str | None = None,
                resume: bool = False, rotor: str = DEFAULT_ROTOR, start: str = "paper",
-               settle: float | None = None) -> list[dict]:
+               settle: float | None = None, mooring: str = DEFAULT_MOORING) -> list[dict]:
     started = time.time()
     specs = []
     for values in expand(grid):
@@ -98,7 +98,8 @@ def make_specs(grid, out: Path, case: str = DEFAULT_CASE, sets: list[str] | None
                       "sets": list(sets or []) + [f"{n}={v}" for n, v in values.items()], "values": values,
                       "stop_time": stop_time, "step": step, "algorithm": algorithm,
                       "output_interval": output_interval, "plots": case_plots, "rotor": rotor, "start": start,
-                      "settle": settle, "sweep_id": sweep_id, "started": started, "resume": resume})
+                      "settle": settle, "mooring": mooring, "sweep_id": sweep_id, "started": started,
+                      "resume": resume})
     return specs
 
 
@@ -196,7 +197,8 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
               output_interval: float | None = None, workers: int | None = None, scheduler: str | None = None,
               client=None, progress: bool | None = None, plots: bool = True, case_plots: bool = True,
               resume: bool = True, overwrite: bool = False, dashboard: str | None = None,
-              notify=None, rotor: str = DEFAULT_ROTOR, start: str = "paper", settle: float | None = None) -> list[dict]:
+              notify=None, rotor: str = DEFAULT_ROTOR, start: str = "paper", settle: float | None = None,
+              mooring: str = DEFAULT_MOORING) -> list[dict]:
     """Run the grid (from parse_grid) over a base case; write the table and the comparison plots.
 
     Returns the rows of OUT/sweep.csv (dicts, in grid order). See the module docstring for where
@@ -204,7 +206,8 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     and SweepInterrupted carry the table written. overwrite: clear OUT's sweep first (needed for
     another grid or other settings). dashboard: an address for our LocalCluster's dashboard
     (default none). notify(line): where a note goes (a lost worker; default: stderr). rotor:
-    the system of every case (runner.ROTORS, as `run --rotor`); start: "paper" or "equilibrium"
+    the system of every case (runner.ROTORS, as `run --rotor`), mooring its lines (a layout or a
+    layout folder, as `run --mooring`); start: "paper" or "equilibrium"
     (each case from its own equilibrium, runner.start_sets; a case without one fails alone);
     settle: the design window's start after t0 (as `run --settle`; None: the default rule).
     """
@@ -212,18 +215,21 @@ def run_sweep(grid, out: str | Path, case: str = DEFAULT_CASE, sets: list[str] |
     try:
         return _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers,
                           scheduler, client, progress, plots, case_plots, resume, overwrite, dashboard, notify,
-                          rotor, start, settle)
+                          rotor, start, settle, mooring)
     finally:
         for lock in held:
             lock.release()
 
 
 def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_interval, workers, scheduler,
-               client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start, settle):
+               client, progress, plots, case_plots, resume, overwrite, dashboard, notify, rotor, start, settle,
+               mooring):
     from .parameters import resolve_case
     from .runner import ensure_built
     case = resolve_case(case)                # a case file: its absolute path, for every worker
-    validate(grid, case, sets, stop_time, step, output_interval, rotor, start, settle)
+    validate(grid, case, sets, stop_time, step, output_interval, rotor, start, settle, mooring)
+    if mooring not in MOORINGS:
+        mooring = str(Path(mooring).resolve())  # a layout folder: its absolute path, for every worker
     out = Path(out)
     with _interrupts():
         try:
@@ -236,10 +242,11 @@ def _run_sweep(held, grid, out, case, sets, stop_time, step, algorithm, output_i
             raise SweepInterrupted(f"{interrupt.what()} before any case ran") from None
         sweep_id = os.urandom(4).hex()
         specs = make_specs(grid, out, case, sets, stop_time, step, algorithm, output_interval, case_plots,
-                           sweep_id=sweep_id, resume=resume, rotor=rotor, start=start, settle=settle)
+                           sweep_id=sweep_id, resume=resume, rotor=rotor, start=start, settle=settle,
+                           mooring=mooring)
         settings = {"case": case, "sets": list(sets or []), "stop_time": stop_time, "step": step,
                     "algorithm": algorithm, "output_interval": output_interval, "rotor": rotor, "start": start,
-                    "settle": settle}
+                    "settle": settle, "mooring": mooring}
         mine = _sweep_record(grid, settings)
         _check_folder(out, mine, [s["name"] for s in specs], overwrite)
         bar = _bar(len(specs), progress)

@@ -18,7 +18,7 @@ from .. import folders, ssp
 from ..design import TABLE_KEYS as DESIGN_KEYS, WHOLE_RUN_TABLE_KEYS, table_entries
 from ..errors import Interrupted, OutputError, SimulationError
 from ..parameters import parse_value
-from ..runner import DEFAULT_ROTOR
+from ..runner import DEFAULT_MOORING, DEFAULT_ROTOR
 from ..ump import SUMMARY_COLUMNS
 from .files import CASE_FILE, OLD_PREFIX, TMP_PREFIX, _cannot_write
 from .signals import WRITE_ERRNOS, _INTERRUPTED
@@ -29,8 +29,8 @@ from .table import STATS, UNFINISHED
 # what identifies a case (case.json's "settings"); a record from before --rotor and --start
 # were sweep options has neither and was run with the paper's rotor from the paper's start
 SETTINGS = ("case", "sets", "values", "stop_time", "step", "algorithm", "output_interval", "rotor", "start",
-            "settle")
-LEGACY_SETTINGS = {"rotor": DEFAULT_ROTOR, "start": "paper", "settle": None}
+            "settle", "mooring")
+LEGACY_SETTINGS = {"rotor": DEFAULT_ROTOR, "start": "paper", "settle": None, "mooring": DEFAULT_MOORING}
 
 
 def _settings(spec: dict) -> dict:
@@ -126,7 +126,8 @@ def run_one(spec: dict) -> dict:
     """Run one case and return its table row; never raises (but KeyboardInterrupt in this
     process). spec (make_specs): name, out (the case folder), case, sets (base overrides and the
     swept values as name=value), values, stop_time, step, algorithm, output_interval, plots,
-    rotor, start and settle (as `run --rotor/--start/--settle`; default paper, None); sweep_id, started and resume (optional: see _standing_record). The case runs into
+    rotor, start, settle and mooring (as `run --rotor/--start/--settle/--mooring`; default paper, paper,
+    None, single); sweep_id, started and resume (optional: see _standing_record). The case runs into
     OUT/.tmp-<name>~<sweep_id>~<pid> and is moved into place whole, with its case.json (and
     error.txt on an unexpected error)."""
     return _run_task(spec)["row"]
@@ -171,15 +172,16 @@ def _run_into(spec: dict, tmp: Path, attempt: int) -> dict:
     """Run the case into the folder tmp and write its case.json there; returns its row. An
     OSError writing the folder (WRITE_ERRNOS) is raised, not recorded."""
     from .. import fmu
-    from ..runner import rotor_system, run_case
+    from ..runner import run_case, system_folder
     wall = time.perf_counter()
     summary, error = None, ""
-    rotor = spec.get("rotor", DEFAULT_ROTOR)
+    rotor, mooring = spec.get("rotor", DEFAULT_ROTOR), spec.get("mooring", DEFAULT_MOORING)
     try:
         summary = run_case(case=spec["case"], sets=spec["sets"], stop_time=spec["stop_time"], step=spec["step"],
                            algorithm=spec["algorithm"], out=tmp, output_interval=spec["output_interval"],
                            plots=spec["plots"], progress=False, overwrite=True, start=spec.get("start", "paper"),
-                           settle=spec.get("settle"), system_path=None if rotor == DEFAULT_ROTOR else rotor_system(rotor))
+                           settle=spec.get("settle"), system_path=None if (rotor, mooring) == (DEFAULT_ROTOR, DEFAULT_MOORING)
+                           else system_folder(rotor, mooring))
     except Interrupted:                 # Ctrl-C between two steps of the case (umpcosim.interrupt)
         _INTERRUPTED.set()
         raise KeyboardInterrupt from None

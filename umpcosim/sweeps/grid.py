@@ -62,16 +62,17 @@ def label(values: dict[str, str]) -> str:
 
 def validate(grid, case: str = DEFAULT_CASE, sets: list[str] | None = None, stop_time: float | None = None,
              step: float | None = None, output_interval: float | None = None, rotor: str = DEFAULT_ROTOR,
-             start: str = "paper", settle: float | None = None) -> None:
+             start: str = "paper", settle: float | None = None, mooring: str = "single") -> None:
     """Refuse, before anything runs, what `umpcosim run` would refuse in any case of the grid:
-    the rotor, the base case, the names and every value of --set and --grid (typed and
+    the rotor and the mooring, the base case, the names and every value of --set and --grid (typed and
     range-checked by the declarations of the rotor's system) and the time options (runner.plan);
     for --start equilibrium, what runner.check_start refuses (an initial pose set or swept, a
     rotor without an equilibrium); a --settle outside the run. SimulationError with one line. Whether each case has an
     equilibrium is found when it runs (a case without one fails alone)."""
     from ..parameters import same_value, targets
-    from ..runner import check_settle, check_start, plan, rotor_system
-    system, _params, time_grid = plan(case, sets, stop_time, step, output_interval, system_path=rotor_system(rotor))
+    from ..runner import check_settle, check_start, plan, system_folder
+    system, _params, time_grid = plan(case, sets, stop_time, step, output_interval,
+                                      system_path=system_folder(rotor, mooring))
     check_settle(time_grid, start, settle)
     owner: dict[tuple[str, str], str] = {}          # (instance, variable) -> the --set or --grid that sets it
     for item in sets or []:
