@@ -4,6 +4,8 @@ import zipfile
 import xml.etree.ElementTree as ET
 
 import pytest
+
+from umpcosim import ssp
 from fmpy.validation import validate_fmu
 
 from umpcosim.build import SCRIPTS
@@ -188,7 +190,7 @@ def test_every_unit_means_what_its_name_says(built, model):
     assert used == set(names)
 
 
-@pytest.mark.parametrize("variant", ["ssp", "variants/turbine"])
+@pytest.mark.parametrize("variant", ["ssp", *(f"variants/{name}" for name in ssp.VARIANTS)])
 def test_ssd_connectors_match_the_fmus_they_stand_for(built, variant):
     """Each component's connectors in the shipped SSD (and its variant) are the variables of the
     FMU it names, one for one: kind = causality, the type element = the variable's type, the same
@@ -199,7 +201,7 @@ def test_ssd_connectors_match_the_fmus_they_stand_for(built, variant):
           "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"}
     root = ET.parse(folder / "SystemStructure.ssd").getroot()
     components = root.findall(".//ssd:Component", ns)
-    assert len(components) == 3
+    assert [c.get("name") for c in components] == list(ssp.instances(None if variant == "ssp" else variant.split("/")[1]))
     for comp in components:
         model = comp.get("source").removeprefix("resources/").removesuffix(".fmu")
         with zipfile.ZipFile(built[model]) as z:
