@@ -12,13 +12,14 @@ from umpcosim.cli import main
 
 
 
-@pytest.mark.parametrize("rotor", ["paper", "turbine"])
-def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path, rotor):
+@pytest.mark.parametrize("rotor, mooring", [("paper", "single"), ("turbine", "single"), ("paper", "bridle")])
+def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path, rotor, mooring):
     """The paper's rotor and the turbine (whose speed and energy are in its FMU state, and whose
-    system, the SSD variant, is in the run's settings)."""
+    system, the SSD variant, is in the run's settings), and a bridle (two Cable instances' states,
+    each line's design totals)."""
     out = tmp_path / "run"
     assert main(["run", "--stop-time", "30", "--checkpoint-every", "7", "--out", str(out), "--no-plots",
-                 "--rotor", rotor]) == 0
+                 "--rotor", rotor, "--mooring", mooring]) == 0
     full = (out / "results.csv").read_bytes()
     summary = json.loads((out / "summary.json").read_text())
     # pretend the run died after its last checkpoint (t = 28 s): resume rewinds and redoes the rest
@@ -31,6 +32,8 @@ def test_resume_from_the_last_checkpoint_repeats_the_run_exactly(tmp_path, rotor
     # the totals of the rows before the checkpoint too (the window, 15-30 s, and the whole run)
     assert resumed["design"] == summary["design"] and resumed["design"]["window_s"] == [15.0, 30.0]
     assert resumed["design_whole_run"] == summary["design_whole_run"]
+    assert resumed.get("design_lines") == summary.get("design_lines") and \
+        (mooring == "single") == ("design_lines" not in summary)
 
 
 
