@@ -7,7 +7,7 @@ build/variants/turbine.ssp (the turbine variant of the system). The same as
 `umpcosim build --out build`; the build code is `umpcosim/build.py`, so that an installed
 package builds its FMUs too (`umpcosim build` without --out builds into the user cache).
 `--ssp-only` regenerates ssp/SystemStructure.ssd, ssp/parameters/*.ssv, ssp/variants/ and docs/fmus/*.md from
-the variable declarations (umpcosim/physics/interface.py).
+the variable declarations (umpcosim/packed/interface.py).
 """
 import sys
 from pathlib import Path

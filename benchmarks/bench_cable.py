@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 spec = importlib.util.spec_from_file_location("umpcosim_test_moordyn", ROOT / "tests" / "test_moordyn.py")

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_floor.py [--stop-time 600] [--repeat 2]
 
-The floor: three pythonfmu FMUs built from our own declarations (umpcosim/physics/interface.py:
+The floor: three pythonfmu FMUs built from our own declarations (umpcosim/packed/interface.py:
 the same variables, names, causalities and model structure as Platform, Cable and Rotor), whose
 slaves do nothing (doStep returns at once, getReal and setReal read and write a list), run by
 the same master (umpcosim.master.Simulation, the same SSD and connections, Gauss-Seidel at
@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from umpcosim import build, master  # noqa: E402
-from umpcosim.physics import interface  # noqa: E402
+from umpcosim.packed import interface  # noqa: E402
 from umpcosim.runner import SSP_DIR, ensure_built  # noqa: E402
 
 NOOP = '''

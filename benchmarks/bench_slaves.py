@@ -31,7 +31,7 @@ from umpcosim.ump import WIRING  # noqa: E402
 
 
 def slave_class(model: str):
-    from umpcosim.physics.interface import DECLARATIONS
+    from umpcosim.packed.interface import DECLARATIONS
     spec = importlib.util.spec_from_file_location(f"_bench_{model}", ROOT / "fmu_src" / DECLARATIONS[model].script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -57,7 +57,7 @@ def main():
     args = ap.parse_args()
     system = ssp.read_ssd(SSP_DIR)
     params = distribute(system, case_parameters("paper_n1000_u0514"), "paper_n1000_u0514")
-    from umpcosim.physics import interface
+    from umpcosim.packed import interface
     best = None
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeat):

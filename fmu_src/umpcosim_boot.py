@@ -2,7 +2,7 @@
 
 `python build_fmu.py` packs this file into each FMU as resources/<module>.py, under a module
 name unique to the FMU and its build (resources/slavemodule.txt names it), beside the FMU's
-script (resources/umpcosim_<model>.py) and the kernels (resources/umpcosim_physics/).
+script (resources/umpcosim_<model>.py) and the kernels (resources/umpcosim_packed/).
 
 pythonfmu's binary (0.7), for every instance it creates: puts the resources folder at the
 front of sys.path, imports the slave module (run once, at the first instance), then reads the
@@ -14,7 +14,7 @@ sys.path again and gives the namespace its reference back: nothing is executed o
 instance, and findClass keeps as little as it can (_Found).
 
 The import, before anything else:
-  1. checks the Python (the minor version the FMU was built with, umpcosim_physics/ENVIRONMENT)
+  1. checks the Python (the minor version the FMU was built with, umpcosim_packed/ENVIRONMENT)
      and, where UMPCOSIM_FMU_PYTHON names a Python executable other than the one running, adds
      that Python's package folders after the running one's (in a host that is not Python the
      FMU's binary, umpcosim/fmi2guard.c, has already started that Python itself);
@@ -39,10 +39,10 @@ if "Slave" not in globals():         # the import: everything happens here, once
             return str(self)
 
     def _record(here: str) -> tuple[str | None, list[tuple[str, str, str]]]:
-        """umpcosim_physics/ENVIRONMENT: the Python version, and (module, kind, bound) of each requirement."""
+        """umpcosim_packed/ENVIRONMENT: the Python version, and (module, kind, bound) of each requirement."""
         import os
         version, needs = None, []
-        with open(os.path.join(here, "umpcosim_physics", "ENVIRONMENT"), encoding="utf-8") as fh:
+        with open(os.path.join(here, "umpcosim_packed", "ENVIRONMENT"), encoding="utf-8") as fh:
             for line in fh:
                 key, _, value = line.strip().partition(" ")
                 if key == "python":
@@ -116,7 +116,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
         here = _RESOURCES
         import importlib.util
         import os
-        packed = os.path.join(here, "umpcosim_physics")
+        packed = os.path.join(here, "umpcosim_packed")
         with open(os.path.join(packed, "BUILD_ID"), encoding="utf-8") as fh:
             build_id = fh.read().strip()                 # "<Model>_<digest>"
         model = build_id.partition("_")[0]
@@ -140,17 +140,17 @@ if "Slave" not in globals():         # the import: everything happens here, once
             return module
 
         try:
-            physics = load("_umpcosim_physics_" + build_id, os.path.join(packed, "__init__.py"), [packed])
-            for kernel in ("interface", "datafile", "fmi", "slave"):   # everything, while the files exist
-                physics.load(kernel)
+            pack = load("_umpcosim_packed_" + build_id, os.path.join(packed, "__init__.py"), [packed])
+            for name in ("interface", "datafile", "fmi", "slave"):     # everything, while the files exist
+                pack.load(name)
         except ImportError as e:
             if isinstance(e, _SetupError) or not e.name or e.name.startswith("_umpcosim"):
                 raise
             first = (str(e).strip().splitlines() or [""])[0]
             raise _SetupError(f"{model}.fmu cannot import {e.name} in the {_where()}: {first}") from None
-        physics.slave.STARTUP_WARNINGS[:] = warnings
+        pack.slave.STARTUP_WARNINGS[:] = warnings
         script = load(f"_umpcosim_{model.lower()}_{build_id.partition('_')[2]}",
-                      os.path.join(here, f"umpcosim_{model.lower()}.py"), physics=physics)
+                      os.path.join(here, f"umpcosim_{model.lower()}.py"), packed=pack)
         return getattr(script, model)
 
     def _off_sys_path() -> None:
@@ -183,7 +183,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
         chunks": an abort after all work is done, upstream PythonFMU issue 228). With one more
         reference the exit handler only drops the count to 1 and the destructor releases the
         state, as the library intends. The shared_ptr's offset in the binary is recorded at
-        build time (umpcosim_physics/PYSTATE); every value is checked before it is touched."""
+        build time (umpcosim_packed/PYSTATE); every value is checked before it is touched."""
         import os
         if _PYSTATE_OFFSET is None or not os.path.exists("/proc/self/maps"):
             return

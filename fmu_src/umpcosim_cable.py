@@ -1,4 +1,4 @@
-"""Cable.fmu: the lumped-mass mooring line (kernel: umpcosim/physics/cable.py).
+"""Cable.fmu: the lumped-mass mooring line (kernel: umpcosim/packed/physics/cable.py).
 
 Inputs are the fairlead position, velocity and acceleration (inertial); within a step the
 fairlead moves as position + velocity*tau + acceleration*tau^2/2. Outputs are the force of the
@@ -6,22 +6,22 @@ line on the platform at the fairlead (direct feedthrough of the fairlead positio
 over the last step, the top tension, the anchor force, the top-node mass the platform must
 carry (eq. 14) and the line shape at 21 stations. The line starts at rest, straight from the
 fairlead to the anchor, or with static_start in its static shape for the initial fairlead
-(umpcosim/physics/statics.py; a fairlead without one is refused at initialisation).
-The line's properties come from its line_type (umpcosim/physics/line_types.py): the paper's
+(umpcosim/packed/physics/statics.py; a fairlead without one is refused at initialisation).
+The line's properties come from its line_type (umpcosim/packed/physics/line_types.py): the paper's
 line as declared, or a material of MoorPy's database at nominal_diameter, logged at
 initialisation; a parameter that contradicts the line type is refused there.
 """
-if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
-    import umpcosim.physics as physics
+if "packed" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed package
+    import umpcosim.packed as packed
 import math
 
 import numpy as np
 
-_cable = physics.load("cable")
-_fmi = physics.load("fmi")
-_interface = physics.load("interface")
-_line_types = physics.load("line_types")
-_slave = physics.load("slave")
+_cable = packed.load("physics.cable")
+_fmi = packed.load("fmi")
+_interface = packed.load("interface")
+_line_types = packed.load("physics.line_types")
+_slave = packed.load("slave")
 
 
 class Cable(_slave.ComponentSlave, component="Cable"):
@@ -50,7 +50,7 @@ class Cable(_slave.ComponentSlave, component="Cable"):
         key = (tuple(sorted(self._model_params.items())), tuple(top.tolist()))
         cached = getattr(self, "_static_cache", None)
         if cached is None or cached[0] != key:
-            statics = physics.load("statics")           # imported only when asked for (scipy's solvers)
+            statics = packed.load("physics.statics")           # imported only when asked for (scipy's solvers)
             cached = self._static_cache = (key, statics.static_shape(model, top)[0])
         return cached[1].copy()
 

@@ -1,4 +1,4 @@
-"""Platform.fmu: the 6-DOF moored platform body (kernel: umpcosim/physics/platform.py).
+"""Platform.fmu: the 6-DOF moored platform body (kernel: umpcosim/packed/physics/platform.py).
 
 Inputs are the cable force at each mooring group's attachment point (cable_force, cable_force2,
 ...) and the rotor force and moment at the hub, all inertial, held over each step; outputs are the
@@ -6,13 +6,13 @@ pose of the CB and the kinematics the cables and the rotor need, including each 
 point's acceleration under the loads of the last step. No direct feedthrough: every output is a
 function of the state (and the loads it last stepped with).
 """
-if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
-    import umpcosim.physics as physics
+if "packed" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed package
+    import umpcosim.packed as packed
 import numpy as np
 
-_platform = physics.load("platform")
-_slave = physics.load("slave")
-_interface = physics.load("interface")
+_platform = packed.load("physics.platform")
+_slave = packed.load("slave")
+_interface = packed.load("interface")
 _ATTACHMENTS = _interface.ATTACHMENTS
 # the load vectors, in the order of the kernel's loads (and of the inputs' declaration)
 _LOADS = ("cable_force", "rotor_force", "rotor_moment",

@@ -1,4 +1,4 @@
-"""Rotor.fmu: periodic rotor thrust and torque (kernel: umpcosim/physics/rotor.py).
+"""Rotor.fmu: periodic rotor thrust and torque (kernel: umpcosim/packed/physics/rotor.py).
 
 Inputs are the shaft axis, the hub velocity and the platform's angular velocity (inertial; the
 last turns the shaft axis over the coming step for the predicted moment); outputs the force and
@@ -7,13 +7,13 @@ distance the water has travelled past the rotor, which sets the ripple phase, an
 platform's angular velocity and the hub velocity at the last step's start (their changes predict
 the shaft's turning and, with relative_inflow, the inflow's change over the coming step).
 """
-if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
-    import umpcosim.physics as physics
+if "packed" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed package
+    import umpcosim.packed as packed
 import numpy as np
 
-_rotor = physics.load("rotor")
-_interface = physics.load("interface")
-_slave = physics.load("slave")
+_rotor = packed.load("physics.rotor")
+_interface = packed.load("interface")
+_slave = packed.load("slave")
 
 # The state is one array, rotor.advance_kernel's: [travel, force_mean (3), moment_mean (3),
 # force_next (3), moment_next (3), |axis|, angular_velocity (3), hub_velocity (3)]

@@ -1,4 +1,4 @@
-"""Turbine.fmu: the physical current turbine (kernel: umpcosim/physics/turbine.py).
+"""Turbine.fmu: the physical current turbine (kernel: umpcosim/packed/physics/turbine.py).
 
 Rotor.fmu's inputs and load outputs (the shaft axis, the hub velocity and the platform's angular
 velocity in; the force and moment on the platform at the hub, their step means, thrust, torque,
@@ -8,13 +8,13 @@ rotor speed and the energy, and one array (turbine.X_LOADS, X_RATE, X_HUB): the 
 and the platform's angular velocity and the hub velocity at the last step's start (their changes
 predict the shaft's turning and the inflow's change over the coming step).
 """
-if "physics" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed kernels
-    import umpcosim.physics as physics
+if "packed" not in globals():  # in an FMU its bootstrap (umpcosim_boot.py) has given the packed package
+    import umpcosim.packed as packed
 import numpy as np
 
-_turbine = physics.load("turbine")
-_interface = physics.load("interface")
-_slave = physics.load("slave")
+_turbine = packed.load("physics.turbine")
+_interface = packed.load("interface")
+_slave = packed.load("slave")
 
 
 class Turbine(_slave.ComponentSlave, component="Turbine"):

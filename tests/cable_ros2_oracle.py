@@ -1,4 +1,4 @@
-"""The cable's ROS2 step in NumPy and SciPy: the oracle the compiled step (umpcosim/physics/cable_ros2.py)
+"""The cable's ROS2 step in NumPy and SciPy: the oracle the compiled step (umpcosim/packed/physics/cable_ros2.py)
 is tested against (tests/test_cable_kernel.py); not used by the package.
 
 Nothing here comes from the package (tests/test_oracles_independent.py fails if it imports

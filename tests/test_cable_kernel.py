@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import cable_ros2_oracle as oracle
-from umpcosim.physics import interface
-from umpcosim.physics.cable import CableDivergence, CableModel
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import CableDivergence, CableModel
 
 
 def model(**over):
@@ -358,7 +358,7 @@ def test_compiled_step_equals_numpy_step(case):
     """cable_ros2.step (compiled, block-tridiagonal elimination) and the oracle's step
     (tests/cable_ros2_oracle.py: NumPy, SciPy's banded LU, its own force law) are the same ROS2
     step: new state, top-node impulse and error estimate agree to rounding."""
-    from umpcosim.physics import cable_ros2
+    from umpcosim.packed.physics import cable_ros2
     # the seabed 2 m above the anchor, so that the straight line digs in: a state for the contact
     # branch, from a parameter set from_parameters refuses (anchor below the seabed); the
     # added-mass coefficients and the tangential drag away from their defaults
@@ -379,7 +379,7 @@ def test_compiled_step_equals_numpy_step(case):
 def test_compiled_advance_equals_plain_python():
     """Without numba the kernel runs as plain Python: the same numbers (checked on the
     uncompiled advance loop over one snap-taut macro step with rejected internal steps)."""
-    from umpcosim.physics import cable_ros2
+    from umpcosim.packed.physics import cable_ros2
     if not hasattr(cable_ros2.advance, "py_func"):
         pytest.skip("numba is not installed: the kernel already runs as plain Python")
     m = model(tolerance=1.0)

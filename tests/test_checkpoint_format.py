@@ -11,7 +11,7 @@ import pytest
 from umpcosim.cli import main
 from umpcosim.fmu import FMICallException, FmuInstance
 from umpcosim.master import CHECKPOINT_MAGIC, CHECKPOINT_VERSION, SimulationError, load_checkpoint, save_checkpoint
-from umpcosim.physics import datafile
+from umpcosim.packed import datafile
 
 STATE_MAGIC, STATE_VERSION = b"UMPSTATE", 1
 

@@ -238,8 +238,8 @@ def test_a_table_that_is_not_a_small_regular_file_is_refused_before_the_run(tmp_
 def test_a_buoyancy_too_small_for_the_line_is_said_so(tmp_path, capsys, command):
     """`modes --set platform.net_buoyancy=0.5`: the platform holds up 4 cm of a 225 N line and
     would sink onto the seabed; said so, and what works (not 'input fairlead.y ... at initialisation')."""
-    from umpcosim.physics.cable import CableModel
-    from umpcosim.physics.interface import COMPONENTS, parameters
+    from umpcosim.packed.physics.cable import CableModel
+    from umpcosim.packed.interface import COMPONENTS, parameters
     cable = CableModel.from_parameters(parameters(COMPONENTS["Cable"]))
     held, weight = 0.5 / cable.wet_weight, cable.wet_weight * cable.n * cable.l0
     code = main([*command, "--set", "platform.net_buoyancy=0.5", "--out", str(tmp_path / "m")])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from umpcosim import build
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = tuple(build.SCRIPTS)

@@ -8,7 +8,7 @@ import pytest
 from umpcosim import design
 from umpcosim.cli import main
 from umpcosim.master import SimulationError
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 from umpcosim.sweep import DESIGN_COLUMNS, parse_grid, read_table, run_sweep
 
 NOT_FLOATS = ("window_s", "window_rule", "snap_events", "snap_load_max_N", "power_mean_W", "energy_J", "fatigue", "line")

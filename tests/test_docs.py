@@ -123,7 +123,7 @@ def _fmu_pages(build_fmu, tmp_path) -> dict[str, str]:
 
 def _kernel_docstrings() -> dict[str, str]:
     import importlib
-    return {k: importlib.import_module(f"umpcosim.physics.{k}").__doc__ or "" for k in KERNELS}
+    return {k: importlib.import_module(f"umpcosim.packed.physics.{k}").__doc__ or "" for k in KERNELS}
 
 
 def _section_citations(text: str, here: Path) -> list[tuple[str, str, str]]:
@@ -225,7 +225,7 @@ def test_no_internal_notes_are_cited():
     this = Path(__file__).resolve()
     offenders = [_rel(p) for p in MARKDOWN + SOURCES
                  if p.resolve() != this and NOTE_NAMES.search(p.read_text(encoding="utf-8"))]
-    offenders += [f"umpcosim/physics/{k}.py docstring" for k, doc in _kernel_docstrings().items()
+    offenders += [f"umpcosim/packed/physics/{k}.py docstring" for k, doc in _kernel_docstrings().items()
                   if NOTE_NAMES.search(doc)]
     assert not offenders, f"cite notes that are not in the repository: {offenders}"
 

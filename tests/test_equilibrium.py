@@ -4,9 +4,9 @@ import pytest
 
 from umpcosim import equilibrium, modes
 from umpcosim.errors import SimulationError
-from umpcosim.physics import interface
-from umpcosim.physics.cable import CableModel
-from umpcosim.physics.statics import StaticsError, node_residual, static_shape
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import CableModel
+from umpcosim.packed.physics.statics import StaticsError, node_residual, static_shape
 
 
 def cable(**changes):

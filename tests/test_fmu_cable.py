@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from umpcosim.fmu import FMICallException, FmuInstance
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 pytestmark = pytest.mark.fmu
 ANCHOR = {"anchor.x": 0.0, "anchor.y": -33.5, "anchor.z": 0.0}
@@ -157,7 +157,7 @@ def _run_without_scipy(mode, what, path, workdir):
 def test_runs_without_scipy(built, tmp_path, what):
     """Cable.fmu (and the default run's whole system, Cable.fmu with the others, through the
     master) run in a Python where every import of scipy fails; scipy is needed only by the static
-    start (umpcosim/physics/statics.py). The only module that asks for scipy at all is numba's own,
+    start (umpcosim/packed/physics/statics.py). The only module that asks for scipy at all is numba's own,
     which takes it when it is there, for BLAS, and does without it (docs/speed.md); the results are
     the same bit for bit as with scipy."""
     path = built["Cable"] if what == "cable" else built["ssp"]

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 from umpcosim.fmu import FMICallException, FmuInstance
 
@@ -78,7 +78,7 @@ def test_a_refused_step_leaves_the_state_as_it_was(built):
 def _hostile_tables(tmp_path):
     """(file, what the refusal says) for files no table reader may read whole or quote."""
     import os
-    from umpcosim.physics.rotor import MAX_TABLE_BYTES
+    from umpcosim.packed.physics.rotor import MAX_TABLE_BYTES
     secret = tmp_path / "secret.csv"
     secret.write_text("time,thrust,torque\n0,1,2\nroot:x:0:0:SECRET-LINE:/root:/bin/bash\n")
     big = tmp_path / "big.csv"
@@ -92,8 +92,8 @@ def _hostile_tables(tmp_path):
 
 @pytest.mark.parametrize("reader, name", [("force", "force_table"), ("coefficient", "coefficient_table")])
 def test_table_files_must_be_regular_and_small_and_are_never_quoted(tmp_path, reader, name):
-    from umpcosim.physics.rotor import RotorError, read_force_table
-    from umpcosim.physics.turbine import read_coefficient_table
+    from umpcosim.packed.physics.rotor import RotorError, read_force_table
+    from umpcosim.packed.physics.turbine import read_coefficient_table
     read = read_force_table if reader == "force" else read_coefficient_table
     for path, problem in _hostile_tables(tmp_path):
         with pytest.raises(RotorError) as err:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from umpcosim.fmu import FmuInstance
-from umpcosim.physics import interface, platform
+from umpcosim.packed import interface
+from umpcosim.packed.physics import platform
 
 pytestmark = pytest.mark.fmu
 P = interface.parameters(interface.PLATFORM)

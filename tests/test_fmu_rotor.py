@@ -52,8 +52,8 @@ def test_the_loads_turn_with_the_platform_within_and_across_steps():
     the step are along the axis at its start and average the loads at the inflow along the axis
     at its start and end; those of the next step are along the axis one step ahead and average
     the loads at one and two steps ahead. Without turning, both are the loads at the start."""
-    from umpcosim.physics import interface
-    from umpcosim.physics.rotor import RotorModel
+    from umpcosim.packed import interface
+    from umpcosim.packed.physics.rotor import RotorModel
     p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0)
     m = RotorModel.from_parameters(p)
     axis, omega, h = np.array([1.0, 0.0, 0.0]), np.array([0.0, 3.0, 0.0]), 0.05    # spin about Y
@@ -113,8 +113,8 @@ def test_the_predicted_axis_follows_an_accelerating_turn():
     at a changing rate: about a fixed axis at w(t) = w0 + a t the shaft has turned by w0 h + a h^2/2
     and 2 w0 h + 2 a h^2 (exactly, the rotation vector being w tau + dw/dt tau^2 / 2); without it,
     by w0 h and 2 w0 h, off by a h^2 / 2."""
-    from umpcosim.physics import interface
-    from umpcosim.physics.rotor import RotorModel
+    from umpcosim.packed import interface
+    from umpcosim.packed.physics.rotor import RotorModel
     p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0)
     m = RotorModel.from_parameters(p)
     axis, h, w0, a = np.array([1.0, 0.0, 0.0]), 0.05, 0.4, 6.0           # a turn about +Y
@@ -139,8 +139,8 @@ def test_with_relative_inflow_the_inflow_follows_an_accelerating_hub():
     means over this step and the next are the trapezoids of the loads at v0, v0 + a h and
     v0 + 2 a h exactly; held (no previous hub velocity), they are off. Without relative_inflow
     the hub's motion changes nothing."""
-    from umpcosim.physics import interface
-    from umpcosim.physics.rotor import RotorModel
+    from umpcosim.packed import interface
+    from umpcosim.packed.physics.rotor import RotorModel
     p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0, relative_inflow=True)
     m = RotorModel.from_parameters(p)
     axis, h, v0, a = np.array([1.0, 0.0, 0.0]), 0.05, 0.08, 1.5          # a hub surging downstream
@@ -193,8 +193,8 @@ def test_thrust_along_current_stays_along_x_while_the_shaft_turns():
     """Under thrust_along_current the shaft's predicted turning changes neither the thrust's
     direction (+X) nor its size (the inflow is along +X): the next step's mean force is the
     full 181 N along +X, its moment 148 N.m about the turned axis."""
-    from umpcosim.physics import interface
-    from umpcosim.physics.rotor import RotorModel
+    from umpcosim.packed import interface
+    from umpcosim.packed.physics.rotor import RotorModel
     p = dict(interface.parameters(interface.ROTOR), thrust_ripple=0.0, torque_ripple=0.0, thrust_along_current=True)
     m = RotorModel.from_parameters(p)
     h = 0.05
@@ -223,8 +223,8 @@ def test_ripple_ramp_is_the_quintic_smoothstep(built):
 
 
 def test_ripple_ramp_with_a_force_table_is_refused(tmp_path):
-    from umpcosim.physics import interface
-    from umpcosim.physics.rotor import RotorError, RotorModel
+    from umpcosim.packed import interface
+    from umpcosim.packed.physics.rotor import RotorError, RotorModel
     path = tmp_path / "t.csv"
     path.write_text("0,180,150\n1,190,140\n")
     p = dict(interface.parameters(interface.ROTOR), force_table=str(path), ripple_ramp=10.0)

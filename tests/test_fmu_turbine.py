@@ -7,7 +7,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 
 from umpcosim.fmu import FMICallException, FmuInstance
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 pytestmark = pytest.mark.fmu
 
@@ -147,7 +147,7 @@ def test_the_loads_turn_with_the_shaft_within_and_across_steps(built):
     3h, their magnitudes those of the speed ODE at the inflow U cos(3t) within 1e-4 (the kernel's
     test measures 3e-5); the first step's mean with the inflow of its start alone, as the turbine
     took it, is 5e-3 below."""
-    from umpcosim.physics.turbine import TurbineModel
+    from umpcosim.packed.physics.turbine import TurbineModel
     model = TurbineModel.from_parameters(dict(P, initial_rotor_speed=2.0))
     w = 3.0
     inflow = lambda t: U * math.cos(w * t)          # noqa: E731
@@ -196,7 +196,7 @@ def test_a_shaft_along_the_current_is_unchanged_bit_for_bit(built):
     """The shaft along the current, hub moving: the platform rolling (turning about the shaft)
     changes no output at all, bit for bit over 40 steps, and each step's means are the kernel's
     integration at the inflow of the step's start (TurbineModel.integrate), bit for bit."""
-    from umpcosim.physics.turbine import TurbineModel
+    from umpcosim.packed.physics.turbine import TurbineModel
     model = TurbineModel.from_parameters(P)
     hub = {"hub_velocity.x": -0.05, "hub_velocity.y": 0.02}
     names = [v.name for v in read_model_description(str(built["Turbine"])).modelVariables if v.causality == "output"]

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from oracles import euler_rate_matrix, rotation, skew as oracle_skew
-from umpcosim.physics.frames import cross, rotation_matrix, skew
+from umpcosim.packed.physics.frames import cross, rotation_matrix, skew
 
 
 @pytest.mark.parametrize("angles", [(0.1, -0.4, 0.2), (-0.3, 2.0, -0.5), (0.0, 0.0, 0.0)])

@@ -131,7 +131,7 @@ def strategies(model: str, path: str, folder: Path):
     from fmpy import read_model_description
     from hypothesis import strategies as st
 
-    from umpcosim.physics.interface import COMPONENTS
+    from umpcosim.packed.interface import COMPONENTS
     declared = {v.name: v for v in COMPONENTS[model]}
     in_fmu = {v.name for v in read_model_description(path).modelVariables}
     variables = [declared[n] for n in declared if n in in_fmu]

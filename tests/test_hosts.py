@@ -27,7 +27,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from umpcosim import ssp
 from umpcosim.build import SCRIPTS
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 pytestmark = pytest.mark.fmu
 

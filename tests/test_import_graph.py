@@ -8,7 +8,8 @@ umpcosim/sweeps/__init__.py first). A module named by a string (importlib.import
 not seen. The strongly connected components come from SciPy's csgraph; any with more than one
 module, or a module importing itself, is a cycle.
 
-The layers that result, each importing only from those before it: physics; errors, paths, ssp,
+The layers that result, each importing only from those before it: packed (what each FMU packs:
+the physics kernels below the declarations, the adapter, the state format); errors, paths, ssp,
 recording, design, wiring (what a system asks of the master), folders, fmu, plots; ump (this
 package's Wiring); master (its default Wiring is ump's); parameters (cases and --set values),
 estimate (a run's cost); reference, then equilibrium, then modes; build; runner (the run,
@@ -132,12 +133,17 @@ def test_a_cycle_through_a_lazy_import_is_found(tmp_path):
     assert cycles(graph) == [["umpcosim.a", "umpcosim.sub.b"], ["umpcosim.d"]]
 
 
-def test_the_physics_kernels_import_nothing_of_the_package_beyond_them():
-    """umpcosim.physics is packed into every FMU alone (umpcosim.build): it may not import the rest."""
+def test_what_each_fmu_packs_imports_nothing_of_the_package_beyond_it():
+    """umpcosim.packed is packed into every FMU alone (umpcosim.build): it may not import the rest;
+    and its physics kernels import of it only the declarations (interface), never the adapter."""
     graph = import_graph(ROOT / "umpcosim")
-    outside = {a: sorted(b for b in edges if not b.startswith("umpcosim.physics") and b != "umpcosim")
-               for a, edges in graph.items() if a.startswith("umpcosim.physics")}
+    outside = {a: sorted(b for b in edges if not b.startswith("umpcosim.packed") and b != "umpcosim")
+               for a, edges in graph.items() if a.startswith("umpcosim.packed")}
     assert not {a: b for a, b in outside.items() if b}, outside
+    kernels = {a: sorted(b for b in edges if b.startswith("umpcosim.packed.") and not b.startswith(
+        ("umpcosim.packed.physics", "umpcosim.packed.interface", "umpcosim.packed.input_starts")))
+        for a, edges in graph.items() if a.startswith("umpcosim.packed.physics")}
+    assert not {a: b for a, b in kernels.items() if b}, kernels
 
 
 def test_every_package_of_the_source_is_in_the_wheel():

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from oracles import newton_euler_at_rest_residual
-from umpcosim.physics import interface
-from umpcosim.physics.cable import EPS_MAX, CableDivergence, CableModel
-from umpcosim.physics.platform import PlatformError, PlatformModel
-from umpcosim.physics.rotor import AXIS_TOLERANCE, RotorError, RotorModel
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import EPS_MAX, CableDivergence, CableModel
+from umpcosim.packed.physics.platform import PlatformError, PlatformModel
+from umpcosim.packed.physics.rotor import AXIS_TOLERANCE, RotorError, RotorModel
 
 CABLE = interface.parameters(interface.CABLE)
 PLATFORM = interface.parameters(interface.PLATFORM)

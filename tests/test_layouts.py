@@ -15,7 +15,7 @@ import pytest
 from umpcosim import design, equilibrium, modes, moorings, ssp
 from umpcosim.cli import main
 from umpcosim.parameters import parameter_values
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 from umpcosim.runner import default_out, plan, system_folder
 from umpcosim.ump import mooring_lines, summary_columns, unrecorded, wiring
 

@@ -1,4 +1,4 @@
-"""Line types (umpcosim/physics/line_types.py): every material of MoorPy's line property database
+"""Line types (umpcosim/packed/physics/line_types.py): every material of MoorPy's line property database
 against MoorPy's own getLineProps at several diameters, the paper's line as declared, each
 refusal in one line, and the kernels that build a line (CableModel, the single-process
 reference) seeing the catalogue's line."""
@@ -6,8 +6,9 @@ import math
 
 import pytest
 
-from umpcosim.physics import interface, line_types
-from umpcosim.physics.cable import CableModel
+from umpcosim.packed import interface
+from umpcosim.packed.physics import line_types
+from umpcosim.packed.physics.cable import CableModel
 
 helpers = pytest.importorskip("moorpy.helpers")
 

@@ -9,7 +9,7 @@ from umpcosim import ssp
 from fmpy.validation import validate_fmu
 
 from umpcosim.build import SCRIPTS
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 pytestmark = pytest.mark.fmu
 MODELS = list(SCRIPTS)
@@ -93,7 +93,7 @@ def test_angles_and_angular_rates_are_shown_in_degrees(built, model):
 def test_input_start_values_are_the_fmus_own(built, model):
     """Every input's start value in the model description is the value the FMU holds for it before
     anyone sets it (to the last bit: a host that reads the start values gets the FMU's), and the
-    declared one (umpcosim/physics/input_starts.py)."""
+    declared one (umpcosim/packed/input_starts.py)."""
     from fmpy import read_model_description
     from umpcosim.fmu import FmuInstance
     inputs = [v for v in read_model_description(str(built[model])).modelVariables if v.causality == "input"]

@@ -1,5 +1,5 @@
 """ModelStructure dependencies are exact: each input moves, between steps, exactly the outputs
-declared to depend on it (umpcosim/physics/interface.py, DEPENDENCIES), nothing else.
+declared to depend on it (umpcosim/packed/interface.py, DEPENDENCIES), nothing else.
 
 Each FMU steps a few times with generic, changing inputs (no component of a vector at zero, so no
 structural zero hides a dependency); then, between two steps, every input in turn is nudged and
@@ -12,7 +12,7 @@ import pytest
 from fmpy import read_model_description
 
 from umpcosim.fmu import FmuInstance
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 pytestmark = pytest.mark.fmu
 

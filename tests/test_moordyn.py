@@ -36,8 +36,9 @@ import pytest
 
 moordyn = pytest.importorskip("moordyn")
 
-from umpcosim.physics import interface, line_types  # noqa: E402
-from umpcosim.physics.cable import CableModel  # noqa: E402
+from umpcosim.packed import interface
+from umpcosim.packed.physics import line_types  # noqa: E402
+from umpcosim.packed.physics.cable import CableModel  # noqa: E402
 
 H = 0.05                                   # macro step (s)
 ANCHOR = np.array([0.0, -33.5, 0.0])

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from umpcosim import moordyn_file as mf
-from umpcosim.physics import interface
-from umpcosim.physics.cable import CableModel
-from umpcosim.physics.statics import static_shape
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import CableModel
+from umpcosim.packed.physics.statics import static_shape
 
 moordyn = pytest.importorskip("moordyn")
 pytest.importorskip("moorpy")
@@ -118,7 +118,7 @@ def test_a_fairlead_on_a_coupled_body_gives_the_platform_its_pose_and_the_attach
 
 def test_a_coupled_fairlead_is_placed_on_the_body_by_the_platform_initial_pose():
     """A Coupled point is where the fairlead is at t0: R^T (p - CB) in the body frame."""
-    from umpcosim.physics.frames import rotation_matrix
+    from umpcosim.packed.physics.frames import rotation_matrix
     platform = dict(interface.parameters(interface.PLATFORM))
     platform.update({"initial.x": 1.0, "initial.y": -13.0, "initial.z": 0.5, "initial.roll": 0.1,
                      "initial.yaw": -0.2, "initial.pitch": 0.05})
@@ -219,7 +219,7 @@ def test_the_commands_refuse_what_would_be_overwritten_or_misnamed(tmp_path):
 
 def test_a_catalogue_line_is_exported_with_the_properties_it_resolves_to(tmp_path):
     """cable.line_type: the file carries the catalogue's mass, volume-equivalent diameter, EA and
-    coefficients (umpcosim/physics/line_types.py), which MoorPy reads back as its own line type."""
+    coefficients (umpcosim/packed/physics/line_types.py), which MoorPy reads back as its own line type."""
     from moorpy import helpers
     path = exported(tmp_path, "--set", "cable.line_type=polyester", "--set", "cable.nominal_diameter=0.024",
                     "--set", "current_speed=0")

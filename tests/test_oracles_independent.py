@@ -48,7 +48,7 @@ def test_oracle_imports_nothing_from_the_package(name):
 
 
 def test_cable_oracle_reads_only_the_models_plain_data():
-    from umpcosim.physics.cable import CableModel
+    from umpcosim.packed.physics.cable import CableModel
     fields = {f.name for f in dataclasses.fields(CableModel)}
     tree = ast.parse((TESTS / "cable_ros2_oracle.py").read_text())
     used = {(node.lineno, node.attr) for node in ast.walk(tree)
@@ -59,12 +59,12 @@ def test_cable_oracle_reads_only_the_models_plain_data():
 
 
 @pytest.mark.parametrize("source", [
-    "from umpcosim.physics.frames import rotation_matrix",
-    "import umpcosim.physics.platform as pl",
+    "from umpcosim.packed.physics.frames import rotation_matrix",
+    "import umpcosim.packed.physics.platform as pl",
     "import numpy, umpcosim",
-    "def f():\n    from umpcosim.physics import cable\n",
+    "def f():\n    from umpcosim.packed import cable\n",
     "from . import cable",
-    "import importlib\nimportlib.import_module('umpcosim.physics.cable')",
+    "import importlib\nimportlib.import_module('umpcosim.packed.physics.cable')",
     "__import__('umpcosim')",
 ])
 def test_the_check_sees_every_spelling_of_an_import(source):

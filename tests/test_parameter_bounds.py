@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from umpcosim.build import SCRIPTS
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 FMU_SRC = Path(__file__).resolve().parent.parent / "fmu_src"
 _CLASSES: dict = {}

@@ -1,7 +1,7 @@
 """Every declared parameter of every FMU is exercised: some test sets it away
 from its default and checks an output it drives against an independent value. EXERCISED names
 that test for each (FMU, parameter); EXEMPT gives the few that cannot be, and why. A parameter
-added to umpcosim/physics/interface.py without either fails here, and so does a named test that
+added to umpcosim/packed/interface.py without either fails here, and so does a named test that
 no longer exists.
 """
 import subprocess
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 EFFECTS = "tests/test_parameter_effects.py"

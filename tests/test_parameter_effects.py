@@ -15,11 +15,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from oracles import newton_euler_at_rest_residual
-from umpcosim.physics import interface
-from umpcosim.physics.cable import CableModel
-from umpcosim.physics.platform import PlatformModel
-from umpcosim.physics.rotor import RotorModel
-from umpcosim.physics.turbine import TurbineModel
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import CableModel
+from umpcosim.packed.physics.platform import PlatformModel
+from umpcosim.packed.physics.rotor import RotorModel
+from umpcosim.packed.physics.turbine import TurbineModel
 
 PLATFORM = interface.parameters(interface.PLATFORM)
 CABLE = interface.parameters(interface.CABLE)

@@ -7,10 +7,10 @@ own strip centres and SciPy's rotation, and the two are compared.
 import numpy as np
 import pytest
 
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 from oracles import attachment_points, platform_derivative, platform_mass_matrices, rotation
-from umpcosim.physics import platform
-from umpcosim.physics.platform import PlatformError, PlatformModel
+from umpcosim.packed.physics import platform
+from umpcosim.packed.physics.platform import PlatformError, PlatformModel
 
 
 # mooring groups 2-4 at their own points, each with its own top-node mass, away from group 1 and

@@ -1,4 +1,4 @@
-"""The slaves' fast paths (umpcosim/physics/slave.py) against their plain meaning, on the slave
+"""The slaves' fast paths (umpcosim/packed/slave.py) against their plain meaning, on the slave
 classes of fmu_src/ without FMI: setReal by plans (all inputs in order, some of them, a mix with
 a parameter), getReal by plans, and the optional write_outputs hook against outputs()."""
 import importlib.util
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = {m: interface.DECLARATIONS[m].script for m in ("Platform", "Cable", "Rotor")}

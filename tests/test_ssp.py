@@ -132,11 +132,11 @@ def test_committed_fmu_documentation_is_up_to_date(build_fmu):
 
 
 def test_committed_input_start_values_are_up_to_date():
-    """umpcosim/physics/input_starts.py is what `build_fmu.py --ssp-only` derives (umpcosim/start_values.py):
+    """umpcosim/packed/input_starts.py is what `build_fmu.py --ssp-only` derives (umpcosim/start_values.py):
     the default system settled at t0 by the FMUs' own classes. The declarations use it for every
     input, the Turbine's (the Rotor's connectors) too."""
     from umpcosim import paths, start_values
-    from umpcosim.physics import interface
+    from umpcosim.packed import interface
     committed = paths.PACKAGE / start_values.MODULE
     starts = start_values.input_starts()
     assert committed.read_text() == start_values.module_text(starts), \
@@ -233,7 +233,7 @@ def test_the_spellings_agree_with_the_ssp_schema_validator(tmp_path):
 def test_a_non_finite_real_is_read_and_then_refused_by_every_physical_parameters_range(tmp_path, text):
     """NaN and the infinities are xs:doubles, so the SSV reader takes them; no physical parameter
     can be one: each Real parameter's declared check refuses it, by name."""
-    from umpcosim.physics import interface
+    from umpcosim.packed import interface
     value = ssp.read_ssv(_ssv(tmp_path, "Real", text))["p"]
     for model, variables in interface.COMPONENTS.items():
         for v in variables:

@@ -11,7 +11,7 @@ import pytest
 from umpcosim import equilibrium, modes, runner
 from umpcosim.cli import main
 from umpcosim.fmu import FmuInstance
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 
 CASE = runner.DEFAULT_CASE
 

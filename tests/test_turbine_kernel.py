@@ -1,4 +1,4 @@
-"""The turbine's kernel (umpcosim/physics/turbine.py) without FMI: its default table against the
+"""The turbine's kernel (umpcosim/packed/physics/turbine.py) without FMI: its default table against the
 published measurements, the interpolation against SciPy's, the design point, the generator law,
 the cosine law, the integration of the rotor speed and the step means, and the tables refused."""
 import math
@@ -9,9 +9,9 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 
 from oracles import rotated
-from umpcosim.physics import interface
-from umpcosim.physics.rotor import RotorError
-from umpcosim.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_HUB, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
+from umpcosim.packed import interface
+from umpcosim.packed.physics.rotor import RotorError
+from umpcosim.packed.physics.turbine import BAHAJ_2007, STEP_OUTPUTS, X_HUB, X_LOADS, X_RATE, TurbineModel, read_coefficient_table
 
 DEFAULTS = interface.parameters(interface.TURBINE)
 X = np.array([1.0, 0.0, 0.0])
@@ -463,7 +463,7 @@ def test_one_reader_for_the_force_table_and_the_coefficient_table(tmp_path):
     """rotor.read_csv_table reads both: # lines and blank lines skipped, a header allowed before
     the first row (also after comments, for the force table too now), rows of three numbers
     and nothing else, each refusal naming the parameter, the file and the row."""
-    from umpcosim.physics.rotor import read_csv_table, read_force_table
+    from umpcosim.packed.physics.rotor import read_csv_table, read_force_table
     path = tmp_path / "loads.csv"
     path.write_text("# one period\ntime,thrust,torque\n0,180,150\n\n1,200,140\n2,180,150\n")
     np.testing.assert_array_equal(read_force_table(path), [[0, 180, 150], [1, 200, 140], [2, 180, 150]])

@@ -8,7 +8,7 @@ import pytest
 
 from umpcosim import ssp
 from umpcosim.cli import main
-from umpcosim.physics import interface
+from umpcosim.packed import interface
 from umpcosim.runner import ROTORS, SSP_DIR
 
 P = interface.parameters(interface.TURBINE)

@@ -181,7 +181,7 @@ def _version() -> str:
         from importlib.metadata import version
         return version("umpcosim")
     except Exception:  # noqa: BLE001 - running from a checkout that is not installed
-        from .physics.slave import ComponentSlave
+        from .packed.slave import ComponentSlave
         return ComponentSlave.version
 
 

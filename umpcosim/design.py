@@ -140,7 +140,7 @@ def ripple_frequency(rotor: str, params: dict) -> float | None:
         scale = abs(float(params["current_speed"]) / float(params["reference_speed"]))
         table = str(params.get("force_table", "") or "").strip()
         if table:
-            from .physics.rotor import RotorError, read_force_table, table_file
+            from .packed.physics.rotor import RotorError, read_force_table, table_file
             try:
                 times = read_force_table(table_file("force_table", table, None))[:, 0]
             except RotorError:

@@ -3,7 +3,7 @@ and the state `umpcosim modes` linearises about.
 
 The settled state of the single-process coupled system (umpcosim.reference.CoupledSystem, the
 kernels the FMUs pack) under the rotor's mean loads (ripple amplitudes 0): every velocity zero,
-the cable at its static shape for the fairlead (umpcosim.physics.statics), and the platform's
+the cable at its static shape for the fairlead (umpcosim.packed.physics.statics), and the platform's
 six generalised forces (gravity, buoyancy, the hull's drag in the current at rest, the rotor's
 mean thrust and torque, the cable's pull at the fairlead) in balance. The six pose unknowns
 are solved by scipy.optimize.root (MINPACK hybrd) with the cable's shape solved inside every
@@ -24,10 +24,10 @@ import numpy as np
 from scipy.optimize import root
 
 from .errors import SimulationError
-from .physics import interface
-from .physics.cable import EPS_MAX
-from .physics.platform import hull_reach
-from .physics.statics import StaticsError, static_shape
+from .packed import interface
+from .packed.physics.cable import EPS_MAX
+from .packed.physics.platform import hull_reach
+from .packed.physics.statics import StaticsError, static_shape
 from .reference import CoupledSystem
 
 POSE = ("x", "y", "z", "roll", "yaw", "pitch")
@@ -129,7 +129,7 @@ def _other_loads(system: CoupledSystem):
     loads[:3] = 0.0                                   # everything but the lines
     loads[9:] = 0.0
     other = _mass_matrix(system) @ system.platform.derivative(x, loads)[6:12]
-    from .physics.frames import rotation_entries
+    from .packed.physics.frames import rotation_entries
     r = np.array(rotation_entries(*x[3:6])).reshape(3, 3)
     return x, k, r @ other[:3]                        # inertial
 

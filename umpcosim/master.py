@@ -37,7 +37,7 @@ import numpy as np
 from . import interrupt, ssp
 from .errors import Interrupted, OutputError, SimulationError, StepFailure
 from .fmu import FMICallException, FmuInstance, do_step
-from .physics import datafile
+from .packed import datafile
 from .recording import MAX_KEPT, WINDOW, Recorder, TimeGrid
 from .wiring import Wiring
 
@@ -526,7 +526,7 @@ _CHECKPOINT_TYPES = {"settings": dict, "k": int, "rows": int, "kept": np.ndarray
 def save_checkpoint(path: str | Path, data: dict):
     """Write a checkpoint atomically (a killed run leaves the previous one intact).
 
-    The file is data only, never a pickle: an umpcosim.physics.datafile container (magic
+    The file is data only, never a pickle: an umpcosim.packed.datafile container (magic
     CHECKPOINT_MAGIC, format CHECKPOINT_VERSION, a JSON header with the structure and the
     settings, raw little-endian arrays, the FMU states as bytes, a SHA-256 checksum) of the
     checkpoint dict of Simulation.run; the coupling values {(instance, variable): value} are

@@ -40,8 +40,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SimulationError
-from .physics import interface
-from .physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
+from .packed import interface
+from .packed.physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
 
 CABLE_MODEL = "Cable"
 PLATFORM = "platform"
@@ -345,7 +345,7 @@ def case_values(mooring: dict, platform: dict, models: dict[str, str]) -> dict[s
     of {instance: model} models whose platform has the parameters `platform` (its initial pose
     turns a Coupled fairlead into the body-frame attachment). The sea's values go to every
     instance that declares them."""
-    from .physics.frames import rotation_matrix
+    from .packed.physics.frames import rotation_matrix
     (line,) = mooring["lines"]
     cables = [inst for inst, model in models.items() if model == CABLE_MODEL]
     if len(cables) != 1:

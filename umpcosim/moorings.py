@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .physics import interface
+from .packed import interface
 
 DEFAULT_LAYOUT = "single"
 HULL_RADIUS = 0.25        # m, the default hull's (diameter 0.5 m): the attachments sit on its side
@@ -90,7 +90,7 @@ def parameters(layout: str) -> dict[str, dict[str, object]]:
     """The parameters a layout sets over the defaults, {instance: {name: value}}: each line's anchor
     and length, the platform's attachment points and the top-node masses it carries (each line's
     own, as the master links them; the values a host without that link, libcosim say, reads)."""
-    from .physics.cable import CableModel
+    from .packed.physics.cable import CableModel
     out: dict[str, dict[str, object]] = {"platform": {}}
     if layout == DEFAULT_LAYOUT:
         return out

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import paths, ssp
 from .errors import SimulationError
-from .physics import interface
+from .packed import interface
 
 
 CASES_DIR = paths.CASES_DIR

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .physics.interface import N_SHAPE  # noqa: E402
+from .packed.interface import N_SHAPE  # noqa: E402
 
 PANELS = [("platform.x", "X (m)", 1.0), ("platform.y", "Y (m)", 1.0), ("platform.z", "Z (m)", 1.0),
           ("platform.roll", "roll (deg)", 180 / np.pi), ("platform.yaw", "yaw (deg)", 180 / np.pi),

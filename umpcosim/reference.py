@@ -28,11 +28,11 @@ from .estimate import BYTES_PER_VALUE, Estimate
 from .master import _progress
 from .ump import summary_columns
 from .recording import Recorder, TimeGrid
-from .physics import interface
-from .physics.cable import EPS_MAX, CableModel
-from .physics.platform import N_LOADS, PlatformModel
-from .physics.rotor import RotorModel
-from .physics.turbine import TurbineModel
+from .packed import interface
+from .packed.physics.cable import EPS_MAX, CableModel
+from .packed.physics.platform import N_LOADS, PlatformModel
+from .packed.physics.rotor import RotorModel
+from .packed.physics.turbine import TurbineModel
 
 
 def model_name(comp: ssp.Component) -> str:
@@ -135,7 +135,7 @@ class CoupledSystem:
         for inst, cable in self.cables.items():
             top, _ = self.top(k, inst)
             if self.p[inst].get("static_start"):         # as Cable.fmu does (statics.static_shape)
-                from .physics.statics import static_shape
+                from .packed.physics.statics import static_shape
                 r0 = static_shape(cable, top)[0]
             else:
                 r0 = cable.straight_line(top)

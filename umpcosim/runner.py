@@ -24,7 +24,8 @@ from .estimate import check_space, estimate
 from .master import Simulation, load_system, time_grid
 from .parameters import _text, case_label, overrides, parameter_values, parse_sets, resolve_case
 from .ump import mooring_lines
-from .physics import interface, line_types
+from .packed import interface
+from .packed.physics import line_types
 from .ssp import units_of
 # imported from here by the tests, the benchmarks and the validation scripts
 from .parameters import case_names, case_parameters, checked_sets, distribute, linked, typed_value  # noqa: F401
@@ -94,7 +95,7 @@ def warn_about_the_cache() -> None:
     if _CACHE_CHECKED:
         return
     _CACHE_CHECKED.append(True)
-    from .physics.jit import cache_problem, cache_warning
+    from .packed.physics.jit import cache_problem, cache_warning
     folder = paths.cache_dir() / "numba"
     problem = cache_problem(folder)
     if problem:

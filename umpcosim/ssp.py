@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import moorings
-from .physics import interface
+from .packed import interface
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

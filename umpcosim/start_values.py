@@ -26,7 +26,7 @@ changes, before and after initialisation ends, which gives the values our master
 (tests/test_hosts.py compares them). Each value is rounded
 to the 16 significant digits that a model description holds (pythonfmu writes a start value
 with "%.16g"), so that the FMU's own initial input and its model description's start value are
-the same number. `python build_fmu.py --ssp-only` writes them to umpcosim/physics/input_starts.py,
+the same number. `python build_fmu.py --ssp-only` writes them to umpcosim/packed/input_starts.py,
 from which interface.py declares the inputs (tests/test_ssp.py checks that it is up to date).
 """
 from __future__ import annotations
@@ -37,7 +37,7 @@ import tempfile
 from pathlib import Path
 
 from . import paths, ssp
-from .physics import interface
+from .packed import interface
 
 # inputs that start at rest instead of at their connected output's value (see above)
 AT_REST = {("Cable", "fairlead_acceleration")}
@@ -111,11 +111,11 @@ def input_starts() -> dict[str, dict[str, tuple[float, float, float]]]:
     return starts
 
 
-MODULE = Path("physics") / "input_starts.py"   # in the package
+MODULE = Path("packed") / "input_starts.py"   # in the package
 
 
 def module_text(starts: dict | None = None) -> str:
-    """The source of umpcosim/physics/input_starts.py."""
+    """The source of umpcosim/packed/input_starts.py."""
     starts = input_starts() if starts is None else starts
     lines = ['"""The start values of the FMUs\' inputs, by model and input vector: the value each input has at t0',
              "in the default system (umpcosim/start_values.py says how and why). interface.py declares the",
@@ -139,7 +139,7 @@ def write_module(package: Path) -> Path:
     text = module_text()
     if not path.is_file() or path.read_text() != text:
         path.write_text(text)
-        from .physics import input_starts
+        from .packed import input_starts
         importlib.reload(input_starts)
         importlib.reload(interface)
     return path

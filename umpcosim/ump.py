@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .design import DesignAccumulator, LinesAccumulator
 from .wiring import Wiring
-from .physics import interface
+from .packed import interface
 
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
 SUMMARY_COLUMNS = POSE + ["cable.top_tension"]

@@ -57,7 +57,7 @@ def _colour_by(rows: list[dict], names: list[str]):
 
 def _axis_label(name: str) -> str:
     """`platform.net_buoyancy (N)`: a swept parameter with its declared unit."""
-    from ..physics import interface
+    from ..packed import interface
     short = name.split(".", 1)[-1] if name.split(".", 1)[0] in ("platform", "cable", "rotor") else name
     units = {v.unit for vs in interface.COMPONENTS.values() for v in vs if v.name == short}
     unit = units.pop() if len(units) == 1 else ""

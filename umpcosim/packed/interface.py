@@ -172,7 +172,7 @@ CABLE = [
         "'chain_studlink', 'wire', 'polyester', 'nylon' or 'hmpe', which sets mass_per_length, diameter (the "
         "volume-equivalent one), youngs_modulus (from the quasi-static EA), breaking_load (the MBL) and the drag and "
         "added-mass coefficients the database gives from nominal_diameter; those must then stay at their defaults "
-        "(umpcosim/physics/line_types.py)", "paper", type="String"),
+        "(umpcosim/packed/physics/line_types.py)", "paper", type="String"),
     P("nominal_diameter", "m", "Nominal diameter of a catalogue line_type (of a chain, its bar); read only with one "
       "(with 'paper' it must stay at its default, Table 1's 8 mm)", 0.008, minimum=0.004, maximum=0.36),
     P("mass_per_length", "kg/m", "Cable mass per unit length (in air); set by a catalogue line_type", 1.2, minimum=0.0, maximum=1e4, positive=True),
@@ -355,7 +355,7 @@ class Component:
     """Everything an FMU is declared by, in one place: its variables, the outputs that depend
     on inputs (direct feedthrough, for the ModelStructure), the outputs a step publishes from the
     state alone, its default experiment and description, the slave script in fmu_src/ and its
-    kernel module in umpcosim/physics/."""
+    kernel module in umpcosim/packed/physics/."""
 
     variables: list[Var]
     description: str
@@ -364,7 +364,7 @@ class Component:
                                                # only those after a step needs no recomputation
     experiment: tuple[float, float, float]     # default experiment: start, stop, step (s)
     script: str                                # the slave class's file in fmu_src/
-    kernel: str                                # its physics module (umpcosim/physics/KERNEL.py)
+    kernel: str                                # its physics module (umpcosim/packed/physics/KERNEL.py)
 
 
 _MEANS = ("force_mean", "moment_mean", "force_next", "moment_next")

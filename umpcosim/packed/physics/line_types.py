@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 
-from .interface import CABLE, parameters
+from ..interface import CABLE, parameters
 
 DEFAULT_LINE_TYPE = "paper"
 

@@ -37,7 +37,7 @@ from functools import cached_property
 import numpy as np
 
 from .frames import rotation_entries, skew
-from .interface import ATTACHMENTS, attachment_name
+from ..interface import ATTACHMENTS, attachment_name
 from .jit import njit
 
 N_STRIPS = 20

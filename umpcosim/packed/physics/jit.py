@@ -9,7 +9,7 @@ import os
 import tempfile
 from pathlib import Path
 
-# what an FMU's instances log at warning severity about the cache (umpcosim.physics.slave)
+# what an FMU's instances log at warning severity about the cache (umpcosim.packed.slave)
 CACHE_WARNINGS: list[str] = []
 
 
