@@ -14,9 +14,9 @@ import pytest
 
 from umpcosim import moordyn_file as mf
 from umpcosim import moorings, parameters, runner, ssp, ump
-from umpcosim.physics import interface
-from umpcosim.physics.cable import CableModel
-from umpcosim.physics.statics import static_shape
+from umpcosim.packed import interface
+from umpcosim.packed.physics.cable import CableModel
+from umpcosim.packed.physics.statics import static_shape
 
 moordyn = pytest.importorskip("moordyn")
 pytest.importorskip("moorpy")
@@ -208,7 +208,7 @@ def test_lines_on_a_coupled_body_and_on_a_coupled_point_are_placed_by_the_body(t
 
 def test_a_coupled_fairlead_is_placed_on_the_body_by_the_platform_initial_pose():
     """A Coupled point is where the fairlead is at t0: R^T (p - CB) in the body frame."""
-    from umpcosim.physics.frames import rotation_matrix
+    from umpcosim.packed.physics.frames import rotation_matrix
     platform = dict(interface.parameters(interface.PLATFORM))
     platform.update({"initial.x": 1.0, "initial.y": -13.0, "initial.z": 0.5, "initial.roll": 0.1,
                      "initial.yaw": -0.2, "initial.pitch": 0.05})
@@ -347,7 +347,7 @@ def test_a_layout_imported_over_one_of_more_lines_leaves_no_line_of_it_behind(tm
 
 def test_a_catalogue_line_is_exported_with_the_properties_it_resolves_to(tmp_path):
     """cable.line_type: the file carries the catalogue's mass, volume-equivalent diameter, EA and
-    coefficients (umpcosim/physics/line_types.py), which MoorPy reads back as its own line type."""
+    coefficients (umpcosim/packed/physics/line_types.py), which MoorPy reads back as its own line type."""
     from moorpy import helpers
     path = exported(tmp_path, "--set", "cable.line_type=polyester", "--set", "cable.nominal_diameter=0.024",
                     "--set", "current_speed=0")

@@ -45,8 +45,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SimulationError
-from .physics import interface
-from .physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
+from .packed import interface
+from .packed.physics.cable import SEABED_DAMPING, SEABED_STIFFNESS, CableModel
 
 CABLE_MODEL = "Cable"
 PLATFORM = "platform"
@@ -368,7 +368,7 @@ def _sea_values(mooring: dict, model: str) -> dict[str, object]:
 
 def _pose(mooring: dict, platform: dict) -> tuple[np.ndarray, object]:
     """The platform's initial position (the Coupled body's, if the lines hang from one) and rotation matrix."""
-    from .physics.frames import rotation_matrix
+    from .packed.physics.frames import rotation_matrix
     bodies = [line["body"] for line in mooring["lines"] if line["attachment"] is not None]
     pos = np.array(bodies[0] if bodies else [platform[f"initial.{a}"] for a in "xyz"], dtype=float)
     return pos, np.asarray(rotation_matrix(platform["initial.roll"], platform["initial.yaw"], platform["initial.pitch"]))
