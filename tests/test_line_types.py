@@ -133,7 +133,7 @@ def test_the_kernels_see_the_catalogue_line():
     theirs = helpers.getLineProps(24.0, "polyester", source="default")
     cable = {"line_type": "polyester", "nominal_diameter": 0.024}
     for model in (CableModel.from_parameters(dict(interface.parameters(interface.CABLE), **cable)),
-                  CoupledSystem({"cable": cable}).cable):
+                  CoupledSystem({"cable": cable}).cables["cable"]):
         assert math.isclose(model.ea, theirs["EA"], rel_tol=REL)
         assert math.isclose(model.mu, theirs["m"], rel_tol=REL)
         assert math.isclose(model.diameter, theirs["d_vol"], rel_tol=REL)

@@ -9,7 +9,7 @@ import pytest
 from umpcosim import ssp
 from umpcosim.cli import main
 from umpcosim.packed import interface
-from umpcosim.runner import ROTORS, SSP_DIR
+from umpcosim.runner import SSP_DIR, system_folder
 
 P = interface.parameters(interface.TURBINE)
 AREA = math.pi * (0.5 * P["rotor_diameter"]) ** 2
@@ -40,7 +40,7 @@ def on_axis(tmp_path_factory):
 
 
 def test_the_variant_is_the_system_with_another_rotor():
-    main_ssd, variant = ssp.read_ssd(SSP_DIR), ssp.read_ssd(ROTORS["turbine"])
+    main_ssd, variant = ssp.read_ssd(SSP_DIR), ssp.read_ssd(system_folder("turbine"))
     assert [c.source for c in variant.components.values()] == \
         ["resources/Cable.fmu", "resources/Turbine.fmu", "resources/Platform.fmu"]
     assert [(c.start, c.end) for c in variant.connections] == [(c.start, c.end) for c in main_ssd.connections]
