@@ -1,0 +1,213 @@
+"""Each mooring layout's equilibrium (umpcosim.equilibrium.find, the state `umpcosim modes
+--mooring M` and `--start equilibrium` use) against MoorPy's multi-line System with the same
+lines and body: the platform's CB and every fairlead within 1 cm, every line's top tension within
+1 %, for the layouts single, bridle and spread (docs/VALIDATION.md, "Several lines: the
+equilibrium against MoorPy"; `PYTHONPATH=. python3 tests/test_moorpy_layouts.py` prints its tables).
+
+The MoorPy System is built from our parameters, not from our solution: the seabed depth, the
+water, each line's anchor, unstretched length and line type (mass per length, the
+volume-equivalent diameter, EA = E pi d^2/4, Cd and the axial Cd, resolved from its line_type as
+runner.resolved_cable gives them: the paper's line as declared, the spread's 8 mm nylon from
+MoorPy's database), and one free 6-DOF Body that is the platform: its mass at its CG, its
+displaced volume at the body origin (our CB; the hull is submerged: no waterplane area, so that
+MoorPy's hydrostatics are the buoyancy at the CB and nothing else), the lines' attachment points on it.
+MoorPy starts from the platform's initial pose, not from our equilibrium. Our frame has Y up and
+Z across, MoorPy's Z up: ours (x, y, z) is MoorPy's (x, -z, y) (umpcosim.moordyn_file.to_md).
+
+Not under test here: the loads on the platform that are neither the lines' nor its weight and
+buoyancy (the rotor's mean thrust at the hub and its torque, the hull's drag and Munk moment in the
+current) are taken from our platform kernel at our equilibrium pose and given to MoorPy as the
+body's external load (f6Ext, fixed in the global frame). What is compared is how the lines and the
+body's weight and buoyancy balance them: the line statics (our 20-segment lumped-mass line solved
+by umpcosim.physics.statics against MoorPy's elastic catenary) and the body's equilibrium.
+
+Two comparisons per layout:
+* with the current on the lines: MoorPy 1.3 has a current (System(current=...), currentMod 1);
+  it takes each line's drag summed over its last profile as a uniform load per length added to
+  the weight and turns the catenary into that load's direction. Its drag law is ours (normal:
+  1/2 rho Cd d |u_n| u_n, axial: 1/2 rho Cd_ax pi d |u_t| u_t). A line whose anchor lies exactly
+  on the seabed keeps, in that turned frame, a seabed through its anchor across the load: the
+  spread's nylon (drag 1.2 N/m against a wet weight of 0.037 N/m) then "lies" up to 16 m on a
+  seabed that stands across the current (MoorPy's LBot), 13 cm and 44 % off. Our lines do not
+  touch the seabed (asserted: every node but the anchor is clear of it), so MoorPy's anchors are
+  put ANCHOR_LIFT = 1 um above the seabed, where MoorPy leaves the seabed out of reach of a line
+  in a current, as it does for any line whose ends are both off the seabed.
+* with the lines in still water (each line's current_speed = 0, the platform's loads unchanged):
+  the statics without MoorPy's approximation of the drag as a uniform load.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+moorpy = pytest.importorskip("moorpy")
+from moorpy.helpers import rotationMatrix  # noqa: E402
+
+from umpcosim import equilibrium, runner  # noqa: E402
+from umpcosim.parameters import parameter_values  # noqa: E402
+from umpcosim.physics import interface  # noqa: E402
+from umpcosim.physics.frames import rotation_matrix  # noqa: E402
+from umpcosim.ump import mooring_lines  # noqa: E402
+
+LAYOUTS = ("single", "bridle", "spread")
+POSITION_TOLERANCE = 0.01      # m: the CB and every fairlead (the issue's bar)
+TENSION_TOLERANCE = 0.01       # relative: every line's top tension (the issue's bar)
+ANCHOR_LIFT = 1e-6             # m: MoorPy's anchors above its seabed (see the module's docstring)
+# the largest force (N) or moment (N.m) MoorPy may leave on its body, relative to the net buoyancy
+# (1000 N): 0.01 N, which moves the platform 0.2 mm along its softest stiffness (the single line's
+# surge, about T/L = 1018 N / 21 m = 48 N/m), well inside POSITION_TOLERANCE
+RESIDUAL = 1e-5
+MOORPY_SEGMENTS = 100          # MoorPy's profile points per line (its sum of the drag over the line)
+# ours (x, y, z) -> MoorPy's (x, -z, y); a proper rotation, so moments map as forces do
+TO_MOORPY = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def ours(layout: str, still_lines: bool = False):
+    """(CoupledSystem, Equilibrium, lines) of a layout's shipped system (the default case), with
+    every line's current_speed 0 if still_lines."""
+    folder = runner.system_folder(mooring=layout)
+    desc, _, _ = runner.plan(runner.DEFAULT_CASE, [], system_path=folder)
+    lines = mooring_lines(desc)
+    sets = [f"{inst}.current_speed=0" for inst, _ in lines] if still_lines else []
+    desc, overrides, _ = runner.plan(runner.DEFAULT_CASE, sets, system_path=folder)
+    system, eq = equilibrium.find(parameter_values(desc, overrides), lines=lines)
+    return system, eq, lines
+
+
+def external_load(system, eq) -> tuple[np.ndarray, np.ndarray]:
+    """The force and the moment about the CB (inertial, N and N.m) of every load on the platform
+    at rest at the equilibrium pose but the lines' and its weight and buoyancy: our platform
+    kernel's generalised force with the lines' forces left out, less its weight and buoyancy
+    (F_G of umpcosim/physics/platform.py)."""
+    pl = system.platform
+    x = eq.state[:12]
+    _, loads, _ = system.loads(x, {}, system.rotor_block.initial())       # no line: their forces 0
+    tau = (pl.m_body + pl.m_added) @ pl.derivative(x, loads)[6:12]         # body frame, about the CB
+    r = rotation_matrix(*x[3:6])
+    up = r.T @ np.array([0.0, 1.0, 0.0])
+    tau[:3] -= pl.net_buoyancy * up
+    tau[3:] += pl.weight * np.cross(pl.r_g, up)
+    return r @ tau[:3], r @ tau[3:]
+
+
+def moorpy_equilibrium(system, lines, force, moment) -> dict:
+    """MoorPy's equilibrium of the same body and lines under the external load (inertial, ours):
+    the CB, its rotation matrix, each line's fairlead (ours), top tension (N) and length on the
+    seabed (m), and the largest force (N) or moment (N.m) left on the body."""
+    plat = system.p["platform"]
+    cables = {inst: runner.resolved_cable(system.p, inst) for inst, _ in lines}
+    speeds = {c["current_speed"] for c in cables.values()}
+    depths = {c["seabed_depth"] for c in cables.values()} | {plat["seabed_depth"]}
+    assert len(speeds) == 1 and len(depths) == 1, (speeds, depths)
+    rho, g, volume = plat["water_density"], plat["gravity"], plat["displaced_volume"]
+    speed = speeds.pop()
+    current = {"current": TO_MOORPY @ np.array([speed, 0.0, 0.0])} if speed else {}     # currentMod 1
+    ms = moorpy.System(depth=depths.pop(), rho=rho, g=g, **current)
+    cg = [plat[f"cg.{a}"] for a in "xyz"]
+    start = [plat[f"initial.{a}"] for a in "xyz"]
+    body = ms.addBody(0, np.concatenate((TO_MOORPY @ start, np.zeros(3))), m=volume * rho - plat["net_buoyancy"] / g,
+                      v=volume, rCG=TO_MOORPY @ cg, AWP=0.0, rM=np.zeros(3),
+                      f6Ext=np.concatenate((TO_MOORPY @ force, TO_MOORPY @ moment)))
+    fairleads = {}
+    for inst, group in lines:
+        c = cables[inst]
+        ms.setLineType(dnommm=1e3 * c["nominal_diameter"], name=inst, mass=c["mass_per_length"], d_vol=c["diameter"],
+                       EA=c["youngs_modulus"] * math.pi * c["diameter"] ** 2 / 4.0, Cd=c["cd_normal"],
+                       CdAx=c["cd_tangential"])
+        anchor = ms.addPoint(1, TO_MOORPY @ [c[f"anchor.{a}"] for a in "xyz"] + [0.0, 0.0, ANCHOR_LIFT])
+        at = [plat[f"{interface.attachment_name('fairlead_location', group)}.{a}"] for a in "xyz"]
+        fairleads[inst] = ms.addPoint(1, TO_MOORPY @ at, body=body.number)
+        ms.addLine(c["length"], inst, nSegs=MOORPY_SEGMENTS, pointA=anchor.number, pointB=fairleads[inst].number)
+    ms.initialize()
+    with warnings.catch_warnings():          # the single line's attachment at the body origin: MoorPy
+        warnings.simplefilter("ignore")      # divides its rotational tolerance by that radius, 0
+        last = None
+        for _ in range(30):                  # the drag is lagged: taken from the last solve's profile
+            ms.solveEquilibrium(tol=1e-7, maxIter=1000)
+            if last is not None and np.abs(body.r6 - last).max() < 1e-9:
+                break
+            last = body.r6.copy()
+        else:
+            raise AssertionError(f"MoorPy's equilibrium with its lagged current drag did not settle: {body.r6}")
+    rot = rotationMatrix(*body.r6[3:])
+    return {"position": TO_MOORPY.T @ body.r6[:3], "rotation": TO_MOORPY.T @ rot @ TO_MOORPY,
+            "fairleads": {inst: TO_MOORPY.T @ p.r for inst, p in fairleads.items()},
+            "tensions": {inst: ln.TB for (inst, _), ln in zip(lines, ms.lineList)},
+            "on_seabed": {inst: ln.LBot for (inst, _), ln in zip(lines, ms.lineList)},
+            "residual": float(np.abs(body.getForces(all_DOFs=True)).max())}
+
+
+def compare(layout: str, still_lines: bool = False) -> dict:
+    system, eq, lines = ours(layout, still_lines)
+    theirs = moorpy_equilibrium(system, lines, *external_load(system, eq))
+    return {"system": system, "eq": eq, "lines": lines, "moorpy": theirs}
+
+
+def angles(rot: np.ndarray) -> np.ndarray:
+    """Our (roll, yaw, pitch) (rad) of a rotation R = R_y(yaw) R_z(pitch) R_x(roll)."""
+    return np.array([math.atan2(-rot[1, 2], rot[1, 1]), math.atan2(-rot[2, 0], rot[0, 0]), math.asin(rot[1, 0])])
+
+
+@pytest.fixture(scope="module", params=[(layout, still) for still in (False, True) for layout in LAYOUTS],
+                ids=lambda p: f"{p[0]}-{'still lines' if p[1] else 'current'}")
+def compared(request):
+    return compare(*request.param)
+
+
+def test_moorpy_settles_clear_of_the_seabed(compared):
+    """MoorPy's body is at rest (its solver converged, the lagged drag included), and neither
+    side's lines touch the seabed (what ANCHOR_LIFT relies on)."""
+    system, eq, theirs = compared["system"], compared["eq"], compared["moorpy"]
+    assert theirs["residual"] < RESIDUAL * system.platform.net_buoyancy, theirs["residual"]
+    for inst, _ in compared["lines"]:
+        clear = eq.shapes[inst][:, 1].min() + system.cables[inst].seabed_depth
+        assert clear > 0.5, (inst, clear)                     # our lowest free node, m above the seabed
+        assert theirs["on_seabed"][inst] == 0.0, (inst, theirs["on_seabed"][inst])
+
+
+def test_the_platform_settles_where_moorpys_does(compared):
+    """The CB and every fairlead (the attitude with them) within 1 cm of MoorPy's."""
+    eq, theirs = compared["eq"], compared["moorpy"]
+    off = np.linalg.norm(theirs["position"] - eq.pose[:3])
+    assert off < POSITION_TOLERANCE, f"CB: ours {eq.pose[:3]}, MoorPy {theirs['position']}, {1e3 * off:.2f} mm apart"
+    for inst, _ in compared["lines"]:
+        off = np.linalg.norm(theirs["fairleads"][inst] - eq.fairleads[inst])
+        assert off < POSITION_TOLERANCE, (f"{inst}'s fairlead: ours {eq.fairleads[inst]}, MoorPy "
+                                          f"{theirs['fairleads'][inst]}, {1e3 * off:.2f} mm apart")
+
+
+def test_every_top_tension_is_moorpys(compared):
+    """Each line's top tension within 1 % of MoorPy's fairlead tension."""
+    eq, theirs = compared["eq"], compared["moorpy"]
+    for inst, _ in compared["lines"]:
+        ours_t, their_t = eq.top_tensions[inst], theirs["tensions"][inst]
+        assert ours_t == pytest.approx(their_t, rel=TENSION_TOLERANCE), f"{inst}: ours {ours_t:.3f} N, MoorPy {their_t:.3f} N"
+
+
+def table(layout: str, still_lines: bool) -> list[str]:
+    """A Markdown table of one comparison: the pose and the tensions, ours against MoorPy's."""
+    c = compare(layout, still_lines)
+    eq, theirs = c["eq"], c["moorpy"]
+    mine_angles, their_angles = np.degrees(eq.pose[3:]), np.degrees(angles(theirs["rotation"]))
+    rows = [f"**{layout}**, {'the lines in still water' if still_lines else 'the current on the lines'}:", "",
+            "| | ours | MoorPy | difference |", "|---|---|---|---|"]
+    for i, a in enumerate("XYZ"):
+        mine, their = eq.pose[i], theirs["position"][i]
+        rows.append(f"| CB {a} (m) | {mine:.4f} | {their:.4f} | {1e3 * (mine - their):+.2f} mm |")
+    for i, a in enumerate(("roll", "yaw", "pitch")):
+        rows.append(f"| {a} (deg) | {mine_angles[i]:.4f} | {their_angles[i]:.4f} | {mine_angles[i] - their_angles[i]:+.4f} |")
+    for inst, _ in c["lines"]:
+        off = np.linalg.norm(theirs["fairleads"][inst] - eq.fairleads[inst])
+        mine, their = eq.top_tensions[inst], theirs["tensions"][inst]
+        rows.append(f"| `{inst}` top tension (N), fairlead apart | {mine:.2f} | {their:.2f} | "
+                    f"{100 * (mine / their - 1):+.3f} %, {1e3 * off:.2f} mm |")
+    return rows + [""]
+
+
+if __name__ == "__main__":
+    for still in (False, True):
+        for name in LAYOUTS:
+            print("\n".join(table(name, still)))
