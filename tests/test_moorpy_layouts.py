@@ -37,6 +37,7 @@ Two comparisons per layout:
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -114,10 +115,8 @@ def moorpy_equilibrium(system, lines, force, moment) -> dict:
     fairleads = {}
     for inst, group in lines:
         c = cables[inst]
-        ms.setLineType(dnommm=1e3 * c["nominal_diameter"], name=inst, mass=c["mass_per_length"], d_vol=c["diameter"],
-                       EA=c["youngs_modulus"] * math.pi * c["diameter"] ** 2 / 4.0, Cd=c["cd_normal"],
-                       CdAx=c["cd_tangential"])
-        anchor = ms.addPoint(1, TO_MOORPY @ [c[f"anchor.{a}"] for a in "xyz"] + [0.0, 0.0, ANCHOR_LIFT])
+        line_type(ms, inst, c)
+        anchor = ms.addPoint(1, TO_MOORPY @ anchor_of(c) + [0.0, 0.0, ANCHOR_LIFT])
         at = [plat[f"{interface.attachment_name('fairlead_location', group)}.{a}"] for a in "xyz"]
         fairleads[inst] = ms.addPoint(1, TO_MOORPY @ at, body=body.number)
         ms.addLine(c["length"], inst, nSegs=MOORPY_SEGMENTS, pointA=anchor.number, pointB=fairleads[inst].number)
@@ -140,10 +139,82 @@ def moorpy_equilibrium(system, lines, force, moment) -> dict:
             "residual": float(np.abs(body.getForces(all_DOFs=True)).max())}
 
 
+def line_type(ms, name: str, c: dict) -> None:
+    """MoorPy's line type `name` of a resolved cable c (runner.resolved_cable)."""
+    ms.setLineType(dnommm=1e3 * c["nominal_diameter"], name=name, mass=c["mass_per_length"], d_vol=c["diameter"],
+                   EA=c["youngs_modulus"] * math.pi * c["diameter"] ** 2 / 4.0, Cd=c["cd_normal"], CdAx=c["cd_tangential"])
+
+
+def anchor_of(c: dict) -> np.ndarray:
+    return np.array([c[f"anchor.{a}"] for a in "xyz"])
+
+
+def moorpy_line_force(c: dict, fairlead: np.ndarray) -> np.ndarray:
+    """MoorPy's force (N, inertial, ours) of the resolved cable c on a fixed fairlead (ours, m), its
+    lagged current drag settled."""
+    current = {"current": TO_MOORPY @ np.array([c["current_speed"], 0.0, 0.0])} if c["current_speed"] else {}
+    ms = moorpy.System(depth=c["seabed_depth"], rho=c["water_density"], g=c["gravity"], **current)
+    line_type(ms, "line", c)
+    anchor = ms.addPoint(1, TO_MOORPY @ anchor_of(c) + [0.0, 0.0, ANCHOR_LIFT])
+    top = ms.addPoint(1, TO_MOORPY @ fairlead)
+    ms.addLine(c["length"], "line", nSegs=MOORPY_SEGMENTS, pointA=anchor.number, pointB=top.number)
+    ms.initialize()
+    line, last = ms.lineList[0], None
+    for _ in range(100):                   # nothing is free: each solve is one catenary, with the last drag
+        ms.solveEquilibrium(tol=1e-7)     # its catenaries solved to 1e-9
+        if last is not None and np.abs(line.fB - last).max() < 1e-9:
+            break
+        last = line.fB.copy()
+    return TO_MOORPY.T @ line.fB
+
+
+def continuous_line_force(c: dict, fairlead: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """The force (N, inertial, ours) on a fixed fairlead of a continuous elastic line with the
+    resolved cable c's properties and the current's drag where it acts (on the local tangent; our
+    drag law, MoorPy's too), by shooting from the anchor along the unstretched length s:
+    dT/ds = -(wet weight + drag per unstretched length), dr/ds = (1 + |T|/EA) T/|T|, the anchor's
+    force T(0) solved (scipy.optimize.root) so that r(L) is the fairlead; guess: the fairlead's
+    force of a nearby solution."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import root
+    rho, d, length = c["water_density"], c["diameter"], c["length"]
+    ea, weight = c["axial_stiffness"], np.array([0.0, -c["wet_weight"], 0.0])
+    u = np.array([c["current_speed"], 0.0, 0.0])
+    anchor = anchor_of(c)
+
+    def rhs(_s, y):
+        t = y[:3]
+        tension = np.linalg.norm(t)
+        tangent, stretch = t / tension, 1.0 + tension / ea
+        u_t = (u @ tangent) * tangent
+        u_n = u - u_t
+        drag = 0.5 * rho * d * (c["cd_normal"] * np.linalg.norm(u_n) * u_n
+                                + c["cd_tangential"] * math.pi * np.linalg.norm(u_t) * u_t) * stretch
+        return np.concatenate((-(weight + drag), stretch * tangent))
+
+    def shoot(t0):
+        return solve_ivp(rhs, (0.0, length), np.concatenate((t0, anchor)), method="DOP853", rtol=1e-11, atol=1e-11).y[:, -1]
+
+    t0 = -(guess - weight * length)          # the anchor's pull, the line's weight taken off the guess
+    sol = root(lambda t: shoot(t)[3:] - fairlead, t0, tol=1e-10)
+    end = shoot(sol.x)
+    assert np.abs(end[3:] - fairlead).max() < 1e-8, (sol.message, end[3:], fairlead)     # m
+    return -end[:3]
+
+
+@functools.lru_cache(maxsize=None)
 def compare(layout: str, still_lines: bool = False) -> dict:
+    """Ours and MoorPy's equilibrium of a layout, and at our equilibrium's fairlead, held, each
+    line's force on the platform (N, inertial): ours, MoorPy's and the continuous line's."""
     system, eq, lines = ours(layout, still_lines)
-    theirs = moorpy_equilibrium(system, lines, *external_load(system, eq))
-    return {"system": system, "eq": eq, "lines": lines, "moorpy": theirs}
+    held = {}
+    for inst, _ in lines:
+        c, fairlead = runner.resolved_cable(system.p, inst), eq.fairleads[inst]
+        mine = system.cables[inst].fairlead_force(fairlead, np.zeros(3), eq.shapes[inst], np.zeros_like(eq.shapes[inst]))[0]
+        held[inst] = {"ours": mine, "moorpy": moorpy_line_force(c, fairlead),
+                      "continuous": continuous_line_force(c, fairlead, mine)}
+    return {"system": system, "eq": eq, "lines": lines, "moorpy": moorpy_equilibrium(system, lines, *external_load(system, eq)),
+            "held": held}
 
 
 def angles(rot: np.ndarray) -> np.ndarray:
@@ -179,6 +250,30 @@ def test_the_platform_settles_where_moorpys_does(compared):
                                           f"{theirs['fairleads'][inst]}, {1e3 * off:.2f} mm apart")
 
 
+def test_each_line_pulls_as_the_continuous_line(compared):
+    """At our fairleads, held, each line's force on the platform is the continuous line's (the
+    drag where it acts, continuous_line_force) within (1/n)^2 of its tension: the lumped line's
+    error is second order in its segment length (it quarters as the segments double, 10 to 80;
+    docs/VALIDATION.md), 0.25 % for the shipped 20 segments."""
+    for inst, _ in compared["lines"]:
+        held = compared["held"][inst]
+        bar = 1.0 / compared["system"].cables[inst].n ** 2
+        off = np.linalg.norm(held["ours"] - held["continuous"]) / np.linalg.norm(held["continuous"])
+        assert off < bar, f"{inst}: ours {held['ours']}, the continuous line's {held['continuous']} N ({100 * off:.3f} %)"
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_the_continuous_line_is_moorpys_catenary_in_still_water(layout):
+    """Without a current the continuous line (the oracle above) is MoorPy's elastic catenary: each
+    line's force at the held fairlead within 1e-4 of its tension (both solved to 1e-9 and better;
+    the largest gap is 3.6e-5, the spread's nylon)."""
+    c = compare(layout, True)
+    for inst, _ in c["lines"]:
+        held = c["held"][inst]
+        off = np.linalg.norm(held["moorpy"] - held["continuous"]) / np.linalg.norm(held["continuous"])
+        assert off < 1e-4, f"{inst}: MoorPy's {held['moorpy']}, the continuous line's {held['continuous']} N"
+
+
 def test_every_top_tension_is_moorpys(compared):
     """Each line's top tension within 1 % of MoorPy's fairlead tension."""
     eq, theirs = compared["eq"], compared["moorpy"]
@@ -188,26 +283,76 @@ def test_every_top_tension_is_moorpys(compared):
 
 
 def table(layout: str, still_lines: bool) -> list[str]:
-    """A Markdown table of one comparison: the pose and the tensions, ours against MoorPy's."""
+    """A Markdown table of one comparison: the pose and the tensions, ours against MoorPy's, and
+    at our fairleads, held, each line's force on the platform off the continuous line's."""
     c = compare(layout, still_lines)
     eq, theirs = c["eq"], c["moorpy"]
     mine_angles, their_angles = np.degrees(eq.pose[3:]), np.degrees(angles(theirs["rotation"]))
     rows = [f"**{layout}**, {'the lines in still water' if still_lines else 'the current on the lines'}:", "",
-            "| | ours | MoorPy | difference |", "|---|---|---|---|"]
+            "| | ours | MoorPy | ours − MoorPy |", "|---|---|---|---|"]
     for i, a in enumerate("XYZ"):
         mine, their = eq.pose[i], theirs["position"][i]
         rows.append(f"| CB {a} (m) | {mine:.4f} | {their:.4f} | {1e3 * (mine - their):+.2f} mm |")
     for i, a in enumerate(("roll", "yaw", "pitch")):
-        rows.append(f"| {a} (deg) | {mine_angles[i]:.4f} | {their_angles[i]:.4f} | {mine_angles[i] - their_angles[i]:+.4f} |")
+        rows.append(f"| {a} (°) | {mine_angles[i]:.4f} | {their_angles[i]:.4f} | {mine_angles[i] - their_angles[i]:+.4f}° |")
     for inst, _ in c["lines"]:
         off = np.linalg.norm(theirs["fairleads"][inst] - eq.fairleads[inst])
         mine, their = eq.top_tensions[inst], theirs["tensions"][inst]
-        rows.append(f"| `{inst}` top tension (N), fairlead apart | {mine:.2f} | {their:.2f} | "
-                    f"{100 * (mine / their - 1):+.3f} %, {1e3 * off:.2f} mm |")
+        rows.append(f"| `{inst}` top tension (N); its fairlead | {mine:.2f} | {their:.2f} | "
+                    f"{100 * (mine / their - 1):+.3f} %; {1e3 * off:.2f} mm |")
+    for inst, _ in c["lines"]:
+        held = c["held"][inst]
+        rel = [np.linalg.norm(held[k] - held["continuous"]) / np.linalg.norm(held["continuous"]) for k in ("ours", "moorpy")]
+        rows.append(f"| `{inst}` at our fairlead, held: force off the continuous line's | {100 * rel[0]:.3f} % | "
+                    f"{100 * rel[1]:.3f} % | |")
+    return rows + [""]
+
+
+def summary() -> list[str]:
+    """A Markdown table: per layout and case, the largest gaps to MoorPy (CB or fairlead, top
+    tension) and, at our fairleads held, the largest force off the continuous line's."""
+    rows = ["| layout | lines | CB or a fairlead apart | top tension apart | held: ours off the continuous line | "
+            "held: MoorPy off it |", "|---|---|---|---|---|---|"]
+    for still in (False, True):
+        for layout in LAYOUTS:
+            c = compare(layout, still)
+            eq, theirs = c["eq"], c["moorpy"]
+            insts = [inst for inst, _ in c["lines"]]
+            apart = max([np.linalg.norm(theirs["position"] - eq.pose[:3])]
+                        + [np.linalg.norm(theirs["fairleads"][i] - eq.fairleads[i]) for i in insts])
+            tension = max(abs(eq.top_tensions[i] / theirs["tensions"][i] - 1.0) for i in insts)
+            held = [max(np.linalg.norm(c["held"][i][k] - c["held"][i]["continuous"])
+                        / np.linalg.norm(c["held"][i]["continuous"]) for i in insts) for k in ("ours", "moorpy")]
+            rows.append(f"| {layout} | {'still water' if still else 'in the current'} | {1e3 * apart:.2f} mm | "
+                        f"{100 * tension:.3f} % | {100 * held[0]:.3f} % | {100 * held[1]:.3f} % |")
+    return rows + [""]
+
+
+def convergence(layout: str, segments=(10, 20, 40, 80)) -> list[str]:
+    """A Markdown table: each line's force at our fairlead, held, off the continuous line's (%)
+    as our lines' segment count grows (the current on the lines)."""
+    folder = runner.system_folder(mooring=layout)
+    lines = mooring_lines(runner.plan(runner.DEFAULT_CASE, [], system_path=folder)[0])
+    rows = [f"| {layout}: segments | " + " | ".join(f"`{inst}`" for inst, _ in lines) + " |",
+            "|---|" + "---|" * len(lines)]
+    for n in segments:
+        desc, overrides, _ = runner.plan(runner.DEFAULT_CASE, [f"{inst}.segments={n}" for inst, _ in lines],
+                                         system_path=folder)
+        system, eq = equilibrium.find(parameter_values(desc, overrides), lines=lines)
+        cells = []
+        for inst, _ in lines:
+            fairlead = eq.fairleads[inst]
+            mine = system.cables[inst].fairlead_force(fairlead, np.zeros(3), eq.shapes[inst], np.zeros_like(eq.shapes[inst]))[0]
+            exact = continuous_line_force(runner.resolved_cable(system.p, inst), fairlead, mine)
+            cells.append(f"{100 * np.linalg.norm(mine - exact) / np.linalg.norm(exact):.4f} %")
+        rows.append(f"| {n} | " + " | ".join(cells) + " |")
     return rows + [""]
 
 
 if __name__ == "__main__":
+    print("\n".join(summary()))
     for still in (False, True):
         for name in LAYOUTS:
             print("\n".join(table(name, still)))
+    for name in LAYOUTS[1:]:
+        print("\n".join(convergence(name)))
