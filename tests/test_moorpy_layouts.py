@@ -34,6 +34,14 @@ Two comparisons per layout:
   in a current, as it does for any line whose ends are both off the seabed.
 * with the lines in still water (each line's current_speed = 0, the platform's loads unchanged):
   the statics without MoorPy's approximation of the drag as a uniform load.
+
+In the current the bridle is 8 mm from MoorPy, 1 mm in still water. That gap is MoorPy's uniform
+drag: the drag per length on a sagging line changes with its slope, more on its steep upper part
+than on its lower, and MoorPy spreads the same total evenly. A third reference tells which
+is right: a continuous elastic line with the drag on its local tangent (continuous_line_force,
+solved by shooting with SciPy), at our fairleads, held. It is MoorPy's catenary in still water
+(within 4e-5), ours in the current within (1/n)^2 (0.1 % for the bridle's cable2, where
+MoorPy's is 0.38 % off; 1.3 % for the spread's cable2).
 """
 from __future__ import annotations
 
