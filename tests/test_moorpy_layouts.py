@@ -102,10 +102,11 @@ def external_load(system, eq) -> tuple[np.ndarray, np.ndarray]:
     return r @ tau[:3], r @ tau[3:]
 
 
-def moorpy_equilibrium(system, lines, force, moment) -> dict:
-    """MoorPy's equilibrium of the same body and lines under the external load (inertial, ours):
-    the CB, its rotation matrix, each line's fairlead (ours), top tension (N) and length on the
-    seabed (m), and the largest force (N) or moment (N.m) left on the body."""
+def moorpy_equilibrium(system, lines, force, moment, lift: float = ANCHOR_LIFT) -> dict:
+    """MoorPy's equilibrium of the same body and lines under the external load (inertial, ours),
+    its anchors `lift` above its seabed: the CB, its rotation matrix, each line's fairlead (ours),
+    top tension (N) and length on the seabed (m), and the largest force (N) or moment (N.m) left
+    on the body."""
     plat = system.p["platform"]
     cables = {inst: runner.resolved_cable(system.p, inst) for inst, _ in lines}
     speeds = {c["current_speed"] for c in cables.values()}
@@ -124,7 +125,7 @@ def moorpy_equilibrium(system, lines, force, moment) -> dict:
     for inst, group in lines:
         c = cables[inst]
         line_type(ms, inst, c)
-        anchor = ms.addPoint(1, TO_MOORPY @ anchor_of(c) + [0.0, 0.0, ANCHOR_LIFT])
+        anchor = ms.addPoint(1, TO_MOORPY @ anchor_of(c) + [0.0, 0.0, lift])
         at = [plat[f"{interface.attachment_name('fairlead_location', group)}.{a}"] for a in "xyz"]
         fairleads[inst] = ms.addPoint(1, TO_MOORPY @ at, body=body.number)
         ms.addLine(c["length"], inst, nSegs=MOORPY_SEGMENTS, pointA=anchor.number, pointB=fairleads[inst].number)
@@ -225,6 +226,24 @@ def compare(layout: str, still_lines: bool = False) -> dict:
             "held": held}
 
 
+def gap_and_lines_share(c: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Our CB less MoorPy's (m), and the part of it that the lines' difference alone accounts for:
+    our equilibrium's stiffness (Equilibrium.stiffness, the lines static) applied, inverted, to
+    the generalised force (body frame, about the CB) of our lines' pulls less MoorPy's at our
+    fairleads, held. The single line's neutral heading is left out of the solve."""
+    eq, system = c["eq"], c["system"]
+    r = rotation_matrix(*eq.pose[3:])
+    force = np.zeros(6)
+    for inst, group in c["lines"]:
+        extra = r.T @ (c["held"][inst]["ours"] - c["held"][inst]["moorpy"])
+        force[:3] += extra
+        force[3:] += np.cross(system.platform.r_fairleads[group - 1], extra)
+    free = equilibrium._free_pose(-eq.stiffness, np.zeros(6))
+    shift = np.zeros(6)
+    shift[free] = np.linalg.solve(eq.stiffness[np.ix_(free, free)], force[free])
+    return eq.pose[:3] - c["moorpy"]["position"], shift[:3]
+
+
 def angles(rot: np.ndarray) -> np.ndarray:
     """Our (roll, yaw, pitch) (rad) of a rotation R = R_y(yaw) R_z(pitch) R_x(roll)."""
     return np.array([math.atan2(-rot[1, 2], rot[1, 1]), math.atan2(-rot[2, 0], rot[0, 0]), math.asin(rot[1, 0])])
@@ -270,6 +289,16 @@ def test_each_line_pulls_as_the_continuous_line(compared):
         assert off < bar, f"{inst}: ours {held['ours']}, the continuous line's {held['continuous']} N ({100 * off:.3f} %)"
 
 
+def test_the_gap_to_moorpy_is_the_lines_own(compared):
+    """What separates our platform from MoorPy's is the two line models' pull at the same
+    fairleads, nothing of the body (its weight, buoyancy, CG, attachment points): that difference
+    through our stiffness predicts the gap within a tenth of it (+ 0.01 mm), what a first-order
+    prediction leaves (the gap's second order, the line models' different stiffnesses)."""
+    gap, lines_share = gap_and_lines_share(compared)
+    left = np.linalg.norm(gap - lines_share)
+    assert left < 0.1 * np.linalg.norm(gap) + 1e-5, f"gap {1e3 * gap} mm, the lines' share {1e3 * lines_share} mm"
+
+
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_the_continuous_line_is_moorpys_catenary_in_still_water(layout):
     """Without a current the continuous line (the oracle above) is MoorPy's elastic catenary: each
@@ -312,15 +341,32 @@ def table(layout: str, still_lines: bool) -> list[str]:
         held = c["held"][inst]
         rel = [np.linalg.norm(held[k] - held["continuous"]) / np.linalg.norm(held["continuous"]) for k in ("ours", "moorpy")]
         rows.append(f"| `{inst}` at our fairlead, held: force off the continuous line's | {100 * rel[0]:.3f} % | "
-                    f"{100 * rel[1]:.3f} % | |")
+                    f"{100 * rel[1]:.3f} % | {np.array2string(held['ours'] - held['moorpy'], precision=3)} N |")
+    gap, share = gap_and_lines_share(c)
+    rows.append(f"| CB gap, the lines' share of it (mm) | | | {np.array2string(1e3 * gap, precision=3)}, "
+                f"{np.array2string(1e3 * share, precision=3)} |")
     return rows + [""]
+
+
+def on_the_seabed(layout: str = "spread") -> list[str]:
+    """A Markdown table: MoorPy's equilibrium of a layout in the current with its anchors on its
+    seabed (no ANCHOR_LIFT) against ours."""
+    c = compare(layout)
+    theirs = moorpy_equilibrium(c["system"], c["lines"], *external_load(c["system"], c["eq"]), lift=0.0)
+    gap = 1e3 * np.linalg.norm(theirs["position"] - c["eq"].pose[:3])
+    rows = [f"| {layout}, MoorPy's anchors on its seabed | MoorPy's length on the seabed (m) | top tension, "
+            f"ours − MoorPy |", "|---|---|---|"]
+    for inst, _ in c["lines"]:
+        mine, their = c["eq"].top_tensions[inst], theirs["tensions"][inst]
+        rows.append(f"| `{inst}` | {theirs['on_seabed'][inst]:.2f} | {100 * (mine / their - 1):+.1f} % |")
+    return rows + [f"| CB apart | | {gap:.1f} mm |", ""]
 
 
 def summary() -> list[str]:
     """A Markdown table: per layout and case, the largest gaps to MoorPy (CB or fairlead, top
     tension) and, at our fairleads held, the largest force off the continuous line's."""
-    rows = ["| layout | lines | CB or a fairlead apart | top tension apart | held: ours off the continuous line | "
-            "held: MoorPy off it |", "|---|---|---|---|---|---|"]
+    rows = ["| layout | lines | CB or a fairlead apart | top tension apart | CB gap left after the lines' share | "
+            "held: ours off the continuous line | held: MoorPy off it |", "|---|---|---|---|---|---|---|"]
     for still in (False, True):
         for layout in LAYOUTS:
             c = compare(layout, still)
@@ -331,8 +377,10 @@ def summary() -> list[str]:
             tension = max(abs(eq.top_tensions[i] / theirs["tensions"][i] - 1.0) for i in insts)
             held = [max(np.linalg.norm(c["held"][i][k] - c["held"][i]["continuous"])
                         / np.linalg.norm(c["held"][i]["continuous"]) for i in insts) for k in ("ours", "moorpy")]
+            gap, share = gap_and_lines_share(c)
             rows.append(f"| {layout} | {'still water' if still else 'in the current'} | {1e3 * apart:.2f} mm | "
-                        f"{100 * tension:.3f} % | {100 * held[0]:.3f} % | {100 * held[1]:.3f} % |")
+                        f"{100 * tension:.3f} % | {1e3 * np.linalg.norm(gap - share):.3f} mm | {100 * held[0]:.3f} % | "
+                        f"{100 * held[1]:.3f} % |")
     return rows + [""]
 
 
@@ -364,3 +412,4 @@ if __name__ == "__main__":
             print("\n".join(table(name, still)))
     for name in LAYOUTS[1:]:
         print("\n".join(convergence(name)))
+    print("\n".join(on_the_seabed()))
