@@ -27,9 +27,9 @@ Two comparisons per layout:
   the weight and turns the catenary into that load's direction. Its drag law is ours (normal:
   1/2 rho Cd d |u_n| u_n, axial: 1/2 rho Cd_ax pi d |u_t| u_t). A line whose anchor lies exactly
   on the seabed keeps, in that turned frame, a seabed through its anchor across the load: the
-  spread's nylon (drag 1.2 N/m against a wet weight of 0.037 N/m) then "lies" up to 16 m on a
-  seabed that stands across the current (MoorPy's LBot), 13 cm and 44 % off. Our lines do not
-  touch the seabed (asserted: every node but the anchor is clear of it), so MoorPy's anchors are
+  spread's nylon (drag up to 1.7 N/m against a wet weight of 0.037 N/m) then "lies" up to 16 m
+  on a seabed that stands across the current (MoorPy's LBot), the CB 13 cm off (on_the_seabed). Our lines do not
+  touch the seabed (asserted: every free node is more than 0.5 m above it), so MoorPy's anchors are
   put ANCHOR_LIFT = 1 um above the seabed, where MoorPy leaves the seabed out of reach of a line
   in a current, as it does for any line whose ends are both off the seabed.
 * with the lines in still water (each line's current_speed = 0, the platform's loads unchanged):
@@ -41,7 +41,8 @@ than on its lower, and MoorPy spreads the same total evenly. A third reference t
 is right: a continuous elastic line with the drag on its local tangent (continuous_line_force,
 solved by shooting with SciPy), at our fairleads, held. It is MoorPy's catenary in still water
 (within 4e-5), ours in the current within (1/n)^2 (0.1 % for the bridle's cable2, where
-MoorPy's is 0.38 % off; 1.3 % for the spread's cable2).
+MoorPy's is 0.38 % off; 1.3 % for the spread's cable2). And the whole gap is the lines': their
+pulls' difference at the held fairleads, through our stiffness, predicts it within 0.24 mm.
 """
 from __future__ import annotations
 
