@@ -67,8 +67,8 @@ POSITION_TOLERANCE = 0.01      # m: the CB and every fairlead (the issue's bar)
 TENSION_TOLERANCE = 0.01       # relative: every line's top tension (the bar)
 ANCHOR_LIFT = 1e-6             # m: MoorPy's anchors above its seabed (see the module's docstring)
 # the largest force (N) or moment (N.m) MoorPy may leave on its body, relative to the net buoyancy
-# (1000 N): 0.01 N, which moves the platform 0.2 mm along its softest stiffness (the single line's
-# surge, about T/L = 1018 N / 21 m = 48 N/m), well inside POSITION_TOLERANCE
+# (1000 N): 0.01 N, which moves the platform 0.3 mm at most, along its softest stiffness (the
+# bridle's sway, 35 N/m: Equilibrium.stiffness), well inside POSITION_TOLERANCE
 RESIDUAL = 1e-5
 MOORPY_SEGMENTS = 100          # MoorPy's profile points per line (its sum of the drag over the line)
 # ours (x, y, z) -> MoorPy's (x, -z, y); a proper rotation, so moments map as forces do
