@@ -19,7 +19,7 @@ buoyancy (the rotor's mean thrust at the hub and its torque, the hull's drag and
 current) are taken from our platform kernel at our equilibrium pose and given to MoorPy as the
 body's external load (f6Ext, fixed in the global frame). What is compared is how the lines and the
 body's weight and buoyancy balance them: the line statics (our 20-segment lumped-mass line solved
-by umpcosim.physics.statics against MoorPy's elastic catenary) and the body's equilibrium.
+by umpcosim.packed.physics.statics against MoorPy's elastic catenary) and the body's equilibrium.
 
 Two comparisons per layout:
 * with the current on the lines: MoorPy 1.3 has a current (System(current=...), currentMod 1);
@@ -58,8 +58,8 @@ from moorpy.helpers import rotationMatrix  # noqa: E402
 
 from umpcosim import equilibrium, runner  # noqa: E402
 from umpcosim.parameters import parameter_values  # noqa: E402
-from umpcosim.physics import interface  # noqa: E402
-from umpcosim.physics.frames import rotation_matrix  # noqa: E402
+from umpcosim.packed import interface  # noqa: E402
+from umpcosim.packed.physics.frames import rotation_matrix  # noqa: E402
 from umpcosim.ump import mooring_lines  # noqa: E402
 
 LAYOUTS = ("single", "bridle", "spread")
@@ -91,7 +91,7 @@ def external_load(system, eq) -> tuple[np.ndarray, np.ndarray]:
     """The force and the moment about the CB (inertial, N and N.m) of every load on the platform
     at rest at the equilibrium pose but the lines' and its weight and buoyancy: our platform
     kernel's generalised force with the lines' forces left out, less its weight and buoyancy
-    (F_G of umpcosim/physics/platform.py)."""
+    (F_G of umpcosim/packed/physics/platform.py)."""
     pl = system.platform
     x = eq.state[:12]
     _, loads, _ = system.loads(x, {}, system.rotor_block.initial())       # no line: their forces 0
