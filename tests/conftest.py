@@ -21,7 +21,7 @@ TIERS = {
              "test_import_graph.py"},
     "fmu": {"test_fmu_cable.py", "test_fmu_platform.py", "test_fmu_rotor.py", "test_fmu_state.py",
             "test_fmu_errors.py", "test_fmu_turbine.py", "test_fmpy_cli.py", "test_model_description.py", "test_parameter_bounds.py",
-            "test_init_checks.py", "test_moordyn.py", "test_fuzz.py", "test_model_structure.py", "test_cross_check.py",
+            "test_init_checks.py", "test_moordyn.py", "test_moordyn_layouts.py", "test_fuzz.py", "test_model_structure.py", "test_cross_check.py",
             "test_slave_paths.py", "test_fmu_misuse.py", "test_instances.py"},
     "system": {"test_system.py", "test_cli.py", "test_checkpoint.py", "test_checkpoint_format.py", "test_sweep.py",
                "test_libcosim.py", "test_validation_scripts.py", "test_packaging.py", "test_sweep_faults.py", "test_hosts.py",
