@@ -25,17 +25,18 @@ its own attachment point:
 * dtM: the file's step for the bridle (0.52 ms: moordyn_file.moordyn_step, the seabed contact's
   bound for the paper's line); 0.5 ms for the nylon, whose file step is 0.038 ms (the same bound
   for its light node, which these lines, 1 m above the seabed, never meet): 13 times fewer steps,
-  the same forces within 0.003 N. The bound that matters for the nylon is that of its fast axial
+  means, amplitudes and RMS within 0.003 N. The bound that matters for the nylon is that of its fast axial
   waves: a node of 0.0475 kg (CaAx 0.15 included) between segments of EA/l0 = 59 800 N/m has a
   highest axial frequency 2 sqrt(k/m) = 2 240 rad/s, damped at about 0.75 of critical; MoorDyn's
   explicit RK2 amplifies it by |1 + z + z^2/2| = 1.07 per step at 1 ms (omega dtM = 2.24), and
   at 1 ms MoorDyn stops with "error integrating" (line 2's nodes NaN) while held still; 0.7 ms
-  runs, and 0.2 ms changes no force by more than 0.002 N.
+  runs, and 0.2 ms changes no mean, amplitude or RMS by more than 0.002 N.
 
 Compared per line over t in [T_SETTLE, T_END] s after the motion's start, the fairlead tension
 |F| (the same quantity and sign in both codes, test_moordyn.py): its oscillation amplitude (half
 peak-to-peak) and its RMS about the mean within 3 % of MoorDyn's, the RMS of the difference within
-3 % of MoorDyn's amplitude (the single-line check's bars), and the mean within 1 %.
+3 % of MoorDyn's amplitude (the single-line check's bars), and the mean within 1 %; and the RMS of
+the force vectors' difference (what the platform takes) within 3 % of that amplitude too.
 """
 from __future__ import annotations
 
@@ -185,10 +186,12 @@ def layout_run(layout: str) -> Run:
 
 def statistics(run: Run, inst: str) -> dict:
     """Over the comparison window: mean, amplitude (half peak-to-peak) and RMS about the mean of
-    both codes' tension, and the RMS of their difference (N)."""
+    both codes' tension, the RMS of their difference and that of the force vectors' difference (N)."""
     sel = run.ts > T_SETTLE
     ours, theirs = (np.linalg.norm(f[inst][sel], axis=1) for f in (run.ours, run.theirs))
-    out = {"rms_difference": float(np.sqrt(np.mean((ours - theirs) ** 2)))}
+    vector = run.ours[inst][sel] - run.theirs[inst][sel]
+    out = {"rms_difference": float(np.sqrt(np.mean((ours - theirs) ** 2))),
+           "rms_vector_difference": float(np.sqrt(np.mean(np.sum(vector ** 2, axis=1))))}
     for who, t in (("ours", ours), ("moordyn", theirs)):
         out[who] = {"mean": float(t.mean()), "amplitude": float(0.5 * np.ptp(t)), "rms": float(t.std()),
                     "min": float(t.min())}
@@ -220,20 +223,24 @@ def test_each_line_against_moordyn_under_the_same_platform_motion(layout, inst):
     o, m = s["ours"], s["moordyn"]
     msg = (f"{layout}/{inst}: mean {o['mean']:.3f} vs MoorDyn {m['mean']:.3f} N, amplitude {o['amplitude']:.3f} vs "
            f"{m['amplitude']:.3f} N, RMS {o['rms']:.3f} vs {m['rms']:.3f} N, RMS difference "
-           f"{s['rms_difference']:.3f} N (MoorDyn dtM {run.dtm:g} s)")
+           f"{s['rms_difference']:.3f} N, of the force vector {s['rms_vector_difference']:.3f} N "
+           f"(MoorDyn dtM {run.dtm:g} s)")
     # the motion loads the line and leaves it taut: the comparison is of a real oscillation
     assert m["amplitude"] > 0.05 * m["mean"] and m["min"] > 0.25 * m["mean"], msg
     assert abs(o["amplitude"] - m["amplitude"]) <= 0.03 * m["amplitude"], msg
     assert abs(o["rms"] - m["rms"]) <= 0.03 * m["rms"], msg
     assert s["rms_difference"] <= 0.03 * m["amplitude"], msg
+    # the vector too (what the platform takes): its direction as well as its size
+    assert s["rms_vector_difference"] <= 0.03 * m["amplitude"], msg
     assert abs(o["mean"] - m["mean"]) <= 0.01 * m["mean"], msg
 
 
 def table() -> list[str]:
     """The comparison of every line as the rows of docs/VALIDATION.md's table (markdown)."""
     rows = [("| layout / line | MoorDyn dtM (ms) | mean ours / MoorDyn (N) | amplitude ours / MoorDyn (N) | "
-             "difference | RMS ours / MoorDyn (N) | difference | RMS of the difference (% of MoorDyn's amplitude) |"),
-            "|---|---|---|---|---|---|---|---|"]
+             "difference | RMS ours / MoorDyn (N) | difference | RMS of the difference (% of MoorDyn's amplitude) | "
+             "of the force vector |"),
+            "|---|---|---|---|---|---|---|---|---|"]
     for layout, inst in LINES:
         run = layout_run(layout)
         s = statistics(run, inst)
@@ -242,7 +249,8 @@ def table() -> list[str]:
                     f"{o['amplitude']:.2f} / {m['amplitude']:.2f} | "
                     f"{100 * (o['amplitude'] / m['amplitude'] - 1):+.2f} % | "
                     f"{o['rms']:.2f} / {m['rms']:.2f} | {100 * (o['rms'] / m['rms'] - 1):+.2f} % | "
-                    f"{s['rms_difference']:.3f} N ({100 * s['rms_difference'] / m['amplitude']:.2f} %) |")
+                    f"{s['rms_difference']:.3f} N ({100 * s['rms_difference'] / m['amplitude']:.2f} %) | "
+                    f"{s['rms_vector_difference']:.3f} N ({100 * s['rms_vector_difference'] / m['amplitude']:.2f} %) |")
     for layout in ("bridle", "spread"):
         run = layout_run(layout)
         at_rest = ", ".join(f"{inst} {np.linalg.norm(run.ours_at_rest[inst]):.2f} / "
