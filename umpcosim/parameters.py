@@ -317,8 +317,9 @@ def linked(system: ssp.System, params: dict[str, dict]) -> dict[str, dict]:
     given = [(inst, name, params[inst][name]) for inst, name in places if name in params.get(inst, {})]
     for (ia, na, va), (ib, nb, vb) in zip(given, given[1:]):
         if not same_value(va, vb):
+            every = "both" if len(places) == 2 else "all of them"
             raise SimulationError(f"{ia}.{na} = {va!r} and {ib}.{nb} = {vb!r}: they are one seabed; give "
-                                  f"them one value (a bare {na}=VALUE sets all of them)")
+                                  f"them one value (a bare {na}=VALUE sets {every})")
     if given and len(places) > 1:
         for inst, name in places:
             params.setdefault(inst, {})[name] = given[0][2]
