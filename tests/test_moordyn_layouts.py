@@ -53,7 +53,7 @@ moordyn = pytest.importorskip("moordyn")
 from test_moordyn import quiet_fd  # noqa: E402
 from umpcosim import equilibrium, moordyn_file, runner, ump  # noqa: E402
 from umpcosim.parameters import parameter_values  # noqa: E402
-from umpcosim.physics.statics import static_shape  # noqa: E402
+from umpcosim.packed.physics.statics import static_shape  # noqa: E402
 
 H = 0.05                        # macro step (s)
 PRE_ROLL = 40.0                 # s MoorDyn holds its fairleads still before t = 0 (at rest by 10 s)
