@@ -53,7 +53,7 @@ import numpy as np
 from . import datafile
 from .fmi import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Status, Fmi2Variability, Integer, Real, String
 from .interface import DECLARATIONS, Var, flat_names
-from .packed.physics.jit import CACHE_WARNINGS
+from .physics.jit import CACHE_WARNINGS
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
