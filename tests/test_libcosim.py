@@ -21,7 +21,10 @@ from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E402
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 
+from umpcosim import ssp  # noqa: E402
 from umpcosim.master import Simulation, load_system  # noqa: E402
+from umpcosim.physics import interface  # noqa: E402
+from umpcosim.ump import mooring_lines  # noqa: E402
 
 
 STOP, STEP = 60.0, 0.05
@@ -80,6 +83,35 @@ def test_libcosim_runs_the_turbine_variant(built, tmp_path):
     diff = np.abs(x_lib - ours["data"][1:, :3])
     assert diff.max() < 1e-6, f"max |libcosim - master| = {diff.max(axis=0)} m (x, y, z)"
     assert ours["data"][:, 3].max() > 20.0                # W: the turbine spun up (before the platform turns round)
+
+
+MOORING_VARIANTS = [v for v, (mooring, _rotor) in ssp.VARIANTS.items() if mooring != "single"]
+
+
+@pytest.mark.parametrize("variant", MOORING_VARIANTS)
+def test_libcosim_runs_each_mooring_variant(built, tmp_path, variant):
+    """variants/VARIANT.ssp of every mooring layout (two or four Cable instances on the platform's
+    attachment groups) in libcosim over 60 s, against our master's Jacobi, to 1e-9 m. libcosim takes
+    each line's top_node_mass<k> from the platform's SSV (moorings.parameters writes it); our master
+    copies it from the line's cable, so the two agree only if the SSV holds each line's value."""
+    t_lib, x_lib = run_libcosim(built[f"variants/{variant}"])
+    system = load_system(built[f"variants/{variant}"], workdir=tmp_path / "ssp")
+    lines = mooring_lines(system)
+    assert len(lines) == {"bridle": 2, "spread": 4}[ssp.VARIANTS[variant][0]]
+    keep = POSE + [f"{inst}.top_tension" for inst, _ in lines] + [f"{inst}.top_node_mass" for inst, _ in lines]
+    ours = Simulation(system).run(stop_time=STOP, algorithm="jacobi", keep=keep, progress=False)
+    np.testing.assert_allclose(t_lib, ours["time"][1:], rtol=0, atol=1e-9)
+    platform = system.components["platform"].parameters
+    for inst, group in lines:                 # what libcosim uses is what our master copies
+        assert platform[interface.attachment_name("top_node_mass", group)] == \
+            pytest.approx(ours["last"][f"{inst}.top_node_mass"], rel=1e-12), inst
+    # not trivial: every line carries load at the end (each starts straight and unstretched), and the
+    # platform moves in the minute
+    tensions = ours["data"][-1, 3:3 + len(lines)]
+    assert tensions.min() > 10.0, f"a slack line: {tensions} N"
+    assert np.abs(x_lib[-1] - x_lib[0]).max() > 0.01
+    diff = np.abs(x_lib - ours["data"][1:, :3])
+    assert diff.max() < 1e-9, f"{variant}: max |libcosim - master| = {diff.max(axis=0)} m (x, y, z)"
 
 
 def test_ssp_top_node_mass_is_the_cables(runs):
