@@ -27,7 +27,7 @@ TIERS = {
                "test_libcosim.py", "test_validation_scripts.py", "test_packaging.py", "test_sweep_faults.py", "test_hosts.py",
                "test_design_run.py", "test_start_equilibrium.py", "test_turbine_system.py", "test_fmu_python.py",
                "test_container.py", "test_doc_commands.py", "test_line_types_run.py", "test_moordyn_file.py",
-               "test_printed.py"},
+               "test_printed.py", "test_layouts_coupling.py"},
 }
 
 

@@ -1,0 +1,57 @@
+"""The coupling error of every mooring layout over 600 s: the co-simulation (our master, 0.05 s)
+against the single-process reference (umpcosim.reference: the platform, every line and the rotor
+as one ODE, Radau at rtol 1e-8), the largest difference over the whole run, every step compared.
+
+The bar (as for the single line, docs/VALIDATION.md): Gauss-Seidel within 1 cm in X, Y, Z and
+0.02 deg in roll, pitch and yaw. Jacobi is held to the same bar where it meets it (the bridle);
+its figures for the spread are in docs/VALIDATION.md ("Several lines: the coupling error and
+other hosts"). `python validation/coupling_error.py --mooring LAYOUT` gives the table.
+"""
+import functools
+
+import numpy as np
+import pytest
+
+from umpcosim import runner, ssp
+from umpcosim.parameters import overrides, parameter_values
+from umpcosim.recording import TimeGrid
+from umpcosim.reference import CoupledSystem, integrate
+from umpcosim.ump import mooring_lines
+
+pytestmark = pytest.mark.slow
+
+STOP, STEP = 600.0, 0.05
+CASE = "paper_n1000_u0514"
+POSITIONS = ["platform.x", "platform.y", "platform.z"]
+ANGLES = ["platform.roll", "platform.pitch", "platform.yaw"]
+CM, DEG = 0.01, 0.02                  # m, deg
+
+
+@functools.lru_cache(maxsize=None)
+def reference(layout: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    system = ssp.read_ssd(runner.system_folder(mooring=layout))
+    params = parameter_values(system, overrides(system, CASE, None))
+    r = integrate(CoupledSystem(params, lines=mooring_lines(system)), TimeGrid.make(0.0, STOP, STEP), rtol=1e-8,
+                  atol=1e-9, keep=POSITIONS + ANGLES, progress=False)
+    return r["time"], {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
+
+
+CASES = [("bridle", "gauss-seidel"), ("bridle", "jacobi"), ("spread", "gauss-seidel")]
+
+
+@pytest.mark.parametrize("layout, algorithm", CASES)
+def test_layout_cosimulation_tracks_the_reference_over_600_s(tmp_path, layout, algorithm):
+    runner.run_case(CASE, stop_time=STOP, step=STEP, algorithm=algorithm, out=tmp_path, plots=False, progress=False,
+                    system_path=runner.system_folder(mooring=layout))
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    t_ref, ref = reference(layout)
+    np.testing.assert_allclose(data[:, 0], t_ref, rtol=0, atol=1e-9)        # every step, both to 600 s
+    # not trivial: the platform moves metres from its start and turns
+    assert abs(ref["platform.x"][-1] - ref["platform.x"][0]) > 0.1
+    errors = {c: float(np.abs(data[:, header.index(c)] - ref[c]).max()) for c in POSITIONS + ANGLES}
+    for c in POSITIONS:
+        assert errors[c] < CM, f"{layout} {algorithm}: |co-simulation - reference| in {c} {100 * errors[c]:.3f} cm"
+    for c in ANGLES:
+        assert np.degrees(errors[c]) < DEG, \
+            f"{layout} {algorithm}: |co-simulation - reference| in {c} {np.degrees(errors[c]):.4f} deg"
