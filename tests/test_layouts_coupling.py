@@ -3,9 +3,14 @@ against the single-process reference (umpcosim.reference: the platform, every li
 as one ODE, Radau at rtol 1e-8), the largest difference over the whole run, every step compared.
 
 The bar (as for the single line, docs/VALIDATION.md): Gauss-Seidel within 1 cm in X, Y, Z and
-0.02 deg in roll, pitch and yaw. Jacobi is held to the same bar where it meets it (the bridle);
-its figures for the spread are in docs/VALIDATION.md ("Several lines: the coupling error and
-other hosts"). `python validation/coupling_error.py --mooring LAYOUT` gives the table.
+0.02 deg in roll, pitch and yaw, and Jacobi (libcosim's and Ecos's algorithm) as well.
+
+The bridle runs the whole 600 s (about a minute for the reference and both runs). The spread's
+reference takes about 20 minutes of one core for 600 s (Radau takes steps of a few ms all along
+with the light nylon lines, against 0.04 s on the bridle), beyond the slow tier's budget, so the
+test holds it to the bar over its first SPREAD_STOP s, which hold the start (every line snapping
+taut from straight and unstretched); the 600 s figures are in docs/VALIDATION.md ("Several lines:
+the coupling error and other hosts"), from `python validation/coupling_error.py --mooring spread`.
 """
 import functools
 
@@ -21,6 +26,7 @@ from umpcosim.ump import mooring_lines
 pytestmark = pytest.mark.slow
 
 STOP, STEP = 600.0, 0.05
+SPREAD_STOP = 30.0
 CASE = "paper_n1000_u0514"
 POSITIONS = ["platform.x", "platform.y", "platform.z"]
 ANGLES = ["platform.roll", "platform.pitch", "platform.yaw"]
@@ -28,26 +34,27 @@ CM, DEG = 0.01, 0.02                  # m, deg
 
 
 @functools.lru_cache(maxsize=None)
-def reference(layout: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def reference(layout: str, stop: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     system = ssp.read_ssd(runner.system_folder(mooring=layout))
     params = parameter_values(system, overrides(system, CASE, None))
-    r = integrate(CoupledSystem(params, lines=mooring_lines(system)), TimeGrid.make(0.0, STOP, STEP), rtol=1e-8,
+    r = integrate(CoupledSystem(params, lines=mooring_lines(system)), TimeGrid.make(0.0, stop, STEP), rtol=1e-8,
                   atol=1e-9, keep=POSITIONS + ANGLES, progress=False)
     return r["time"], {c: r["data"][:, j] for j, c in enumerate(r["columns"])}
 
 
-CASES = [("bridle", "gauss-seidel"), ("bridle", "jacobi"), ("spread", "gauss-seidel")]
+CASES = [("bridle", STOP), ("spread", SPREAD_STOP)]
 
 
-@pytest.mark.parametrize("layout, algorithm", CASES)
-def test_layout_cosimulation_tracks_the_reference_over_600_s(tmp_path, layout, algorithm):
-    runner.run_case(CASE, stop_time=STOP, step=STEP, algorithm=algorithm, out=tmp_path, plots=False, progress=False,
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("layout, stop", CASES)
+def test_layout_cosimulation_tracks_the_reference(tmp_path, layout, stop, algorithm):
+    runner.run_case(CASE, stop_time=stop, step=STEP, algorithm=algorithm, out=tmp_path, plots=False, progress=False,
                     system_path=runner.system_folder(mooring=layout))
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
     data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
-    t_ref, ref = reference(layout)
-    np.testing.assert_allclose(data[:, 0], t_ref, rtol=0, atol=1e-9)        # every step, both to 600 s
-    # not trivial: the platform moves metres from its start and turns
+    t_ref, ref = reference(layout, stop)
+    np.testing.assert_allclose(data[:, 0], t_ref, rtol=0, atol=1e-9)        # every step, both to the end
+    # not trivial: the platform is carried tens of centimetres downstream
     assert abs(ref["platform.x"][-1] - ref["platform.x"][0]) > 0.1
     errors = {c: float(np.abs(data[:, header.index(c)] - ref[c]).max()) for c in POSITIONS + ANGLES}
     for c in POSITIONS:
