@@ -26,6 +26,22 @@ def test_paper_figures_script_on_a_short_horizon(tmp_path):
     assert len(table) == 2 + 6 and table[2].startswith("| paper_n1000_u0514 | ")
 
 
+def test_coupling_error_script_runs_a_layout(tmp_path):
+    """--mooring: the layout's SSD in the co-simulation and every line in the reference (the bridle's
+    two: a reference of the line `cable` alone would be 8.9 cm off in X and 36 cm in Y within 2 s, not
+    the coupling error's tenths of a millimetre)."""
+    rows = _load("coupling_error").main(["--mooring", "bridle", "--stop-time", "2", "--steps", "0.1,0.05",
+                                         "--out", str(tmp_path)])
+    assert [(alg, h) for alg, h, _ in rows] == [("gauss-seidel", 0.1), ("gauss-seidel", 0.05), ("jacobi", 0.1),
+                                                ("jacobi", 0.05)]
+    for alg, h, errors in rows:
+        assert 0 < errors["platform.x"] < 1e-3 and errors["platform.yaw"] < math.radians(0.02), (alg, h, errors)
+    assert rows[1][2]["platform.x"] < rows[0][2]["platform.x"]        # smaller with the smaller step
+    table = (tmp_path / "coupling_error.md").read_text().splitlines()
+    assert "mooring bridle" in table[0] and len(table) == 4 + 4
+    assert table[2].split("|")[6:9] == [" roll (deg) ", " pitch (deg) ", " yaw (deg) "]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("script, args, words", [
     ("bench_memory.py", ["--stop-time", "30", "--report-every", "0.002"], "VmRSS after the run"),

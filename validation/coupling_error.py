@@ -42,7 +42,7 @@ def reference(case, sets, stop, out: Path, mooring: str = DEFAULT_MOORING):
     return r["time"], cols
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--case", default="paper_n1000_u0514")
     ap.add_argument("--set", action="append", default=[])
@@ -51,7 +51,7 @@ def main():
     ap.add_argument("--algorithms", default="gauss-seidel,jacobi")
     ap.add_argument("--mooring", default=DEFAULT_MOORING)
     ap.add_argument("--out", type=Path, default=Path("runs/coupling_error"))
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     t_ref, ref = reference(args.case, args.set, args.stop_time, args.out, args.mooring)
     system_path = None if args.mooring == DEFAULT_MOORING else system_folder(mooring=args.mooring)
@@ -86,6 +86,7 @@ def main():
     text = "\n".join(lines)
     (args.out / "coupling_error.md").write_text(text + "\n")
     print(text)
+    return rows
 
 
 if __name__ == "__main__":
