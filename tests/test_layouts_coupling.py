@@ -9,10 +9,11 @@ lines snap taut) and meets it at 0.025 s (0.006 deg): an error of second order i
 as Gauss-Seidel's, with a larger constant (an expected failure below, strict).
 
 The bridle runs the whole 600 s (about a minute for the reference and both runs). The spread's
-reference over 600 s did not finish in 54 minutes of CPU (Radau takes steps of a few ms all along
+reference over 600 s takes 52 minutes of CPU (Radau takes steps of a few ms all along
 with the nylon lines, against about 0.04 s on the bridle), far beyond the slow tier's budget, so
 the test holds it to the bar over its first SPREAD_STOP s, which hold the start (every line
-snapping taut from straight and unstretched; the largest differences fall at 4.4-8.8 s). See
+snapping taut from straight and unstretched): every largest difference over 600 s falls in them,
+the 30 s give the same figures to the digits shown. See
 docs/VALIDATION.md ("Several lines: the coupling error and other hosts").
 """
 import functools
