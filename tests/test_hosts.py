@@ -458,34 +458,16 @@ def test_case_ssp_runs_unchanged_in_ecos(built, case_builds, tmp_path, case):
 MOORING_VARIANTS = [v for v, (mooring, _rotor) in ssp.VARIANTS.items() if mooring != "single"]
 
 
-def one_parameter_set_name(ssp_path: Path, target: Path) -> Path:
-    """A copy of an SSP whose every ParameterSet is named CASE_PARAMETER_SET, nothing else changed:
-    a variant's SSP names each component's set after the component (`cable2`, `platform`), and Ecos
-    applies one set, by the name given at initialisation."""
-    import re
-
-    from umpcosim.build import CASE_PARAMETER_SET
-    with zipfile.ZipFile(ssp_path) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
-        for info in zin.infolist():
-            data = zin.read(info)
-            if info.filename.endswith(".ssv"):
-                data, n = re.subn(rb'(<ssv:ParameterSet\b[^>]*?\sname=")[^"]*(")',
-                                  rb"\g<1>" + CASE_PARAMETER_SET.encode() + rb"\g<2>", data, count=1)
-                assert n == 1, info.filename
-            zout.writestr(info, data)
-    return target
-
-
 @pytest.mark.parametrize("variant", MOORING_VARIANTS)
 def test_mooring_variant_ssp_runs_in_ecos(built, tmp_path, variant):
-    """variants/VARIANT.ssp of every mooring layout in Ecos over 60 s, its parameter sets given one
-    name, against our master's Jacobi on the variant as built: to 1e-9 m."""
+    """variants/VARIANT.ssp of every mooring layout, as built, in Ecos over 60 s (its parameter sets
+    all named ssp.PARAMETER_SET, which run_ecos_ssp names), against our master's Jacobi: to 1e-9 m."""
     _ecospy_or_skip()
     from umpcosim.master import Simulation, load_system
     from umpcosim.ump import mooring_lines
     n = int(round(STOP / STEP))
     shipped = built[f"variants/{variant}"]
-    ecos = run_ecos_ssp(one_parameter_set_name(shipped, tmp_path / f"{variant}.ssp"), n)
+    ecos = run_ecos_ssp(shipped, n)
     system = load_system(shipped, workdir=tmp_path / "ssp")
     assert len(mooring_lines(system)) == {"bridle": 2, "spread": 4}[ssp.VARIANTS[variant][0]]
     ours = Simulation(system).run(stop_time=STOP, algorithm="jacobi", keep=CASE_POSE, progress=False)
@@ -495,9 +477,9 @@ def test_mooring_variant_ssp_runs_in_ecos(built, tmp_path, variant):
 
 
 def test_ecos_applies_no_set_of_a_variant_unless_named(built, tmp_path):
-    """Why the sets are renamed above: the bridle's SSP as built, initialised with no set named, runs
-    the FMUs' own defaults (both lines the single line's, anchored below the hull): metres from our
-    master, not a rounding."""
+    """Why the sets are named: the bridle's SSP initialised with no set named runs the FMUs' own
+    defaults (both lines the single line's, anchored below the hull): metres from our master, not a
+    rounding."""
     _ecospy_or_skip()
     from ecospy import EcosSimulation
 

@@ -23,7 +23,7 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 
 from umpcosim import ssp  # noqa: E402
 from umpcosim.master import Simulation, load_system  # noqa: E402
-from umpcosim.physics import interface  # noqa: E402
+from umpcosim.packed import interface  # noqa: E402
 from umpcosim.ump import mooring_lines  # noqa: E402
 
 

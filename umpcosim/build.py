@@ -313,7 +313,7 @@ def build_ssp(out: Path, fmus: dict[str, Path], src: Path | None = None, name: s
     return target
 
 
-CASE_PARAMETER_SET = "initialValues"   # the one ParameterSet name of every component in a case SSP
+CASE_PARAMETER_SET = ssp.PARAMETER_SET   # the one ParameterSet name of every component in a case SSP, as in every SSP
 
 
 def case_parameters(case: str) -> dict[str, dict]:

@@ -62,6 +62,10 @@ def instances(variant: str | None = None) -> dict[str, str]:
 
 
 START_TIME, STOP_TIME, STEP_SIZE = 0.0, 600.0, 0.05
+# the one name of every component's ParameterSet: an importer that applies the sets of one name
+# (Ecos: init(parameter_set="initialValues")) and one that applies each component's (libcosim,
+# our master) both run the system as its files say
+PARAMETER_SET = "initialValues"
 
 
 # The text forms of the SSP's value types (XML Schema 1.0, part 2: xs:double, xs:int,
@@ -260,7 +264,7 @@ def write_layout(folder: Path, lines, values: dict[str, dict[str, object]], roto
         variables = interface.by_name(interface.COMPONENTS[model])
         path = folder / "parameters" / f"{instance}.ssv"
         ssv_tree({**interface.parameters(interface.COMPONENTS[model]), **values.get(instance, {})}, variables,
-                 name=instance).write(path, encoding="UTF-8", xml_declaration=True)
+                 name=PARAMETER_SET).write(path, encoding="UTF-8", xml_declaration=True)
         written.append(path)
     return written
 
