@@ -231,3 +231,15 @@ def test_ripple_ramp_with_a_force_table_is_refused(tmp_path):
     with pytest.raises(RotorError, match=r"ripple_ramp = 10 s .*force_table = .* must be 0"):
         RotorModel.from_parameters(p)
     assert RotorModel.from_parameters(dict(p, ripple_ramp=0.0)).table is not None
+
+
+def test_an_fmus_compiled_kernels_go_to_the_user_cache_of_its_build(built, tmp_path, monkeypatch):
+    """Inside an FMU numba keeps its compiled code in $UMPCOSIM_CACHE_DIR/numba/BUILD_ID, the
+    BUILD_ID the FMU packs beside its package (umpcosim/packed/physics/jit.py), not beside the
+    kernels in the folder the importer unzipped it into: each new extraction would compile again."""
+    import zipfile
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path))
+    with zipfile.ZipFile(built["Rotor"]) as z:
+        build_id = z.read("resources/umpcosim_packed/BUILD_ID").decode().strip()
+    series(built["Rotor"], {}, 0.05, h=0.05)
+    assert list((tmp_path / "numba" / build_id).glob("rotor*.nbi")), sorted(tmp_path.rglob("*"))

@@ -40,11 +40,11 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
 
 def _cache_in_user_folder():
-    """Inside an FMU (this package beside a BUILD_ID), keep numba's compiled code in the user's cache
+    """Inside an FMU (the packed package, this module's parent, beside a BUILD_ID), keep numba's compiled code in the user's cache
     folder, ~/.cache/umpcosim/numba/BUILD_ID ($UMPCOSIM_CACHE_DIR/numba/BUILD_ID if that is set), instead of beside this file: importers unzip an
     FMU into a new folder each time, and numba's own cache is per folder. The cache entries
     are still checked against a hash of this file. Any failure leaves numba's default."""
-    build_id = Path(__file__).with_name("BUILD_ID")
+    build_id = Path(__file__).resolve().parent.parent / "BUILD_ID"
     if not build_id.is_file():
         return
     try:
