@@ -233,13 +233,22 @@ def test_ripple_ramp_with_a_force_table_is_refused(tmp_path):
     assert RotorModel.from_parameters(dict(p, ripple_ramp=0.0)).table is not None
 
 
-def test_an_fmus_compiled_kernels_go_to_the_user_cache_of_its_build(built, tmp_path, monkeypatch):
+def test_an_fmus_compiled_kernels_go_to_the_user_cache_of_its_build(built, tmp_path):
     """Inside an FMU numba keeps its compiled code in $UMPCOSIM_CACHE_DIR/numba/BUILD_ID, the
     BUILD_ID the FMU packs beside its package (umpcosim/packed/physics/jit.py), not beside the
-    kernels in the folder the importer unzipped it into: each new extraction would compile again."""
+    kernels in the folder the importer unzipped it into: each new extraction would compile again.
+    In a process of its own (a process that loaded this build already keeps its first cache)."""
+    import os
+    import subprocess
+    import sys
     import zipfile
-    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path))
     with zipfile.ZipFile(built["Rotor"]) as z:
         build_id = z.read("resources/umpcosim_packed/BUILD_ID").decode().strip()
-    series(built["Rotor"], {}, 0.05, h=0.05)
+    script = ("import sys; from umpcosim.fmu import FmuInstance\n"
+              "with FmuInstance(sys.argv[1], 'rotor') as f:\n"
+              "    f.initialise({})\n"
+              "    f.record(['thrust'], 1, 0.05)\n")
+    done = subprocess.run([sys.executable, "-c", script, str(built["Rotor"])], capture_output=True, text=True,
+                          env={**os.environ, "UMPCOSIM_CACHE_DIR": str(tmp_path)}, timeout=300)
+    assert done.returncode == 0, done.stderr
     assert list((tmp_path / "numba" / build_id).glob("rotor*.nbi")), sorted(tmp_path.rglob("*"))
