@@ -470,3 +470,23 @@ def test_a_sweep_over_a_case_file_given_by_path(tmp_path, monkeypatch, capsys):
     assert main(["sweep", "--case", "studies/stiff.ssv", *args]) == 0
     assert all(r["reused"] for r in read_table(out / "sweep.csv"))
     assert sorted(p.name for p in studies.iterdir()) == ["stiff.ssv"]
+
+
+def test_a_mooring_sweep_runs_its_lines_and_is_not_another_moorings(tmp_path):
+    """--mooring bridle: every case through ssp/variants/bridle/, its table's design columns the
+    most loaded line's, its case.json and sweep.json naming the mooring; the same grid with the
+    single line into that folder is another sweep."""
+    out = tmp_path / "b"
+    opts = dict(stop_time=2.0, workers=0, progress=False, case_plots=False, plots=False)
+    rows = run_sweep(parse_grid(SPEEDS), out=out, mooring="bridle", **opts)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert json.loads((out / "sweep.json").read_text())["settings"]["mooring"] == "bridle"
+    for r in rows:
+        case = out / r["folder"]
+        assert json.loads((case / "run.json").read_text())["settings"]["system_path"].endswith("variants/bridle")
+        assert json.loads((case / "case.json").read_text())["settings"]["mooring"] == "bridle"
+        summary = json.loads((case / "summary.json").read_text())
+        assert set(summary["design_lines"]) == {"cable", "cable2"}
+        assert r["design.top_tension_max_N"] == pytest.approx(summary["design"]["top_tension_max_N"])
+    with pytest.raises(SimulationError, match=r"another sweep \(other mooring\)"):
+        run_sweep(parse_grid(SPEEDS), out=out, **opts)
