@@ -43,7 +43,6 @@ import numpy as np
 SLACK_N = 1.0         # margin of the slack threshold over the top node's weight (N)
 G = 9.81              # m/s2, for the top node's weight
 LINE = "cable"            # the instance of the default system's line
-TOP_NODE_MASS = f"{LINE}.top_node_mass"
 
 TENSION = f"{LINE}.top_tension"
 ANGLES = ("platform.roll", "platform.pitch", "platform.yaw")
@@ -170,7 +169,14 @@ def monitor(parameters: dict[str, dict], rotor: str, t0: float, stop: float, sta
     """The accumulator factory (columns -> accumulator) of a run with these parameters: a
     DesignAccumulator of the one line `cable`, else a LinesAccumulator of the lines (instances)."""
     window_start, rule = settle_time(t0, stop, start, settle, float(parameters.get("rotor", {}).get("ripple_ramp", 0.0)))
-    window = dict(window_start=window_start, ripple_hz=ripple_frequency(rotor, parameters.get("rotor", {})), rule=rule)
+    return accumulator(lines, window_start=window_start, ripple_hz=ripple_frequency(rotor, parameters.get("rotor", {})),
+                       rule=rule)
+
+
+def accumulator(lines: tuple[str, ...] = (LINE,), **window):
+    """The accumulator factory (columns -> accumulator) of these lines (Cable instances): a
+    DesignAccumulator of the one line `cable`, else a LinesAccumulator; window: their
+    window_start, ripple_hz, rule."""
     if tuple(lines) == (LINE,):
         return partial(DesignAccumulator, **window)
     return partial(LinesAccumulator, lines=tuple(lines), **window)
@@ -314,8 +320,7 @@ class DesignAccumulator:
         pick = lambda name: columns.index(name) if name in columns else -1     # noqa: E731
         self.idx = [pick(f"{line}.top_tension"), *(pick(a) for a in ANGLES), *(pick(a) for a in AXIS), pick(POWER),
                     pick(f"{line}.top_node_mass"), pick(SURGE)]
-        fitted_columns = {TENSION: f"{line}.top_tension"}
-        fitted = [pick(fitted_columns.get(col, col)) >= 0 for _n, col, _f, _u in FITTED]
+        fitted = [pick(f"{line}.top_tension" if col == TENSION else col) >= 0 for _n, col, _f, _u in FITTED]
         self.present = {"tension": self.idx[0] >= 0, "angles": [i >= 0 for i in self.idx[1:4]],
                         "axis": all(i >= 0 for i in self.idx[4:7]), "power": self.idx[7] >= 0,
                         "top_mass": self.idx[8] >= 0, "fitted": fitted}

@@ -26,7 +26,7 @@ from scipy.optimize import root
 from .errors import SimulationError
 from .packed import interface
 from .packed.physics.cable import EPS_MAX
-from .packed.physics.platform import hull_reach
+from .packed.physics.platform import hull_reach, load_slice
 from .packed.physics.statics import StaticsError, static_shape
 from .reference import CoupledSystem
 
@@ -126,8 +126,8 @@ def _other_loads(system: CoupledSystem):
     x = system.platform.initial.copy()
     x[6:] = 0.0
     k, loads, _ = system.loads(x, _at_rest(system, x), system.rotor_block.initial())
-    loads[:3] = 0.0                                   # everything but the lines
-    loads[9:] = 0.0
+    for group in system.group.values():               # everything but the lines
+        loads[load_slice(group)] = 0.0
     other = _mass_matrix(system) @ system.platform.derivative(x, loads)[6:12]
     from .packed.physics.frames import rotation_entries
     r = np.array(rotation_entries(*x[3:6])).reshape(3, 3)

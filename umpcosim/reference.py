@@ -26,11 +26,11 @@ from .design import DesignAccumulator
 from .errors import SimulationError, StepFailure
 from .estimate import BYTES_PER_VALUE, Estimate
 from .master import _progress
-from .ump import summary_columns
+from .ump import summary_columns, unrecorded
 from .recording import Recorder, TimeGrid
 from .packed import interface
 from .packed.physics.cable import EPS_MAX, CableModel
-from .packed.physics.platform import N_LOADS, PlatformModel
+from .packed.physics.platform import N_LOADS, PlatformModel, load_slice
 from .packed.physics.rotor import RotorModel
 from .packed.physics.turbine import TurbineModel
 
@@ -82,13 +82,6 @@ class Turbine:
 ROTOR_BLOCKS = {"Rotor": PaperRotor, "Turbine": Turbine}
 
 
-def load_slice(group: int) -> slice:
-    """Where the cable force of the platform's attachment group `group` sits in the platform's loads
-    vector (platform.N_LOADS: [cable_force, rotor_force, rotor_moment, cable_force2, ...])."""
-    start = 0 if group == 1 else 9 + 3 * (group - 2)
-    return slice(start, start + 3)
-
-
 class CoupledSystem:
     """The kernels joined as the SSD joins the FMUs (docs/physics.md section 8.3).
 
@@ -122,6 +115,7 @@ class CoupledSystem:
             self.slices[inst] = (slice(at, at + n3), slice(at + n3, at + 2 * n3))
             at += 2 * n3
         self.n_state = at + self.rotor_block.n
+        self.unrecorded = frozenset(unrecorded(self.lines))   # as the master leaves them out (ump.wiring)
 
     def top(self, k: dict, inst: str) -> tuple[np.ndarray, np.ndarray]:
         """The fairlead position and velocity of line inst in the platform's kinematics k."""
@@ -219,19 +213,14 @@ class CoupledSystem:
                  for inst, (r, v) in lines.items()}
         parts["rotor"] = self.rotor_block.outputs(z, k)
         parts["platform"] = self.platform.outputs(x)
-        skip = set(self.unrecorded)
         row = {}
         for inst, outputs in parts.items():
             for key, value in outputs.items():
                 for name, val in zip(interface.flat_names(key, value), np.ravel(value).tolist()):
-                    if f"{inst}.{name}" not in skip:
-                        row[f"{inst}.{name}"] = val
+                    column = f"{inst}.{name}"
+                    if column not in self.unrecorded:
+                        row[column] = val
         return row
-
-    @property
-    def unrecorded(self) -> tuple[str, ...]:
-        from .ump import unrecorded
-        return unrecorded(self.lines)
 
 
 def integrate(system: CoupledSystem, grid: TimeGrid, rtol: float = 1e-8, atol: float = 1e-9,

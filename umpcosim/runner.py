@@ -59,11 +59,6 @@ def system_folder(rotor: str = DEFAULT_ROTOR, mooring: str = DEFAULT_MOORING) ->
     return folder
 
 
-def rotor_system(rotor: str) -> Path:
-    """The system description folder of a `--rotor` choice with the single line."""
-    return system_folder(rotor)
-
-
 CHECKPOINT_FILE = "checkpoint.ump"
 # the files a run writes into its folder: a folder that holds any of them holds a run
 RUN_FILES = ("results.csv", "summary.json", "trajectory.png", "cable_shape.png", "run.json", CHECKPOINT_FILE,
@@ -504,11 +499,6 @@ def variant_of(system_path: str | Path | None) -> tuple[str, str]:
         if (SSP_DIR / "variants" / name).resolve() == here:
             return mooring, rotor
     return str(system_path), DEFAULT_ROTOR
-
-
-def rotor_of(system_path: str | Path | None) -> str:
-    """The `--rotor` choice whose system is system_path (DEFAULT_ROTOR for None or another SSD)."""
-    return variant_of(system_path)[1]
 
 
 def default_out(case: str, rotor: str = DEFAULT_ROTOR, start: str = "paper", suffix: str = "",

@@ -20,15 +20,13 @@ platform of ssp/SystemStructure.ssd and its variants; nothing here is needed to 
 from __future__ import annotations
 
 import re
-from functools import partial
 from pathlib import Path
 
-from .design import DesignAccumulator, LinesAccumulator
+from .design import accumulator
 from .wiring import Wiring
 from .packed import interface
 
 POSE = [f"platform.{k}" for k in ("x", "y", "z", "roll", "yaw", "pitch")]
-SUMMARY_COLUMNS = POSE + ["cable.top_tension"]
 SINGLE = (("cable", 1),)          # the default system's line: instance `cable` on group 1
 _GROUP = re.compile(r"fairlead([0-9]*)\.x")
 # the platform's outputs of one attachment group (group 1's names; interface.attachment_name)
@@ -57,6 +55,9 @@ def summary_columns(lines=SINGLE) -> list[str]:
     return POSE + [f"{inst}.top_tension" for inst, _ in lines]
 
 
+SUMMARY_COLUMNS = summary_columns()
+
+
 def unrecorded(lines=SINGLE) -> tuple[str, ...]:
     """The platform's outputs of the attachment groups that no line of `lines` uses."""
     used = {group for _inst, group in lines}
@@ -72,9 +73,7 @@ def wiring(system=None) -> Wiring:
                                          ("platform", interface.attachment_name("top_node_mass", group)))
                                         for inst, group in lines),
                   mean_for_next=("_next", "_mean"), keep=tuple(summary_columns(lines)),
-                  monitor=DesignAccumulator if lines == SINGLE else
-                  partial(LinesAccumulator, lines=tuple(inst for inst, _ in lines)),
-                  unrecorded=unrecorded(lines))
+                  monitor=accumulator(tuple(inst for inst, _ in lines)), unrecorded=unrecorded(lines))
 
 
 WIRING = wiring()

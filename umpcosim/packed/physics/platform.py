@@ -44,6 +44,13 @@ N_STRIPS = 20
 # The loads, inertial: [cable_force, rotor_force, rotor_moment, cable_force2 .. cable_forceN] (the
 # Platform FMU's inputs in their declaration order); the single line's 9 are its first
 N_LOADS = 9 + 3 * (ATTACHMENTS - 1)
+
+
+def load_slice(group: int) -> slice:
+    """Where the cable force of attachment group `group` (1-based) sits in the loads vector:
+    [cable_force, rotor_force, rotor_moment, cable_force2, ...]."""
+    start = 0 if group == 1 else 9 + 3 * (group - 2)
+    return slice(start, start + 3)
 STATE_NAMES = ("x", "y", "z", "roll", "yaw", "pitch", "vx", "vy", "vz", "wx", "wy", "wz")
 
 
