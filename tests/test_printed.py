@@ -243,6 +243,15 @@ def check_window(out: Path, first: float, span: float):
                                                                rel=1e-9, abs=1e-12), name
 
 
+def check_run_figures(drawn, out):
+    """A run's trajectory.png and cable_shape.png, as drawn, against its results.csv; returns
+    (columns, rows)."""
+    columns, rows = read_rows(out / "results.csv")
+    check_trajectory_drawn(drawn.of(out / "trajectory.png"), columns, rows)
+    check_cable_drawn(drawn.of(out / "cable_shape.png"), columns, rows)
+    return columns, rows
+
+
 # -- run ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("stop, interval, first, span", [
     ("60", None, 0.0, 60.0),               # shorter than the window: the whole run
@@ -257,9 +266,7 @@ def test_run_prints_and_draws_what_its_rows_say(tmp_path, capsys, monkeypatch, s
     assert main(args + (["--output-interval", interval] if interval else [])) == 0
     check_summary_printed(capsys.readouterr().out, out, step=0.1)
     check_window(out, first, span)
-    columns, rows = read_rows(out / "results.csv")
-    check_trajectory_drawn(drawn.of(out / "trajectory.png"), columns, rows)
-    check_cable_drawn(drawn.of(out / "cable_shape.png"), columns, rows)
+    check_run_figures(drawn, out)
 
 
 def test_a_run_that_keeps_fewer_rows_than_it_writes(tmp_path, capsys, monkeypatch):
@@ -299,10 +306,8 @@ def test_a_resumed_run_prints_and_draws_the_whole_run(tmp_path, capsys, monkeypa
     printed = check_summary_printed(capsys.readouterr().out, out)
     assert printed[1:4] == uninterrupted.splitlines()[1:4]          # final, window and tension lines
     check_window(out, 50.0, 100.0)
-    columns, rows = read_rows(out / "results.csv")
+    _columns, rows = check_run_figures(drawn, out)
     assert rows[0, 0] == 0.0
-    check_trajectory_drawn(drawn.of(out / "trajectory.png"), columns, rows)
-    check_cable_drawn(drawn.of(out / "cable_shape.png"), columns, rows)
 
 
 def test_reference_prints_and_draws_what_its_rows_say(tmp_path, capsys, monkeypatch):
@@ -311,9 +316,7 @@ def test_reference_prints_and_draws_what_its_rows_say(tmp_path, capsys, monkeypa
     assert main(["reference", "--stop-time", "10", "--step", "0.1", "--out", str(out)]) == 0
     check_summary_printed(capsys.readouterr().out, out)
     check_window(out, 0.0, 10.0)
-    columns, rows = read_rows(out / "results.csv")
-    check_trajectory_drawn(drawn.of(out / "trajectory.png"), columns, rows)
-    check_cable_drawn(drawn.of(out / "cable_shape.png"), columns, rows)
+    check_run_figures(drawn, out)
 
 
 def test_design_lines_cover_every_printed_number():
