@@ -8,15 +8,18 @@ the next call on the instance crashed the host (SIGSEGV), freeInstance twice abo
 others returned fmi2OK.
 """
 import json
+import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
 from umpcosim.build import SCRIPTS
 
 MODELS = list(SCRIPTS)
+ROOT = Path(__file__).resolve().parent.parent
 
 DRIVER = textwrap.dedent(r"""
     import json, math, os, sys
@@ -174,3 +177,43 @@ def test_a_hosts_mistake_is_refused_and_named(built, driver, misuse):
             assert r["after"] == [0, True, 0], (model, r)
         elif r["after"]:
             assert all(s == 0 for s in r["after"]), (model, r)
+
+
+FORKS = textwrap.dedent(r"""
+    import json, os, sys
+    from pathlib import Path
+    from umpcosim import fmu
+    path = Path(sys.argv[1])
+    parent = fmu.extracted(path)
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:                    # the child unzips, then exits through atexit as a process does
+        os.close(r)
+        child = fmu.extracted(path)
+        os.write(w, json.dumps({"child": str(child), "again": str(fmu.extracted(path))}).encode())
+        os.close(w)
+        sys.exit(0)
+    os.close(w)
+    seen = json.loads(os.fdopen(r).read())
+    _, status = os.waitpid(pid, 0)
+    print(json.dumps({"parent": str(parent), "status": status, **seen,
+                      "parent_kept": Path(parent, "binaries").is_dir(), "child_removed": not Path(seen["child"]).exists(),
+                      "again_in_parent": str(fmu.extracted(path))}))
+""")
+
+
+def test_a_forked_process_unzips_its_own_fmus_and_leaves_its_parents(built, tmp_path):
+    """A host that forks after loading an FMU (mutmut, multiprocessing's fork): the child must not
+    unzip over the libraries its parent has mapped (two children doing so died of SIGBUS), nor
+    remove the parent's folder when it exits (umpcosim.fmu.extracted)."""
+    script = tmp_path / "forks.py"
+    script.write_text(FORKS)
+    out = subprocess.run([sys.executable, str(script), str(built["Cable"])], capture_output=True, text=True,
+                         timeout=120, cwd=str(tmp_path), env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["status"] == 0
+    assert Path(r["child"]).parent != Path(r["parent"]).parent        # another folder, not the parent's
+    assert r["again"] == r["child"]                                    # unzipped once per process
+    assert r["parent_kept"] and r["child_removed"]
+    assert r["again_in_parent"] == r["parent"]

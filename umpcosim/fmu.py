@@ -33,7 +33,7 @@ def warning_kind(text: str) -> str:
 
 
 _EXTRACTED: dict[tuple, str] = {}
-_WORKDIR: list[Path] = []
+_WORKDIR: list[tuple[int, Path]] = []    # (the process that made it, the folder)
 _LIVE: set = set()   # instances not freed yet (strong references: their C side lives on anyway)
 
 
@@ -74,17 +74,29 @@ def _free_live_instances():
 
 
 def extracted(path: Path) -> str:
-    """The folder an FMU is unzipped in, extracted on first use per (path, size, mtime) and
-    removed when the process exits. Instances of one FMU share it (pythonfmu reads only)."""
+    """The folder an FMU is unzipped in, extracted on first use per (process, path, size, mtime)
+    and removed when that process exits. Instances of one FMU share it (pythonfmu reads only).
+
+    A forked process gets a folder of its own: it must neither unzip over the libraries its
+    parent has loaded nor remove its parent's folder when it exits."""
+    if _WORKDIR and _WORKDIR[0][0] != os.getpid():
+        _WORKDIR.clear()
+        _EXTRACTED.clear()
     st = Path(path).stat()
     key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
     if key not in _EXTRACTED or not Path(_EXTRACTED[key]).is_dir():
         if not _WORKDIR:
-            _WORKDIR.append(Path(tempfile.mkdtemp(prefix="umpcosim_fmus_")))
-            atexit.register(shutil.rmtree, _WORKDIR[0], True)
-        target = _WORKDIR[0] / f"{Path(path).stem}_{len(_EXTRACTED)}"
+            _WORKDIR.append((os.getpid(), Path(tempfile.mkdtemp(prefix="umpcosim_fmus_"))))
+            atexit.register(_remove_workdir, *_WORKDIR[0])
+        target = _WORKDIR[0][1] / f"{Path(path).stem}_{len(_EXTRACTED)}"
         _EXTRACTED[key] = extract(str(path), unzipdir=str(target))
     return _EXTRACTED[key]
+
+
+def _remove_workdir(pid: int, folder: Path) -> None:
+    """At exit, the unzipped FMUs of the process that unzipped them (not of a forked child)."""
+    if os.getpid() == pid:
+        shutil.rmtree(folder, True)
 
 
 class FmuInstance:
