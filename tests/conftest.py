@@ -18,7 +18,7 @@ TIERS = {
     "unit": {"test_cable_kernel.py", "test_platform_kernel.py", "test_frames.py", "test_ssp.py", "test_docs.py",
              "test_design.py", "test_equilibrium.py", "test_turbine_kernel.py", "test_parameter_effects.py",
              "test_parameter_coverage.py", "test_oracles_independent.py", "test_line_types.py", "test_recording.py",
-             "test_import_graph.py", "test_moorpy_layouts.py"},
+             "test_import_graph.py", "test_moorpy_layouts.py", "test_cli_help.py"},
     "fmu": {"test_fmu_cable.py", "test_fmu_platform.py", "test_fmu_rotor.py", "test_fmu_state.py",
             "test_fmu_errors.py", "test_fmu_turbine.py", "test_fmpy_cli.py", "test_model_description.py", "test_parameter_bounds.py",
             "test_init_checks.py", "test_moordyn.py", "test_moordyn_layouts.py", "test_fuzz.py", "test_model_structure.py", "test_cross_check.py",
@@ -50,8 +50,28 @@ def build_fmu():
 def built(tmp_path_factory, build_fmu):
     """{'Platform': path, 'Cable': path, 'Rotor': path, 'Turbine': path, 'ssp': path, 'variants/turbine': path}
     in a session temp folder."""
+    if "mutmut" in sys.modules:
+        return _mutmut_build(build_fmu)
     out = tmp_path_factory.mktemp("build")
     return build_fmu.build(out, quiet=True)
+
+
+def _mutmut_build(build_fmu) -> dict:
+    """Under mutmut every mutant is a test session of its own: its workers share one build of
+    these sources (in the temporary folder, made once under a lock) instead of each building
+    its own (2-4 s a mutant). The FMUs hold nothing that mutmut mutates."""
+    import fcntl
+    import json
+    import tempfile
+    out = Path(tempfile.gettempdir()) / f"umpcosim-mutmut-build-{build_fmu.sources_digest()}"
+    out.mkdir(exist_ok=True)
+    index = out / "built.json"
+    with open(out / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not index.is_file():
+            made = build_fmu.build(out, quiet=True)
+            index.write_text(json.dumps({k: str(v) for k, v in made.items()}))
+    return {k: Path(v) for k, v in json.loads(index.read_text()).items()}
 
 
 @pytest.fixture

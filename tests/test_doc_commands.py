@@ -1,7 +1,8 @@
 """Every `umpcosim` command the README and docs/*.md show runs, and ends as they say.
 
 Commands are taken from the code blocks (indented, or fenced as shell) and from inline code
-(`umpcosim ...`) of README.md and docs/*.md (docs/fmus/ is generated and shows none):
+(`umpcosim ...`) of README.md and docs/*.md (docs/fmus/ is generated and shows none; docs/cli.md
+is the commands' help, checked by tests/test_cli_help.py):
 
 * a synopsis (it has `[...]`, `...` or `a|b` choices): every option it names is an option of
   that command, and `umpcosim COMMAND --help` exits 0; a synopsis that lists all its options
@@ -29,7 +30,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCS = [ROOT / "README.md", *sorted(p for p in (ROOT / "docs").glob("*.md") if p.name != "cli.md")]
 SHORT = "0.5"                                   # s of simulated time for a command shown with the SSD's 600 s
 SIMULATING = ("run", "reference", "sweep")
 FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)

@@ -194,8 +194,7 @@ def parser() -> argparse.ArgumentParser:
                  epilog="exit status: 0 done; 1 the run could not finish (physics, a full disk; the results so far "
                         "are kept); 2 a usage error (nothing was run); 130 interrupted (Ctrl-C; 143 SIGTERM, 129 SIGHUP)")
     ap.add_argument("--version", action="version", version=f"umpcosim {_version()}")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="{run,reference,modes,sweep,build,check-fmu}",
-                            parser_class=_Parser)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def case_options(p, step_help="macro step in s (default: the SSD's, 0.05)"):
         p.add_argument("--case", default=DEFAULT_CASE, help=f"named case in ssp/cases (default {DEFAULT_CASE}; "
@@ -337,6 +336,7 @@ def parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check-fmu", help="tell whether this machine can run an FMU, in a Python host and in "
                            "others, and why not (docs/hosts.md)")
     check.add_argument("fmu", nargs="+", metavar="FMU", help="an FMU file built by umpcosim")
+    sub.metavar = "{" + ",".join(sub.choices) + "}"      # every command, in the order of the help
     return ap
 
 
