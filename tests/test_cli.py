@@ -1108,3 +1108,33 @@ def test_a_step_too_long_for_the_platform_modes_is_warned_of_before_the_run(tmp_
     assert math.isclose(advised, shortest / 10, rel_tol=0.05)
     assert main(["run", "--step", "0.25", "--stop-time", "1", "--no-plots", "--out", str(tmp_path / "short")]) == 0
     assert 0.25 < shortest / 10 and capsys.readouterr().err == ""
+
+
+def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tmp_path, capsys, monkeypatch):
+    """`umpcosim build --out DIR` prints "built PATH" for every file it writes, and each path is
+    there; --cross-check DIR adds "wrote PATH" for each file of fmpy's layout. An empty or a file
+    --out or --cross-check is refused in one line, exit 2, with nothing built."""
+    from umpcosim import build as build_module
+    out = tmp_path / "b"
+    assert main(["build", "--out", str(out)]) == 0
+    said = capsys.readouterr().out.splitlines()
+    made = build_module.build(tmp_path / "again", quiet=True)
+    assert said == [f"built {out / p.relative_to(tmp_path / 'again')}" for p in made.values()]
+    assert all(Path(line.removeprefix("built ")).is_file() for line in said)
+    assert main(["build", "--out", str(out), "--cross-check", str(tmp_path / "x")]) == 0
+    wrote = [line for line in capsys.readouterr().out.splitlines() if line.startswith("wrote ")]
+    folders = [Path(line.removeprefix("wrote ")) for line in wrote]          # a folder of results per FMU
+    assert [f.name for f in folders] == list(build_module.SCRIPTS)
+    assert all(f.is_relative_to(tmp_path / "x") and any(f.iterdir()) for f in folders)
+    a_file = tmp_path / "f"
+    a_file.write_text("")
+    for argv, message in ((["--out", " "], "--out ' ': an empty folder name"),
+                          (["--out", str(a_file)], f"--out {a_file}: is a file, not a folder"),
+                          (["--out", str(tmp_path / "c"), "--cross-check", ""], "--cross-check '': an empty folder name")):
+        assert main(["build", *argv]) == 2, argv
+        assert capsys.readouterr().err.strip() == f"umpcosim: error: {message}", argv
+    assert not (tmp_path / "c").exists()
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache"))
+    assert main(["build"]) == 0                       # no --out: the user's FMU cache
+    said = capsys.readouterr().out.splitlines()
+    assert said and all(Path(line.removeprefix("built ")).is_relative_to(tmp_path / "cache") for line in said)
