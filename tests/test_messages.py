@@ -145,3 +145,53 @@ def test_a_case_files_label_is_its_stem_a_named_cases_its_name(tmp_path):
     f.write_text("<x/>")
     assert P.case_label(str(f)) == "stiff"
     assert P.case_label("paper_n1000_u0514") == "paper_n1000_u0514"
+
+
+def test_check_fmu_says_each_fmus_lines_and_exits_with_the_worst(monkeypatch, capsys):
+    """`umpcosim check-fmu A B C`: every FMU's lines in order; 0 if each runs, 1 if one does not
+    (the others are still checked), 2 for a file that is not an FMU of ours."""
+    from umpcosim import guard
+    from umpcosim.cli import main
+    answers = {"a.fmu": (True, ["a: ok"]), "b.fmu": (False, ["b: no", "b: why"]), "c.fmu": (True, ["c: ok"])}
+
+    def check(path):
+        if path.name == "x.fmu":
+            raise guard.CheckError("x.fmu: not an FMU built by umpcosim")
+        return answers[path.name]
+
+    monkeypatch.setattr(guard, "check_fmu", check)
+    assert main(["check-fmu", "a.fmu", "c.fmu"]) == 0
+    assert capsys.readouterr().out == "a: ok\nc: ok\n"
+    assert main(["check-fmu", "a.fmu", "b.fmu", "c.fmu"]) == 1
+    assert capsys.readouterr().out == "a: ok\nb: no\nb: why\nc: ok\n"
+    assert main(["check-fmu", "b.fmu", "a.fmu"]) == 1
+    capsys.readouterr()
+    assert main(["check-fmu", "a.fmu", "x.fmu"]) == 2
+    assert capsys.readouterr().err.strip() == "umpcosim: error: x.fmu: not an FMU built by umpcosim"
+
+
+@pytest.mark.parametrize("missing, said", [("dask", "dask"), ("distributed", "distributed"),
+                                           ("distributed.comm", "distributed.comm"), ("toolz", None)])
+def test_a_sweep_without_dask_names_the_extra_to_install(monkeypatch, missing, said):
+    """A missing dask or distributed (or a module of theirs) is said in one line naming the extra;
+    any other missing module is an internal error, not blamed on the extra."""
+    import builtins
+    from umpcosim.cli import _need_dask
+    from umpcosim.errors import SimulationError
+    real = builtins.__import__
+
+    def imports(name, *args, **kwargs):
+        if name in ("dask", "distributed"):
+            raise ModuleNotFoundError(f"No module named {missing!r}", name=missing)
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", imports)
+    if said is None:
+        with pytest.raises(ModuleNotFoundError):
+            _need_dask()
+        return
+    with pytest.raises(SimulationError) as e:
+        _need_dask()
+    assert str(e.value) == (f"umpcosim sweep runs its cases on Dask, which this Python cannot import ({said}): "
+                            "install the sweep extra (pip install 'umpcosim[sweep]'), or pass --workers 0 to run "
+                            "them here, one after another")

@@ -1,0 +1,103 @@
+"""The parts of a sweep that need no case run: sweep.csv written and read back, a case's row
+reused or not, the files a sweep clears from its folder (and those it leaves), and where the
+comparison plots are drawn. Fast and in one process (the sweeps themselves: test_sweep.py)."""
+from __future__ import annotations
+
+import math
+import os
+
+import pytest
+
+from umpcosim import sweep
+from umpcosim.sweeps import cases, claims, table
+
+
+def test_a_table_reads_back_as_written_text_stays_text(tmp_path):
+    """Texts stay texts even when they look like numbers (a case called "1e3", an empty error or
+    folder); numbers come back as numbers, empty cells as NaN, reused as a bool; an error message
+    holding a line break comes back whole (the csv module's newline="")."""
+    grid = [("platform.net_buoyancy", ["1000", "1200"])]
+    rows = [{"case": "1e3", "status": "1", "platform.net_buoyancy": 1000, "wall_time_s": 1.5, "reused": True,
+             "error": "", "folder": ""},
+            {"case": "c2", "status": "failed", "platform.net_buoyancy": 1200.0, "wall_time_s": math.nan,
+             "reused": False, "error": "two\r\nlines", "folder": "12"}]
+    path = tmp_path / "sweep.csv"
+    table.write_table(rows, grid, path)
+    back = table.read_table(path)
+    assert [(r["case"], r["status"], r["error"], r["folder"], r["reused"]) for r in back] == [
+        ("1e3", "1", "", "", True), ("c2", "failed", "two\r\nlines", "12", False)]
+    assert back[0]["platform.net_buoyancy"] == 1000 and back[0]["wall_time_s"] == 1.5
+    assert back[1]["platform.net_buoyancy"] == 1200.0 and math.isnan(back[1]["wall_time_s"])
+    assert math.isnan(back[0]["final.platform.x"])                    # a metric the row did not have
+
+
+@pytest.mark.parametrize("spec_id, record_id, reused", [
+    ("s1", "s1", False), ("s1", "s0", True), ("s1", None, True), (None, "s1", True), ("", "", True)])
+def test_a_rows_reused_flag_says_whether_this_sweep_ran_it(spec_id, record_id, reused):
+    record = {"row": {"case": "c", "status": "ok"}}
+    if record_id is not None:
+        record["sweep_id"] = record_id
+    spec = {} if spec_id is None else {"sweep_id": spec_id}
+    row = cases._row_of(record, spec)
+    assert row == {"case": "c", "status": "ok", "reused": reused}
+    assert "reused" not in record["row"]                        # the record is not changed
+
+
+def test_recorded_settings_fill_in_what_older_records_lack():
+    assert cases._recorded_settings({"settings": {"rotor": "turbine"}}) == {**cases.LEGACY_SETTINGS, "rotor": "turbine"}
+    assert cases._recorded_settings({}) is None
+    assert cases._recorded_settings({"settings": ["not", "a", "dict"]}) == ["not", "a", "dict"]
+
+
+def test_clearing_a_sweep_removes_its_files_and_nothing_else(tmp_path):
+    out = tmp_path / "s"
+    out.mkdir()
+    gone = ["sweep.json", "sweep.csv", "trajectories.png", "cable_shapes.png", "offset_roll_vs_x.png",
+            ".sweep.123-4.tmp.csv", ".tmp-c1~id~9", ".old-c1~id", "c1"]
+    kept = ["notes.txt", "offset_roll.png", "other_folder", "linked", "sweep.json.bak", "c2_link"]
+    for name in gone + kept:
+        if name.startswith((".tmp-", ".old-")) or name in ("c1", "other_folder"):
+            (out / name).mkdir()
+        elif name not in ("linked", "c2_link"):
+            (out / name).write_text("x")
+    (out / "c1" / "case.json").write_text("{}")
+    target = tmp_path / "elsewhere"
+    target.mkdir()
+    (target / "case.json").write_text("{}")
+    os.symlink(target, out / "linked")                         # a link to a case folder: not ours to remove
+    os.symlink(out / "notes.txt", out / "c2_link")
+    claims._clear_sweep(out)
+    assert sorted(p.name for p in out.iterdir()) == sorted(kept)
+    assert (target / "case.json").is_file()
+    claims._clear_sweep(tmp_path / "missing")                   # no folder: nothing to do
+
+
+class _Client:
+    def __init__(self, fail=None):
+        self.fail, self.submitted = fail, []
+
+    def submit(self, f, *args, pure=True):
+        if self.fail:
+            raise self.fail
+        self.submitted.append((f.__name__, pure))
+        return (f, args)
+
+    def gather(self, futures):
+        return [f(*a) for f, a in futures]
+
+
+def test_the_comparison_plots_are_drawn_on_the_cluster_or_else_here(tmp_path, monkeypatch):
+    drawn = []
+    monkeypatch.setattr(sweep, "plot_overlays", lambda *a: drawn.append("overlays"))
+    monkeypatch.setattr(sweep, "plot_parameters", lambda *a: drawn.append("parameters"))
+    client = _Client()
+    sweep._draw([], [], [], tmp_path, dask_client=client)
+    assert client.submitted == [("<lambda>", False), ("<lambda>", False)] and drawn == ["overlays", "parameters"]
+    drawn.clear()
+    sweep._draw([], [], [], tmp_path)                                       # no cluster: here
+    assert drawn == ["overlays", "parameters"]
+    drawn.clear()
+    sweep._draw([], [], [], tmp_path, dask_client=_Client(RuntimeError("lost")))   # the cluster fails: here
+    assert drawn == ["overlays", "parameters"]
+    with pytest.raises(OSError):
+        sweep._draw([], [], [], tmp_path, dask_client=_Client(OSError(28, "No space left on device")))
