@@ -101,3 +101,48 @@ def test_the_comparison_plots_are_drawn_on_the_cluster_or_else_here(tmp_path, mo
     assert drawn == ["overlays", "parameters"]
     with pytest.raises(OSError):
         sweep._draw([], [], [], tmp_path, dask_client=_Client(OSError(28, "No space left on device")))
+
+
+def test_overlaid_cases_are_coloured_by_the_numeric_parameter_with_most_values():
+    from umpcosim.sweeps.plots import _colour_by
+    rows = [{"platform.net_buoyancy": b, "current_speed": u, "rotor.relative_inflow": f, "cable.name": n}
+            for b, u, f, n in ((1000, 0.3, True, "a"), (1000, 0.4, False, "b"), (1200, 0.5, True, "c"))]
+    names = ["platform.net_buoyancy", "current_speed", "rotor.relative_inflow", "cable.name"]
+    assert _colour_by(rows, names) == ("current_speed (m/s) (other swept parameters not shown)", [0.3, 0.4, 0.5])
+    # a tie keeps the first; one swept parameter has no "others"; flags and texts are not numbers
+    assert _colour_by(rows, ["platform.net_buoyancy"]) == ("platform.net_buoyancy (N)", [1000, 1000, 1200])
+    tie = [{"a": 1, "b": 2}, {"a": 2, "b": 1}]
+    assert _colour_by(tie, ["a", "b"])[1] == [1, 2]
+    assert _colour_by(rows, ["rotor.relative_inflow", "cable.name"]) is None
+
+
+def test_the_overlays_of_the_finished_cases_get_their_labels_and_colours(tmp_path, monkeypatch):
+    import numpy as np
+
+    from umpcosim import plots
+    from umpcosim.sweeps import plots as sweep_plots
+    drawn = {}
+    monkeypatch.setattr(sweep_plots, "read_series", lambda folder: (np.zeros(2), np.zeros((2, 7)), ["c"], {"f": folder}))
+
+    def draws(key):
+        def plot(items, path, colour_by=None):
+            drawn[key] = (items, colour_by)
+            path.write_bytes(b"png")
+        return plot
+
+    monkeypatch.setattr(plots, "plot_trajectory", draws("t"))
+    monkeypatch.setattr(plots, "plot_cable_shape", draws("s"))
+    specs = [{"out": f"o{k}", "values": {"platform.net_buoyancy": str(v)}} for k, v in enumerate((1000, 1100, 1200))]
+    rows = [{"status": "ok", "platform.net_buoyancy": 1000}, {"status": "failed", "platform.net_buoyancy": 1100},
+            {"status": "ok", "platform.net_buoyancy": 1200}]
+    made = sweep_plots.plot_overlays(rows, specs, tmp_path)
+    assert made == [tmp_path / "trajectories.png", tmp_path / "cable_shapes.png"]
+    colour = ("platform.net_buoyancy (N)", [1000, 1200])
+    assert [r[0] for r in drawn["t"][0]] == ["net_buoyancy=1000", "net_buoyancy=1200"] and drawn["t"][1] == colour
+    assert drawn["s"] == ([("net_buoyancy=1000", {"f": "o0"}), ("net_buoyancy=1200", {"f": "o2"})], colour)
+    assert sweep_plots.plot_overlays([{"status": "failed"}], specs[:1], tmp_path) == []
+
+
+def test_a_cases_label_lists_its_values_without_the_instance():
+    from umpcosim.sweeps.grid import label
+    assert label({"platform.net_buoyancy": "1000", "current_speed": "0.3"}) == "net_buoyancy=1000, current_speed=0.3"
