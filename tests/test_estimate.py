@@ -78,7 +78,7 @@ def test_space_is_checked_against_the_nearest_existing_folder(tmp_path, monkeypa
     est.check_space(tmp_path, e)                                        # a pseudo file system
 
 
-def test_a_folder_that_cannot_be_read_is_left_to_prepare_out(tmp_path, monkeypatch):
+def test_a_folder_that_cannot_be_read_is_left_to_claim_out(tmp_path, monkeypatch):
     def fails(path):
         raise PermissionError(13, "Permission denied")
     monkeypatch.setattr(est.shutil, "disk_usage", fails)

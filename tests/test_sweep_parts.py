@@ -146,3 +146,16 @@ def test_the_overlays_of_the_finished_cases_get_their_labels_and_colours(tmp_pat
 def test_a_cases_label_lists_its_values_without_the_instance():
     from umpcosim.sweeps.grid import label
     assert label({"platform.net_buoyancy": "1000", "current_speed": "0.3"}) == "net_buoyancy=1000, current_speed=0.3"
+
+
+def test_a_cases_series_of_one_row_reads_as_one_row(tmp_path):
+    """A case stopped after its first output row: its series is one row (not one flat vector), and
+    the last row is read from the file's end."""
+    from umpcosim.ump import SUMMARY_COLUMNS
+    header = ["time", "other", *SUMMARY_COLUMNS]
+    values = [0.0, 9.0, *[float(k) for k in range(len(SUMMARY_COLUMNS))]]
+    (tmp_path / "results.csv").write_text(",".join(header) + "\n" + ",".join(map(repr, values)) + "\n")
+    t, data, columns, last = table.read_series(tmp_path)
+    assert t.tolist() == [0.0] and data.shape == (1, len(SUMMARY_COLUMNS)) and columns == list(SUMMARY_COLUMNS)
+    assert data[0].tolist() == values[2:]
+    assert last == dict(zip(header, values))

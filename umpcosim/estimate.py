@@ -85,12 +85,12 @@ def check_space(out: str | Path, est: Estimate, overwrite: bool = False, option:
             where = where.parent
         usage = shutil.disk_usage(where)
         if usage.total == 0:
-            return                       # a pseudo file system (sysfs, procfs): prepare_out refuses it
+            return                       # a pseudo file system (sysfs, procfs): claim_out refuses it
         free = usage.free
         if overwrite and (out / "results.csv").is_file():
             free += (out / "results.csv").stat().st_size
     except OSError:
-        return                           # prepare_out says what is wrong with the folder
+        return                           # claim_out says what is wrong with the folder
     if est.bytes > free:
         raise SimulationError(f"{option} {out}: this run would write about {_size_text(est.bytes)} to results.csv "
                               f"({est.rows:,} rows of {est.columns} values), more than the {_size_text(free)} free "

@@ -4,7 +4,7 @@ system as one ODE: umpcosim.reference) and `umpcosim modes` (run_modes: umpcosim
 cases and the parameter values they run are umpcosim.parameters', what a run will cost
 umpcosim.estimate's.
 
-An output folder holds the files of one run only (`prepare_out`).
+An output folder holds the files of one run only (`claim_out`).
 """
 from __future__ import annotations
 
@@ -116,20 +116,13 @@ def check_names(out: str | Path, option: str = "--out") -> None:
                               f"a file system takes at most {NAME_MAX} per name")
 
 
-def prepare_out(out: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
-    """The output folder, made and checked writable; refused if it is a file or holds another
-    run's files (RUN_FILES), unless overwrite, which removes those files first. (Not locked:
-    a command that writes the folder uses claim_out.)"""
-    out = _make_folder(out, option)
-    _check_and_clear(out, overwrite, option)
-    return out
-
-
 @contextmanager
 def claim_out(out: str | Path, overwrite: bool = False, what: str = "run", option: str = "--out"):
-    """prepare_out, with the folder locked (umpcosim.folders.lock) before its files are looked
-    at and until the block ends: a second command into it is refused in one line, whenever it
-    starts. Also refused: a folder that holds a sweep (SWEEP_FILES), --overwrite or not."""
+    """The output folder, made and checked writable, locked (umpcosim.folders.lock) before its
+    files are looked at and until the block ends: a second command into it is refused in one
+    line, whenever it starts. Refused: a file; a folder that holds another run's files
+    (RUN_FILES), unless overwrite, which removes those files first; a folder that holds a sweep
+    (SWEEP_FILES), --overwrite or not."""
     out = _make_folder(out, option)
     held = folders.lock(out, what, option)
     try:
