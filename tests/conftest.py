@@ -18,7 +18,7 @@ TIERS = {
     "unit": {"test_cable_kernel.py", "test_platform_kernel.py", "test_frames.py", "test_ssp.py", "test_docs.py",
              "test_design.py", "test_equilibrium.py", "test_turbine_kernel.py", "test_parameter_effects.py",
              "test_parameter_coverage.py", "test_oracles_independent.py", "test_line_types.py", "test_recording.py",
-             "test_import_graph.py", "test_moorpy_layouts.py", "test_cli_help.py", "test_estimate.py", "test_messages.py", "test_sweep_parts.py"},
+             "test_import_graph.py", "test_moorpy_layouts.py", "test_cli_help.py", "test_estimate.py", "test_messages.py", "test_sweep_parts.py", "test_cli_entry.py"},
     "fmu": {"test_fmu_cable.py", "test_fmu_platform.py", "test_fmu_rotor.py", "test_fmu_state.py",
             "test_fmu_errors.py", "test_fmu_turbine.py", "test_fmpy_cli.py", "test_model_description.py", "test_parameter_bounds.py",
             "test_init_checks.py", "test_moordyn.py", "test_moordyn_layouts.py", "test_fuzz.py", "test_model_structure.py", "test_cross_check.py",

@@ -1,0 +1,137 @@
+"""The console script's own layer, in this process: what `entry` makes of each way main() can
+end (a status, --help's SystemExit, Ctrl-C outside a run, no memory, a bug), the internal
+error's line and traceback file, closed standard streams reopened on the null device (in a
+forked child), and the argparse types' words. The same paths run end to end, in processes of
+their own, in tests/test_cli.py (closed streams, signals, nasty command lines)."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+
+import pytest
+
+from umpcosim import cli
+
+
+@pytest.fixture
+def ended(monkeypatch):
+    """entry(argv) with exit_process replaced: returns the status it would end the process with;
+    the signal handlers it installs are put back afterwards."""
+    from umpcosim import fmu
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    codes = []
+    monkeypatch.setattr(fmu, "exit_process", codes.append)
+
+    def run(argv=None, main=None):
+        if main is not None:
+            monkeypatch.setattr(cli, "main", main)
+        cli.entry(argv)
+        return codes.pop()
+
+    yield run
+    for s, h in saved.items():
+        signal.signal(s, h)
+
+
+def _raises(e):
+    def main(argv=None):
+        raise e
+    return main
+
+
+def test_entry_ends_with_mains_status_or_the_one_its_end_calls_for(ended, capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache"))
+    assert ended(main=lambda argv=None: 7) == 7
+    assert ended(main=_raises(SystemExit(None))) == 0
+    assert ended(main=_raises(SystemExit(3))) == 3
+    assert ended(main=_raises(SystemExit("usage text"))) == 2
+    assert capsys.readouterr().err == ""
+    assert ended(main=_raises(KeyboardInterrupt())) == 130
+    assert capsys.readouterr().err == "umpcosim: interrupted\n"
+    assert ended(main=_raises(MemoryError())) == 1
+    assert capsys.readouterr().err == "umpcosim: error: out of memory\n"
+    assert ended(main=_raises(RuntimeError("boom"))) == 1
+    where = tmp_path / "cache" / "last_error.txt"
+    assert capsys.readouterr().err == (f"umpcosim: internal error: RuntimeError: boom; the traceback is in {where} "
+                                       "(please report it)\n")
+    assert "Traceback (most recent call last)" in where.read_text() and "RuntimeError: boom" in where.read_text()
+
+
+def test_entry_takes_the_real_command_line(ended, capsys):
+    assert ended(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("umpcosim ")
+    assert ended(["run", "--no-such-option"]) == 2
+    assert ended(["run", "--stop-time", "-1"]) == 2
+    assert "'-1' must be a positive, finite number of seconds" in capsys.readouterr().err
+
+
+def test_the_internal_errors_traceback_goes_to_the_temporary_folder_else_nowhere(capsys, monkeypatch, tmp_path):
+    import tempfile
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(blocked / "cache"))    # under a file: cannot be made
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+    assert cli._internal_error(ValueError("bad")) == 1
+    where = tmp_path / "tmp" / "last_error.txt"
+    assert capsys.readouterr().err == (f"umpcosim: internal error: ValueError: bad; the traceback is in {where} "
+                                       "(please report it)\n")
+    assert "ValueError: bad" in where.read_text()
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(blocked / "tmp"))
+    assert cli._internal_error(ValueError("worse")) == 1
+    assert capsys.readouterr().err == "umpcosim: internal error: ValueError: worse (please report it)\n"
+
+
+def test_closed_standard_streams_are_reopened_on_the_null_device():
+    """In a forked child: descriptors 0, 1 and 2 closed and sys.stdout/stderr None, as Python
+    starts under `umpcosim run >&- 2>&- <&-`; after _open_standard_streams each is the null
+    device, and Python's streams are usable again."""
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                           # the child: report through the pipe, then _exit
+        try:
+            os.close(r)
+            keep = os.dup(w)
+            for fd in (0, 1, 2):
+                os.close(fd)
+            sys.stdin = sys.stdout = sys.stderr = None
+            cli._open_standard_streams()
+            null = os.stat(os.devnull)
+            got = {"fds": [os.fstat(fd).st_rdev == null.st_rdev and os.fstat(fd).st_ino == null.st_ino
+                           for fd in (0, 1, 2)],
+                   "streams": [getattr(sys, n) is not None and getattr(sys, n).fileno() == fd
+                               for fd, n in enumerate(("stdin", "stdout", "stderr"))],
+                   "modes": [sys.stdin.mode, sys.stdout.mode, sys.stderr.mode]}
+            print("goes nowhere", flush=True)
+            os.write(keep, json.dumps(got).encode())
+        finally:
+            os._exit(0)
+    os.close(w)
+    report = os.fdopen(r).read()
+    os.waitpid(pid, 0)
+    got = json.loads(report)
+    assert got == {"fds": [True, True, True], "streams": [True, True, True], "modes": ["r", "w", "w"]}
+
+
+def test_a_stream_that_is_open_is_left_as_it_is():
+    before = [os.fstat(fd) for fd in (0, 1, 2)]
+    streams = (sys.stdin, sys.stdout, sys.stderr)
+    cli._open_standard_streams()
+    assert [os.fstat(fd) for fd in (0, 1, 2)] == before and (sys.stdin, sys.stdout, sys.stderr) == streams
+
+
+@pytest.mark.parametrize("text, error", [
+    ("abc", "'abc' is not a number of seconds"),
+    ("1,5", "'1,5' is not a number of seconds (the decimal separator is a point: 1.5)"),
+    ("2 s", "'2 s' is not a number of seconds (write the number alone, in s: 2, not 's')"),
+    ("0", "'0' must be a positive"), ("INF", "'INF' must be a positive"),
+])
+def test_an_argument_type_names_the_text_and_what_it_must_be(text, error):
+    import argparse
+    seconds = cli._argument(cli.xs_double, "a number of seconds", lambda v: v > 0 and v != float("inf"),
+                            "a positive, finite number", "s")
+    with pytest.raises(argparse.ArgumentTypeError) as e:
+        seconds(text)
+    assert str(e.value).startswith(error), str(e.value)
+    assert seconds("2.5") == 2.5 and seconds("1e3") == 1000.0
