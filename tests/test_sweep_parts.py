@@ -159,3 +159,73 @@ def test_a_cases_series_of_one_row_reads_as_one_row(tmp_path):
     assert t.tolist() == [0.0] and data.shape == (1, len(SUMMARY_COLUMNS)) and columns == list(SUMMARY_COLUMNS)
     assert data[0].tolist() == values[2:]
     assert last == dict(zip(header, values))
+
+
+def _spec(tmp_path, name="c1", sweep_id="s1", **more):
+    return {**{k: cases.LEGACY_SETTINGS.get(k) for k in cases.SETTINGS}, "name": name, "out": str(tmp_path / name),
+            "values": {"platform.net_buoyancy": "1000"}, "sweep_id": sweep_id, **more}
+
+
+class KilledWorker(Exception):
+    """Named as Dask's (the case's workers died): the code tells it by its name."""
+
+
+@pytest.mark.parametrize("attempts, error", [
+    (0, "its worker died before it ran (KilledWorker)"),
+    (1, "its worker died while running it (1 attempt; a crash in the case, or too little memory)"),
+    (3, "its worker died while running it (3 attempts; a crash in the case, or too little memory)")])
+def test_a_case_whose_workers_died_is_an_error_with_its_attempts(tmp_path, attempts, error):
+    """Each attempt left its temporary folder (removed now); the error goes into the case's
+    case.json, the row and the result's attempt count."""
+    import json
+    spec = _spec(tmp_path)
+    for k in range(attempts):
+        (tmp_path / f".tmp-c1~s1~{100 + k}").mkdir()
+    (tmp_path / ".tmp-c2~s1~7").mkdir()                              # another case's: left
+    result = cases._task_failed(spec, KilledWorker("x"))
+    assert result["attempt"] == max(attempts, 1) and result["fault"] is False
+    assert result["row"]["status"] == "error" and result["row"]["error"] == error
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-c2~s1~7", "c1"]
+    record = json.loads((tmp_path / "c1" / "case.json").read_text())
+    assert record["status"] == "error" and record["error"] == error and record["sweep_id"] == "s1"
+    assert record["row"] == json.loads(json.dumps(result["row"]))
+
+
+def test_a_case_whose_task_raised_gives_the_exception_or_its_own_record(tmp_path):
+    import json
+    spec = _spec(tmp_path)
+    result = cases._task_failed(spec, OSError("disk gone"))
+    assert result["row"]["error"] == "OSError: disk gone" and result["attempt"] == 1
+    # a record of this sweep in its folder: the case finished after all, its row stands (attempt 0)
+    row = dict(cases._row(spec, "ok"), **{"error": ""})
+    (tmp_path / "c1" / "case.json").write_text(json.dumps({"status": "ok", "settings": cases._settings(spec),
+                                                            "row": row, "sweep_id": "s1"}))
+    again = cases._task_failed(spec, KilledWorker("x"))
+    assert again["attempt"] == 0 and again["row"]["status"] == "ok" and again["row"]["reused"] is False
+    # a case.json that is not this sweep's is never overwritten
+    other = _spec(tmp_path, sweep_id="s2")
+    assert cases._task_failed(other, KilledWorker("x"))["row"]["status"] == "error"
+    assert json.loads((tmp_path / "c1" / "case.json").read_text())["sweep_id"] == "s1"
+
+
+def test_a_done_case_is_one_with_an_ok_record_and_its_results(tmp_path):
+    import json
+    spec = _spec(tmp_path, sweep_id=None)
+    assert cases.done_row(spec) is None
+    folder = tmp_path / "c1"
+    folder.mkdir()
+    row = cases._row(spec, "ok")
+    (folder / "case.json").write_text(json.dumps({"status": "ok", "settings": cases._settings(spec), "row": row}))
+    assert cases.done_row(spec) is None                              # no results beside it
+    (folder / "summary.json").write_text("{}")
+    (folder / "results.csv").write_text("time\n0\n")
+    assert cases.done_row(spec)["reused"] is True
+    (folder / "case.json").write_text(json.dumps({"status": "error", "settings": cases._settings(spec), "row": row}))
+    assert cases.done_row(spec) is None
+
+
+@pytest.mark.parametrize("statuses, text", [
+    (["ok", "ok"], "2 of 2 cases finished"), (["ok", "error", "unfinished"], "2 of 3 cases finished (1 failed)"),
+    ([], "0 of 0 cases finished"), (["unfinished"], "0 of 1 cases finished")])
+def test_a_stopped_sweep_counts_its_finished_cases(statuses, text):
+    assert sweep._count([{"status": s} for s in statuses]) == text
