@@ -128,3 +128,54 @@ def test_resume_refuses_a_results_csv_cut_short_or_altered(tmp_path, capsys):
     (out / "results.csv").write_bytes(full[:offset + 100])         # as a run killed after its checkpoint
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
     assert (out / "results.csv").read_bytes() == full
+
+
+@pytest.mark.parametrize("status", ["interrupted", "failed"])
+def test_an_interrupted_or_failed_run_resumes_and_a_finished_one_is_named(tmp_path, capsys, status):
+    """run.json's status after Ctrl-C ("interrupted") or a failure ("failed") can be resumed as a
+    killed run's ("running"); a finished one is refused with its status; runner.resume draws the
+    plots unless told not to; a missing folder is named."""
+    from umpcosim import runner
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "2", "--checkpoint-every", "1", "--out", str(out), "--no-plots"]) == 0
+    full = (out / "results.csv").read_bytes()
+    record = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps(dict(record, status="ok")))
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-plots"]) == 2
+    assert capsys.readouterr().err.strip() == (f"umpcosim: error: --resume {out}: that run has finished "
+                                               "(status 'ok'); nothing to resume")
+    (out / "run.json").write_text(json.dumps(dict(record, status=status)))
+    runner.resume(out, progress=False)
+    assert (out / "results.csv").read_bytes() == full
+    assert (out / "trajectory.png").is_file()                     # plots by default
+    assert main(["run", "--resume", str(tmp_path / "none"), "--no-plots"]) == 2
+    assert capsys.readouterr().err.strip() == (f"umpcosim: error: --resume {tmp_path / 'none'}: not a checkpointed "
+                                               "run folder (no such folder)")
+
+
+def test_a_resume_holds_the_folder_and_says_so_to_another_command(tmp_path, monkeypatch):
+    """While a resume runs, another command into its folder is told it is `run --resume`'s; a
+    resume into a folder another command holds is refused naming --resume."""
+    from umpcosim import folders, runner
+    from umpcosim.errors import SimulationError
+    out = tmp_path / "run"
+    assert main(["run", "--stop-time", "2", "--checkpoint-every", "1", "--out", str(out), "--no-plots"]) == 0
+    record = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps(dict(record, status="running")))
+    seen = []
+
+    def inside(out, *args, **kwargs):
+        with pytest.raises(SimulationError) as e:
+            folders.lock(out, "run", "--out")
+        seen.append(str(e.value))
+        return {}
+
+    monkeypatch.setattr(runner, "_run", inside)
+    runner.resume(out, plots=False)
+    assert seen and seen[0].startswith(f"--out {out} is in use by another umpcosim command (pid ") and \
+        "run --resume)" in seen[0], seen
+    with folders.lock(out, "sweep", "--out"):
+        with pytest.raises(SimulationError) as e:
+            runner.resume(out, plots=False)
+    assert str(e.value).startswith(f"--resume {out} is in use by another umpcosim command")

@@ -1130,10 +1130,16 @@ def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tm
     a_file.write_text("")
     for argv, message in ((["--out", " "], "--out ' ': an empty folder name"),
                           (["--out", str(a_file)], f"--out {a_file}: is a file, not a folder"),
-                          (["--out", str(tmp_path / "c"), "--cross-check", ""], "--cross-check '': an empty folder name")):
+                          (["--out", str(tmp_path / "c"), "--cross-check", ""], "--cross-check '': an empty folder name"),
+                          (["--out", str(tmp_path / "c"), "--cross-check", str(a_file)],
+                           f"--cross-check {a_file}: is a file, not a folder")):
         assert main(["build", *argv]) == 2, argv
         assert capsys.readouterr().err.strip() == f"umpcosim: error: {message}", argv
     assert not (tmp_path / "c").exists()
+    # --ssp-only names each source it writes again (here not written: the checkout is not touched)
+    monkeypatch.setattr(build_module, "regenerate_sources", lambda: [tmp_path / "s1.ssd", tmp_path / "s2.ssv"])
+    assert main(["build", "--ssp-only"]) == 0
+    assert capsys.readouterr().out.splitlines() == [f"wrote {tmp_path / 's1.ssd'}", f"wrote {tmp_path / 's2.ssv'}"]
     monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache"))
     assert main(["build"]) == 0                       # no --out: the user's FMU cache
     said = capsys.readouterr().out.splitlines()

@@ -13,7 +13,7 @@ from umpcosim.errors import SimulationError
 
 @pytest.mark.parametrize("n, text", [
     (0, "0 bytes"), (999, "999 bytes"), (999.4, "999 bytes"), (1000, "1 kB"), (12345, "12.3 kB"),
-    (999_000, "999 kB"), (1e6, "1 MB"), (24.35e6, "24.4 MB"), (2.5e9, "2.5 GB"), (999e9, "999 GB"),
+    (999_000, "999 kB"), (1e6, "1 MB"), (24.35e6, "24.4 MB"), (1e9, "1 GB"), (2.5e9, "2.5 GB"), (999e9, "999 GB"),
     (1e12, "1 TB"), (4.2e13, "42 TB"),
 ])
 def test_sizes_read_in_the_largest_unit_they_reach(n, text):
