@@ -229,3 +229,66 @@ def test_a_done_case_is_one_with_an_ok_record_and_its_results(tmp_path):
     ([], "0 of 0 cases finished"), (["unfinished"], "0 of 1 cases finished")])
 def test_a_stopped_sweep_counts_its_finished_cases(statuses, text):
     assert sweep._count([{"status": s} for s in statuses]) == text
+
+
+def _a_sweep(tmp_path, notify=None, bar=None):
+    from umpcosim.sweeps.grid import parse_grid
+    grid = parse_grid(["platform.net_buoyancy=1000,1200"])
+    out = tmp_path / "s"
+    out.mkdir(parents=True)
+    specs = sweep.make_specs(grid, out, sweep_id="s1")
+    return sweep._Sweep(grid, specs, out, bar, notify), specs, out
+
+
+def test_a_stopped_sweep_writes_its_table_and_says_how_far_it_got(tmp_path, monkeypatch):
+    from umpcosim.sweeps.signals import SweepStopped
+    sw, specs, out = _a_sweep(tmp_path)
+    sw.take(specs[0], {"row": dict(cases._row(specs[0], "ok"))})
+    (out / "trajectories.png").write_bytes(b"old")
+    e = sw.stopped(SweepStopped, "the scheduler was lost", "not run: the scheduler was lost")
+    assert isinstance(e, SweepStopped) and str(e) == ("the scheduler was lost; 1 of 2 cases finished; "
+                                                       "re-run the same command to resume")
+    assert [(r["case"], r["status"], r["error"]) for r in e.rows] == [
+        (specs[0]["name"], "ok", ""), (specs[1]["name"], "unfinished", "not run: the scheduler was lost")]
+    assert [(r["case"], r["status"]) for r in table.read_table(out / "sweep.csv")] == [(r["case"], r["status"])
+                                                                                       for r in e.rows]
+    assert not (out / "trajectories.png").exists()              # drawn once every case has run
+
+    def full(rows, grid, path):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(sweep, "write_table", full)
+    e = sw.stopped(SweepStopped, "a case folder could not be written", "not run")
+    assert str(e) == ("a case folder could not be written; 1 of 2 cases finished; cannot write "
+                      f"{out / 'sweep.csv'}: No space left on device; re-run the same command to resume")
+
+
+def test_a_sweeps_line_goes_to_its_listener_its_bar_or_stderr(tmp_path, capsys):
+    heard = []
+    _a_sweep(tmp_path / "a", notify=heard.append)[0].say("a worker was lost")
+    assert heard == ["a worker was lost"] and capsys.readouterr().err == ""
+
+    class Bar:
+        def __init__(self):
+            self.lines = []
+
+        def write(self, text, file=None):
+            self.lines.append((text, file))
+
+    import sys
+    bar = Bar()
+    _a_sweep(tmp_path / "b", bar=bar)[0].say("a worker was lost")
+    assert bar.lines == [("umpcosim: a worker was lost", sys.stderr)]
+    _a_sweep(tmp_path / "c")[0].say("a worker was lost")
+    assert capsys.readouterr().err == "umpcosim: a worker was lost\n"
+
+
+def test_a_temporary_name_in_a_message_is_the_name_it_stands_for(tmp_path):
+    from umpcosim.sweeps.files import _cannot_write, _user_path
+    assert _user_path(tmp_path / ".tmp-c1~s1~99" / "results.csv") == tmp_path / "c1" / "results.csv"
+    assert _user_path(tmp_path / ".sweep.123-4.tmp.csv") == tmp_path / "sweep.csv"
+    assert _user_path(tmp_path / ".summary.5-6.tmp") == tmp_path / "summary"
+    assert _user_path(tmp_path / "plain.csv") == tmp_path / "plain.csv"
+    e = OSError(28, "No space left on device", str(tmp_path / ".tmp-c1~s1~99" / "results.csv"))
+    assert _cannot_write(e, tmp_path) == f"cannot write {tmp_path / 'c1' / 'results.csv'}: No space left on device"
+    assert _cannot_write(OSError("odd"), tmp_path / "x") == f"cannot write {tmp_path / 'x'}: odd"
