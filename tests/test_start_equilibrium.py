@@ -268,3 +268,39 @@ def test_literal_attachment_weathervanes_only_under_eq9(tmp_path, along):
         assert np.abs(yaw - yaw[0]).max() > 90.0
     assert main(["modes", "--case", case, "--set", law, "--out", str(tmp_path / "modes")]) == 0
     assert json.loads((tmp_path / "modes" / "modes.json").read_text())["stable"] is along
+
+
+def test_modes_json_records_what_was_asked_and_its_folder_rules(tmp_path, monkeypatch):
+    """modes.json holds the case, the --set items and the mooring asked for, indented as the
+    other JSON files; the default folder is runs/CASE-MOORING_modes; a folder being written is
+    held as `modes`'s; a modes.json that cannot be written is named in one line."""
+    from umpcosim import folders
+    from umpcosim.errors import OutputError, SimulationError
+    monkeypatch.chdir(tmp_path)
+    sets = ["platform.net_buoyancy=1100"]
+    _result, lines = runner.run_modes("paper_n1000_u0514", sets, mooring="bridle")
+    out = tmp_path / "runs" / "paper_n1000_u0514-bridle_modes"
+    text = (out / "modes.json").read_text()
+    data = json.loads(text)
+    assert (data["case"], data["sets"], data["mooring"]) == ("paper_n1000_u0514", sets, "bridle")
+    assert text == json.dumps(data, indent=2) + "\n"
+    assert lines[-1] == "written to runs/paper_n1000_u0514-bridle_modes/modes.json"
+    with pytest.raises(SimulationError):                      # not overwritten unless asked
+        runner.run_modes("paper_n1000_u0514", None, out=out)
+    seen = []
+    real = folders.write_whole
+
+    def writes(path, text):
+        with pytest.raises(SimulationError) as e:
+            folders.lock(path.parent, "run", "--out")
+        seen.append(str(e.value))
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(folders, "write_whole", writes)
+    with pytest.raises(OutputError) as e:
+        runner.run_modes("paper_n1000_u0514", None, out=tmp_path / "m")
+    assert str(e.value) == f"cannot write {tmp_path / 'm' / 'modes.json'}: No space left on device"
+    assert "modes)" in seen[0], seen
+    monkeypatch.setattr(folders, "write_whole", real)
+    runner.run_modes("paper_n1000_u0514", None, out=out, overwrite=True)
+    assert json.loads((out / "modes.json").read_text())["sets"] == []

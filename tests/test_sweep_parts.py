@@ -292,3 +292,44 @@ def test_a_temporary_name_in_a_message_is_the_name_it_stands_for(tmp_path):
     e = OSError(28, "No space left on device", str(tmp_path / ".tmp-c1~s1~99" / "results.csv"))
     assert _cannot_write(e, tmp_path) == f"cannot write {tmp_path / 'c1' / 'results.csv'}: No space left on device"
     assert _cannot_write(OSError("odd"), tmp_path / "x") == f"cannot write {tmp_path / 'x'}: odd"
+
+
+class _Bar:
+    def __init__(self):
+        self.updates, self.postfix, self.lines = [], [], []
+
+    def update(self, n):
+        self.updates.append(n)
+
+    def set_postfix(self, **kw):
+        self.postfix.append(kw)
+
+    def write(self, text, file=None):
+        self.lines.append(text)
+
+
+def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
+    """A result: its row kept; a re-run (attempt > 1) and a folder fault noted; a case not ok
+    counted as failed and said on the bar, which counts failures and faults together."""
+    from umpcosim.sweeps.grid import parse_grid
+    grid = parse_grid(["platform.net_buoyancy=1000,1100,1200,1300,1400"])
+    out = tmp_path / "s"
+    out.mkdir()
+    specs = sweep.make_specs(grid, out, sweep_id="s1")
+    bar = _Bar()
+    sw = sweep._Sweep(grid, specs, out, bar, None)
+    ok = cases._row(specs[0], "ok")
+    sw.take(specs[0], {"row": ok})                                            # no attempt given: the first
+    sw.take(specs[1], {"row": cases._row(specs[1], "ok"), "attempt": 1})
+    sw.take(specs[2], {"row": cases._row(specs[2], "ok"), "attempt": 2})
+    assert (sw.reruns, sw.faults, sw.failed) == ([specs[2]["name"]], [], 0)
+    assert bar.updates == [1, 1, 1] and bar.postfix == [] and bar.lines == []
+    failed = cases._row(specs[3], "error", error="boom")
+    sw.take(specs[3], {"row": failed, "attempt": 1})
+    assert sw.failed == 1 and bar.postfix == [{"failed": 1}]
+    assert bar.lines == [f"case {specs[3]['name']} failed: boom"]
+    fault = cases._row(specs[4], "unfinished", error="cannot write it")
+    sw.take(specs[4], {"row": fault, "fault": True})
+    assert sw.faults == [fault] and sw.failed == 1 and bar.postfix[-1] == {"failed": 2}
+    assert bar.lines[-1] == f"case {specs[4]['name']} not run: cannot write it"
+    assert [r["case"] for r in sw.table()] == [s["name"] for s in specs] and sw.table()[0] is ok
