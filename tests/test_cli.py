@@ -1144,3 +1144,43 @@ def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tm
     assert main(["build"]) == 0                       # no --out: the user's FMU cache
     said = capsys.readouterr().out.splitlines()
     assert said and all(Path(line.removeprefix("built ")).is_relative_to(tmp_path / "cache") for line in said)
+
+
+def test_the_reference_commands_tolerances_give_the_converged_answer(tmp_path):
+    """`umpcosim reference` at its default tolerances ends within 1 µm and 1e-6 rad of Radau at
+    rtol 1e-10, atol 1e-11 after 10 s (they differ by 3e-11 m at 30 s, docs/VALIDATION.md §3), and
+    where the co-simulation does, within 1 mm and 0.01° (its coupling error over 600 s: 0.02 cm)."""
+    from umpcosim import runner
+    assert main(["reference", "--stop-time", "10", "--no-plots", "--out", str(tmp_path / "ref")]) == 0
+    ref = json.loads((tmp_path / "ref" / "summary.json").read_text())["final"]
+    tight = runner.run_reference("paper_n1000_u0514", stop_time=10, plots=False, out=tmp_path / "tight", rtol=1e-10,
+                                 atol=1e-11, progress=False)["final"]
+    assert main(["run", "--stop-time", "10", "--no-plots", "--out", str(tmp_path / "r")]) == 0
+    run = json.loads((tmp_path / "r" / "summary.json").read_text())["final"]
+    for name in ("platform.x", "platform.y", "platform.z", "platform.roll", "platform.pitch", "platform.yaw"):
+        assert abs(ref[name] - tight[name]) < 1e-6, (name, ref[name], tight[name])      # m or rad
+        bar = 1e-3 if name in ("platform.x", "platform.y", "platform.z") else math.radians(0.01)
+        assert abs(run[name] - ref[name]) < bar, (name, run[name], ref[name])
+
+
+@pytest.mark.parametrize("function, command, options", [
+    ("run_case", "run", {"plots": "no_plots", "overwrite": "overwrite", "start": "start", "space_check": "no_space_check",
+                         "algorithm": "algorithm", "case": "case", "settle": "settle"}),
+    ("run_reference", "reference", {"plots": "no_plots", "overwrite": "overwrite", "start": "start", "rotor": "rotor",
+                                     "space_check": "no_space_check", "mooring": "mooring", "rtol": "rtol"}),
+    ("run_modes", "modes", {"overwrite": "overwrite", "mooring": "mooring"}),
+    ("resume", "run", {"plots": "no_plots"}),
+])
+def test_the_python_functions_defaults_are_the_commands(function, command, options):
+    """runner's functions (the Python API) default as their commands do: a --no-X flag's False
+    is the function's X=True."""
+    import inspect
+
+    from umpcosim import runner
+    defaults = vars(parser().parse_args([command] + (["--resume", "x"] if function == "resume" else [])))
+    signature = inspect.signature(getattr(runner, function)).parameters
+    for name, option in options.items():
+        want = defaults[option]
+        if option.startswith("no_"):
+            want = not want
+        assert signature[name].default == want, (function, name, signature[name].default, want)
