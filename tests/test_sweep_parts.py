@@ -333,3 +333,36 @@ def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
     assert sw.faults == [fault] and sw.failed == 1 and bar.postfix[-1] == {"failed": 2}
     assert bar.lines[-1] == f"case {specs[4]['name']} not run: cannot write it"
     assert [r["case"] for r in sw.table()] == [s["name"] for s in specs] and sw.table()[0] is ok
+
+
+def test_a_case_without_a_result_is_its_record_of_this_sweep_or_unfinished(tmp_path):
+    """sweep.csv's row of a case whose result never came back: the record this sweep wrote in its
+    folder (same sweep id and settings; then kept), else `unfinished` with the reason given."""
+    import json
+    from pathlib import Path
+
+    from umpcosim.sweeps.grid import parse_grid
+    grid = parse_grid(["platform.net_buoyancy=1000,1100,1200,1300"])
+    out = tmp_path / "s"
+    out.mkdir()
+    specs = sweep.make_specs(grid, out, sweep_id="s1")
+    sw = sweep._Sweep(grid, specs, out, None, None)
+    taken = cases._row(specs[0], "ok")
+    sw.take(specs[0], {"row": taken})
+
+    def record(spec, **changes):
+        Path(spec["out"]).mkdir()
+        row = cases._row(spec, "ok")
+        (Path(spec["out"]) / "case.json").write_text(json.dumps(
+            {"status": "ok", "settings": cases._settings(spec), "row": row, "sweep_id": "s1", **changes}))
+
+    record(specs[1])                                                   # this sweep's: its row
+    record(specs[2], sweep_id="s0")                                    # an earlier sweep's
+    record(specs[3], settings=dict(cases._settings(specs[3]), stop_time=99.0))   # other settings
+    rows = sw.table("not run: stopped")
+    assert rows[0] is taken
+    assert (rows[1]["status"], rows[1]["reused"], rows[1]["error"]) == ("ok", False, "")
+    assert sw.rows[specs[1]["name"]] == rows[1]
+    for row, spec in zip(rows[2:], specs[2:]):
+        assert (row["case"], row["status"], row["error"]) == (spec["name"], "unfinished", "not run: stopped")
+    assert sw.table()[3]["error"] == ""                                # no reason given: none said
