@@ -1184,3 +1184,20 @@ def test_the_python_functions_defaults_are_the_commands(function, command, optio
         if option.startswith("no_"):
             want = not want
         assert signature[name].default == want, (function, name, signature[name].default, want)
+
+
+def test_the_reference_function_refuses_a_tolerance_outside_0_1_and_runs_the_layout_asked(tmp_path):
+    """runner.run_reference (the Python API; the command line's --rtol is checked as it is read)
+    refuses rtol 0, 1, NaN or a text in one line; with a mooring it integrates that layout's lines."""
+    from umpcosim import runner
+    from umpcosim.errors import SimulationError
+    for bad in (0.0, 1.0, float("nan"), float("inf"), "1e-8", -1e-8):
+        with pytest.raises(SimulationError) as e:
+            runner.run_reference("paper_n1000_u0514", stop_time=1, rtol=bad, out=tmp_path / "x")
+        assert str(e.value) == f"--rtol {bad!r} must be a number between 0 and 1 (exclusive)"
+    assert not (tmp_path / "x").exists()
+    summary = runner.run_reference("paper_n1000_u0514", stop_time=1, rtol=0.999, plots=False, out=tmp_path / "b",
+                                   mooring="bridle", progress=False)
+    assert list(summary["design_lines"]) == ["cable", "cable2"] == list(summary["lines"])
+    header = (tmp_path / "b" / "results.csv").read_text().splitlines()[0].split(",")
+    assert "cable2.top_tension" in header
