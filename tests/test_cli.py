@@ -1136,6 +1136,14 @@ def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tm
         assert main(["build", *argv]) == 2, argv
         assert capsys.readouterr().err.strip() == f"umpcosim: error: {message}", argv
     assert not (tmp_path / "c").exists()
+    def refused(out, quiet=False, cases=True):
+        raise build_module.BuildError(f"cannot build the FMUs into {out}: Read-only file system")
+
+    monkeypatch.setattr(build_module, "build", refused)               # a BuildError: its line, exit 2
+    assert main(["build", "--out", str(tmp_path / "ro")]) == 2
+    assert capsys.readouterr().err.strip() == (f"umpcosim: error: cannot build the FMUs into {tmp_path / 'ro'}: "
+                                               "Read-only file system")
+    monkeypatch.undo()
     # --ssp-only names each source it writes again (here not written: the checkout is not touched)
     monkeypatch.setattr(build_module, "regenerate_sources", lambda: [tmp_path / "s1.ssd", tmp_path / "s2.ssv"])
     assert main(["build", "--ssp-only"]) == 0

@@ -42,7 +42,8 @@ def _raises(e):
 
 
 def test_entry_ends_with_mains_status_or_the_one_its_end_calls_for(ended, capsys, monkeypatch, tmp_path):
-    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache"))
+    import traceback
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "user" / "cache"))     # its parent made too
     assert ended(main=lambda argv=None: 7) == 7
     assert ended(main=_raises(SystemExit(None))) == 0
     assert ended(main=_raises(SystemExit(3))) == 3
@@ -52,11 +53,15 @@ def test_entry_ends_with_mains_status_or_the_one_its_end_calls_for(ended, capsys
     assert capsys.readouterr().err == "umpcosim: interrupted\n"
     assert ended(main=_raises(MemoryError())) == 1
     assert capsys.readouterr().err == "umpcosim: error: out of memory\n"
-    assert ended(main=_raises(RuntimeError("boom"))) == 1
-    where = tmp_path / "cache" / "last_error.txt"
+    bug = RuntimeError("boom")
+    assert ended(main=_raises(bug)) == 1
+    where = tmp_path / "user" / "cache" / "last_error.txt"
     assert capsys.readouterr().err == (f"umpcosim: internal error: RuntimeError: boom; the traceback is in {where} "
                                        "(please report it)\n")
-    assert "Traceback (most recent call last)" in where.read_text() and "RuntimeError: boom" in where.read_text()
+    assert where.read_text() == "".join(traceback.format_exception(bug))
+    assert ended(main=_raises(KeyError("again"))) == 1                  # the folder is there now: the same file
+    assert capsys.readouterr().err.endswith(f"the traceback is in {where} (please report it)\n")
+    assert where.read_text().endswith("KeyError: 'again'\n")
 
 
 def test_entry_takes_the_real_command_line(ended, capsys):
@@ -131,6 +136,10 @@ def test_an_argument_type_names_the_text_and_what_it_must_be(text, error):
     import argparse
     seconds = cli._argument(cli.xs_double, "a number of seconds", lambda v: v > 0 and v != float("inf"),
                             "a positive, finite number", "s")
+    number = cli._argument(cli.xs_double, "a number", lambda v: True, "anything")      # no unit given
+    with pytest.raises(argparse.ArgumentTypeError) as e:
+        number("0.5 m")
+    assert str(e.value) == "'0.5 m' is not a number (write the number alone, without a unit: 0.5, not 'm')"
     with pytest.raises(argparse.ArgumentTypeError) as e:
         seconds(text)
     assert str(e.value).startswith(error), str(e.value)

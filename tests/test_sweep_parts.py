@@ -255,7 +255,7 @@ def test_a_stopped_sweep_writes_its_table_and_says_how_far_it_got(tmp_path, monk
     assert not (out / "trajectories.png").exists()              # drawn once every case has run
 
     def full(rows, grid, path):
-        raise OSError(28, "No space left on device", str(path))
+        raise OSError(28, "No space left on device")                  # naming no file: the table's is said
 
     monkeypatch.setattr(sweep, "write_table", full)
     e = sw.stopped(SweepStopped, "a case folder could not be written", "not run")
