@@ -88,26 +88,30 @@ def test_the_internal_errors_traceback_goes_to_the_temporary_folder_else_nowhere
     assert capsys.readouterr().err == "umpcosim: internal error: ValueError: worse (please report it)\n"
 
 
-def test_closed_standard_streams_are_reopened_on_the_null_device():
-    """In a forked child: descriptors 0, 1 and 2 closed and sys.stdout/stderr None, as Python
-    starts under `umpcosim run >&- 2>&- <&-`; after _open_standard_streams each is the null
-    device, and Python's streams are usable again."""
+@pytest.mark.parametrize("closed", [(0, 1, 2), (1, 2), (2,)])
+def test_closed_standard_streams_are_reopened_on_the_null_device(closed):
+    """In a forked child: descriptors closed and their sys streams None, as Python starts under
+    `umpcosim run <&- >&- 2>&-` (or `>&- 2>&-`, `2>&-`); after _open_standard_streams each closed
+    one is the null device and its Python stream usable again; an open one is left as it was."""
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:                                           # the child: report through the pipe, then _exit
         try:
             os.close(r)
             keep = os.dup(w)
-            for fd in (0, 1, 2):
+            names = ("stdin", "stdout", "stderr")
+            before = {fd: (os.fstat(fd).st_dev, os.fstat(fd).st_ino) for fd in (0, 1, 2) if fd not in closed}
+            for fd in closed:
                 os.close(fd)
-            sys.stdin = sys.stdout = sys.stderr = None
+                setattr(sys, names[fd], None)
             cli._open_standard_streams()
             null = os.stat(os.devnull)
             got = {"fds": [os.fstat(fd).st_rdev == null.st_rdev and os.fstat(fd).st_ino == null.st_ino
-                           for fd in (0, 1, 2)],
-                   "streams": [getattr(sys, n) is not None and getattr(sys, n).fileno() == fd
-                               for fd, n in enumerate(("stdin", "stdout", "stderr"))],
-                   "modes": [sys.stdin.mode, sys.stdout.mode, sys.stderr.mode]}
+                           for fd in closed],
+                   "kept": all((os.fstat(fd).st_dev, os.fstat(fd).st_ino) == v for fd, v in before.items()),
+                   "streams": [getattr(sys, names[fd]) is not None and getattr(sys, names[fd]).fileno() == fd
+                               for fd in closed],
+                   "modes": [getattr(sys, names[fd]).mode for fd in closed]}
             print("goes nowhere", flush=True)
             os.write(keep, json.dumps(got).encode())
         finally:
@@ -116,7 +120,8 @@ def test_closed_standard_streams_are_reopened_on_the_null_device():
     report = os.fdopen(r).read()
     os.waitpid(pid, 0)
     got = json.loads(report)
-    assert got == {"fds": [True, True, True], "streams": [True, True, True], "modes": ["r", "w", "w"]}
+    assert got == {"fds": [True] * len(closed), "kept": True, "streams": [True] * len(closed),
+                   "modes": ["rw"[fd > 0] for fd in closed]}
 
 
 def test_a_stream_that_is_open_is_left_as_it_is():
