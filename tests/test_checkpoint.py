@@ -88,7 +88,9 @@ def test_resume_refuses_a_finished_run_and_a_run_without_checkpoints(tmp_path, c
     record = json.loads((out / "run.json").read_text())
     (out / "run.json").write_text(json.dumps(dict(record, status="running")))
     assert main(["run", "--resume", str(out), "--no-plots"]) == 2
-    assert "no checkpoint" in capsys.readouterr().err
+    assert capsys.readouterr().err.strip() == (f"umpcosim: error: --resume {out}: no checkpoint.ump to resume from (the "
+                                               "run was started without --checkpoint-every, or ended before its first "
+                                               "checkpoint)")
 
 
 def test_a_new_run_in_a_checkpointed_folder_cannot_resume_the_old_checkpoint(tmp_path, capsys):
@@ -124,6 +126,8 @@ def test_resume_refuses_a_results_csv_cut_short_or_altered(tmp_path, capsys):
         assert main(["run", "--resume", str(out), "--no-plots"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and f"--resume {out}: results.csv" in err and words in err, err
+        assert err.endswith("; resume continues the file as the run left it (restore it, or start the run again "
+                            "with --overwrite)"), err
         assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     (out / "results.csv").write_bytes(full[:offset + 100])         # as a run killed after its checkpoint
     assert main(["run", "--resume", str(out), "--no-plots"]) == 0
@@ -173,6 +177,10 @@ def test_a_resume_holds_the_folder_and_says_so_to_another_command(tmp_path, monk
 
     monkeypatch.setattr(runner, "_run", inside)
     runner.resume(out, plots=False)
+    given = []
+    monkeypatch.setattr(runner, "_run", lambda *args, **kwargs: given.append(args[3:5]) or {})
+    runner.resume(out, plots=False, progress=True)                 # plots and progress passed on
+    assert given == [(False, True)]
     assert seen and seen[0].startswith(f"--out {out} is in use by another umpcosim command (pid ") and \
         "run --resume)" in seen[0], seen
     with folders.lock(out, "sweep", "--out"):

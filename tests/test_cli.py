@@ -1143,6 +1143,16 @@ def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tm
     assert main(["build", "--out", str(tmp_path / "ro")]) == 2
     assert capsys.readouterr().err.strip() == (f"umpcosim: error: cannot build the FMUs into {tmp_path / 'ro'}: "
                                                "Read-only file system")
+    def denied(out, quiet=False, cases=True):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(build_module, "build", denied)                # any other OSError: the folder named
+    assert main(["build", "--out", str(tmp_path / "ro")]) == 2
+    assert capsys.readouterr().err.strip() == f"umpcosim: error: --out {tmp_path / 'ro'}: cannot build there (Permission denied)"
+    monkeypatch.setenv("UMPCOSIM_CACHE_DIR", str(tmp_path / "cache0"))
+    assert main(["build"]) == 2
+    assert capsys.readouterr().err.strip() == (f"umpcosim: error: --out {build_module.cached_build_dir()}: cannot build "
+                                               "there (Permission denied)")
     monkeypatch.undo()
     # --ssp-only names each source it writes again (here not written: the checkout is not touched)
     monkeypatch.setattr(build_module, "regenerate_sources", lambda: [tmp_path / "s1.ssd", tmp_path / "s2.ssv"])

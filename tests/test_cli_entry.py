@@ -149,3 +149,44 @@ def test_an_argument_type_names_the_text_and_what_it_must_be(text, error):
         seconds(text)
     assert str(e.value).startswith(error), str(e.value)
     assert seconds("2.5") == 2.5 and seconds("1e3") == 1000.0
+
+
+def test_every_sweep_option_reaches_the_sweep(monkeypatch, tmp_path):
+    """`umpcosim sweep` hands each of its options to umpcosim.sweep.run_sweep as given (a stub
+    here, which records them and finishes no case)."""
+    from umpcosim import sweep
+    seen = {}
+
+    def run_sweep(grid, **kwargs):
+        seen.update(kwargs, grid=grid)
+        return []
+
+    monkeypatch.setattr(sweep, "run_sweep", run_sweep)
+    monkeypatch.setattr(cli, "_need_dask", lambda: None)
+    out = tmp_path / "s"
+    argv = ["sweep", "--grid", "platform.net_buoyancy=1000,1200", "--case", "literal_n1000_u0514", "--set", "cable.segments=10",
+            "--stop-time", "3", "--step", "0.1", "--algorithm", "jacobi", "--output-interval", "0.5",
+            "--scheduler", "tcp://head:8786", "--no-case-plots", "--rerun", "--overwrite", "--dashboard", ":8788",
+            "--rotor", "turbine", "--start", "equilibrium", "--settle", "1.5", "--mooring", "bridle", "--out", str(out)]
+    assert cli.main(argv) == 0
+    assert seen == {"grid": [("platform.net_buoyancy", ["1000", "1200"])], "out": str(out), "case": "literal_n1000_u0514",
+                    "sets": ["cable.segments=10"], "stop_time": 3.0, "step": 0.1, "algorithm": "jacobi",
+                    "output_interval": 0.5, "workers": None, "scheduler": "tcp://head:8786", "case_plots": False,
+                    "resume": False, "overwrite": True, "dashboard": ":8788", "rotor": "turbine", "start": "equilibrium",
+                    "settle": 1.5, "mooring": "bridle"}
+    seen.clear()
+    assert cli.main(["sweep", "--grid", "platform.net_buoyancy=1000,1200", "--workers", "3", "--out", str(out)]) == 0
+    assert (seen["case_plots"], seen["resume"], seen["overwrite"], seen["step"], seen["settle"], seen["workers"],
+            seen["scheduler"]) == (True, True, False, None, None, 3, None)
+
+
+def test_a_sweep_in_this_process_needs_no_dask(monkeypatch, tmp_path):
+    """--workers 0 runs the cases here: Dask is not asked for; any other count asks for it."""
+    from umpcosim import sweep
+    asked = []
+    monkeypatch.setattr(sweep, "run_sweep", lambda grid, **kwargs: [])
+    monkeypatch.setattr(cli, "_need_dask", lambda: asked.append(True))
+    assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "0", "--out", str(tmp_path / "a")]) == 0
+    assert asked == []
+    assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "1", "--out", str(tmp_path / "b")]) == 0
+    assert asked == [True]

@@ -74,25 +74,37 @@ def test_clearing_a_sweep_removes_its_files_and_nothing_else(tmp_path):
 
 class _Client:
     def __init__(self, fail=None):
-        self.fail, self.submitted = fail, []
+        self.fail, self.submitted, self.ran = fail, [], []
 
     def submit(self, f, *args, pure=True):
         if self.fail:
             raise self.fail
-        self.submitted.append((f.__name__, pure))
+        self.submitted.append((f.__name__, args, pure))
         return (f, args)
 
     def gather(self, futures):
-        return [f(*a) for f, a in futures]
+        self.ran = [f(*a) for f, a in futures]
+        return self.ran
 
 
 def test_the_comparison_plots_are_drawn_on_the_cluster_or_else_here(tmp_path, monkeypatch):
     drawn = []
-    monkeypatch.setattr(sweep, "plot_overlays", lambda *a: drawn.append("overlays"))
-    monkeypatch.setattr(sweep, "plot_parameters", lambda *a: drawn.append("parameters"))
+    def overlays(table, specs, out):
+        drawn.append("overlays")
+        return "o"
+
+    def parameters(table, grid, specs, out):
+        drawn.append("parameters")
+        return "p"
+
+    monkeypatch.setattr(sweep, "plot_overlays", overlays)
+    monkeypatch.setattr(sweep, "plot_parameters", parameters)
     client = _Client()
-    sweep._draw([], [], [], tmp_path, dask_client=client)
-    assert client.submitted == [("<lambda>", False), ("<lambda>", False)] and drawn == ["overlays", "parameters"]
+    table, grid, specs = [{"case": "t"}], [("g", ["1"])], [{"name": "s"}]
+    sweep._draw(table, grid, specs, tmp_path, dask_client=client)
+    assert client.submitted == [("overlays", (table, specs, tmp_path), False),
+                                ("parameters", (table, grid, specs, tmp_path), False)]
+    assert client.ran == ["o", "p"] and drawn == ["overlays", "parameters"]      # on the cluster, once each
     drawn.clear()
     sweep._draw([], [], [], tmp_path)                                       # no cluster: here
     assert drawn == ["overlays", "parameters"]
@@ -328,9 +340,11 @@ def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
     sw.take(specs[3], {"row": failed, "attempt": 1})
     assert sw.failed == 1 and bar.postfix == [{"failed": 1}]
     assert bar.lines == [f"case {specs[3]['name']} failed: boom"]
+    sw.take(specs[3], {"row": failed, "attempt": 1})                          # a second failure counts too
+    assert sw.failed == 2 and bar.postfix[-1] == {"failed": 2}
     fault = cases._row(specs[4], "unfinished", error="cannot write it")
     sw.take(specs[4], {"row": fault, "fault": True})
-    assert sw.faults == [fault] and sw.failed == 1 and bar.postfix[-1] == {"failed": 2}
+    assert sw.faults == [fault] and sw.failed == 2 and bar.postfix[-1] == {"failed": 3}
     assert bar.lines[-1] == f"case {specs[4]['name']} not run: cannot write it"
     assert [r["case"] for r in sw.table()] == [s["name"] for s in specs] and sw.table()[0] is ok
 
