@@ -113,3 +113,13 @@ def test_paper_figures_gives_ranges_over_perturbed_starts(tmp_path):
     assert cell == (f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f} – {hi:.2f}")
     roll_cell = row.split(" | ")[3]
     assert " – " in roll_cell             # a yaw moved by 0.05 rad changes the mean roll in the third decimal
+
+
+def test_the_survivors_script_runs_only_in_mutmuts_folder(tmp_path):
+    """benchmarks/mutmut_survivors.py (docs/testing.md) refuses a folder that is not mutmut's
+    mutants/, in one line."""
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "mutmut_survivors.py"), "--module", "cli",
+                           "tests/test_cli.py"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.strip().endswith("error: run it in mutmut's mutants/ folder")
