@@ -6,6 +6,7 @@ their own, in tests/test_cli.py (closed streams, signals, nasty command lines)."
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import sys
@@ -190,3 +191,63 @@ def test_a_sweep_in_this_process_needs_no_dask(monkeypatch, tmp_path):
     assert asked == []
     assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "1", "--out", str(tmp_path / "b")]) == 0
     assert asked == [True]
+
+
+def _rows():
+    nan = float("nan")
+    base = {"final.platform.x": 4.6834, "mean.platform.roll": 0.01, "mean.cable.top_tension": 1017.66}
+    return [dict(base, case="a", status="ok", reused=True, wall_time_s=3.21),
+            dict(base, case="bb", status="ok", reused=False, wall_time_s=3.21, **{"design.power_mean_W": 123.45}),
+            dict(base, case="c", status="ok", reused=False, wall_time_s=0.05, **{"design.power_mean_W": nan}),
+            {"case": "dddd", "status": "error", "error": "boom", "reused": False},
+            {"case": "e", "status": "unfinished", "error": "not run: stopped", "reused": False}]
+
+
+def test_a_sweeps_lines_say_each_case_and_the_count(monkeypatch, tmp_path, capsys):
+    """One line a case (ok: final X, mean roll in degrees, top tension, the turbine's power if
+    any, its wall time or "reused"; else its status and error), then the count; exit 1 if one
+    failed. A sweep stopped midway: the same lines, no plots named, its reason on stderr, its code."""
+    from umpcosim import sweep
+    from umpcosim.sweeps.signals import SweepStopped
+    monkeypatch.setattr(cli, "_need_dask", lambda: None)
+    monkeypatch.setattr(sweep, "run_sweep", lambda grid, **kw: _rows())
+    out = tmp_path / "s"
+    argv = ["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "0", "--out", str(out)]
+    assert cli.main(argv) == 1
+    said = capsys.readouterr()
+    roll = 0.01 * 180 / math.pi
+    assert said.out.splitlines() == [
+        f"a     ok     final X   4.683 m, mean roll {roll:6.3f} deg, top tension  1017.7 N  (reused)",
+        f"bb    ok     final X   4.683 m, mean roll {roll:6.3f} deg, top tension  1017.7 N, power   123.5 W  (3.2 s)",
+        f"c     ok     final X   4.683 m, mean roll {roll:6.3f} deg, top tension  1017.7 N  (0.1 s)",
+        "dddd  error  boom",
+        "e     unfinished not run: stopped",
+        f"5 cases, 1 failed, 1 unfinished; table {out}/sweep.csv, plots in {out}/"]
+    assert said.err == ""
+    monkeypatch.setattr(sweep, "run_sweep", lambda grid, **kw: _rows()[:3])
+    assert cli.main(argv) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"3 cases, 0 failed; table {out}/sweep.csv, plots in {out}/"
+
+    def stops(grid, **kw):
+        raise SweepStopped("the scheduler was lost; 3 of 5 cases finished; re-run the same command to resume",
+                           _rows())
+
+    monkeypatch.setattr(sweep, "run_sweep", stops)
+    assert cli.main(argv) == 3
+    said = capsys.readouterr()
+    assert said.out.splitlines()[-1] == f"5 cases, 1 failed, 1 unfinished; table {out}/sweep.csv"
+    assert said.err == "umpcosim: the scheduler was lost; 3 of 5 cases finished; re-run the same command to resume\n"
+    monkeypatch.setattr(sweep, "run_sweep", lambda grid, **kw: [])
+    assert cli.main(argv) == 0 and capsys.readouterr().out == ""
+
+
+def test_ctrl_c_in_a_sweep_outside_its_cases_is_one_line(monkeypatch, tmp_path, capsys):
+    from umpcosim import interrupt, sweep
+    def interrupted(grid, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "run_sweep", interrupted)
+    monkeypatch.setitem(interrupt._state, "signum", None)
+    assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "0", "--out", str(tmp_path / "s")]) == 130
+    said = capsys.readouterr()
+    assert said.err == "umpcosim: interrupted\n" and said.out == ""

@@ -380,3 +380,44 @@ def test_a_case_without_a_result_is_its_record_of_this_sweep_or_unfinished(tmp_p
     for row, spec in zip(rows[2:], specs[2:]):
         assert (row["case"], row["status"], row["error"]) == (spec["name"], "unfinished", "not run: stopped")
     assert sw.table()[3]["error"] == ""                                # no reason given: none said
+
+
+@pytest.mark.parametrize("lost, reruns, said", [
+    ([], [], None),
+    ([], ["c1"], "lost a worker during the sweep; re-ran c1 from the start"),
+    (["tcp://w1"], [], "lost worker tcp://w1 during the sweep; no case had to be re-run"),
+    (["tcp://w1", "tcp://w2"], ["c1", "c2"], "lost 2 workers (tcp://w1, tcp://w2) during the sweep; re-ran c1, c2 "
+                                             "from the start")])
+def test_lost_workers_are_said_once_with_the_cases_run_again(tmp_path, lost, reruns, said):
+    heard = []
+    sw = _a_sweep(tmp_path, notify=heard.append)[0]
+    sw.lost_workers, sw.reruns = list(lost), list(reruns)
+    sw.note_lost_workers()
+    assert heard == ([] if said is None else [said])
+
+
+def test_the_progress_bar_is_shown_on_a_terminal_or_when_asked(monkeypatch):
+    class Terminal:
+        def __init__(self, tty):
+            self.tty, self.text = tty, []
+
+        def isatty(self):
+            return self.tty
+
+        def write(self, text):
+            self.text.append(text)
+
+        def flush(self):
+            pass
+
+    import sys
+    monkeypatch.setattr(sys, "stderr", Terminal(False))
+    assert sweep._bar(5, None) is None and sweep._bar(5, False) is None
+    bar = sweep._bar(5, True)
+    assert (bar.total, bar.unit, bar.desc) == (5, "case", "sweep")
+    bar.close()
+    monkeypatch.setattr(sys, "stderr", Terminal(True))
+    assert sweep._bar(5, False) is None
+    bar = sweep._bar(7, None)
+    assert bar is not None and bar.total == 7
+    bar.close()
