@@ -421,3 +421,77 @@ def test_the_progress_bar_is_shown_on_a_terminal_or_when_asked(monkeypatch):
     bar = sweep._bar(7, None)
     assert bar is not None and bar.total == 7
     bar.close()
+
+
+def test_a_sweep_hands_every_setting_on(monkeypatch, tmp_path):
+    """run_sweep's settings reach the sweep's body and its checks as given; a layout folder is
+    made absolute for the workers; Ctrl-C while the FMUs are built ends it in one line."""
+    import inspect
+
+    from umpcosim import runner
+    from umpcosim.errors import SimulationError
+    from umpcosim.sweeps.signals import _INTERRUPTED, SweepInterrupted
+    given = {"case": "literal_n1000_u0514", "sets": ["cable.segments=10"], "stop_time": 3.0, "step": 0.1,
+             "algorithm": "jacobi", "output_interval": 0.5, "workers": 3, "scheduler": "tcp://h:1", "client": object(),
+             "progress": True, "plots": False, "case_plots": False, "resume": False, "overwrite": True,
+             "dashboard": ":1", "notify": print, "rotor": "turbine", "start": "equilibrium", "settle": 1.5,
+             "mooring": "bridle"}
+    seen = {}
+    real = sweep._run_sweep
+    monkeypatch.setattr(sweep, "_run_sweep", lambda *args: seen.update(inspect.signature(real).bind(*args).arguments))
+    sweep.run_sweep("GRID", tmp_path / "s", **given)
+    assert seen.pop("held") == [] and seen == {"grid": "GRID", "out": tmp_path / "s", **given}
+    monkeypatch.setattr(sweep, "_run_sweep", real)
+
+    checked = []
+    monkeypatch.setattr(sweep, "validate", lambda *args: checked.append(args))
+
+    class Made(Exception):
+        pass
+
+    def specs(*args, **kwargs):
+        raise Made(kwargs["mooring"])
+
+    monkeypatch.setattr(sweep, "make_specs", specs)
+    monkeypatch.setattr(runner, "ensure_built", lambda: None)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(Made) as e:
+        sweep.run_sweep("GRID", tmp_path / "s", stop_time=3.0, step=0.1, output_interval=0.5, settle=1.5,
+                        mooring="layouts/mine", start="equilibrium", rotor="turbine", sets=["a=1"])
+    assert str(e.value) == str(tmp_path / "layouts" / "mine")
+    case = checked[0][1]
+    assert checked == [("GRID", case, ["a=1"], 3.0, 0.1, 0.5, "turbine", "equilibrium", 1.5, "layouts/mine")]
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "ensure_built", interrupted)
+    with pytest.raises(SweepInterrupted) as e:
+        sweep.run_sweep("GRID", tmp_path / "s")
+    assert str(e.value) == "interrupted before any case ran"
+
+    def failed():
+        _INTERRUPTED.set()                     # the Ctrl-C reached an FMU, which reported a failure
+        raise SimulationError("an FMU failed")
+
+    monkeypatch.setattr(runner, "ensure_built", failed)
+    try:
+        with pytest.raises(SweepInterrupted) as e:
+            sweep.run_sweep("GRID", tmp_path / "s")
+    finally:
+        _INTERRUPTED.clear()
+    assert str(e.value) == "interrupted before any case ran"
+
+
+@pytest.mark.parametrize("function", ["run_sweep", "make_specs"])
+def test_the_sweeps_python_defaults_are_the_commands(function):
+    import inspect
+
+    from umpcosim.cli import parser
+    defaults = vars(parser().parse_args(["sweep", "--grid", "a=1,2", "--out", "s"]))
+    signature = inspect.signature(getattr(sweep, function)).parameters
+    for name, option in (("algorithm", "algorithm"), ("case_plots", "no_case_plots"), ("start", "start"),
+                         ("rotor", "rotor"), ("mooring", "mooring"), ("case", "case")):
+        want = not defaults[option] if option.startswith("no_") else defaults[option]
+        assert signature[name].default == want, (function, name)
+    assert signature["resume"].default is (function == "run_sweep")     # the command resumes; a spec says
