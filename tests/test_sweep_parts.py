@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 import pytest
 
@@ -353,7 +354,6 @@ def test_a_case_without_a_result_is_its_record_of_this_sweep_or_unfinished(tmp_p
     """sweep.csv's row of a case whose result never came back: the record this sweep wrote in its
     folder (same sweep id and settings; then kept), else `unfinished` with the reason given."""
     import json
-    from pathlib import Path
 
     from umpcosim.sweeps.grid import parse_grid
     grid = parse_grid(["platform.net_buoyancy=1000,1100,1200,1300"])
@@ -495,3 +495,26 @@ def test_the_sweeps_python_defaults_are_the_commands(function):
         want = not defaults[option] if option.startswith("no_") else defaults[option]
         assert signature[name].default == want, (function, name)
     assert signature["resume"].default is (function == "run_sweep")     # the command resumes; a spec says
+
+
+def test_a_specs_defaults_and_its_start_time(tmp_path):
+    """make_specs without settings: the command's defaults; each spec carries the sweep's start,
+    so that a case finished by a later sweep after it started is not run again over it."""
+    import json
+    import time
+
+    from umpcosim.sweeps.grid import parse_grid
+    before = time.time()
+    spec = sweep.make_specs(parse_grid(["platform.net_buoyancy=1000,1200"]), tmp_path)[0]
+    assert (spec["algorithm"], spec["plots"], spec["resume"], spec["start"], spec["rotor"], spec["mooring"],
+            spec["sweep_id"]) == ("gauss-seidel", True, False, "paper", "paper", "single", None)
+    assert before <= spec["started"] <= time.time()
+    folder = Path(spec["out"])
+    folder.mkdir()
+    for name in ("summary.json", "results.csv"):
+        (folder / name).write_text("x")
+    record = {"status": "ok", "settings": cases._settings(spec), "row": cases._row(spec, "ok"), "sweep_id": "other"}
+    (folder / "case.json").write_text(json.dumps(dict(record, finished=spec["started"] + 5)))
+    assert cases._standing_record(spec) is not None                    # finished after this sweep started
+    (folder / "case.json").write_text(json.dumps(dict(record, finished=spec["started"] - 5)))
+    assert cases._standing_record(spec) is None                        # before: this sweep runs it again
