@@ -1181,26 +1181,33 @@ def test_the_reference_commands_tolerances_give_the_converged_answer(tmp_path):
         assert abs(run[name] - ref[name]) < bar, (name, run[name], ref[name])
 
 
-@pytest.mark.parametrize("function, command, options", [
-    ("run_case", "run", {"plots": "no_plots", "overwrite": "overwrite", "start": "start", "space_check": "no_space_check",
-                         "algorithm": "algorithm", "case": "case", "settle": "settle"}),
-    ("run_reference", "reference", {"plots": "no_plots", "overwrite": "overwrite", "start": "start", "rotor": "rotor",
-                                     "space_check": "no_space_check", "mooring": "mooring", "rtol": "rtol"}),
-    ("run_modes", "modes", {"overwrite": "overwrite", "mooring": "mooring"}),
-    ("resume", "run", {"plots": "no_plots"}),
-])
-def test_the_python_functions_defaults_are_the_commands(function, command, options):
-    """runner's functions (the Python API) default as their commands do: a --no-X flag's False
-    is the function's X=True."""
-    import inspect
+SWEEP_ARGV = ["sweep", "--grid", "a=1,2", "--out", "s"]
 
-    from umpcosim import runner
-    defaults = vars(parser().parse_args([command] + (["--resume", "x"] if function == "resume" else [])))
-    signature = inspect.signature(getattr(runner, function)).parameters
+
+@pytest.mark.parametrize("module, function, argv, options", [
+    ("runner", "run_case", ["run"], {"plots": "no_plots", "overwrite": "overwrite", "start": "start",
+                                     "space_check": "no_space_check", "algorithm": "algorithm", "case": "case",
+                                     "settle": "settle"}),
+    ("runner", "run_reference", ["reference"], {"plots": "no_plots", "overwrite": "overwrite", "start": "start",
+                                                "rotor": "rotor", "space_check": "no_space_check", "mooring": "mooring",
+                                                "rtol": "rtol"}),
+    ("runner", "run_modes", ["modes"], {"overwrite": "overwrite", "mooring": "mooring"}),
+    ("runner", "resume", ["run", "--resume", "x"], {"plots": "no_plots"}),
+    ("sweep", "run_sweep", SWEEP_ARGV, {"algorithm": "algorithm", "case_plots": "no_case_plots", "start": "start",
+                                        "rotor": "rotor", "mooring": "mooring", "case": "case", "resume": "rerun"}),
+    ("sweep", "make_specs", SWEEP_ARGV, {"algorithm": "algorithm", "case_plots": "no_case_plots", "start": "start",
+                                         "rotor": "rotor", "mooring": "mooring", "case": "case"}),
+])
+def test_the_python_functions_defaults_are_the_commands(module, function, argv, options):
+    """runner's and sweep's functions (the Python API) default as their commands do: the False of
+    a --no-X flag (or of sweep's --rerun) is the function's X=True (resume=True). (make_specs'
+    resume=False is a spec's, not the command's: tests/test_sweep_parts.py checks it.)"""
+    import importlib
+    import inspect
+    defaults = vars(parser().parse_args(argv))
+    signature = inspect.signature(getattr(importlib.import_module(f"umpcosim.{module}"), function)).parameters
     for name, option in options.items():
-        want = defaults[option]
-        if option.startswith("no_"):
-            want = not want
+        want = not defaults[option] if option.startswith("no_") or option == "rerun" else defaults[option]
         assert signature[name].default == want, (function, name, signature[name].default, want)
 
 

@@ -37,9 +37,10 @@ def ended(monkeypatch):
 
 
 def _raises(e):
-    def main(argv=None):
+    """A stand-in for main (or run_sweep) that raises e, whatever it is called with."""
+    def raises(*args, **kwargs):
         raise e
-    return main
+    return raises
 
 
 def test_entry_ends_with_mains_status_or_the_one_its_end_calls_for(ended, capsys, monkeypatch, tmp_path):
@@ -228,11 +229,8 @@ def test_a_sweeps_lines_say_each_case_and_the_count(monkeypatch, tmp_path, capsy
     assert cli.main(argv) == 0
     assert capsys.readouterr().out.splitlines()[-1] == f"3 cases, 0 failed; table {out}/sweep.csv, plots in {out}/"
 
-    def stops(grid, **kw):
-        raise SweepStopped("the scheduler was lost; 3 of 5 cases finished; re-run the same command to resume",
-                           _rows())
-
-    monkeypatch.setattr(sweep, "run_sweep", stops)
+    monkeypatch.setattr(sweep, "run_sweep", _raises(SweepStopped(
+        "the scheduler was lost; 3 of 5 cases finished; re-run the same command to resume", _rows())))
     assert cli.main(argv) == 3
     said = capsys.readouterr()
     assert said.out.splitlines()[-1] == f"5 cases, 1 failed, 1 unfinished; table {out}/sweep.csv"
@@ -243,10 +241,7 @@ def test_a_sweeps_lines_say_each_case_and_the_count(monkeypatch, tmp_path, capsy
 
 def test_ctrl_c_in_a_sweep_outside_its_cases_is_one_line(monkeypatch, tmp_path, capsys):
     from umpcosim import interrupt, sweep
-    def interrupted(grid, **kwargs):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(sweep, "run_sweep", interrupted)
+    monkeypatch.setattr(sweep, "run_sweep", _raises(KeyboardInterrupt()))
     monkeypatch.setitem(interrupt._state, "signum", None)
     assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "0", "--out", str(tmp_path / "s")]) == 130
     said = capsys.readouterr()

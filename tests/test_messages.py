@@ -23,8 +23,8 @@ def test_forces_read_in_newtons_below_a_kilonewton(n, text):
 
 def _hint(rotor: str, sets: list[str], h: float):
     system, params, _grid = runner.plan(sets=sets, system_path=runner.system_folder(rotor))
-    return P.parameter_values(system, params), runner.coupling_hint(P.parameter_values(system, params),
-                                                                     "Turbine" if rotor == "turbine" else "Rotor", h)
+    values = P.parameter_values(system, params)
+    return values, runner.coupling_hint(values, "Turbine" if rotor == "turbine" else "Rotor", h)
 
 
 NUMBER = r"([0-9.e+-]+)"

@@ -244,9 +244,10 @@ def test_a_stopped_sweep_counts_its_finished_cases(statuses, text):
     assert sweep._count([{"status": s} for s in statuses]) == text
 
 
-def _a_sweep(tmp_path, notify=None, bar=None):
+def _a_sweep(tmp_path, notify=None, bar=None, values="1000,1200"):
+    """(a _Sweep of this sweep id "s1" over platform.net_buoyancy=values, its specs, its folder)."""
     from umpcosim.sweeps.grid import parse_grid
-    grid = parse_grid(["platform.net_buoyancy=1000,1200"])
+    grid = parse_grid([f"platform.net_buoyancy={values}"])
     out = tmp_path / "s"
     out.mkdir(parents=True)
     specs = sweep.make_specs(grid, out, sweep_id="s1")
@@ -281,17 +282,10 @@ def test_a_sweeps_line_goes_to_its_listener_its_bar_or_stderr(tmp_path, capsys):
     _a_sweep(tmp_path / "a", notify=heard.append)[0].say("a worker was lost")
     assert heard == ["a worker was lost"] and capsys.readouterr().err == ""
 
-    class Bar:
-        def __init__(self):
-            self.lines = []
-
-        def write(self, text, file=None):
-            self.lines.append((text, file))
-
     import sys
-    bar = Bar()
+    bar = _Bar()
     _a_sweep(tmp_path / "b", bar=bar)[0].say("a worker was lost")
-    assert bar.lines == [("umpcosim: a worker was lost", sys.stderr)]
+    assert bar.lines == ["umpcosim: a worker was lost"] and bar.files == [sys.stderr]
     _a_sweep(tmp_path / "c")[0].say("a worker was lost")
     assert capsys.readouterr().err == "umpcosim: a worker was lost\n"
 
@@ -308,8 +302,10 @@ def test_a_temporary_name_in_a_message_is_the_name_it_stands_for(tmp_path):
 
 
 class _Bar:
+    """A progress bar that records what it is told (tqdm's update, set_postfix and write)."""
+
     def __init__(self):
-        self.updates, self.postfix, self.lines = [], [], []
+        self.updates, self.postfix, self.lines, self.files = [], [], [], []
 
     def update(self, n):
         self.updates.append(n)
@@ -319,18 +315,14 @@ class _Bar:
 
     def write(self, text, file=None):
         self.lines.append(text)
+        self.files.append(file)
 
 
 def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
     """A result: its row kept; a re-run (attempt > 1) and a folder fault noted; a case not ok
     counted as failed and said on the bar, which counts failures and faults together."""
-    from umpcosim.sweeps.grid import parse_grid
-    grid = parse_grid(["platform.net_buoyancy=1000,1100,1200,1300,1400"])
-    out = tmp_path / "s"
-    out.mkdir()
-    specs = sweep.make_specs(grid, out, sweep_id="s1")
     bar = _Bar()
-    sw = sweep._Sweep(grid, specs, out, bar, None)
+    sw, specs, _out = _a_sweep(tmp_path, bar=bar, values="1000,1100,1200,1300,1400")
     ok = cases._row(specs[0], "ok")
     sw.take(specs[0], {"row": ok})                                            # no attempt given: the first
     sw.take(specs[1], {"row": cases._row(specs[1], "ok"), "attempt": 1})
@@ -355,12 +347,7 @@ def test_a_case_without_a_result_is_its_record_of_this_sweep_or_unfinished(tmp_p
     folder (same sweep id and settings; then kept), else `unfinished` with the reason given."""
     import json
 
-    from umpcosim.sweeps.grid import parse_grid
-    grid = parse_grid(["platform.net_buoyancy=1000,1100,1200,1300"])
-    out = tmp_path / "s"
-    out.mkdir()
-    specs = sweep.make_specs(grid, out, sweep_id="s1")
-    sw = sweep._Sweep(grid, specs, out, None, None)
+    sw, specs, _out = _a_sweep(tmp_path, values="1000,1100,1200,1300")
     taken = cases._row(specs[0], "ok")
     sw.take(specs[0], {"row": taken})
 
@@ -481,20 +468,6 @@ def test_a_sweep_hands_every_setting_on(monkeypatch, tmp_path):
     finally:
         _INTERRUPTED.clear()
     assert str(e.value) == "interrupted before any case ran"
-
-
-@pytest.mark.parametrize("function", ["run_sweep", "make_specs"])
-def test_the_sweeps_python_defaults_are_the_commands(function):
-    import inspect
-
-    from umpcosim.cli import parser
-    defaults = vars(parser().parse_args(["sweep", "--grid", "a=1,2", "--out", "s"]))
-    signature = inspect.signature(getattr(sweep, function)).parameters
-    for name, option in (("algorithm", "algorithm"), ("case_plots", "no_case_plots"), ("start", "start"),
-                         ("rotor", "rotor"), ("mooring", "mooring"), ("case", "case")):
-        want = not defaults[option] if option.startswith("no_") else defaults[option]
-        assert signature[name].default == want, (function, name)
-    assert signature["resume"].default is (function == "run_sweep")     # the command resumes; a spec says
 
 
 def test_a_specs_defaults_and_its_start_time(tmp_path):
