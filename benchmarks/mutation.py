@@ -138,7 +138,7 @@ MUTATIONS = [
 
 
 def copy_checkout(dest: Path) -> Path:
-    ignore = shutil.ignore_patterns(".git", "build", "runs", "__pycache__", "*.egg-info", ".pytest_cache")
+    ignore = shutil.ignore_patterns(".git", "build", "runs", "mutants", ".venv", "__pycache__", "*.egg-info", ".pytest_cache")
     shutil.copytree(ROOT, dest, ignore=ignore)
     return dest
 
