@@ -94,7 +94,8 @@ def test_the_internal_errors_traceback_goes_to_the_temporary_folder_else_nowhere
 def test_closed_standard_streams_are_reopened_on_the_null_device(closed):
     """In a forked child: descriptors closed and their sys streams None, as Python starts under
     `umpcosim run <&- >&- 2>&-` (or `>&- 2>&-`, `2>&-`); after _open_standard_streams each closed
-    one is the null device and its Python stream usable again; an open one is left as it was."""
+    one is the null device and its Python stream usable again, and closing that stream does not
+    free the descriptor for a file to take; an open one is left as it was."""
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:                                           # the child: report through the pipe, then _exit
@@ -115,6 +116,9 @@ def test_closed_standard_streams_are_reopened_on_the_null_device(closed):
                                for fd in closed],
                    "modes": [getattr(sys, names[fd]).mode for fd in closed]}
             print("goes nowhere", flush=True)
+            for fd in closed:                              # closing the stream leaves its descriptor held
+                getattr(sys, names[fd]).close()
+            got["held"] = [os.path.samestat(os.fstat(fd), null) for fd in closed]
             os.write(keep, json.dumps(got).encode())
         finally:
             os._exit(0)
@@ -123,7 +127,7 @@ def test_closed_standard_streams_are_reopened_on_the_null_device(closed):
     os.waitpid(pid, 0)
     got = json.loads(report)
     assert got == {"fds": [True] * len(closed), "kept": True, "streams": [True] * len(closed),
-                   "modes": ["rw"[fd > 0] for fd in closed]}
+                   "modes": ["rw"[fd > 0] for fd in closed], "held": [True] * len(closed)}
 
 
 def test_a_stream_that_is_open_is_left_as_it_is():

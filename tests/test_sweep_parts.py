@@ -491,3 +491,137 @@ def test_a_specs_defaults_and_its_start_time(tmp_path):
     assert cases._standing_record(spec) is not None                    # finished after this sweep started
     (folder / "case.json").write_text(json.dumps(dict(record, finished=spec["started"] - 5)))
     assert cases._standing_record(spec) is None                        # before: this sweep runs it again
+
+
+class _Cases:
+    """runner.run_case stood in for: each case writes its two result files (no FMU runs) and is
+    recorded with what it was given; a case with a value in `full` finds the disk full."""
+
+    def __init__(self, monkeypatch, full=()):
+        from umpcosim import runner
+        self.calls, self.full = [], full
+        monkeypatch.setattr(runner, "run_case", self)
+        monkeypatch.setattr(runner, "ensure_built", lambda: None)
+
+    def __call__(self, **given):
+        import errno
+        self.calls.append(given)
+        if any(s.endswith(f"={v}") for s in given["sets"] for v in self.full):
+            raise OSError(errno.ENOSPC, "No space left on device", str(given["out"] / "results.csv"))
+        for name in ("summary.json", "results.csv"):
+            (given["out"] / name).write_text("x")
+
+
+def _records(out, names):
+    import json
+    return [json.loads((out / n / "case.json").read_text()) for n in names]
+
+
+def test_a_sweep_runs_its_cases_with_its_settings_records_them_and_resumes(tmp_path, monkeypatch):
+    """In this process (workers=0): each case gets the sweep's settings and its value; sweep.json
+    records the grid and the settings by their names; one id marks this sweep's records. Run
+    again: resumed, every case reused and counted at once on the bar; with overwrite (or
+    resume=False) every case runs again, and overwrite's clearing leaves no reused row without
+    its folder."""
+    import json
+
+    from umpcosim.sweeps.grid import parse_grid
+    fake = _Cases(monkeypatch)
+    bars = []
+
+    def bar(total, progress):
+        bars.append((total, progress, _Bar()))
+        bars[-1][2].close = lambda: None
+        return bars[-1][2]
+
+    monkeypatch.setattr(sweep, "_bar", bar)
+    grid, out = parse_grid(["platform.net_buoyancy=1000,1200"]), tmp_path / "s"
+    names = ["net_buoyancy-1000", "net_buoyancy-1200"]
+    settings = dict(stop_time=3.0, step=0.1, output_interval=0.5, workers=0, plots=False, case_plots=False)
+    rows = sweep.run_sweep(grid, out, sets=["cable.segments=10"], progress=True, **settings)
+    assert [c["sets"] for c in fake.calls] == [["cable.segments=10", "platform.net_buoyancy=1000"],
+                                               ["cable.segments=10", "platform.net_buoyancy=1200"]]
+    for c in fake.calls:
+        assert (c["case"], c["stop_time"], c["step"], c["output_interval"], c["plots"], c["algorithm"]) == (
+            "paper_n1000_u0514", 3.0, 0.1, 0.5, False, "gauss-seidel")
+    assert [r["case"] for r in rows] == names and [r["reused"] for r in rows] == [False, False]
+    assert json.loads((out / "sweep.json").read_text()) == {
+        "grid": [["platform.net_buoyancy", ["1000", "1200"]]],
+        "settings": {"case": "paper_n1000_u0514", "sets": ["cable.segments=10"], "stop_time": 3.0, "step": 0.1,
+                     "algorithm": "gauss-seidel", "output_interval": 0.5, "rotor": "paper", "start": "paper",
+                     "settle": None, "mooring": "single"}}
+    first = {r["sweep_id"] for r in _records(out, names)}
+    assert len(first) == 1 and all(isinstance(i, str) and i for i in first)
+    assert [(b[0], b[1], b[2].updates) for b in bars] == [(2, True, [0, 1, 1])]
+
+    fake.calls.clear()
+    rows = sweep.run_sweep(grid, out, sets=["cable.segments=10"], **settings)        # resumed
+    assert fake.calls == [] and [r["reused"] for r in rows] == [True, True]
+    assert [(b[0], b[1], b[2].updates) for b in bars[1:]] == [(2, None, [2])]
+
+    rows = sweep.run_sweep(grid, out, sets=["cable.segments=10"], overwrite=True, **settings)
+    assert len(fake.calls) == 2 and [r["reused"] for r in rows] == [False, False]
+    assert all((out / n / "results.csv").is_file() for n in names)
+    second = {r["sweep_id"] for r in _records(out, names)}
+    assert len(second) == 1 and second != first
+    rows = sweep.run_sweep(grid, out, sets=["cable.segments=10"], resume=False, **settings)
+    assert len(fake.calls) == 4 and [r["reused"] for r in rows] == [False, False]
+
+
+@pytest.mark.parametrize("full, first, more, finished", [
+    (["1100"], "1100", "", "3 of 4"), (["1100", "1300"], "1100", " (and 1 more case folder)", "2 of 4"),
+    (["1000", "1100", "1300"], "1000", " (and 2 more case folders)", "1 of 4")])
+def test_case_folders_that_cannot_be_written_stop_the_sweep_naming_the_first(tmp_path, monkeypatch, full, first,
+                                                                             more, finished):
+    from umpcosim.sweeps.grid import parse_grid
+    from umpcosim.sweeps.signals import SweepStopped
+    _Cases(monkeypatch, full=full)
+    out = tmp_path / "s"
+    with pytest.raises(SweepStopped) as e:
+        sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1100,1200,1300"]), out, workers=0, plots=False,
+                        case_plots=False, progress=False)
+    assert str(e.value) == (f"cannot write {out / f'net_buoyancy-{first}' / 'results.csv'}: No space left on "
+                            f"device{more}; {finished} cases finished; re-run the same command to resume")
+    assert [r["status"] for r in e.value.rows] == [
+        "unfinished" if v in full else "ok" for v in ("1000", "1100", "1200", "1300")]
+    assert sweep.read_table(out / "sweep.csv")[1]["status"] == "unfinished"
+
+
+def test_a_sweep_table_that_cannot_be_written_stops_it_with_its_rows(tmp_path, monkeypatch):
+    import errno
+
+    from umpcosim.sweeps.grid import parse_grid
+    from umpcosim.sweeps.signals import SweepStopped
+    _Cases(monkeypatch)
+    out = tmp_path / "s"
+
+    def full(table, grid, path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(sweep, "write_table", full)
+    with pytest.raises(SweepStopped) as e:
+        sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200"]), out, workers=0, plots=False,
+                        case_plots=False, progress=False)
+    assert str(e.value) == (f"cannot write {out / 'sweep.csv'}: No space left on device; 2 of 2 cases finished; "
+                            "re-run the same command to resume")
+    assert [(r["case"], r["status"]) for r in e.value.rows] == [("net_buoyancy-1000", "ok"),
+                                                               ("net_buoyancy-1200", "ok")]
+
+
+def test_a_sweeps_notes_go_to_the_listener_it_was_given(tmp_path, monkeypatch):
+    """A worker lost on the cluster is said, once the cases are in, to run_sweep's notify; the
+    cases draw their own plots unless told not to."""
+    from umpcosim.sweeps.grid import parse_grid
+    fake = _Cases(monkeypatch)
+
+    def cluster(sw, todo, workers, client, dashboard, conclude):
+        for spec in todo:
+            sw.take(spec, sweep._run_task(spec))
+        sw.lost_workers.append("tcp://10.0.0.2:4000")
+
+    monkeypatch.setattr(sweep, "_run_dask", cluster)
+    heard = []
+    rows = sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200"]), tmp_path / "s", workers=2,
+                           plots=False, progress=False, notify=heard.append)
+    assert [r["status"] for r in rows] == ["ok", "ok"] and [c["plots"] for c in fake.calls] == [True, True]
+    assert heard == ["lost worker tcp://10.0.0.2:4000 during the sweep; no case had to be re-run"]
