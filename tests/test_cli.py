@@ -552,6 +552,12 @@ def test_ctrl_c_stops_cleanly_between_steps(tmp_path, whole_group):
     assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(t_stop)
 
 
+def _hang_up_as_from_a_terminal():
+    """In the child: SIGHUP at its default, as a command started from a terminal has it, whatever
+    the tests inherited (under nohup they ignore it, and so would the child)."""
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 def _wait_for_handler(proc, signum, timeout=60.0):
     """Until the process catches signum (its SigCgt mask in /proc: the command line's handlers
     are installed), so that the signal meets them and not the interpreter's start-up."""
@@ -575,7 +581,8 @@ def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(tmp_path, signum, status, 
     from umpcosim.runner import ensure_built
     ensure_built()
     out = tmp_path / "r"
-    proc = _cli("run", "--stop-time", "600", "--no-plots", "--checkpoint-every", "10", "--out", str(out))
+    proc = _cli("run", "--stop-time", "600", "--no-plots", "--checkpoint-every", "10", "--out", str(out),
+                preexec_fn=_hang_up_as_from_a_terminal)
     _wait_for_rows(out / "results.csv", 400, proc)
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
@@ -598,7 +605,7 @@ def test_sigterm_and_sighup_stop_modes_in_one_line(tmp_path, signum, status):
     """`umpcosim modes` (no step loop: the signal stops it where it is) ends with the signal's
     status and one line, no traceback, and leaves no modes.json and no lock behind."""
     out = tmp_path / "m"
-    proc = _cli("modes", "--out", str(out))
+    proc = _cli("modes", "--out", str(out), preexec_fn=_hang_up_as_from_a_terminal)
     _wait_for_handler(proc, signum)
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
