@@ -574,6 +574,7 @@ def _wait_for_handler(proc, signum, timeout=60.0):
 
 
 @pytest.mark.parametrize("signum, status, name", [(signal.SIGTERM, 143, "SIGTERM"), (signal.SIGHUP, 129, "SIGHUP")])
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(tmp_path, signum, status, name):
     """`kill PID` or a closed terminal during a run: the run stops between two steps as for
     Ctrl-C, with the signal's conventional status (128 + its number) and one line naming it;
@@ -601,6 +602,7 @@ def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(tmp_path, signum, status, 
 
 
 @pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_sigterm_and_sighup_stop_modes_in_one_line(tmp_path, signum, status):
     """`umpcosim modes` (no step loop: the signal stops it where it is) ends with the signal's
     status and one line, no traceback, and leaves no modes.json and no lock behind."""
@@ -614,6 +616,7 @@ def test_sigterm_and_sighup_stop_modes_in_one_line(tmp_path, signum, status):
     assert not out.exists() or not any(out.iterdir())
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_an_ignored_sighup_stays_ignored(tmp_path):
     """Under nohup (SIGHUP ignored when the process starts) a hang-up does not stop the run."""
     from umpcosim.runner import ensure_built
@@ -631,6 +634,7 @@ def test_an_ignored_sighup_stays_ignored(tmp_path):
 IN_USE = "is in use by another umpcosim command"
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_two_runs_started_together_into_one_folder(tmp_path):
     """Two runs started at the same instant into one folder: one runs, the other is refused in
     one line (by the folder's lock, or, once the first has finished, by its files); the folder
@@ -653,6 +657,7 @@ def test_two_runs_started_together_into_one_folder(tmp_path):
     assert not (out / ".umpcosim.lock").exists()
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_folder_being_written_is_refused_by_every_command(tmp_path, capsys):
     """While a run writes its folder (here: until it is interrupted) every other command into it
     is refused in one line, --overwrite and --resume too, and nothing of the run is touched; the
@@ -682,6 +687,7 @@ def test_a_folder_being_written_is_refused_by_every_command(tmp_path, capsys):
     assert not (out / ".umpcosim.lock").exists()
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_run_and_a_sweep_do_not_share_a_folder(tmp_path, capsys):
     """A sweep into a folder a run is writing, or a run into a folder a sweep is writing, is
     refused by the lock; once they have ended, by what the folder holds (a run's files, a
@@ -724,6 +730,7 @@ def test_a_run_and_a_sweep_do_not_share_a_folder(tmp_path, capsys):
     assert sorted(p.name for p in run_dir.iterdir()) == before
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_closed_pipe_is_not_an_error(tmp_path):
     """`umpcosim run | head -1`: the summary has nowhere to go; no BrokenPipeError, the run's
     files are complete."""
@@ -737,6 +744,7 @@ def test_a_closed_pipe_is_not_an_error(tmp_path):
 
 
 @pytest.mark.parametrize("closed", [">&-", "2>&-"])
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_closed_stdout_or_stderr_is_not_an_error(tmp_path, closed):
     """`umpcosim run >&-` and `2>&-`: what would be said there goes nowhere (no traceback, no
     line in a result file that took the descriptor), and the run is whole."""
@@ -752,6 +760,7 @@ def test_a_closed_stdout_or_stderr_is_not_an_error(tmp_path, closed):
         assert "final X" in res.stdout
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_full_disk_ends_in_one_line_and_whole_rows(tmp_path):
     """results.csv cannot grow past a file-size limit (as on a full disk: the write fails): exit
     1, one line naming the file and the cause, and the file ends on a whole row."""
@@ -788,6 +797,7 @@ def _no_temporary_files(out: Path):
     assert not left, left
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_full_disk_while_the_checkpoint_is_written(tmp_path):
     """A checkpoint that cannot be written (a file-size limit under which results.csv and the
     FMUs fit, but not the checkpoint: the 100-s window at 0.01 s is in it): exit 1, one line
@@ -810,6 +820,7 @@ def test_a_full_disk_while_the_checkpoint_is_written(tmp_path):
     assert json.loads((out / "run.json").read_text())["status"] == "failed"
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_full_disk_while_the_plots_are_written(tmp_path):
     """The figures cannot be written (a 50-KB file-size limit: results.csv and summary.json fit,
     trajectory.png does not): one line naming the figure, exit 1, no half-written figure."""
@@ -829,6 +840,7 @@ def tmpfs(mount_tmpfs):
     return mount_tmpfs("tmpfs", "8k")
 
 
+@pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_a_full_disk_while_the_summary_is_written(tmpfs):
     """On a small tmpfs, grown page by page until results.csv fits and summary.json does not:
     the documented line names summary.json, exit 1, and no summary.json (whole or half) nor a
