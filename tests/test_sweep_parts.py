@@ -317,6 +317,9 @@ class _Bar:
         self.lines.append(text)
         self.files.append(file)
 
+    def close(self):
+        pass
+
 
 def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
     """A result: its row kept; a re-run (attempt > 1) and a folder fault noted; a case not ok
@@ -531,7 +534,6 @@ def test_a_sweep_runs_its_cases_with_its_settings_records_them_and_resumes(tmp_p
 
     def bar(total, progress):
         bars.append((total, progress, _Bar()))
-        bars[-1][2].close = lambda: None
         return bars[-1][2]
 
     monkeypatch.setattr(sweep, "_bar", bar)
