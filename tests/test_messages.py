@@ -114,10 +114,16 @@ def test_run_settings_read_back_from_run_json_or_refused():
     ("0.5m", "", " (write the number alone, without a unit: 0.5, not 'm')"),
     ("0.5 m", "1", " (write the number alone, without a unit: 0.5, not 'm')"),
     ("2E3 kg", "kg", " (write the number alone, in kg: 2E3, not 'kg')"),
-    ("0x1F", "1", ""), ("abc", "m", ""),
+    ("2e3 kg", "kg", " (write the number alone, in kg: 2e3, not 'kg')"),
+    ("5 µm", "m", " (write the number alone, in m: 5, not 'µm')"),        # a letter beyond ASCII, no digit
+    ("0x1F", "1", ""), ("0XAB", "1", ""), ("0B1", "1", ""), ("abc", "m", ""),
 ])
 def test_a_number_mistyped_gets_the_spelling_it_meant(text, unit, hint):
     assert P.number_hint(text, unit) == hint
+
+
+def test_a_number_hint_without_a_unit_asks_for_none():
+    assert P.number_hint("0.5m") == " (write the number alone, without a unit: 0.5, not 'm')"
 
 
 def test_is_double_is_the_xs_double_grammar():

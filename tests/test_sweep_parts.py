@@ -125,7 +125,7 @@ def test_overlaid_cases_are_coloured_by_the_numeric_parameter_with_most_values()
     # a tie keeps the first; one swept parameter has no "others"; flags and texts are not numbers
     assert _colour_by(rows, ["platform.net_buoyancy"]) == ("platform.net_buoyancy (N)", [1000, 1000, 1200])
     tie = [{"a": 1, "b": 2}, {"a": 2, "b": 1}]
-    assert _colour_by(tie, ["a", "b"])[1] == [1, 2]
+    assert _colour_by(tie, ["a", "b"]) == ("a (other swept parameters not shown)", [1, 2])
     assert _colour_by(rows, ["rotor.relative_inflow", "cable.name"]) is None
 
 
@@ -159,6 +159,7 @@ def test_the_overlays_of_the_finished_cases_get_their_labels_and_colours(tmp_pat
 def test_a_cases_label_lists_its_values_without_the_instance():
     from umpcosim.sweeps.grid import label
     assert label({"platform.net_buoyancy": "1000", "current_speed": "0.3"}) == "net_buoyancy=1000, current_speed=0.3"
+    assert label({"platform.inertia.xx": "9e5"}) == "inertia.xx=9e5"           # the instance only goes
 
 
 def test_a_cases_series_of_one_row_reads_as_one_row(tmp_path):
@@ -186,11 +187,14 @@ class KilledWorker(Exception):
 @pytest.mark.parametrize("attempts, error", [
     (0, "its worker died before it ran (KilledWorker)"),
     (1, "its worker died while running it (1 attempt; a crash in the case, or too little memory)"),
+    (2, "its worker died while running it (2 attempts; a crash in the case, or too little memory)"),
     (3, "its worker died while running it (3 attempts; a crash in the case, or too little memory)")])
 def test_a_case_whose_workers_died_is_an_error_with_its_attempts(tmp_path, attempts, error):
     """Each attempt left its temporary folder (removed now); the error goes into the case's
     case.json, the row and the result's attempt count."""
     import json
+    import time
+    before = time.time()
     spec = _spec(tmp_path)
     for k in range(attempts):
         (tmp_path / f".tmp-c1~s1~{100 + k}").mkdir()
@@ -200,8 +204,28 @@ def test_a_case_whose_workers_died_is_an_error_with_its_attempts(tmp_path, attem
     assert result["row"]["status"] == "error" and result["row"]["error"] == error
     assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-c2~s1~7", "c1"]
     record = json.loads((tmp_path / "c1" / "case.json").read_text())
+    assert sorted(record) == ["error", "finished", "row", "settings", "status", "sweep_id"]
     assert record["status"] == "error" and record["error"] == error and record["sweep_id"] == "s1"
     assert record["row"] == json.loads(json.dumps(result["row"]))
+    assert record["settings"] == json.loads(json.dumps(cases._settings(spec)))
+    assert cases._standing_record(spec) == record        # this sweep's: a lost result is read back from it
+    assert before <= record["finished"] <= time.time()
+
+
+def test_a_case_that_died_outside_a_sweep_or_in_a_folder_already_there_or_gone(tmp_path):
+    """run_one without a sweep id names its attempts "~run~"; a case folder already there (but
+    without a case.json) gets the record; a sweep folder gone is an error, not an exception."""
+    import json
+    spec = _spec(tmp_path, sweep_id=None)
+    (tmp_path / ".tmp-c1~run~5").mkdir()
+    (tmp_path / "c1").mkdir()
+    result = cases._task_failed(spec, KilledWorker("x"))
+    assert result["row"]["error"].startswith("its worker died while running it (1 attempt;")
+    assert json.loads((tmp_path / "c1" / "case.json").read_text())["error"] == result["row"]["error"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c1"]
+    gone = _spec(tmp_path / "gone")
+    assert cases._task_failed(gone, KilledWorker("x"))["row"]["error"] == "its worker died before it ran (KilledWorker)"
+    assert not (tmp_path / "gone").exists()
 
 
 def test_a_case_whose_task_raised_gives_the_exception_or_its_own_record(tmp_path):
@@ -221,20 +245,25 @@ def test_a_case_whose_task_raised_gives_the_exception_or_its_own_record(tmp_path
     assert json.loads((tmp_path / "c1" / "case.json").read_text())["sweep_id"] == "s1"
 
 
-def test_a_done_case_is_one_with_an_ok_record_and_its_results(tmp_path):
+def test_a_resumed_case_stands_on_an_ok_record_with_its_results(tmp_path):
+    """Resuming: an earlier run's record stands for the case when it is ok and its results are
+    beside it; a failed one is run again."""
     import json
-    spec = _spec(tmp_path, sweep_id=None)
-    assert cases.done_row(spec) is None
+    spec = _spec(tmp_path, sweep_id="s2", resume=True)
+    assert cases._standing_record(spec) is None
     folder = tmp_path / "c1"
     folder.mkdir()
     row = cases._row(spec, "ok")
-    (folder / "case.json").write_text(json.dumps({"status": "ok", "settings": cases._settings(spec), "row": row}))
-    assert cases.done_row(spec) is None                              # no results beside it
+    record = {"status": "ok", "settings": cases._settings(spec), "row": row, "sweep_id": "s1"}
+    (folder / "case.json").write_text(json.dumps(record))
+    assert cases._standing_record(spec) is None                      # no results beside it
     (folder / "summary.json").write_text("{}")
     (folder / "results.csv").write_text("time\n0\n")
-    assert cases.done_row(spec)["reused"] is True
-    (folder / "case.json").write_text(json.dumps({"status": "error", "settings": cases._settings(spec), "row": row}))
-    assert cases.done_row(spec) is None
+    assert cases._standing_record(spec) == json.loads(json.dumps(record))
+    assert cases._row_of(cases._standing_record(spec), spec)["reused"] is True
+    assert cases._standing_record(dict(spec, resume=False, started=1.0)) is None   # not resuming: run again
+    (folder / "case.json").write_text(json.dumps(dict(record, status="error")))
+    assert cases._standing_record(spec) is None
 
 
 @pytest.mark.parametrize("statuses, text", [
@@ -627,3 +656,61 @@ def test_a_sweeps_notes_go_to_the_listener_it_was_given(tmp_path, monkeypatch):
                            plots=False, progress=False, notify=heard.append)
     assert [r["status"] for r in rows] == ["ok", "ok"] and [c["plots"] for c in fake.calls] == [True, True]
     assert heard == ["lost worker tcp://10.0.0.2:4000 during the sweep; no case had to be re-run"]
+
+
+def test_an_interrupted_sweep_carries_its_rows_and_the_signals_status(monkeypatch):
+    import signal
+
+    from umpcosim import interrupt
+    from umpcosim.sweeps.signals import SweepInterrupted
+    rows = [{"case": "c1", "status": "ok"}]
+    monkeypatch.setitem(interrupt._state, "signum", signal.SIGTERM)
+    e = SweepInterrupted("interrupted by SIGTERM", rows)
+    assert (str(e), e.rows, e.rows is rows, e.code) == ("interrupted by SIGTERM", rows, False, 143)
+    monkeypatch.setitem(interrupt._state, "signum", None)
+    assert (SweepInterrupted("interrupted").rows, SweepInterrupted("interrupted").code) == ([], 130)
+
+
+def test_the_parameter_plots_draw_each_value_with_the_others_named(tmp_path, monkeypatch):
+    """offset_roll_vs_<name>.png per swept parameter (its name made a file name), two panels
+    side by side: a flag's values as labelled positions in the order met, a number as itself;
+    one line per combination of the others, named without their instance."""
+    import math
+
+    import numpy as np
+
+    from umpcosim import plots
+    from umpcosim.sweeps.plots import plot_parameters
+    figures = []
+    real_close = plots.plt.close
+    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    grid = [("Line A.taut", ["true", "false"]), ("platform.inertia.xx", ["9e5", "1e6"])]
+    specs, rows = [], []
+    for flag in ("true", "false"):
+        for xx in ("9e5", "1e6"):
+            specs.append({"values": {"Line A.taut": flag, "platform.inertia.xx": xx}, "stop_time": 50.0})
+            rows.append({"status": "ok", "Line A.taut": flag == "true", "platform.inertia.xx": float(xx),
+                         "final.platform.x": float(xx) / 1e5 + (flag == "true"), "mean.platform.roll": math.radians(1)})
+    written = plot_parameters(rows, grid, specs, tmp_path)
+    assert written == [tmp_path / "offset_roll_vs_Line_A.taut.png", tmp_path / "offset_roll_vs_platform.inertia.xx.png"]
+    assert all(p.is_file() for p in written)
+    by_flag, by_xx = figures
+    for fig in figures:
+        left, right = fig.axes
+        assert tuple(fig.get_size_inches()) == (10, 4) and left.get_position().x1 < right.get_position().x0
+    left = by_flag.axes[0]
+    assert [t.get_text() for t in left.get_xticklabels()] == ["True", "False"]
+    assert [(line.get_label(), list(line.get_xdata()), list(line.get_ydata())) for line in left.get_lines()] == [
+        ("inertia.xx=9e5", [0.0, 1.0], [10.0, 9.0]), ("inertia.xx=1e6", [0.0, 1.0], [11.0, 10.0])]
+    left = by_xx.axes[0]
+    assert [(line.get_label(), list(line.get_xdata())) for line in left.get_lines()] == [
+        ("taut=true", [9e5, 1e6]), ("taut=false", [9e5, 1e6])]
+    assert np.allclose(by_xx.axes[1].get_lines()[0].get_ydata(), 1.0)
+
+
+def test_a_swept_value_is_a_position_unless_every_value_is_a_number():
+    from umpcosim.sweeps.plots import _axis_values
+    assert _axis_values([1200, 1000.5]) == ([1200.0, 1000.5], None)
+    assert _axis_values(["b", "a", "b"]) == ([0.0, 1.0, 0.0], ["b", "a"])
+    assert _axis_values([True, False, True]) == ([0.0, 1.0, 0.0], ["True", "False"])
+    assert _axis_values([1, "a"]) == ([0.0, 1.0], ["1", "a"])

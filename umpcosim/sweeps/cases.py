@@ -241,12 +241,6 @@ def _place(spec: dict, tmp: Path, final: Path) -> dict | None:
     raise OSError(errno.EEXIST, f"{final} keeps being replaced by other runs of this case")
 
 
-def done_row(spec: dict) -> dict | None:
-    """The row of an earlier successful run of this very case in its folder, or None."""
-    record = _standing_record(dict(spec, resume=True, sweep_id=None))
-    return _row_of(record, {}) if record is not None and record.get("status") == "ok" else None
-
-
 def _task_failed(spec: dict, e: BaseException) -> dict:
     """The result of a case whose task raised (its workers died, KilledWorker; or it could not
     run): the record its folder holds from this sweep if it finished after all, else an error,
