@@ -6,6 +6,7 @@ helpers' own code."""
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 
@@ -201,3 +202,122 @@ def test_a_sweep_without_dask_names_the_extra_to_install(monkeypatch, missing, s
     assert str(e.value) == (f"umpcosim sweep runs its cases on Dask, which this Python cannot import ({said}): "
                             "install the sweep extra (pip install 'umpcosim[sweep]'), or pass --workers 0 to run "
                             "them here, one after another")
+
+
+def _summary(out, **more):
+    """A summary.json's fields as runner.summarise writes them, with hand-picked numbers."""
+    return {"case": "paper_n1000_u0514", "stop_time": 150.0, "step_size": 0.05, "algorithm": "gauss-seidel",
+            "wall_time_s": 1.234, "out": str(out),
+            "final": {"platform.x": 1.23456, "platform.y": -0.0012, "platform.z": -0.0042},
+            "mean_last_100s": {"platform.roll": 0.01, "platform.yaw": -0.002, "platform.pitch": 0.0,
+                               "cable.top_tension": 1234.56},
+            "amplitude_last_100s": {"platform.roll": 0.001, "cable.top_tension": 12.34}, **more}
+
+
+def test_a_runs_printed_summary_says_each_number_as_its_field(tmp_path):
+    """`umpcosim run`'s summary from summary.json's fields: the pose in m and mm, the angles in
+    degrees (0.01 rad = 0.573 deg), the window, the tension, the files written (names sorted)."""
+    from umpcosim import cli
+    (tmp_path / "summary.json").write_text("{}")
+    (tmp_path / "results.csv").write_text("")
+    (tmp_path / "plots").mkdir()                                    # a folder is not a file written
+    assert cli._fmt_summary(_summary(tmp_path)).splitlines() == [
+        "case paper_n1000_u0514: 150 s at 0.05 s (gauss-seidel) in 1.23 s wall",
+        "  final X = 1.235 m, Y = -0.001 m, Z = -4.20 mm",
+        "  last 100 s: roll mean 0.573 deg, amplitude 0.057 deg; yaw mean -0.115 deg; pitch mean 0.000 deg",
+        "  top tension mean 1234.6 N, amplitude 12.3 N",
+        f"  written to {tmp_path}/ (results.csv, summary.json)"]
+    lines = cli._fmt_summary(_summary(tmp_path, summary_window="t = 50-150 s")).splitlines()
+    assert lines[2].startswith("  t = 50-150 s: roll mean 0.573 deg")
+
+
+def test_the_tension_of_one_line_or_of_each():
+    from umpcosim import cli
+    assert cli._tension_text({"cable.top_tension": 1000.04}, {"cable.top_tension": 2.26}) == [
+        "  top tension mean 1000.0 N, amplitude 2.3 N"]
+    assert cli._tension_text({"platform.roll": 0.0, "line1.top_tension": 1000.04, "line2.top_tension": 2000.06},
+                             {"line1.top_tension": 1.26, "line2.top_tension": 2.34}) == [
+        "  top tension mean (amplitude): line1 1000.0 N (1.3 N), line2 2000.1 N (2.3 N)"]
+
+
+def test_a_catalogue_lines_properties_are_printed_in_its_units():
+    from umpcosim import cli
+    line = {"line_type": "polyester", "nominal_diameter_m": 0.024, "mass_per_length_kg_m": 0.48123,
+            "wet_weight_N_m": 1.2345678, "diameter_m": 0.0213, "axial_stiffness_N": 1.23456e7,
+            "breaking_load_N": 2.5e5}
+    assert cli._line_text(line) == [
+        "  line: polyester 24 mm (MoorPy's database): 0.4812 kg/m, wet 1.235 N/m, diameter 21.3 mm, "
+        "EA 1.235e+07 N, MBL 2.5e+05 N"]
+    assert cli._line_text(None) == [] and cli._line_text(dict(line, nominal_diameter_m=None)) == []
+
+
+def test_the_most_loaded_line_is_named_with_several_lines():
+    from umpcosim import cli
+    s = {"design_lines": {"line1": {}, "line2": {}, "line3": {}}, "design": {"line": "line2"},
+         "design_whole_run": {"line": "line1"}}
+    assert cli._most_loaded_text(s) == [
+        "  the design lines are of the most loaded line, line2 (of 3; the whole run's: line1); each line's are "
+        "in summary.json's design_lines"]
+    assert cli._most_loaded_text(dict(s, design_lines=None)) == [] and cli._most_loaded_text(dict(s, design=None)) == []
+
+
+def test_fmu_warnings_are_one_line_each_with_their_count_and_first_time(monkeypatch):
+    from umpcosim import cli, runner
+    monkeypatch.setattr(runner, "SAID", ["said before the run"])
+    warnings = [{"instance": "cable", "message": "tension above\n  the breaking load", "count": 3, "first_time_s": 12.5},
+                {"instance": "rotor", "message": "slow", "count": 1, "first_time_s": None},
+                {"instance": "platform", "message": "said before the run", "count": 9, "first_time_s": 0.0}]
+    assert cli._warning_lines(warnings) == [
+        "umpcosim: warning: cable: tension above the breaking load (logged 3 times, first at t = 12.5 s)",
+        "umpcosim: warning: rotor: slow (logged 1 time)"]
+    assert cli._warning_lines(None) == []
+
+
+def test_a_finished_run_prints_its_summary_then_its_warnings_on_stderr(tmp_path, capsys):
+    from umpcosim import cli
+    s = _summary(tmp_path, warnings=[{"instance": "cable", "message": "m", "count": 2, "first_time_s": 1.0}])
+    assert cli._finished(s) == 0
+    out, err = capsys.readouterr()
+    assert out == cli._fmt_summary(s) + "\n"
+    assert err == "umpcosim: warning: cable: m (logged 2 times, first at t = 1 s)\n"
+
+
+def test_a_failures_line_says_where_the_results_so_far_are(tmp_path):
+    from umpcosim import cli
+    from umpcosim.errors import Interrupted, OutputError, SimulationError
+    e = Interrupted("interrupted at t = 12.5 s")
+    assert cli._failure_text(e) == "umpcosim: interrupted at t = 12.5 s"
+    e.out = tmp_path
+    assert cli._failure_text(e) == f"umpcosim: interrupted at t = 12.5 s; results so far in {tmp_path}/"
+    e = SimulationError("the cable diverged")
+    e.out, e.time = tmp_path, 42.0
+    assert cli._failure_text(e) == "umpcosim: error: the cable diverged"             # nothing recorded
+    e.result = object()
+    assert cli._failure_text(e) == f"umpcosim: error: the cable diverged; results up to t = 42 s in {tmp_path}/"
+    e = OutputError("cannot write x: disk full (results.csv whole up to t = 3 s)")
+    e.out, e.time, e.result = tmp_path, 3.0, object()
+    assert cli._failure_text(e) == "umpcosim: error: cannot write x: disk full (results.csv whole up to t = 3 s)"
+
+
+def test_a_line_for_a_reader_that_has_gone_is_dropped(monkeypatch):
+    """`umpcosim run | head -1`: once the pipe is closed its descriptor goes to the null device and
+    the command goes on; a closed stream is no error either."""
+    import io
+    import sys
+
+    from umpcosim import cli
+    r, w = os.pipe()
+    os.close(r)
+    stream = open(w, "w")
+    try:
+        monkeypatch.setattr(sys, "stdout", stream)
+        cli._say("nobody reads this")
+        assert os.path.samestat(os.fstat(w), os.stat(os.devnull))
+        cli._say("nor this")
+    finally:
+        monkeypatch.undo()
+        stream.close()
+    closed = io.StringIO()
+    closed.close()
+    monkeypatch.setattr(sys, "stderr", closed)
+    cli._say("a closed stream", err=True)
