@@ -321,3 +321,55 @@ def test_a_line_for_a_reader_that_has_gone_is_dropped(monkeypatch):
     closed.close()
     monkeypatch.setattr(sys, "stderr", closed)
     cli._say("a closed stream", err=True)
+
+
+@pytest.mark.parametrize("stop, dt, window, first, text", [
+    (150.0, 0.5, 100.0, 50.0, "last 100 s"), (150.0, 0.3, 100.0, 50.1, "last 100 s"),    # 0.3 s rows: 99.9 s
+    (100.0, 0.5, 100.0, 0.0, "last 100 s"), (60.0, 0.5, 100.0, 0.0, "whole run"),
+    (150.0, 0.5, 30.0, 120.0, "last 30 s")])
+def test_the_summary_window_is_the_rows_at_or_after_the_end_less_the_window(stop, dt, window, first, text):
+    """summarise: final value, mean and half the range over the rows from t_end - window on
+    (the whole run when shorter), said as "last W s" or "whole run"."""
+    import numpy as np
+    t = np.arange(round(stop / dt) + 1) * dt
+    data = np.column_stack([t, np.sin(t)])
+    s = runner.summarise({"time": t, "data": data, "columns": ["a", "b"]}, window=window)
+    k = int(np.argmin(abs(t - first)))                               # the window's first row, by hand
+    assert t[k] == pytest.approx(first)
+    assert s["summary_window"] == text and s["summary_window_s"] == pytest.approx(stop - first)
+    assert s["final"] == {"a": t[-1], "b": np.sin(t[-1])}
+    assert s["mean_last_100s"]["a"] == pytest.approx((first + stop) / 2)
+    assert s["amplitude_last_100s"]["a"] == pytest.approx((stop - first) / 2)
+    assert s["mean_last_100s"]["b"] == pytest.approx(sum(np.sin(t[k:])) / len(t[k:]))
+    assert s["amplitude_last_100s"]["b"] == pytest.approx((max(np.sin(t[k:])) - min(np.sin(t[k:]))) / 2)
+
+
+def test_the_summary_of_a_run_that_kept_its_last_rows_only():
+    """With fewer rows kept than written (window_time, window_data): the window from the kept
+    rows, and "last 100 s" because the run itself began at t = 0."""
+    import numpy as np
+    t = np.arange(301) * 0.5
+    kept = t[t >= 40.0]
+    s = runner.summarise({"time": t, "data": np.zeros((len(t), 1)), "columns": ["a"], "window_time": kept,
+                          "window_data": np.column_stack([kept])})
+    assert s["summary_window"] == "last 100 s" and s["summary_window_s"] == 100.0
+    assert s["mean_last_100s"]["a"] == pytest.approx(100.0) and s["final"]["a"] == 150.0
+
+
+def test_a_start_is_checked_before_an_equilibrium_is_looked_for():
+    from umpcosim import ssp
+    from umpcosim.errors import SimulationError
+    system = ssp.read_ssd(runner.SSP_DIR)
+    assert runner.check_start("paper", system, ["platform.initial.x=1"]) is None
+    assert runner.check_start("equilibrium", system, ["cable.segments=10"]) is None
+    for start, sets, option, error in [
+            ("x", None, "--set", "--start 'x' is not one of paper, equilibrium"),
+            ("equilibrium", ["platform.initial.x=1"], "--set",
+             "--set platform.initial.x: --start equilibrium sets the platform's initial pose itself"),
+            ("equilibrium", ["initial.roll=0.1"], "--grid",
+             "--grid initial.roll: --start equilibrium sets the platform's initial pose itself"),
+            ("equilibrium", ["cable.static_start=true"], "--set",
+             "--set cable.static_start: --start equilibrium sets every line's static_start=true itself")]:
+        with pytest.raises(SimulationError) as e:
+            runner.check_start(start, system, sets, option)
+        assert str(e.value) == error
