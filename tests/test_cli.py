@@ -906,14 +906,6 @@ def test_ctrl_c_stops_the_reference_between_chunks(tmp_path, signum, status, sai
     assert summary["status"] == "interrupted" and summary["stopped_at"] == pytest.approx(float(rows[-1][0]))
 
 
-def test_printed_angles_are_wrapped_with_their_turns():
-    """A yaw mean after a full turn prints as -1.99 deg (-1 turns), not -361.99 deg."""
-    from umpcosim.runner import _angle_text
-    assert _angle_text(math.radians(-361.99)) == "-1.990 deg (-1 turns)"
-    assert _angle_text(math.radians(725.0)) == "5.000 deg (+2 turns)"
-    assert _angle_text(math.radians(0.463)) == "0.463 deg"
-
-
 # -- settings that contradict each other ---------------------------------------------------------
 CONTRADICTIONS = [
     (["--set", "current_speed=0.3", "--set", "platform.current_speed=0.5"],

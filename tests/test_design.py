@@ -638,3 +638,18 @@ def test_format_design_lines_exactly():
     assert design.format_design(broken)[-1] == warning.replace(" = 19604 N", "")
     for factor in (1.0, 1.5):                        # 1 is not below 1
         assert len(design.format_design(dict(broken, safety_factor=factor), 19604.0)) == 3
+
+
+@pytest.mark.parametrize("blocks, worst", [
+    ({"a": {"safety_factor": 3.0, "top_tension_max_N": 100.0}, "b": {"safety_factor": 2.0, "top_tension_max_N": 50.0}},
+     "b"),                                                                  # the lowest safety factor
+    ({"a": {"safety_factor": None, "top_tension_max_N": 1e9}, "b": {"safety_factor": 5.0, "top_tension_max_N": 1.0}},
+     "b"),                                                                  # a line with a factor first
+    ({"a": {"safety_factor": None, "top_tension_max_N": 10.0}, "b": {"safety_factor": None, "top_tension_max_N": 20.0}},
+     "b"),                                                                  # without: the highest maximum
+    ({"a": {"safety_factor": None, "top_tension_max_N": None}, "b": {"top_tension_max_N": 5.0}}, "b"),
+    ({"a": {"top_tension_max_N": 5.0}, "b": {}}, "a"),
+    ({"a": {"safety_factor": 2.0}, "b": {"safety_factor": 2.0}, "c": {"safety_factor": 4.0}}, "a"),   # equals: the first
+])
+def test_the_most_loaded_line_comes_nearest_its_breaking_load(blocks, worst):
+    assert design.most_loaded(blocks) == worst

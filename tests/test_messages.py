@@ -373,3 +373,61 @@ def test_a_start_is_checked_before_an_equilibrium_is_looked_for():
         with pytest.raises(SimulationError) as e:
             runner.check_start(start, system, sets, option)
         assert str(e.value) == error
+
+
+@pytest.mark.parametrize("deg, text", [
+    (0.573, "0.573 deg"), (-0.573, "-0.573 deg"), (180.0, "180.000 deg"), (-180.0, "180.000 deg (-1 turns)"),
+    (360.573, "0.573 deg (+1 turns)"), (540.0, "180.000 deg (+1 turns)"), (-720.5, "-0.500 deg (-2 turns)"),
+    (179.9996, "180.000 deg"), (-179.9, "-179.900 deg"), (-361.99, "-1.990 deg (-1 turns)"),
+    (725.0, "5.000 deg (+2 turns)")])
+def test_an_angle_is_said_within_a_half_turn_either_way_with_its_whole_turns(deg, text):
+    """(-180, 180] deg, the whole turns apart: a yaw mean after a full turn is -1.99 deg (-1 turns),
+    not -361.99 deg; -180 deg is 180 deg (-1 turns) (it was -180.000 deg)."""
+    assert runner._angle_text(math.radians(deg)) == text
+
+
+def test_a_runs_line_is_summarised_with_its_catalogue_diameter_only_for_a_catalogue_type():
+    import numpy as np
+    props = {name: np.float64(k + 1.5) for k, name in enumerate(runner.LINE_KEYS)}
+    paper = runner.line_summary({"line_type": "paper", "material": "steel", "nominal_diameter": 0.05, **props})
+    assert paper == {"line_type": "paper", "material": "steel", "nominal_diameter_m": None,
+                     **{key: k + 1.5 for k, key in enumerate(runner.LINE_KEYS.values())}}
+    assert all(type(v) is float for k, v in paper.items() if k not in ("line_type", "material", "nominal_diameter_m"))
+    chain = runner.line_summary({"line_type": "chain", "material": "steel", "nominal_diameter": np.float64(0.076),
+                                 **props})
+    assert chain["nominal_diameter_m"] == 0.076 and type(chain["nominal_diameter_m"]) is float
+
+
+def test_a_system_folder_is_named_by_its_mooring_and_rotor(tmp_path, monkeypatch):
+    assert runner.variant_of(None) == ("single", "paper")
+    assert runner.variant_of(runner.SSP_DIR) == ("single", "paper")
+    assert runner.variant_of(runner.SSP_DIR / "variants" / "bridle-turbine") == ("bridle", "turbine")
+    monkeypatch.chdir(runner.SSP_DIR)
+    assert runner.variant_of("variants/spread") == ("spread", "paper")          # a relative path, resolved
+    assert runner.variant_of(tmp_path / "mine") == (str(tmp_path / "mine"), "paper")
+
+
+def test_an_output_folder_is_made_or_refused_in_one_line(tmp_path):
+    from umpcosim.errors import SimulationError
+    made = runner._make_folder(tmp_path / "a" / "b", "--out")
+    assert made == tmp_path / "a" / "b" and made.is_dir()
+    (tmp_path / "f").write_text("")
+    for out, error in [("", "--out '': an empty folder name"), ("  ", "--out '  ': an empty folder name"),
+                       (tmp_path / "f", f"--out {tmp_path / 'f'}: is a file, not a folder"),
+                       (tmp_path / "f" / "x", f"--out {tmp_path / 'f' / 'x'}: cannot create the folder (Not a directory)")]:
+        with pytest.raises(SimulationError) as e:
+            runner._make_folder(out, "--out")
+        assert str(e.value) == error
+
+
+def test_a_folder_with_another_runs_files_is_refused_or_cleared(tmp_path):
+    from umpcosim.errors import SimulationError
+    for name in ("summary.json", "results.csv", "notes.txt"):
+        (tmp_path / name).write_text("x")
+    with pytest.raises(SimulationError) as e:
+        runner._check_and_clear(tmp_path, False, "--out")
+    assert str(e.value) == (f"--out {tmp_path} holds the files of another run (results.csv, summary.json); "
+                            "pass --overwrite to replace them, or choose another folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "results.csv", "summary.json"]
+    runner._check_and_clear(tmp_path, True, "--out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]

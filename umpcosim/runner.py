@@ -302,7 +302,7 @@ EQUILIBRIUM_RIPPLE_RAMP = 60.0
 def _angle_text(rad: float) -> str:
     """An angle in degrees within (-180, 180], with the whole turns said apart."""
     deg = math.degrees(rad)
-    turns = round(deg / 360.0)
+    turns = math.ceil((deg - 180.0) / 360.0)       # the whole turns that leave rest in (-180, 180]
     rest = deg - 360.0 * turns
     return f"{rest:.3f} deg" + (f" (+{turns} turns)" if turns > 0 else f" ({turns} turns)" if turns else "")
 
