@@ -2,6 +2,7 @@
 import math
 import shutil
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 
@@ -473,3 +474,13 @@ def test_an_ssd_without_elements_or_connections_is_an_empty_system(tmp_path):
     f.write_text(f'<ssd:SystemStructureDescription {_NS}><ssd:System name="s" /></ssd:SystemStructureDescription>')
     system = ssp.read_ssd(f)
     assert system.components == {} and system.connections == [] and system.step_size is None
+
+
+@pytest.mark.parametrize("variant", [None, *ssp.VARIANTS])
+def test_the_systems_instances_and_connections_are_the_committed_ssds(variant):
+    """instances() and connections() (which the start values and the checks use) against the
+    committed SSD of the system or variant: its components' models and its connections."""
+    system = ssp.read_ssd(SSP_DIR if variant is None else SSP_DIR / "variants" / variant)
+    assert ssp.instances(variant) == {name: Path(c.source).stem for name, c in system.components.items()}
+    assert list(ssp.instances(variant)) == list(system.components)                   # Gauss-Seidel order
+    assert sorted(ssp.connections(variant)) == sorted((*c.start, *c.end) for c in system.connections)

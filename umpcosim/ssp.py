@@ -203,12 +203,6 @@ def ssv_tree(values: dict[str, object], variables: dict[str, interface.Var] | No
 DESCRIPTION = "Underwater moored platform with a current turbine (Tian, Mao & Song 2018)"
 
 
-def ssd_tree(variant: str | None = None) -> ET.ElementTree:
-    """The system (or a variant): its components (the lines, the rotor, the platform), their connectors,
-    connections, bindings and experiment."""
-    return layout_tree(instances(variant), connections(variant), description(variant))
-
-
 def description(variant: str | None = None) -> str:
     """The SSD's description of the system or a variant."""
     if not variant:
