@@ -484,3 +484,13 @@ def test_the_systems_instances_and_connections_are_the_committed_ssds(variant):
     assert ssp.instances(variant) == {name: Path(c.source).stem for name, c in system.components.items()}
     assert list(ssp.instances(variant)) == list(system.components)                   # Gauss-Seidel order
     assert sorted(ssp.connections(variant)) == sorted((*c.start, *c.end) for c in system.connections)
+
+
+def test_the_units_of_a_systems_outputs_are_those_of_its_outputs_only():
+    system = ssp.read_ssd(SSP_DIR)
+    units = ssp.units_of(system)
+    for c in system.connections:
+        assert ".".join(c.start) in units and ".".join(c.end) not in units          # outputs, not inputs
+    assert units["cable.fairlead_force_next.x"] == "N" and units["platform.roll"] == "rad"
+    assert not any(k.startswith("platform.") and k.split(".", 1)[1] in system.components["platform"].parameters
+                   for k in units)                                                    # nor parameters
