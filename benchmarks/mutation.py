@@ -7,9 +7,10 @@ Each mutation is an exact text replacement in one file of a private copy of this
 checkout itself is never touched); the suite (`python -m pytest -x -m MARKER` in that copy) is
 run after each, and the mutation is killed when it fails. Mutations of the kernels change the
 FMUs' build id, so each such run rebuilds the FMUs and numba compiles their loops again (about
-a minute each). `--first` runs the named test files before the rest of the suite (the whole
-suite all the same: a survivor has passed every test; a killed mutation is found sooner). Prints
-one line per mutation and the score.
+a minute each). The test files run tier by tier (tests/conftest.py's TIERS: unit, fmu, then
+system), the cheapest first, so that a killed mutation is found sooner; `--first` runs the named
+files before all others. The whole suite runs all the same: a survivor has passed every test.
+Prints one line per mutation and the score.
 """
 from __future__ import annotations
 
@@ -137,6 +138,19 @@ MUTATIONS = [
 ]
 
 
+def tier_order(work: Path, first: list[str]) -> list[str]:
+    """The test files of the copy: `first`, then by tier (unit, fmu, system: TIERS in
+    tests/conftest.py, read as the literal it is), then any other, each group by name."""
+    import ast
+    tree = ast.parse((work / "tests" / "conftest.py").read_text())
+    tiers = next(ast.literal_eval(node.value) for node in tree.body if isinstance(node, ast.Assign)
+                 and any(isinstance(t, ast.Name) and t.id == "TIERS" for t in node.targets))
+    rank = {name: k for k, tier in enumerate(("unit", "fmu", "system")) for name in tiers.get(tier, ())}
+    files = sorted(f.name for f in (work / "tests").glob("test_*.py"))
+    rest = sorted((f for f in files if f"tests/{f}" not in first), key=lambda f: (rank.get(f, 3), f))
+    return [*first, *(f"tests/{f}" for f in rest)]
+
+
 def copy_checkout(dest: Path) -> Path:
     ignore = shutil.ignore_patterns(".git", "build", "runs", "mutants", ".venv", "__pycache__", "*.egg-info", ".pytest_cache")
     shutil.copytree(ROOT, dest, ignore=ignore)
@@ -168,8 +182,7 @@ def main():
                 continue
             path.write_text(text.replace(old, new))
             t = time.perf_counter()
-            order = [*args.first, *(str(f.relative_to(work)) for f in sorted((work / "tests").glob("test_*.py"))
-                                    if str(f.relative_to(work)) not in args.first)] if args.first else []
+            order = tier_order(work, args.first)
             res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m",
                                   args.marker, *order], cwd=work, env=env, capture_output=True, text=True)
             path.write_text(text)

@@ -74,6 +74,20 @@ def test_every_mutation_still_applies():
         assert old != new
 
 
+def test_the_mutation_run_takes_every_test_file_once_the_cheapest_tiers_first():
+    import conftest
+    spec = importlib.util.spec_from_file_location("mutation", ROOT / "benchmarks" / "mutation.py")
+    mutation = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mutation)
+    order = mutation.tier_order(ROOT, ["tests/test_system.py"])
+    assert sorted(order) == sorted(f"tests/{f.name}" for f in (ROOT / "tests").glob("test_*.py"))
+    assert order[0] == "tests/test_system.py"
+    tier = {f: t for t, files in conftest.TIERS.items() for f in files}
+    ranks = [("unit", "fmu", "system").index(tier[f[len("tests/"):]]) for f in order[1:]
+             if tier.get(f[len("tests/"):]) in ("unit", "fmu", "system")]
+    assert ranks == sorted(ranks) and ranks[0] == 0
+
+
 def test_pitch_coupling_script_shows_the_mass_matrix_terms_drive_the_pitch(tmp_path):
     """docs/VALIDATION.md §4: without the m*S(r_g) blocks of M_RB the forced pitch at the ripple
     falls by two orders of magnitude; the surge-pitch estimate is within 25 % of the model's."""
