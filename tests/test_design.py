@@ -653,3 +653,39 @@ def test_format_design_lines_exactly():
 ])
 def test_the_most_loaded_line_comes_nearest_its_breaking_load(blocks, worst):
     assert design.most_loaded(blocks) == worst
+
+
+def _two_lines():
+    columns = ["platform.x", "platform.roll", "cable.top_tension", "cable2.top_tension"]
+    made = design.LinesAccumulator(columns, lines=("cable", "cable2"), window_start=5.0)
+    for k in range(20):
+        made.add(0.5 * k, np.arange(4.0) + k)
+    return made.state(), design.LinesAccumulator(columns, lines=("cable", "cable2"), window_start=5.0)
+
+
+def test_the_line_monitors_refuse_a_state_that_is_not_theirs_in_one_line():
+    """LinesAccumulator.restore: [lines, n1, entries 1, n2, entries 2]; each way it can be wrong
+    says what it found (numbers as numbers: an entry count of 2 was np.float64(2.0), an infinite one
+    raised OverflowError), and a line's wrong entries get the line's own refusal."""
+    saved, fresh = _two_lines()
+    n1 = int(saved[1])
+
+    def count(v):
+        return np.concatenate([[2.0, v], saved[2:]])
+    for bad, message in [
+            (np.zeros((2, 2)), "design totals of ? lines, not 2"), (np.zeros(0), "design totals of ? lines, not 2"),
+            (np.concatenate([[3.0], saved[1:]]), "design totals of 3 lines, not 2"),
+            (np.array([2.0]), "design totals: a line's entry count nan does not fit the 1 entries"),
+            (count(1.5), f"design totals: a line's entry count 1.5 does not fit the {len(saved)} entries"),
+            (count(-1.0), f"design totals: a line's entry count -1 does not fit the {len(saved)} entries"),
+            (count(len(saved) - 1.0), f"design totals: a line's entry count {len(saved) - 1} does not fit the "
+                                      f"{len(saved)} entries"),
+            (count(math.inf), f"design totals: a line's entry count inf does not fit the {len(saved)} entries"),
+            (np.concatenate([[2.0, 0.0], saved[2 + n1:]]), "design totals have 0 entries, fewer than 2 (the "
+                                                           "window's settings)"),
+            (np.concatenate([saved, [0.0]]), "design totals have 1 entries too many")]:
+        with pytest.raises(ValueError) as e:
+            fresh.restore(bad)
+        assert str(e.value) == message
+    fresh.restore(saved)
+    assert np.array_equal(fresh.state(), saved, equal_nan=True)

@@ -348,8 +348,10 @@ class DesignAccumulator:
 
     def restore(self, saved: np.ndarray) -> None:
         saved = np.asarray(saved, dtype=np.float64)
-        if saved.ndim != 1 or len(saved) < 2:
+        if saved.ndim != 1:
             raise ValueError(f"design totals have shape {np.shape(saved)}, not a vector")
+        if len(saved) < 2:
+            raise ValueError(f"design totals have {len(saved)} entries, fewer than 2 (the window's settings)")
         same = lambda a, b: a == b or (a != a and b != b)       # noqa: E731
         if not all(same(a, b) for a, b in zip(saved[:2].tolist(), self._config())):
             raise ValueError(f"design totals of window start {saved[0]:g} s and ripple {saved[1]:g} Hz, "
@@ -389,13 +391,13 @@ class LinesAccumulator:
     def restore(self, saved: np.ndarray) -> None:
         saved = np.asarray(saved, dtype=np.float64)
         if saved.ndim != 1 or len(saved) < 1 or saved[0] != len(self.lines):
-            raise ValueError(f"design totals of {saved[0] if saved.ndim == 1 and len(saved) else '?'} lines, "
+            raise ValueError(f"design totals of {f'{saved[0]:g}' if saved.ndim == 1 and len(saved) else '?'} lines, "
                              f"not {len(self.lines)}")
         at = 1
         for acc in self.lines.values():
-            n = saved[at] if at < len(saved) else math.nan
-            if not (n == n and n == int(n) and 0 <= n <= len(saved) - at - 1):
-                raise ValueError(f"design totals: a line's entry count {n!r} does not fit the {len(saved)} entries")
+            n = float(saved[at]) if at < len(saved) else math.nan
+            if not (math.isfinite(n) and n == int(n) and 0 <= n <= len(saved) - at - 1):
+                raise ValueError(f"design totals: a line's entry count {n:g} does not fit the {len(saved)} entries")
             acc.restore(saved[at + 1:at + 1 + int(n)])
             at += 1 + int(n)
         if at != len(saved):
