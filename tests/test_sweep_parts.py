@@ -3,8 +3,10 @@ reused or not, the files a sweep clears from its folder (and those it leaves), a
 comparison plots are drawn. Fast and in one process (the sweeps themselves: test_sweep.py)."""
 from __future__ import annotations
 
+import json
 import math
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -714,3 +716,37 @@ def test_a_swept_value_is_a_position_unless_every_value_is_a_number():
     assert _axis_values(["b", "a", "b"]) == ([0.0, 1.0, 0.0], ["b", "a"])
     assert _axis_values([True, False, True]) == ([0.0, 1.0, 0.0], ["True", "False"])
     assert _axis_values([1, "a"]) == ([0.0, 1.0], ["1", "a"])
+
+
+def _frame_in(path: str, function: str):
+    """A frame of a function named `function` whose code says it is in the file `path`, called
+    from this test, and the frame it calls (one deeper)."""
+    scope = {}
+    exec(compile(f"import sys\ndef {function}(inner):\n    return inner()\n", path, "exec"), scope)
+    return scope[function](lambda: sys._getframe())
+
+
+def test_a_ctrl_c_waits_while_an_fmu_is_called_or_instances_are_freed(tmp_path):
+    from umpcosim.sweeps.signals import _inside_an_fmu
+    here = sys._getframe()
+    assert _inside_an_fmu(here) is False and _inside_an_fmu(None) is False
+    fmpy = os.path.join(os.sep, "venv", "site-packages", "fmpy", "fmi2.py")
+    assert _inside_an_fmu(_frame_in(fmpy, "doStep")) is True                 # a caller's frame in fmpy
+    umpcosim = os.path.join(os.sep, "src", "umpcosim", "fmu.py")
+    assert _inside_an_fmu(_frame_in(umpcosim, "free")) is True
+    assert _inside_an_fmu(_frame_in(os.path.join(os.sep, "src", "umpcosim", "master.py"), "_free")) is True
+    assert _inside_an_fmu(_frame_in(umpcosim, "extracted")) is False          # another function of fmu.py
+    assert _inside_an_fmu(_frame_in(os.path.join(os.sep, "src", "other", "fmu.py"), "free")) is False
+    assert _inside_an_fmu(_frame_in(os.path.join(os.sep, "src", "myfmpy", "x.py"), "doStep")) is False
+
+
+def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
+    """run_one (a case outside a sweep, no sweep id): the row of its run, its folder in place;
+    run again, the folder's record stands (reused)."""
+    fake = _Cases(monkeypatch)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1100"])], tmp_path)[0]
+    row = sweep.run_one(spec)
+    assert row["case"] == "net_buoyancy-1100" and row["status"] == "ok" and row["reused"] is False
+    assert len(fake.calls) == 1 and (tmp_path / "net_buoyancy-1100" / "case.json").is_file()
+    again = sweep.run_one(spec)
+    assert again == dict(json.loads(json.dumps(row)), reused=True) and len(fake.calls) == 1
