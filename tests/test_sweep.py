@@ -217,6 +217,10 @@ def test_sweep_axis_labels_carry_units_and_the_window():
     assert _axis_label("platform.net_buoyancy") == "platform.net_buoyancy (N)"
     assert _axis_label("current_speed") == "current_speed (m/s)"
     assert _axis_label("cable.segments") == "cable.segments"           # a count has no unit
+    assert _axis_label("cable2.nominal_diameter") == "cable2.nominal_diameter (m)"    # a layout's second line
+    assert _axis_label("platform.inertia.xx") == "platform.inertia.xx (kg.m2)"
+    assert _axis_label("inertia.xx") == "inertia.xx (kg.m2)" and _axis_label("platform.cg.x") == "platform.cg.x (m)"
+    assert _axis_label("line1.no_such_thing") == "line1.no_such_thing"
     assert _window_text([{"stop_time": 30.0}]) == "whole run"
     assert _window_text([{"stop_time": None}]) == "last 100 s"          # the SSD's 600 s
 

@@ -56,11 +56,16 @@ def _colour_by(rows: list[dict], names: list[str]):
 
 
 def _axis_label(name: str) -> str:
-    """`platform.net_buoyancy (N)`: a swept parameter with its declared unit."""
+    """`platform.net_buoyancy (N)`: a swept parameter with its declared unit; the name is a
+    parameter's (`current_speed`, `inertia.xx`) or an instance's and its parameter (`cable2.nominal_diameter`,
+    a layout's second line)."""
     from ..packed import interface
-    short = name.split(".", 1)[-1] if name.split(".", 1)[0] in ("platform", "cable", "rotor") else name
-    units = {v.unit for vs in interface.COMPONENTS.values() for v in vs if v.name == short}
-    unit = units.pop() if len(units) == 1 else ""
+    unit = ""
+    for short in (name, name.partition(".")[2]):
+        units = {v.unit for vs in interface.COMPONENTS.values() for v in vs if v.name == short}
+        if units:
+            unit = units.pop() if len(units) == 1 else ""
+            break
     return f"{name} ({unit})" if unit and unit != "1" else name
 
 
