@@ -750,3 +750,83 @@ def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
     assert len(fake.calls) == 1 and (tmp_path / "net_buoyancy-1100" / "case.json").is_file()
     again = sweep.run_one(spec)
     assert again == dict(json.loads(json.dumps(row)), reused=True) and len(fake.calls) == 1
+
+
+def _parameter_figures(tmp_path, monkeypatch, grid, value):
+    """The figures plot_parameters draws for the grid (every combination ok; final X = value(v))."""
+    import itertools
+    import math
+
+    from umpcosim import plots
+    from umpcosim.sweeps.plots import plot_parameters
+    figures = []
+    real_close = plots.plt.close
+    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    specs, rows = [], []
+    for combo in itertools.product(*(values for _, values in grid)):
+        v = dict(zip((n for n, _ in grid), combo))
+        specs.append({"values": v, "stop_time": 50.0})
+        rows.append({"status": "ok", **{n: float(x) for n, x in v.items()}, "final.platform.x": value(v),
+                     "mean.platform.roll": math.radians(1.0)})
+    return plot_parameters(rows, grid, specs, tmp_path), figures
+
+
+def test_a_parameter_plot_is_titled_labelled_marked_and_sized_as_drawn(tmp_path, monkeypatch):
+    """Its title and axis labels, lines with markers on a light grid, the other parameters in
+    the legend (8 pt) with no count below MAX_LEGEND lines, saved at 110 dpi (10 x 4 in)."""
+    import struct
+
+    from umpcosim.plots import MAX_LEGEND
+    grid = [("platform.net_buoyancy", ["1000", "1200"]), ("cable.segments", ["10", "20"]),
+            ("current_speed", [f"0.{k + 1}" for k in range(MAX_LEGEND // 2)])]
+    written, figures = _parameter_figures(tmp_path, monkeypatch, grid, lambda v: float(v["current_speed"]))
+    fig = figures[0]                                     # against the net buoyancy: MAX_LEGEND lines exactly
+    assert fig._suptitle.get_text() == "Final offset and mean roll against platform.net_buoyancy"
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "platform.net_buoyancy (N)"
+        assert all(line.get_marker() == "o" and line.get_linestyle() == "-" for line in ax.get_lines())
+        assert ax.xaxis.get_gridlines()[0].get_alpha() == 0.3
+        legend = ax.get_legend()
+        assert len(legend.get_texts()) == MAX_LEGEND and legend.get_title().get_text() == ""
+        assert {t.get_fontsize() for t in legend.get_texts()} == {8.0} and legend.get_title().get_fontsize() == 8.0
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()][:2] == [
+        "segments=10, current_speed=0.1", "segments=10, current_speed=0.2"]
+    width, height = struct.unpack(">II", written[0].read_bytes()[16:24])            # the PNG's IHDR
+    assert (width, height) == (1100, 440)
+
+
+def test_a_drawing_warning_names_the_plot_it_came_from(tmp_path, monkeypatch, capfd):
+    import warnings
+
+    from umpcosim.sweeps import plots
+
+    def warns(name, grid, specs, ok, path):
+        warnings.warn("odd data", UserWarning)
+
+    monkeypatch.setattr(plots, "_plot_parameter", warns)
+    plots.plot_parameters([{"status": "ok"}], [("platform.net_buoyancy", ["1"])], [{"values": {}}], tmp_path)
+    assert capfd.readouterr().err == (f"umpcosim: warning: drawing {tmp_path / 'offset_roll_vs_platform.net_buoyancy.png'}"
+                                      ": odd data\n")
+
+
+def test_what_killed_writers_left_is_removed_and_only_that(tmp_path):
+    """_remove_leftovers: earlier case folders moved aside, the temporary folders of attempts (of
+    one sweep, or of all), half-written sweep files; never a case folder or another file."""
+    from umpcosim.sweeps import claims
+    names = [".old-c1~5~ab", ".tmp-c1~s1~7", ".tmp-c2~s2~8", "c1", "notes.txt", ".sweep.123-4.tmp.csv"]
+    for name in names:
+        (tmp_path / name).mkdir() if not name.endswith((".txt", ".csv")) else (tmp_path / name).write_text("x")
+    claims._remove_leftovers(tmp_path, "s1")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-c2~s2~8", "c1", "notes.txt"]
+    claims._remove_leftovers(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c1", "notes.txt"]
+    claims._remove_leftovers(tmp_path / "gone")                                       # no folder: nothing to do
+
+
+def test_a_row_with_a_column_the_table_no_longer_has_is_written_without_it(tmp_path):
+    """A case.json of an earlier umpcosim can hold a column since dropped: sweep.csv leaves it out."""
+    grid = [("platform.net_buoyancy", ["1000"])]
+    row = dict(cases._row({"name": "c1", "values": {"platform.net_buoyancy": "1000"}}, "ok"), old_column=1.0)
+    table.write_table([row], grid, tmp_path / "sweep.csv")
+    back = table.read_table(tmp_path / "sweep.csv")
+    assert "old_column" not in back[0] and back[0]["case"] == "c1"
