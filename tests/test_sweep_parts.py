@@ -830,3 +830,84 @@ def test_a_row_with_a_column_the_table_no_longer_has_is_written_without_it(tmp_p
     table.write_table([row], grid, tmp_path / "sweep.csv")
     back = table.read_table(tmp_path / "sweep.csv")
     assert "old_column" not in back[0] and back[0]["case"] == "c1"
+
+
+def _record(values=("1000", "1200"), **settings):
+    from umpcosim.runner import DEFAULT_CASE
+    base = {"case": DEFAULT_CASE, "sets": [], "stop_time": None, "step": None, "algorithm": "gauss-seidel",
+            "output_interval": None, "rotor": "paper", "start": "paper", "settle": None, "mooring": "single"}
+    return claims._sweep_record([("platform.net_buoyancy", list(values))], dict(base, **settings))
+
+
+def test_a_folder_is_this_sweeps_or_names_what_differs(tmp_path):
+    """_other_sweep: None for an empty folder or this sweep's; else what differs, read from
+    sweep.json (settings an older one lacks taken as their old defaults) or, without one, from an
+    earlier umpcosim's sweep.csv by its cases."""
+    import json
+    names = ["net_buoyancy-1000", "net_buoyancy-1200"]
+    mine = _record()
+    assert claims._other_sweep(tmp_path, mine, names) is None
+    (tmp_path / "sweep.csv").write_text("case,status\nnet_buoyancy-1000,ok\nnet_buoyancy-1200,ok\n")
+    assert claims._other_sweep(tmp_path, mine, names) is None
+    (tmp_path / "sweep.csv").write_text("case,status\nnet_buoyancy-900,ok\n")
+    assert claims._other_sweep(tmp_path, mine, names) == ["grid"]
+    (tmp_path / "sweep.csv").unlink()
+    (tmp_path / "sweep.csv").mkdir()                                              # unreadable
+    assert claims._other_sweep(tmp_path, mine, names) == ["grid"]
+    for text in ("{not json", "[1, 2]"):
+        (tmp_path / "sweep.json").write_text(text)
+        assert claims._other_sweep(tmp_path, mine, names) == ["unreadable sweep.json"]
+    for theirs, differs in [(mine, None), (_record(stop_time=50.0), ["stop_time"]),
+                            (_record(("900",), stop_time=50.0, rotor="turbine"), ["grid", "stop_time", "rotor"]),
+                            ({"grid": mine["grid"], "settings": {k: v for k, v in mine["settings"].items()
+                                                                  if k not in ("mooring", "settle")}}, None),
+                            ({"grid": mine["grid"], "settings": 5}, ["case", "sets", "algorithm"])]:
+        (tmp_path / "sweep.json").write_text(json.dumps(theirs))
+        assert claims._other_sweep(tmp_path, mine, names) == differs, theirs
+
+
+def test_a_sweep_folder_is_refused_for_a_runs_files_or_another_sweep_in_one_line(tmp_path):
+    import json
+
+    from umpcosim.errors import SimulationError
+    names = ["net_buoyancy-1000", "net_buoyancy-1200"]
+    for f in ("summary.json", "results.csv"):
+        (tmp_path / "r" / f).parent.mkdir(exist_ok=True)
+        (tmp_path / "r" / f).write_text("x")
+    with pytest.raises(SimulationError) as e:
+        claims._check_folder(tmp_path / "r", _record(), names, overwrite=True)
+    assert str(e.value) == f"{tmp_path / 'r'} holds the files of a run (results.csv, summary.json), not a sweep; " \
+                           "use another --out"
+    (tmp_path / "s").mkdir()
+    (tmp_path / "s" / "sweep.json").write_text(json.dumps(_record(("900",), step=0.1)))
+    with pytest.raises(SimulationError) as e:
+        claims._check_folder(tmp_path / "s", _record(), names, overwrite=False)
+    assert str(e.value) == f"{tmp_path / 's'} holds another sweep (other grid, step); use --overwrite to replace " \
+                           "it, or another --out"
+    assert claims._check_folder(tmp_path / "s", _record(), names, overwrite=True) is None
+
+
+def test_a_sweep_folder_is_made_locked_and_recorded_or_the_stop_names_the_file(tmp_path):
+    import json
+
+    from umpcosim import folders
+    from umpcosim.errors import SimulationError
+    from umpcosim.sweeps.signals import SweepStopped
+    out = tmp_path / "a" / "s"
+    lock = claims._lock_folder(out, _record(), [], False)
+    try:
+        with pytest.raises(SimulationError) as e:
+            folders.lock(out, "run")
+        assert f"is in use by another umpcosim command (pid {os.getpid()}, sweep)" in str(e.value)
+    finally:
+        lock.release()
+    claims._claim(tmp_path / "b" / "s", _record(), overwrite=False)               # its parents made too
+    assert json.loads((tmp_path / "b" / "s" / "sweep.json").read_text()) == json.loads(json.dumps(_record()))
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(SweepStopped) as e:
+        claims._lock_folder(tmp_path / "f" / "s", _record(), [], False)
+    assert str(e.value) == f"cannot write {tmp_path / 'f' / 's'}: Not a directory"
+    (tmp_path / "c" / "sweep.json").mkdir(parents=True)
+    with pytest.raises(SweepStopped) as e:
+        claims._claim(tmp_path / "c", _record(), overwrite=False)
+    assert str(e.value) == f"cannot write {tmp_path / 'c' / 'sweep.json'}: Is a directory"
