@@ -750,6 +750,12 @@ def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
     assert len(fake.calls) == 1 and (tmp_path / "net_buoyancy-1100" / "case.json").is_file()
     again = sweep.run_one(spec)
     assert again == dict(json.loads(json.dumps(row)), reused=True) and len(fake.calls) == 1
+    given = fake.calls[0]
+    assert (given["progress"], given["overwrite"], given["system_path"], given["start"]) == (False, True, None, "paper")
+    older = {k: v for k, v in sweep.make_specs([("platform.net_buoyancy", ["1200"])], tmp_path)[0].items()
+             if k not in ("rotor", "mooring", "start")}                      # a spec of an earlier umpcosim
+    assert sweep.run_one(older)["status"] == "ok"
+    assert (fake.calls[-1]["system_path"], fake.calls[-1]["start"]) == (None, "paper")
 
 
 def _parameter_figures(tmp_path, monkeypatch, grid, value):
