@@ -917,3 +917,63 @@ def test_a_sweep_folder_is_made_locked_and_recorded_or_the_stop_names_the_file(t
     with pytest.raises(SweepStopped) as e:
         claims._claim(tmp_path / "c", _record(), overwrite=False)
     assert str(e.value) == f"cannot write {tmp_path / 'c' / 'sweep.json'}: Is a directory"
+
+
+def test_a_case_task_counts_its_earlier_attempts_and_leaves_no_temporary_folder(tmp_path, monkeypatch):
+    """_run_task: the temporary folders earlier attempts of this case left (their workers died)
+    are removed and counted: this run is attempt 3, in its record too."""
+    fake = _Cases(monkeypatch)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    for pid in (111, 222):
+        (tmp_path / f".tmp-net_buoyancy-1000~s1~{pid}").mkdir()
+    (tmp_path / ".tmp-net_buoyancy-1000~s2~333").mkdir()                 # another sweep's: left
+    result = cases._run_task(spec)
+    assert (result["attempt"], result["fault"], result["row"]["status"]) == (3, False, "ok")
+    assert json.loads((tmp_path / "net_buoyancy-1000" / "case.json").read_text())["attempt"] == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-net_buoyancy-1000~s2~333", "net_buoyancy-1000"]
+    assert len(fake.calls) == 1 and fake.calls[0]["out"].name.startswith(".tmp-net_buoyancy-1000~s1~")
+
+
+def test_a_case_task_without_its_sweeps_folder_is_a_fault_of_the_sweep(tmp_path, monkeypatch):
+    import socket
+    fake = _Cases(monkeypatch)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path / "gone", sweep_id="s1")[0]
+    result = cases._run_task(spec)
+    assert (result["fault"], result["row"]["status"], result["row"]["case"]) == (True, "unfinished", "net_buoyancy-1000")
+    assert result["row"]["error"] == (f"no folder {tmp_path / 'gone'} on {socket.gethostname()} (every worker must "
+                                      "see --out at the same path)")
+    assert fake.calls == []
+
+
+@pytest.mark.parametrize("raised, status, fault, error", [
+    (OSError(1, "Operation not permitted"), "error", False, "PermissionError: [Errno 1] Operation not permitted"),
+    (OSError(28, "No space left on device", "/x/results.csv"), "unfinished", True,
+     "cannot write /x/results.csv: No space left on device"),
+    (ValueError("odd"), "error", False, "ValueError: odd")])
+def test_a_case_whose_folder_cannot_be_put_in_place(tmp_path, monkeypatch, raised, status, fault, error):
+    """After the run: a write error moving the folder into place is the sweep's fault (unfinished),
+    any other error the case's; the temporary folder is removed either way."""
+    _Cases(monkeypatch)
+
+    def place(spec, tmp, final):
+        raise raised
+
+    monkeypatch.setattr(cases, "_place", place)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    result = cases._run_task(spec)
+    assert (result["row"]["status"], result["fault"], result["row"]["error"], result["attempt"]) == (
+        status, fault, error, 1)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_case_another_run_finished_meanwhile_takes_that_runs_row(tmp_path, monkeypatch):
+    fake = _Cases(monkeypatch)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    theirs = dict(cases._row(spec, "ok"), wall_time_s=9.0)
+    monkeypatch.setattr(cases, "_place", lambda spec, tmp, final: {"row": theirs, "sweep_id": "s0"})
+    result = cases._run_task(spec)
+    assert result["attempt"] == 0 and result["row"] == dict(theirs, reused=True) and len(fake.calls) == 1
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setattr(cases, "_standing_record", lambda spec, folder=None: {"row": theirs, "sweep_id": "s1"})
+    result = cases._run_task(spec)                                      # its folder's record stands: not run
+    assert result["attempt"] == 0 and result["row"] == theirs and len(fake.calls) == 1
