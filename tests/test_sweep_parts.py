@@ -927,11 +927,16 @@ def test_a_case_task_counts_its_earlier_attempts_and_leaves_no_temporary_folder(
     for pid in (111, 222):
         (tmp_path / f".tmp-net_buoyancy-1000~s1~{pid}").mkdir()
     (tmp_path / ".tmp-net_buoyancy-1000~s2~333").mkdir()                 # another sweep's: left
+    alone = dict(spec, sweep_id=None, name="net_buoyancy-1100", out=str(tmp_path / "net_buoyancy-1100"),
+                 values={"platform.net_buoyancy": "1100"})
+    (tmp_path / ".tmp-net_buoyancy-1100~run~9").mkdir()                  # run_one's attempt, no sweep id
+    assert cases._run_task(alone)["attempt"] == 2
     result = cases._run_task(spec)
     assert (result["attempt"], result["fault"], result["row"]["status"]) == (3, False, "ok")
     assert json.loads((tmp_path / "net_buoyancy-1000" / "case.json").read_text())["attempt"] == 3
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-net_buoyancy-1000~s2~333", "net_buoyancy-1000"]
-    assert len(fake.calls) == 1 and fake.calls[0]["out"].name.startswith(".tmp-net_buoyancy-1000~s1~")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".tmp-net_buoyancy-1000~s2~333", "net_buoyancy-1000",
+                                                          "net_buoyancy-1100"]
+    assert len(fake.calls) == 2 and fake.calls[1]["out"].name.startswith(".tmp-net_buoyancy-1000~s1~")
 
 
 def test_a_case_task_without_its_sweeps_folder_is_a_fault_of_the_sweep(tmp_path, monkeypatch):
@@ -949,6 +954,8 @@ def test_a_case_task_without_its_sweeps_folder_is_a_fault_of_the_sweep(tmp_path,
     (OSError(1, "Operation not permitted"), "error", False, "PermissionError: [Errno 1] Operation not permitted"),
     (OSError(28, "No space left on device", "/x/results.csv"), "unfinished", True,
      "cannot write /x/results.csv: No space left on device"),
+    (OSError(28, "No space left on device"), "unfinished", True,
+     "cannot write {final}: No space left on device"),                   # no file named: the case's folder
     (ValueError("odd"), "error", False, "ValueError: odd")])
 def test_a_case_whose_folder_cannot_be_put_in_place(tmp_path, monkeypatch, raised, status, fault, error):
     """After the run: a write error moving the folder into place is the sweep's fault (unfinished),
@@ -962,8 +969,47 @@ def test_a_case_whose_folder_cannot_be_put_in_place(tmp_path, monkeypatch, raise
     spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
     result = cases._run_task(spec)
     assert (result["row"]["status"], result["fault"], result["row"]["error"], result["attempt"]) == (
-        status, fault, error, 1)
+        status, fault, error.format(final=tmp_path / "net_buoyancy-1000"), 1)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_case_whose_folder_cannot_even_be_read_is_an_error_of_the_case(tmp_path, monkeypatch):
+    """An OSError before the case's temporary folder exists (its case.json unreadable) is the
+    case's error, not a crash of the task."""
+    fake = _Cases(monkeypatch)
+
+    def unreadable(spec, folder=None):
+        raise OSError(1, "Operation not permitted")
+
+    monkeypatch.setattr(cases, "_standing_record", unreadable)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    result = cases._run_task(spec)
+    assert (result["row"]["status"], result["row"]["error"], result["fault"]) == (
+        "error", "PermissionError: [Errno 1] Operation not permitted", False)
+    assert fake.calls == [] and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("code, status, fault, error", [
+    (28, "unfinished", True, "cannot write /x/results.csv: No space left on device"),
+    (13, "error", False, "results.csv: permission denied")])
+def test_a_run_whose_results_cannot_be_written_is_the_sweeps_fault_or_the_cases(tmp_path, monkeypatch, code, status,
+                                                                               fault, error):
+    """runner's OutputError: a full disk (or another of the sweep's storage faults) is the sweep's
+    fault, named as the file; any other write error is the case's, in its own words."""
+    from umpcosim.errors import OutputError
+    fake = _Cases(monkeypatch)
+
+    def fails(**given):
+        fake.calls.append(given)
+        e = OutputError("results.csv: permission denied" if code == 13 else "disk full")
+        e.errno, e.filename = code, "/x/results.csv"
+        raise e
+
+    from umpcosim import runner
+    monkeypatch.setattr(runner, "run_case", fails)
+    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    result = cases._run_task(spec)
+    assert (result["row"]["status"], result["fault"], result["row"]["error"]) == (status, fault, error)
 
 
 def test_a_case_another_run_finished_meanwhile_takes_that_runs_row(tmp_path, monkeypatch):
