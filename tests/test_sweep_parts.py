@@ -1023,3 +1023,29 @@ def test_a_case_another_run_finished_meanwhile_takes_that_runs_row(tmp_path, mon
     monkeypatch.setattr(cases, "_standing_record", lambda spec, folder=None: {"row": theirs, "sweep_id": "s1"})
     result = cases._run_task(spec)                                      # its folder's record stands: not run
     assert result["attempt"] == 0 and result["row"] == theirs and len(fake.calls) == 1
+
+
+def test_a_sweep_record_that_a_full_disk_stops_names_sweep_json(tmp_path, monkeypatch):
+    import errno
+
+    from umpcosim import folders
+    from umpcosim.sweeps.signals import SweepStopped
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device")            # a write(): no file named
+
+    monkeypatch.setattr(folders, "write_whole", full)
+    with pytest.raises(SweepStopped) as e:
+        claims._claim(tmp_path, _record(), overwrite=False)
+    assert str(e.value) == f"cannot write {tmp_path / 'sweep.json'}: No space left on device"
+
+
+def test_a_number_that_is_not_finite_is_an_empty_cell_of_sweep_csv(tmp_path):
+    import math
+    grid = [("platform.net_buoyancy", ["1000"])]
+    row = dict(cases._row({"name": "c1", "values": {"platform.net_buoyancy": "1000"}}, "ok"),
+               wall_time_s=math.inf, run_wall_time_s=1.5)
+    table.write_table([row], grid, tmp_path / "sweep.csv")
+    header, cells = [line.split(",") for line in (tmp_path / "sweep.csv").read_text().splitlines()]
+    values = dict(zip(header, cells))
+    assert values["wall_time_s"] == "" and values["final.platform.x"] == "" and values["run_wall_time_s"] == "1.5"
