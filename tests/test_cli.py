@@ -605,15 +605,17 @@ def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(tmp_path, signum, status, 
 @pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)
 def test_sigterm_and_sighup_stop_modes_in_one_line(tmp_path, signum, status):
     """`umpcosim modes` (no step loop: the signal stops it where it is) ends with the signal's
-    status and one line, no traceback, and leaves no modes.json and no lock behind."""
-    out = tmp_path / "m"
-    proc = _cli("modes", "--out", str(out), preexec_fn=_hang_up_as_from_a_terminal)
-    _wait_for_handler(proc, signum)
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == status, err
-    assert err.strip() == f"umpcosim: interrupted by {signal.Signals(signum).name}", err
-    assert not out.exists() or not any(out.iterdir())
+    status and one line, no traceback, and leaves no modes.json and no lock behind. Ten times:
+    a normal interpreter exit ended it by SIGINT instead (status -2) in about one try in five."""
+    for k in range(10):
+        out = tmp_path / f"m{k}"
+        proc = _cli("modes", "--out", str(out), preexec_fn=_hang_up_as_from_a_terminal)
+        _wait_for_handler(proc, signum)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == status, (k, err)
+        assert err.strip() == f"umpcosim: interrupted by {signal.Signals(signum).name}", err
+        assert not out.exists() or not any(out.iterdir())
 
 
 @pytest.mark.slow                   # a process of its own, abused (the slow tier: docs/testing.md)

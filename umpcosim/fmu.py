@@ -38,16 +38,16 @@ _LIVE: set = set()   # instances not freed yet (strong references: their C side 
 
 
 def exit_process(code: int) -> None:
-    """End the process with `code`, skipping the C library's exit-time destructors if a pythonfmu
-    FMU was loaded here: pythonfmu's shared library keeps interpreter state in a static
-    shared_ptr, and its library destructor (finalizePythonInterpreter) resets it after the C++
-    exit handlers have already destroyed it: a use-after-free that can corrupt the heap
-    ("corrupted double-linked list", SIGABRT after all work is done; valgrind shows the invalid
-    read in finalizePythonInterpreter, of a block freed in __run_exit_handlers; upstream
-    NTNU-IHB/PythonFMU issue 228). Python's exit handlers still run first (live FMU instances
-    are freed, temporary folders removed, files flushed)."""
-    if not _EXTRACTED:
-        sys.exit(code)
+    """End the process with `code`: Python's exit handlers first (live FMU instances are freed,
+    temporary folders removed, files flushed), then os._exit, past two faults of a normal exit.
+    pythonfmu's shared library keeps interpreter state in a static shared_ptr, and its library
+    destructor (finalizePythonInterpreter) resets it after the C++ exit handlers have already
+    destroyed it: a use-after-free that can corrupt the heap ("corrupted double-linked list",
+    SIGABRT after all work is done; valgrind shows the invalid read in finalizePythonInterpreter,
+    of a block freed in __run_exit_handlers; upstream NTNU-IHB/PythonFMU issue 228). And a normal
+    exit (sys.exit) let CPython end `umpcosim modes`, stopped by SIGTERM or SIGHUP, with SIGINT:
+    status -2 instead of 143 or 129 in 16 of 80 tries, though the interrupt had been caught and
+    said (0 of 70 this way; tests/test_cli.py)."""
     atexit._run_exitfuncs()
     end_now(code)
 
