@@ -12,8 +12,9 @@ sys.path.insert(0, str(ROOT))
 
 # Tiers: unit (kernels, declarations, docs: no FMU), fmu (each FMU alone through fmpy or its
 # slave class), system (the master and the command line), slow (packaging, fuzzing, Dask
-# clusters, long runs, the command line abused in processes of its own). `python3 -m pytest` runs all but slow; `-m slow` runs the rest; CI
-# runs both. A file's tier is set here; a test marked slow is slow whatever its file.
+# clusters, long runs, the command line abused in processes of its own). `python3 -m pytest`
+# runs all but slow; `-m slow` runs the rest; CI runs both. A file's tier is set here; a test
+# marked slow is slow whatever its file.
 TIERS = {
     "unit": {"test_cable_kernel.py", "test_platform_kernel.py", "test_frames.py", "test_ssp.py", "test_docs.py",
              "test_design.py", "test_equilibrium.py", "test_turbine_kernel.py", "test_parameter_effects.py",

@@ -10,10 +10,11 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from umpcosim import cli, runner
 from umpcosim import parameters as P
-from umpcosim import runner
 
 
 @pytest.mark.parametrize("n, text", [(0.0, "0 N"), (999.4, "999 N"), (-999.0, "-999 N"), (1000.0, "1 kN"),
@@ -217,7 +218,6 @@ def _summary(out, **more):
 def test_a_runs_printed_summary_says_each_number_as_its_field(tmp_path):
     """`umpcosim run`'s summary from summary.json's fields: the pose in m and mm, the angles in
     degrees (0.01 rad = 0.573 deg), the window, the tension, the files written (names sorted)."""
-    from umpcosim import cli
     (tmp_path / "summary.json").write_text("{}")
     (tmp_path / "results.csv").write_text("")
     (tmp_path / "plots").mkdir()                                    # a folder is not a file written
@@ -232,7 +232,6 @@ def test_a_runs_printed_summary_says_each_number_as_its_field(tmp_path):
 
 
 def test_the_tension_of_one_line_or_of_each():
-    from umpcosim import cli
     assert cli._tension_text({"cable.top_tension": 1000.04}, {"cable.top_tension": 2.26}) == [
         "  top tension mean 1000.0 N, amplitude 2.3 N"]
     assert cli._tension_text({"platform.roll": 0.0, "line1.top_tension": 1000.04, "line2.top_tension": 2000.06},
@@ -241,7 +240,6 @@ def test_the_tension_of_one_line_or_of_each():
 
 
 def test_a_catalogue_lines_properties_are_printed_in_its_units():
-    from umpcosim import cli
     line = {"line_type": "polyester", "nominal_diameter_m": 0.024, "mass_per_length_kg_m": 0.48123,
             "wet_weight_N_m": 1.2345678, "diameter_m": 0.0213, "axial_stiffness_N": 1.23456e7,
             "breaking_load_N": 2.5e5}
@@ -252,7 +250,6 @@ def test_a_catalogue_lines_properties_are_printed_in_its_units():
 
 
 def test_the_most_loaded_line_is_named_with_several_lines():
-    from umpcosim import cli
     s = {"design_lines": {"line1": {}, "line2": {}, "line3": {}}, "design": {"line": "line2"},
          "design_whole_run": {"line": "line1"}}
     assert cli._most_loaded_text(s) == [
@@ -262,7 +259,6 @@ def test_the_most_loaded_line_is_named_with_several_lines():
 
 
 def test_fmu_warnings_are_one_line_each_with_their_count_and_first_time(monkeypatch):
-    from umpcosim import cli, runner
     monkeypatch.setattr(runner, "SAID", ["said before the run"])
     warnings = [{"instance": "cable", "message": "tension above\n  the breaking load", "count": 3, "first_time_s": 12.5},
                 {"instance": "rotor", "message": "slow", "count": 1, "first_time_s": None},
@@ -274,7 +270,6 @@ def test_fmu_warnings_are_one_line_each_with_their_count_and_first_time(monkeypa
 
 
 def test_a_finished_run_prints_its_summary_then_its_warnings_on_stderr(tmp_path, capsys):
-    from umpcosim import cli
     s = _summary(tmp_path, warnings=[{"instance": "cable", "message": "m", "count": 2, "first_time_s": 1.0}])
     assert cli._finished(s) == 0
     out, err = capsys.readouterr()
@@ -283,7 +278,6 @@ def test_a_finished_run_prints_its_summary_then_its_warnings_on_stderr(tmp_path,
 
 
 def test_a_failures_line_says_where_the_results_so_far_are(tmp_path):
-    from umpcosim import cli
     from umpcosim.errors import Interrupted, OutputError, SimulationError
     e = Interrupted("interrupted at t = 12.5 s")
     assert cli._failure_text(e) == "umpcosim: interrupted at t = 12.5 s"
@@ -304,8 +298,6 @@ def test_a_line_for_a_reader_that_has_gone_is_dropped(monkeypatch):
     the command goes on; a closed stream is no error either."""
     import io
     import sys
-
-    from umpcosim import cli
     r, w = os.pipe()
     os.close(r)
     stream = open(w, "w")
@@ -330,7 +322,6 @@ def test_a_line_for_a_reader_that_has_gone_is_dropped(monkeypatch):
 def test_the_summary_window_is_the_rows_at_or_after_the_end_less_the_window(stop, dt, window, first, text):
     """summarise: final value, mean and half the range over the rows from t_end - window on
     (the whole run when shorter), said as "last W s" or "whole run"."""
-    import numpy as np
     t = np.arange(round(stop / dt) + 1) * dt
     data = np.column_stack([t, np.sin(t)])
     s = runner.summarise({"time": t, "data": data, "columns": ["a", "b"]}, window=window)
@@ -347,7 +338,6 @@ def test_the_summary_window_is_the_rows_at_or_after_the_end_less_the_window(stop
 def test_the_summary_of_a_run_that_kept_its_last_rows_only():
     """With fewer rows kept than written (window_time, window_data): the window from the kept
     rows, and "last 100 s" because the run itself began at t = 0."""
-    import numpy as np
     t = np.arange(301) * 0.5
     kept = t[t >= 40.0]
     s = runner.summarise({"time": t, "data": np.zeros((len(t), 1)), "columns": ["a"], "window_time": kept,
@@ -387,7 +377,6 @@ def test_an_angle_is_said_within_a_half_turn_either_way_with_its_whole_turns(deg
 
 
 def test_a_runs_line_is_summarised_with_its_catalogue_diameter_only_for_a_catalogue_type():
-    import numpy as np
     props = {name: np.float64(k + 1.5) for k, name in enumerate(runner.LINE_KEYS)}
     paper = runner.line_summary({"line_type": "paper", "material": "steel", "nominal_diameter": 0.05, **props})
     assert paper == {"line_type": "paper", "material": "steel", "nominal_diameter_m": None,

@@ -194,7 +194,6 @@ class KilledWorker(Exception):
 def test_a_case_whose_workers_died_is_an_error_with_its_attempts(tmp_path, attempts, error):
     """Each attempt left its temporary folder (removed now); the error goes into the case's
     case.json, the row and the result's attempt count."""
-    import json
     import time
     before = time.time()
     spec = _spec(tmp_path)
@@ -217,7 +216,6 @@ def test_a_case_whose_workers_died_is_an_error_with_its_attempts(tmp_path, attem
 def test_a_case_that_died_outside_a_sweep_or_in_a_folder_already_there_or_gone(tmp_path):
     """run_one without a sweep id names its attempts "~run~"; a case folder already there (but
     without a case.json) gets the record; a sweep folder gone is an error, not an exception."""
-    import json
     spec = _spec(tmp_path, sweep_id=None)
     (tmp_path / ".tmp-c1~run~5").mkdir()
     (tmp_path / "c1").mkdir()
@@ -231,7 +229,6 @@ def test_a_case_that_died_outside_a_sweep_or_in_a_folder_already_there_or_gone(t
 
 
 def test_a_case_whose_task_raised_gives_the_exception_or_its_own_record(tmp_path):
-    import json
     spec = _spec(tmp_path)
     result = cases._task_failed(spec, OSError("disk gone"))
     assert result["row"]["error"] == "OSError: disk gone" and result["attempt"] == 1
@@ -250,7 +247,6 @@ def test_a_case_whose_task_raised_gives_the_exception_or_its_own_record(tmp_path
 def test_a_resumed_case_stands_on_an_ok_record_with_its_results(tmp_path):
     """Resuming: an earlier run's record stands for the case when it is ok and its results are
     beside it; a failed one is run again."""
-    import json
     spec = _spec(tmp_path, sweep_id="s2", resume=True)
     assert cases._standing_record(spec) is None
     folder = tmp_path / "c1"
@@ -313,7 +309,6 @@ def test_a_sweeps_line_goes_to_its_listener_its_bar_or_stderr(tmp_path, capsys):
     _a_sweep(tmp_path / "a", notify=heard.append)[0].say("a worker was lost")
     assert heard == ["a worker was lost"] and capsys.readouterr().err == ""
 
-    import sys
     bar = _Bar()
     _a_sweep(tmp_path / "b", bar=bar)[0].say("a worker was lost")
     assert bar.lines == ["umpcosim: a worker was lost"] and bar.files == [sys.stderr]
@@ -379,8 +374,6 @@ def test_each_result_a_sweep_takes_counts_and_is_said_on_its_bar(tmp_path):
 def test_a_case_without_a_result_is_its_record_of_this_sweep_or_unfinished(tmp_path):
     """sweep.csv's row of a case whose result never came back: the record this sweep wrote in its
     folder (same sweep id and settings; then kept), else `unfinished` with the reason given."""
-    import json
-
     sw, specs, _out = _a_sweep(tmp_path, values="1000,1100,1200,1300")
     taken = cases._row(specs[0], "ok")
     sw.take(specs[0], {"row": taken})
@@ -431,7 +424,6 @@ def test_the_progress_bar_is_shown_on_a_terminal_or_when_asked(monkeypatch):
         def flush(self):
             pass
 
-    import sys
     monkeypatch.setattr(sys, "stderr", Terminal(False))
     assert sweep._bar(5, None) is None and sweep._bar(5, False) is None
     bar = sweep._bar(5, True)
@@ -507,7 +499,6 @@ def test_a_sweep_hands_every_setting_on(monkeypatch, tmp_path):
 def test_a_specs_defaults_and_its_start_time(tmp_path):
     """make_specs without settings: the command's defaults; each spec carries the sweep's start,
     so that a case finished by a later sweep after it started is not run again over it."""
-    import json
     import time
 
     from umpcosim.sweeps.grid import parse_grid
@@ -546,8 +537,12 @@ class _Cases:
             (given["out"] / name).write_text("x")
 
 
+def _one_spec(out, value="1000", sweep_id="s1"):
+    """The spec of the one case platform.net_buoyancy=value of a sweep into out."""
+    return sweep.make_specs([("platform.net_buoyancy", [value])], out, sweep_id=sweep_id)[0]
+
+
 def _records(out, names):
-    import json
     return [json.loads((out / n / "case.json").read_text()) for n in names]
 
 
@@ -557,8 +552,6 @@ def test_a_sweep_runs_its_cases_with_its_settings_records_them_and_resumes(tmp_p
     again: resumed, every case reused and counted at once on the bar; with overwrite (or
     resume=False) every case runs again, and overwrite's clearing leaves no reused row without
     its folder."""
-    import json
-
     from umpcosim.sweeps.grid import parse_grid
     fake = _Cases(monkeypatch)
     bars = []
@@ -673,19 +666,23 @@ def test_an_interrupted_sweep_carries_its_rows_and_the_signals_status(monkeypatc
     assert (SweepInterrupted("interrupted").rows, SweepInterrupted("interrupted").code) == ([], 130)
 
 
+def _closed_figures(monkeypatch) -> list:
+    """The figures pyplot closes from now on (each plot closes its figure once it is saved)."""
+    from umpcosim import plots
+    figures = []
+    real_close = plots.plt.close
+    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    return figures
+
+
 def test_the_parameter_plots_draw_each_value_with_the_others_named(tmp_path, monkeypatch):
     """offset_roll_vs_<name>.png per swept parameter (its name made a file name), two panels
     side by side: a flag's values as labelled positions in the order met, a number as itself;
     one line per combination of the others, named without their instance."""
-    import math
-
     import numpy as np
 
-    from umpcosim import plots
     from umpcosim.sweeps.plots import plot_parameters
-    figures = []
-    real_close = plots.plt.close
-    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    figures = _closed_figures(monkeypatch)
     grid = [("Line A.taut", ["true", "false"]), ("platform.inertia.xx", ["9e5", "1e6"])]
     specs, rows = [], []
     for flag in ("true", "false"):
@@ -744,7 +741,7 @@ def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
     """run_one (a case outside a sweep, no sweep id): the row of its run, its folder in place;
     run again, the folder's record stands (reused)."""
     fake = _Cases(monkeypatch)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1100"])], tmp_path)[0]
+    spec = _one_spec(tmp_path, "1100", sweep_id=None)
     row = sweep.run_one(spec)
     assert row["case"] == "net_buoyancy-1100" and row["status"] == "ok" and row["reused"] is False
     assert len(fake.calls) == 1 and (tmp_path / "net_buoyancy-1100" / "case.json").is_file()
@@ -752,7 +749,7 @@ def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
     assert again == dict(json.loads(json.dumps(row)), reused=True) and len(fake.calls) == 1
     given = fake.calls[0]
     assert (given["progress"], given["overwrite"], given["system_path"], given["start"]) == (False, True, None, "paper")
-    older = {k: v for k, v in sweep.make_specs([("platform.net_buoyancy", ["1200"])], tmp_path)[0].items()
+    older = {k: v for k, v in _one_spec(tmp_path, "1200", sweep_id=None).items()
              if k not in ("rotor", "mooring", "start")}                      # a spec of an earlier umpcosim
     assert sweep.run_one(older)["status"] == "ok"
     assert (fake.calls[-1]["system_path"], fake.calls[-1]["start"]) == (None, "paper")
@@ -761,13 +758,9 @@ def test_one_case_run_alone_gives_its_row(tmp_path, monkeypatch):
 def _parameter_figures(tmp_path, monkeypatch, grid, value):
     """The figures plot_parameters draws for the grid (every combination ok; final X = value(v))."""
     import itertools
-    import math
 
-    from umpcosim import plots
     from umpcosim.sweeps.plots import plot_parameters
-    figures = []
-    real_close = plots.plt.close
-    monkeypatch.setattr(plots.plt, "close", lambda fig: (figures.append(fig), real_close(fig)))
+    figures = _closed_figures(monkeypatch)
     specs, rows = [], []
     for combo in itertools.product(*(values for _, values in grid)):
         v = dict(zip((n for n, _ in grid), combo))
@@ -849,7 +842,6 @@ def test_a_folder_is_this_sweeps_or_names_what_differs(tmp_path):
     """_other_sweep: None for an empty folder or this sweep's; else what differs, read from
     sweep.json (settings an older one lacks taken as their old defaults) or, without one, from an
     earlier umpcosim's sweep.csv by its cases."""
-    import json
     names = ["net_buoyancy-1000", "net_buoyancy-1200"]
     mine = _record()
     assert claims._other_sweep(tmp_path, mine, names) is None
@@ -873,8 +865,6 @@ def test_a_folder_is_this_sweeps_or_names_what_differs(tmp_path):
 
 
 def test_a_sweep_folder_is_refused_for_a_runs_files_or_another_sweep_in_one_line(tmp_path):
-    import json
-
     from umpcosim.errors import SimulationError
     names = ["net_buoyancy-1000", "net_buoyancy-1200"]
     for f in ("summary.json", "results.csv"):
@@ -894,8 +884,6 @@ def test_a_sweep_folder_is_refused_for_a_runs_files_or_another_sweep_in_one_line
 
 
 def test_a_sweep_folder_is_made_locked_and_recorded_or_the_stop_names_the_file(tmp_path):
-    import json
-
     from umpcosim import folders
     from umpcosim.errors import SimulationError
     from umpcosim.sweeps.signals import SweepStopped
@@ -923,7 +911,7 @@ def test_a_case_task_counts_its_earlier_attempts_and_leaves_no_temporary_folder(
     """_run_task: the temporary folders earlier attempts of this case left (their workers died)
     are removed and counted: this run is attempt 3, in its record too."""
     fake = _Cases(monkeypatch)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    spec = _one_spec(tmp_path)
     for pid in (111, 222):
         (tmp_path / f".tmp-net_buoyancy-1000~s1~{pid}").mkdir()
     (tmp_path / ".tmp-net_buoyancy-1000~s2~333").mkdir()                 # another sweep's: left
@@ -942,7 +930,7 @@ def test_a_case_task_counts_its_earlier_attempts_and_leaves_no_temporary_folder(
 def test_a_case_task_without_its_sweeps_folder_is_a_fault_of_the_sweep(tmp_path, monkeypatch):
     import socket
     fake = _Cases(monkeypatch)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path / "gone", sweep_id="s1")[0]
+    spec = _one_spec(tmp_path / "gone")
     result = cases._run_task(spec)
     assert (result["fault"], result["row"]["status"], result["row"]["case"]) == (True, "unfinished", "net_buoyancy-1000")
     assert result["row"]["error"] == (f"no folder {tmp_path / 'gone'} on {socket.gethostname()} (every worker must "
@@ -966,7 +954,7 @@ def test_a_case_whose_folder_cannot_be_put_in_place(tmp_path, monkeypatch, raise
         raise raised
 
     monkeypatch.setattr(cases, "_place", place)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    spec = _one_spec(tmp_path)
     result = cases._run_task(spec)
     assert (result["row"]["status"], result["fault"], result["row"]["error"], result["attempt"]) == (
         status, fault, error.format(final=tmp_path / "net_buoyancy-1000"), 1)
@@ -982,7 +970,7 @@ def test_a_case_whose_folder_cannot_even_be_read_is_an_error_of_the_case(tmp_pat
         raise OSError(1, "Operation not permitted")
 
     monkeypatch.setattr(cases, "_standing_record", unreadable)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    spec = _one_spec(tmp_path)
     result = cases._run_task(spec)
     assert (result["row"]["status"], result["row"]["error"], result["fault"]) == (
         "error", "PermissionError: [Errno 1] Operation not permitted", False)
@@ -1007,14 +995,14 @@ def test_a_run_whose_results_cannot_be_written_is_the_sweeps_fault_or_the_cases(
 
     from umpcosim import runner
     monkeypatch.setattr(runner, "run_case", fails)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    spec = _one_spec(tmp_path)
     result = cases._run_task(spec)
     assert (result["row"]["status"], result["fault"], result["row"]["error"]) == (status, fault, error)
 
 
 def test_a_case_another_run_finished_meanwhile_takes_that_runs_row(tmp_path, monkeypatch):
     fake = _Cases(monkeypatch)
-    spec = sweep.make_specs([("platform.net_buoyancy", ["1000"])], tmp_path, sweep_id="s1")[0]
+    spec = _one_spec(tmp_path)
     theirs = dict(cases._row(spec, "ok"), wall_time_s=9.0)
     monkeypatch.setattr(cases, "_place", lambda spec, tmp, final: {"row": theirs, "sweep_id": "s0"})
     result = cases._run_task(spec)
@@ -1041,7 +1029,6 @@ def test_a_sweep_record_that_a_full_disk_stops_names_sweep_json(tmp_path, monkey
 
 
 def test_a_number_that_is_not_finite_is_an_empty_cell_of_sweep_csv(tmp_path):
-    import math
     grid = [("platform.net_buoyancy", ["1000"])]
     row = dict(cases._row({"name": "c1", "values": {"platform.net_buoyancy": "1000"}}, "ok"),
                wall_time_s=math.inf, run_wall_time_s=1.5)

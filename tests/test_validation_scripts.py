@@ -9,8 +9,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "validation" / f"{name}.py")
+def _load(name, folder="validation"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / folder / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -66,9 +66,7 @@ def test_the_benchmarks_still_run(script, args, words, tmp_path):
 def test_every_mutation_still_applies():
     """benchmarks/mutation.py's bugs are exact text replacements: each text must still be in its
     file exactly once, or the mutation run skips it and its score says less than it seems."""
-    spec = importlib.util.spec_from_file_location("mutation", ROOT / "benchmarks" / "mutation.py")
-    mutation = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mutation)
+    mutation = _load("mutation", "benchmarks")
     for rel, old, new, what in mutation.MUTATIONS:
         assert (ROOT / rel).read_text().count(old) == 1, f"{rel}: {what}"
         assert old != new
@@ -76,9 +74,7 @@ def test_every_mutation_still_applies():
 
 def test_the_mutation_run_takes_every_test_file_once_the_cheapest_tiers_first():
     import conftest
-    spec = importlib.util.spec_from_file_location("mutation", ROOT / "benchmarks" / "mutation.py")
-    mutation = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mutation)
+    mutation = _load("mutation", "benchmarks")
     order = mutation.tier_order(ROOT, ["tests/test_system.py"])
     assert sorted(order) == sorted(f"tests/{f.name}" for f in (ROOT / "tests").glob("test_*.py"))
     assert order[0] == "tests/test_system.py"
