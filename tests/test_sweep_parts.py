@@ -961,6 +961,58 @@ def test_a_case_whose_folder_cannot_be_put_in_place(tmp_path, monkeypatch, raise
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_case_json_records_the_run_its_settings_and_where_it_ran(tmp_path, monkeypatch):
+    """case.json (indented): the row and its status, the sweep's settings, no error, this
+    sweep's id, the attempt, when it finished, and the host, process and FMU extractions of the
+    worker; the row's wall time lies within the task's."""
+    import socket
+    import time
+
+    from umpcosim import fmu
+    _Cases(monkeypatch)
+    spec = _one_spec(tmp_path)
+    before = time.time()
+    wall = time.perf_counter()
+    result = cases._run_task(spec)
+    wall, after = time.perf_counter() - wall, time.time()
+    text = (Path(spec["out"]) / "case.json").read_text()
+    record = json.loads(text)
+    assert text.startswith('{\n  "status": "ok",\n  "settings": {\n    "')
+    assert sorted(record) == ["attempt", "error", "finished", "fmu_extractions_in_process", "host", "row",
+                              "settings", "status", "sweep_id", "worker_pid"]
+    assert (record["status"], record["error"], record["sweep_id"], record["attempt"]) == ("ok", "", "s1", 1)
+    assert record["settings"] == cases._settings(spec)
+    assert json.dumps(record["row"]) == json.dumps(result["row"])          # NaN for the metrics a fake run lacks
+    assert (record["host"], record["worker_pid"]) == (socket.gethostname(), os.getpid())
+    assert record["fmu_extractions_in_process"] == len(fmu._EXTRACTED)
+    assert before <= record["finished"] <= after and 0 < record["row"]["wall_time_s"] <= wall
+
+
+@pytest.mark.parametrize("raised, error, traceback", [
+    (OSError(13, "Permission denied"), "PermissionError: [Errno 13] Permission denied", False),
+    (ValueError("odd"), "ValueError: odd", True)])
+def test_a_case_that_raises_is_recorded_as_its_error(tmp_path, monkeypatch, raised, error, traceback):
+    """A case whose run raises an OSError that is no write error, or anything unexpected: its row
+    and case.json hold the error by its type and text; the unexpected one's traceback is kept in
+    error.txt."""
+    from umpcosim import runner
+    _Cases(monkeypatch)
+
+    def fails(**given):
+        raise raised
+
+    monkeypatch.setattr(runner, "run_case", fails)
+    spec = _one_spec(tmp_path)
+    row = cases._run_task(spec)["row"]
+    folder = Path(spec["out"])
+    record = json.loads((folder / "case.json").read_text())
+    assert (row["status"], row["error"], record["status"], record["error"]) == ("error", error, "error", error)
+    assert sorted(p.name for p in folder.iterdir()) == ["case.json"] + ["error.txt"] * traceback
+    if traceback:
+        text = (folder / "error.txt").read_text()
+        assert text.startswith("Traceback (most recent call last):") and text.endswith("ValueError: odd\n")
+
+
 def test_a_case_whose_folder_cannot_even_be_read_is_an_error_of_the_case(tmp_path, monkeypatch):
     """An OSError before the case's temporary folder exists (its case.json unreadable) is the
     case's error, not a crash of the task."""
@@ -1013,6 +1065,120 @@ def test_a_case_another_run_finished_meanwhile_takes_that_runs_row(tmp_path, mon
     assert result["attempt"] == 0 and result["row"] == theirs and len(fake.calls) == 1
 
 
+def _folder(path, text):
+    path.mkdir()
+    (path / "results.csv").write_text(text)
+    return path
+
+
+def _contents(out):
+    return {p.name: (p / "results.csv").read_text() if (p / "results.csv").exists() else None
+            for p in out.iterdir()}
+
+
+def test_a_finished_case_folder_replaces_the_earlier_one_whole(tmp_path):
+    """_place: the earlier folder is moved aside, the new one renamed into place, the old one
+    removed; nothing else is left in the sweep's folder."""
+    spec = _one_spec(tmp_path)
+    final = Path(spec["out"])
+    tmp = _folder(tmp_path / ".tmp-x", "new")
+    assert cases._place(spec, tmp, final) is None
+    assert _contents(tmp_path) == {final.name: "new"}
+    _folder(tmp, "newer")
+    assert cases._place(spec, tmp, final) is None
+    assert _contents(tmp_path) == {final.name: "newer"}
+
+
+def test_a_case_folder_that_cannot_be_put_in_place_leaves_the_earlier_one_there(tmp_path, monkeypatch):
+    """The rename into place refused (not by another run's folder): the earlier folder is moved
+    back, and the error raised."""
+    import errno
+    spec = _one_spec(tmp_path)
+    final = _folder(Path(spec["out"]), "old")
+    tmp = _folder(tmp_path / ".tmp-x", "new")
+    rename = os.rename
+
+    def refused(src, dst):
+        if Path(src) == tmp:
+            raise OSError(errno.EACCES, "Permission denied", str(dst))
+        rename(src, dst)
+
+    monkeypatch.setattr(cases.os, "rename", refused)
+    with pytest.raises(PermissionError) as raised:
+        cases._place(spec, tmp, final)
+    assert raised.value.filename == str(final)
+    assert _contents(tmp_path) == {final.name: "old", tmp.name: "new"}
+
+
+def test_a_case_folder_whose_earlier_one_cannot_be_moved_back_raises_the_first_error(tmp_path, monkeypatch):
+    """The rename into place refused, and the earlier folder's rename back too: the first error
+    is raised (the one that says why the case's folder is not in place)."""
+    import errno
+    spec = _one_spec(tmp_path)
+    final = _folder(Path(spec["out"]), "old")
+    tmp = _folder(tmp_path / ".tmp-x", "new")
+    rename = os.rename
+
+    def refused(src, dst):
+        if Path(src) == tmp or Path(dst) == final:
+            raise OSError(errno.EACCES if Path(src) == tmp else errno.EIO, "refused", str(src))
+        rename(src, dst)
+
+    monkeypatch.setattr(cases.os, "rename", refused)
+    with pytest.raises(PermissionError) as raised:
+        cases._place(spec, tmp, final)
+    assert raised.value.filename == str(tmp)
+    left = _contents(tmp_path)
+    assert left.pop(tmp.name) == "new" and list(left.values()) == ["old"]
+    assert next(iter(left)).startswith(f".old-{final.name}~{os.getpid()}~")
+
+
+def test_a_case_folder_that_other_runs_keep_replacing_is_tried_three_times(tmp_path, monkeypatch):
+    """Each rename into place finds another run's folder there (EEXIST): three tries, then an
+    OSError that says so; the folder standing there stays."""
+    import errno
+    spec = _one_spec(tmp_path)
+    final = _folder(Path(spec["out"]), "theirs")
+    tmp = _folder(tmp_path / ".tmp-x", "new")
+    rename, tries = os.rename, []
+
+    def raced(src, dst):
+        if Path(src) == tmp:
+            tries.append(dst)
+            raise OSError(errno.EEXIST, "File exists", str(dst))
+        rename(src, dst)
+
+    monkeypatch.setattr(cases.os, "rename", raced)
+    with pytest.raises(OSError) as raised:
+        cases._place(spec, tmp, final)
+    assert raised.value.errno == errno.EEXIST and str(raised.value) == (
+        f"[Errno 17] {final} keeps being replaced by other runs of this case")
+    assert len(tries) == 3 and _contents(tmp_path) == {final.name: "theirs", tmp.name: "new"}
+
+
+def test_a_case_folder_finished_meanwhile_by_another_run_of_the_sweep_stands(tmp_path, monkeypatch):
+    """Another run of this case (Dask ran the task twice) puts its finished folder in place
+    between two tries: its record is returned, its folder kept, tmp left for the caller."""
+    import errno
+    spec = _one_spec(tmp_path)
+    final = Path(spec["out"])
+    tmp = _folder(tmp_path / ".tmp-x", "new")
+    theirs = {"status": "ok", "settings": cases._settings(spec), "sweep_id": spec["sweep_id"],
+              "row": {"case": spec["name"], "status": "ok"}}
+    rename = os.rename
+
+    def raced(src, dst):
+        if Path(src) == tmp:
+            _folder(final, "theirs")
+            (final / "case.json").write_text(json.dumps(theirs))
+            raise OSError(errno.ENOTEMPTY, "Directory not empty", str(dst))
+        rename(src, dst)
+
+    monkeypatch.setattr(cases.os, "rename", raced)
+    assert cases._place(spec, tmp, final) == theirs
+    assert _contents(tmp_path) == {final.name: "theirs", tmp.name: "new"}
+
+
 def test_a_sweep_record_that_a_full_disk_stops_names_sweep_json(tmp_path, monkeypatch):
     import errno
 
@@ -1036,3 +1202,213 @@ def test_a_number_that_is_not_finite_is_an_empty_cell_of_sweep_csv(tmp_path):
     header, cells = [line.split(",") for line in (tmp_path / "sweep.csv").read_text().splitlines()]
     values = dict(zip(header, cells))
     assert values["wall_time_s"] == "" and values["final.platform.x"] == "" and values["run_wall_time_s"] == "1.5"
+
+
+# -- the grid: its items, the case names and the checks before anything runs --------------------
+def test_a_grid_item_is_split_at_its_first_equals_sign_and_its_commas():
+    from umpcosim.sweeps.grid import parse_grid
+    assert parse_grid([" platform.net_buoyancy = 1000 , 1200", "current_speed=0.3", "x.y=1=2"]) == [
+        ("platform.net_buoyancy", ["1000", "1200"]), ("current_speed", ["0.3"]), ("x.y", ["1=2"])]
+
+
+@pytest.mark.parametrize("items, message", [
+    (["platform.net_buoyancy"], "--grid 'platform.net_buoyancy': expected instance.variable=v1,v2,..."),
+    (["=1000,1200"], "--grid '=1000,1200': expected instance.variable=v1,v2,..."),
+    (["platform.net_buoyancy= "], "--grid 'platform.net_buoyancy= ': expected instance.variable=v1,v2,..."),
+    (["platform.net_buoyancy=1000,,1200"], "--grid 'platform.net_buoyancy=1000,,1200': expected instance.variable=v1,v2,..."),
+    (["a.b=1", "a.b=2"], "--grid 'a.b=2': a.b is already swept"),
+    (["a.b=1,2,1"], "--grid 'a.b=1,2,1': a value is repeated"),
+    ([], "a sweep needs at least one --grid instance.variable=v1,v2,..."),
+    (None, "a sweep needs at least one --grid instance.variable=v1,v2,...")])
+def test_a_grid_item_that_is_not_name_equals_values_is_refused_by_its_text(items, message):
+    from umpcosim.errors import SimulationError
+    from umpcosim.sweeps.grid import parse_grid
+    with pytest.raises(SimulationError) as refused:
+        parse_grid(items)
+    assert str(refused.value) == message
+
+
+def test_a_case_folder_name_is_its_values_by_their_short_names():
+    """The part after the first dot names a parameter (bare names stay bare), unless two would be
+    the same; then the whole names. Letters of both cases, digits and ._+- are kept."""
+    from umpcosim.sweeps.grid import case_name
+    assert case_name({"platform.net_buoyancy": "1200", "current_speed": "0.386", "rotor.blade.pitch": "A+3e-1"}) == (
+        "net_buoyancy-1200__current_speed-0.386__blade.pitch-A+3e-1")
+    assert case_name({"cable.nominal_diameter": "0.1", "cable2.nominal_diameter": "0.2"}) == (
+        "cable.nominal_diameter-0.1__cable2.nominal_diameter-0.2")
+
+
+def test_a_case_folder_name_with_other_characters_or_too_long_ends_in_a_hash_of_its_values():
+    """Any other character becomes _, and then (or beyond 120 characters) the first 100 are kept
+    and the first 8 hex digits of the SHA-1 of the values as sorted JSON appended."""
+    import hashlib
+    from umpcosim.sweeps.grid import case_name
+
+    def digest(values):
+        return hashlib.sha1(json.dumps(dict(sorted(values.items()))).encode()).hexdigest()[:8]
+
+    odd = {"rotor.table_file": "/data/cfd run.csv", "a.b": "1"}
+    assert case_name(odd) == f"table_file-_data_cfd_run.csv__b-1_{digest(odd)}"
+    at_limit = {"a.b": "x" * 118}                                       # "b-" and 118: 120 characters
+    assert case_name(at_limit) == "b-" + "x" * 118
+    beyond = {"a.b": "x" * 119}
+    assert case_name(beyond) == "b-" + "x" * 98 + f"_{digest(beyond)}"
+
+
+def _refusal(**given):
+    from umpcosim.errors import SimulationError
+    from umpcosim.sweeps.grid import parse_grid, validate
+    grid = parse_grid(given.pop("grid", ["platform.net_buoyancy=1000,1200"]))
+    try:
+        validate(grid, **given)
+    except SimulationError as e:
+        return str(e)
+    return None
+
+
+@pytest.mark.parametrize("given, message", [
+    ({}, None),
+    ({"grid": ["platform.net_buoyancy=1000,1e3"]},
+     "--grid platform.net_buoyancy=1000,1e3: 1000 and 1e3 are the same value; give each value once"),
+    ({"sets": ["platform.net_buoyancy=900"]}, "--set platform.net_buoyancy=900 and --grid "
+     "platform.net_buoyancy=1000,1200 both set platform.net_buoyancy: set it in one of them only"),
+    ({"sets": [" net_buoyancy = 900 "]}, "--set net_buoyancy = 900 and --grid "
+     "platform.net_buoyancy=1000,1200 both set platform.net_buoyancy: set it in one of them only"),
+    ({"grid": ["current_speed=0.3,0.4", "rotor.current_speed=0.5,0.6"]}, "--grid current_speed=0.3,0.4 and --grid "
+     "rotor.current_speed=0.5,0.6 both set rotor.current_speed: set it in one of them only"),
+    ({"sets": ["platform.net_buoyancy=abc"]}, "--set platform.net_buoyancy: 'abc' is not a number"),
+    ({"sets": ["cable.line_type=chain", "cable.diameter=0.1"]}, "cable.diameter = 0.1 m contradicts line_type = "
+     "'chain', which sets it (0.0144 m at nominal_diameter = 0.008 m): leave diameter at its default 0.008 m or "
+     "use line_type = 'paper'"),
+    ({"sets": ["platform.net_buoyancy=9=9"]}, "--set platform.net_buoyancy: '9=9' is not a number (write the number alone, in N: 9, "
+     "not '=9')"),
+    ({"grid": ["platform.net_buoyancy=1000,abc"]}, "--grid platform.net_buoyancy: 'abc' is not a number"),
+    ({"stop_time": -1.0}, "--stop-time -1.0 must be a finite time after the start time 0 s"),
+    ({"step": 0.0}, "--step 0.0 must be a positive, finite number of seconds"),
+    ({"output_interval": 0.01}, "--output-interval 0.01 s is not a whole number of steps of 0.05 s (the nearest are 0.05 s)"),
+    ({"step": 0.1, "output_interval": 0.05}, "--output-interval 0.05 s is not a whole number of steps of 0.1 s (the nearest are 0.1 s)"),
+    ({"stop_time": 10.0, "settle": 20.0}, "--settle 20: the settle time must be >= 0 and below the run's length (10 s)"),
+    ({"stop_time": 10.0, "settle": 5.0, "start": "equilibrium"}, None),
+    ({"start": "equilibrium", "sets": ["platform.initial.x=1"]},
+     "--set platform.initial.x: --start equilibrium sets the platform's initial pose itself"),
+    ({"start": "equilibrium", "grid": ["platform.initial.x=1"]},
+     "--grid platform.initial.x: --start equilibrium sets the platform's initial pose itself"),
+    ({"start": "equilibrium", "rotor": "turbine"}, "--start equilibrium needs the paper's rotor (Rotor.fmu); this "
+     "system's rotor is Turbine.fmu (use --start paper)"),
+    ({"grid": ["cable2.nominal_diameter=0.1,0.2"], "mooring": "spread"}, None),
+    ({"grid": ["cable2.nominal_diameter=0.1,0.2"], "rotor": "turbine", "mooring": "spread"}, None),
+    ({"grid": ["cable2.nominal_diameter=0.1,0.2"]}, "--grid: unknown parameter 'cable2.nominal_diameter'; did you "
+     "mean cable.nominal_diameter or cable.diameter or cable.internal_damping?"),
+    ({"start": "nope"}, "unknown start 'nope'")])
+def test_a_sweep_is_checked_whole_before_it_runs(given, message):
+    """grid.validate refuses what a run of any of its cases would, in the words of the option that
+    gave it; the defaults (the paper's start, the single line) pass."""
+    assert _refusal(**given) == message
+
+
+def _ssd_stop_time():
+    """The system's default stop time, read from its SSD with ElementTree."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(Path(__file__).parents[1] / "ssp" / "SystemStructure.ssd").getroot()
+    return float(next(e for e in root.iter() if e.tag.endswith("DefaultExperiment")).get("stopTime"))
+
+
+@pytest.mark.parametrize("stops, text", [
+    ([100.0], "last 100 s"), ([100.0 - 1e-9], "last 100 s"), ([100.0 - 0.5e-9, 600.0], "last 100 s"),
+    ([100.5], "last 100 s"), ([99.5], "whole run"), ([50.0, 100.0 - 2e-9], "whole run"),
+    ([50.0, 100.0 - 1e-9], "last 100 s or whole run"), ([50.0, 100.0], "last 100 s or whole run"),
+    ([50.0, 99.5], "whole run"), ([50.0, 100.5], "last 100 s or whole run"),
+    ([None], "last 100 s"), ([None, 50.0], "last 100 s or whole run")])
+def test_the_window_of_a_sweeps_means_is_named_as_each_run_names_its_own(stops, text):
+    """The summary window of each case: the last 100 s of a run of 100 s or more (1e-9 s short
+    still counts), else the whole run; None is the system's default stop time (600 s)."""
+    from umpcosim.sweeps import plots
+    assert _ssd_stop_time() == 600.0
+    assert plots._window_text([{"stop_time": s} for s in stops]) == text
+
+
+def test_a_case_row_holds_its_runs_numbers_under_the_tables_columns():
+    """_row of a finished run: its values, final/mean/amplitude of each summary column, the design
+    block's entries (the window's ends, fatigue's by their dotted keys, None as NaN), only the
+    whole-run block's nine, and the run's own wall time; without a summary every number is NaN."""
+    spec = _one_spec(Path("out"), value="1.2e3")
+    columns = ["platform.x", "platform.y", "platform.z", "platform.roll", "platform.yaw", "platform.pitch",
+               "cable.top_tension"]
+    summary = {"final": dict.fromkeys(columns, 1.0), "mean_last_100s": dict.fromkeys(columns, 2.0),
+               "amplitude_last_100s": dict.fromkeys(columns, 3.0), "wall_time_s": 4.5,
+               "design": {"window_s": [500.0, 600.0], "top_tension_max_N": 7.0, "snap_events": None,
+                          "fatigue": {"del_m3_N": 8.0}},
+               "design_whole_run": {"top_tension_max_N": 9.0, "window_s": [0.0, 600.0], "power_mean_W": 5.0}}
+    row = cases._row(spec, "ok", summary, "", 6.5)
+    whole = ["top_tension_max_N", "top_tension_min_N", "snap_events", "snap_load_max_N", "safety_factor",
+             "uls_cc1_utilisation", "uls_cc2_utilisation", "pitch_max_deg", "roll_max_deg"]
+    assert sorted(k for k in row if k.startswith("design_whole_run.")) == sorted(f"design_whole_run.{k}" for k in whole)
+    assert row["design_whole_run.top_tension_max_N"] == 9.0 and math.isnan(row["design_whole_run.roll_max_deg"])
+    assert (row["design.window_start_s"], row["design.window_end_s"], row["design.top_tension_max_N"],
+            row["design.fatigue.del_m3_N"]) == (500.0, 600.0, 7.0, 8.0)
+    assert math.isnan(row["design.snap_events"]) and math.isnan(row["design.fatigue.damage_per_year"])
+    assert (row["final.platform.x"], row["mean.cable.top_tension"], row["amplitude.platform.pitch"]) == (1.0, 2.0, 3.0)
+    assert (row["case"], row["status"], row["platform.net_buoyancy"], row["wall_time_s"], row["run_wall_time_s"],
+            row["reused"], row["error"], row["folder"]) == (
+        "net_buoyancy-1.2e3", "ok", 1200.0, 6.5, 4.5, False, "", "net_buoyancy-1.2e3")
+    bare = cases._row(spec, "error", error="odd")
+    assert math.isnan(bare["run_wall_time_s"]) and math.isnan(bare["wall_time_s"]) and bare["error"] == "odd"
+    assert sorted(bare) == sorted(row)
+
+
+@pytest.mark.parametrize("text", ['[1, 2]', '{"status": "ok"}', '{"row": [1]}', '{"row": "x"}', "not json"])
+def test_a_case_json_that_is_not_a_record_with_a_row_is_no_record(tmp_path, text):
+    (tmp_path / "case.json").write_text(text)
+    assert cases._read_record(tmp_path) is None
+    (tmp_path / "case.json").write_text('{"row": {}}')
+    assert cases._read_record(tmp_path) == {"row": {}}
+
+
+def test_the_settings_a_record_is_compared_by_take_the_old_defaults_for_what_a_spec_lacks():
+    """A spec (or record) from before --rotor, --start, --settle and --mooring: paper, paper,
+    no settle time, the single line; the other settings are the spec's own."""
+    spec = {"case": "c", "sets": ["a.b=1"], "values": {"a.b": "1"}, "stop_time": 5.0, "step": 0.05,
+            "algorithm": "jacobi", "output_interval": 0.5}
+    assert cases._settings(spec) == dict(spec, rotor="paper", start="paper", settle=None, mooring="single")
+    assert cases._settings(dict(spec, rotor="turbine", extra=1))["rotor"] == "turbine"
+
+
+@pytest.mark.parametrize("spec_extra, finished, stands", [
+    ({}, None, False), ({}, 5.0, False),                       # no resume, no start time: never over
+    ({"started": 5.0}, None, False), ({"started": 0.5}, None, False), ({"started": 5.0}, 5.0, False),
+    ({"started": 5.0}, 5.5, True), ({"resume": True}, None, True), ({"resume": False, "started": 9.0}, 5.0, False)])
+def test_a_finished_record_of_another_sweep_stands_when_resuming_or_when_written_after_this_one_began(
+        tmp_path, spec_extra, finished, stands):
+    """A successful case.json of another sweep with its results: it stands (the case is not run)
+    only on --resume or if it finished after this sweep started; a record without a finishing
+    time finished at 0."""
+    spec = _one_spec(tmp_path, sweep_id="s1")
+    for key in ("started", "resume"):
+        del spec[key]
+    spec.update(spec_extra)
+    folder = Path(spec["out"])
+    folder.mkdir()
+    record = {"status": "ok", "settings": cases._settings(spec), "sweep_id": "s0", "row": {"case": spec["name"]}}
+    if finished is not None:
+        record["finished"] = finished
+    (folder / "case.json").write_text(json.dumps(record))
+    for name in ("summary.json", "results.csv"):
+        (folder / name).write_text("x")
+    assert (cases._standing_record(spec) == record) is stands
+
+
+def test_a_case_whose_traceback_cannot_be_kept_is_still_recorded(tmp_path, monkeypatch):
+    """error.txt cannot be written (a folder stands there): the case's error is recorded all the
+    same, in its row and its case.json."""
+    from umpcosim import runner
+    _Cases(monkeypatch)
+
+    def fails(**given):
+        (given["out"] / "error.txt").mkdir()
+        raise ValueError("odd")
+
+    monkeypatch.setattr(runner, "run_case", fails)
+    spec = _one_spec(tmp_path)
+    row = cases._run_task(spec)["row"]
+    assert (row["status"], row["error"]) == ("error", "ValueError: odd")
+    assert json.loads((Path(spec["out"]) / "case.json").read_text())["error"] == "ValueError: odd"
