@@ -1412,3 +1412,44 @@ def test_a_case_whose_traceback_cannot_be_kept_is_still_recorded(tmp_path, monke
     row = cases._run_task(spec)["row"]
     assert (row["status"], row["error"]) == ("error", "ValueError: odd")
     assert json.loads((Path(spec["out"]) / "case.json").read_text())["error"] == "ValueError: odd"
+
+
+@pytest.mark.parametrize("text, value", [
+    ("true", True), (" TRUE ", True), ("False", False), ("3", 3), (" 3 ", 3), ("3.5", 3.5), ("1e3", 1000.0),
+    ("nan", None), ("abc", "abc"), ("", ""), ("truely", "truely")])
+def test_a_table_cell_is_read_as_a_bool_an_int_a_float_or_its_text(text, value):
+    from umpcosim.parameters import parse_value
+    got = parse_value(text)
+    if value is None:
+        assert isinstance(got, float) and math.isnan(got)
+    else:
+        assert got == value and type(got) is type(value)
+
+
+@pytest.mark.parametrize("named", [True, False])
+def test_a_sweep_whose_plots_cannot_be_written_stops_with_its_table_written(tmp_path, monkeypatch, named):
+    """The comparison plots are drawn from the table, the grid and every case's spec, here (no
+    cluster); a full disk there stops the sweep (SweepStopped) with the table it wrote, naming the
+    file (or, if the error names none, the sweep's folder)."""
+    import errno
+
+    from umpcosim.sweeps.grid import parse_grid
+    from umpcosim.sweeps.signals import SweepStopped
+    _Cases(monkeypatch)
+    drawn = []
+
+    def draw(rows, grid, specs, out, dask_client=None):
+        drawn.append((rows, grid, [s["name"] for s in specs], out, dask_client))
+        raise OSError(errno.ENOSPC, "No space left on device", *[str(out / "trajectories.png")] * named)
+
+    monkeypatch.setattr(sweep, "_draw", draw)
+    grid = parse_grid(["platform.net_buoyancy=1000,1200"])
+    out = tmp_path / "s"
+    with pytest.raises(SweepStopped) as stopped:
+        sweep.run_sweep(grid, out, stop_time=5.0, workers=0, progress=False)
+    assert str(stopped.value) == (f"cannot write {out / 'trajectories.png' if named else out}: No space left on device; 2 of 2 cases "
+                                  f"finished (table in {out / 'sweep.csv'}); re-run the same command to draw the plots")
+    [(rows, drawn_grid, names, drawn_out, client)] = drawn
+    assert (drawn_grid, names, drawn_out, client) == (grid, ["net_buoyancy-1000", "net_buoyancy-1200"], out, None)
+    assert [r["case"] for r in stopped.value.rows] == names and stopped.value.rows == rows
+    assert [r["case"] for r in table.read_table(out / "sweep.csv")] == names
