@@ -1224,6 +1224,65 @@ def test_the_python_functions_defaults_are_the_commands(module, function, argv, 
         assert signature[name].default == want, (function, name, signature[name].default, want)
 
 
+def test_the_reference_function_by_its_defaults_runs_as_the_command_does(tmp_path, monkeypatch):
+    """runner.run_reference given a case, a stop time and a layout only: into
+    runs/CASE-LAYOUT_reference under the current folder, locked as a reference's; Radau at rtol
+    1e-8 and atol 1e-9 into its results.csv, with the design window (the paper rotor's ripple at
+    f_p U/U0); the plots drawn and the system's units; then refused there without overwrite."""
+    from umpcosim import folders, reference, runner
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "runs" / "paper_n1000_u0514-bridle_reference"
+    real, calls = reference.integrate, []
+
+    def integrate(coupled, grid, **given):
+        calls.append(dict(given, lock=(out / folders.LOCK_FILE).read_text()))
+        return real(coupled, grid, **given)
+
+    monkeypatch.setattr(reference, "integrate", integrate)
+    summary = runner.run_reference("paper_n1000_u0514", stop_time=1.0, progress=False, mooring="bridle")
+    [given] = calls
+    assert (given["rtol"], given["atol"], given["progress"], given["lock"]) == (1e-8, 1e-9, False,
+                                                                               f"pid {os.getpid()}, reference\n")
+    assert Path(given["results_csv"]).resolve() == out / "results.csv" and given["monitor"] is not None
+    assert summary["algorithm"] == "reference (Radau, rtol 1e-08)"
+    assert (summary["units"]["platform.x"], summary["units"]["cable2.top_tension"]) == ("m", "N")
+    assert (out / "trajectory.png").is_file() and (out / "cable_shape.png").is_file()
+    rotor = runner.parameter_values(*runner.plan("paper_n1000_u0514")[:2])["rotor"]
+    assert summary["design"]["ripple_frequency_Hz"] == pytest.approx(
+        rotor["ripple_frequency"] * rotor["current_speed"] / rotor["reference_speed"], rel=1e-12)
+    with pytest.raises(SimulationError) as refused:
+        runner.run_reference("paper_n1000_u0514", stop_time=1.0, progress=False, mooring="bridle")
+    assert "--overwrite" in str(refused.value) and len(calls) == 1
+
+
+def test_the_reference_function_checks_the_disk_and_announces_a_large_run(tmp_path, monkeypatch):
+    """By default the space check refuses a reference the disk cannot hold, before anything is
+    written; a large one (its estimate) is announced to notify when there is one, in the
+    estimate's words for its folder, and runs without one all the same."""
+    import shutil
+    from collections import namedtuple
+
+    from umpcosim import reference, runner
+    from umpcosim.estimate import Estimate
+    usage = namedtuple("usage", "total used free")
+    disk_usage = shutil.disk_usage
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**6, 10**6 - 5000, 5000))   # 5 kB free
+    with pytest.raises(SimulationError) as refused:
+        runner.run_reference("paper_n1000_u0514", stop_time=1.0, progress=False, out=tmp_path / "small")
+    assert "more than the 5 kB free there" in str(refused.value) and not (tmp_path / "small").exists()
+    monkeypatch.setattr(shutil, "disk_usage", disk_usage)
+    big = Estimate(rows=10, columns=3, bytes=2e9, seconds=1.0)
+    monkeypatch.setattr(reference, "reference_estimate", lambda coupled, grid: big)
+    said = []
+    runner.run_reference("paper_n1000_u0514", stop_time=0.5, progress=False, plots=False, out=tmp_path / "n",
+                         space_check=False, notify=said.append)
+    assert said == [f"this run writes about 2 GB to {tmp_path / 'n' / 'results.csv'} (10 rows of 3 values) and "
+                    "takes about 1 s (--output-interval writes fewer rows)"]
+    summary = runner.run_reference("paper_n1000_u0514", stop_time=0.5, progress=False, plots=False,
+                                   out=tmp_path / "quiet", space_check=False)
+    assert summary["status"] == "ok"
+
+
 def test_the_reference_function_refuses_a_tolerance_outside_0_1_and_runs_the_layout_asked(tmp_path):
     """runner.run_reference (the Python API; the command line's --rtol is checked as it is read)
     refuses rtol 0, 1, NaN or a text in one line; with a mooring it integrates that layout's lines."""

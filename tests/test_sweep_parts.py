@@ -1293,6 +1293,10 @@ def _refusal(**given):
      "--set platform.initial.x: --start equilibrium sets the platform's initial pose itself"),
     ({"start": "equilibrium", "grid": ["platform.initial.x=1"]},
      "--grid platform.initial.x: --start equilibrium sets the platform's initial pose itself"),
+    ({"start": "equilibrium", "sets": ["cable.static_start=true"]},
+     "--set cable.static_start: --start equilibrium sets every line's static_start=true itself"),
+    ({"start": "equilibrium", "grid": ["cable.static_start=true,false"]},
+     "--grid cable.static_start: --start equilibrium sets every line's static_start=true itself"),
     ({"start": "equilibrium", "rotor": "turbine"}, "--start equilibrium needs the paper's rotor (Rotor.fmu); this "
      "system's rotor is Turbine.fmu (use --start paper)"),
     ({"grid": ["cable2.nominal_diameter=0.1,0.2"], "mooring": "spread"}, None),
