@@ -420,3 +420,33 @@ def test_a_folder_with_another_runs_files_is_refused_or_cleared(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "results.csv", "summary.json"]
     runner._check_and_clear(tmp_path, True, "--out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def _step_warning(monkeypatch, h, period, mooring="single"):
+    """runner.step_warning with umpcosim.modes.analyse stood in for: its fastest platform mode has
+    the period given; returns (the warning, the lines analyse was given or None if not called)."""
+    from umpcosim import modes
+    given = []
+
+    def analyse(params, lines=(("cable", 1),)):
+        given.append(lines)
+        return {"platform_modes": [{"natural_period_s": 3 * period, "label": "surge"},
+                                   {"natural_period_s": period, "label": "heave"},
+                                   {"natural_period_s": None, "label": "yaw"}]}
+
+    monkeypatch.setattr(modes, "analyse", analyse)
+    system, params, _grid = runner.plan(system_path=runner.system_folder(mooring=mooring))
+    return runner.step_warning(system, params, h), (given[0] if given else None)
+
+
+def test_a_step_is_warned_of_above_a_tenth_of_the_fastest_platform_mode(monkeypatch):
+    """Steps up to 0.2 s are not checked; above, a step longer than a tenth of the shortest
+    natural period (a tenth itself is not) is warned of, naming the mode; the layout's lines
+    are analysed."""
+    assert _step_warning(monkeypatch, 0.2, 1.0) == (None, None)
+    assert _step_warning(monkeypatch, 0.5, 5.0) == (None, (("cable", 1),))
+    warning, lines = _step_warning(monkeypatch, 0.5, 4.0, mooring="bridle")
+    assert lines == (("cable", 1), ("cable2", 2))                # each line and its attachment group
+    assert warning == ("warning: --step 0.5 s is more than a tenth of the shortest natural period of the platform's "
+                       "modes, 4 s (heave, as umpcosim modes gives it): the loads held over a step follow that mode "
+                       "poorly or not at all; use --step 0.4 or less")
