@@ -450,3 +450,25 @@ def test_a_step_is_warned_of_above_a_tenth_of_the_fastest_platform_mode(monkeypa
     assert warning == ("warning: --step 0.5 s is more than a tenth of the shortest natural period of the platform's "
                        "modes, 4 s (heave, as umpcosim modes gives it): the loads held over a step follow that mode "
                        "poorly or not at all; use --step 0.4 or less")
+
+
+def test_a_parameter_of_an_fmu_that_is_not_ours_is_typed_by_the_ssd_alone():
+    """A component whose FMU the project does not declare (one swapped in by the user) has no
+    declarations: its value is typed by the SSD's connector (Real where it gives no type or has
+    no such connector), a unit named as the SSD's, and no range."""
+    from umpcosim import ssp
+    from umpcosim.errors import SimulationError
+    connectors = {"gain": ("parameter", "Integer", "N"), "ratio": ("parameter", "", ""),
+                  "length": ("parameter", "Real", "m")}
+    system = ssp.System(Path("x"), {"ext": ssp.Component("ext", "resources/Foreign.fmu", connectors)}, [])
+    assert P.declarations(system.components["ext"]) == {}
+    got = [P.check_value(system, "ext", n, v, "--set") for n, v in
+           [("gain", "3"), ("ratio", "0.5"), ("missing", "2.5"), ("length", "-1e9")]]
+    assert got == [3, 0.5, 2.5, -1e9] and type(got[0]) is int and type(got[1]) is float
+    for name, text, said in [
+            ("length", "1.5 m", "'1.5 m' is not a number (write the number alone, in m: 1.5, not 'm')"),
+            ("gain", "3N", "'3N' is not a number (an Integer is expected) (write the number alone, in N: 3, not 'N')"),
+            ("missing", "1.5 m", "'1.5 m' is not a number (write the number alone, without a unit: 1.5, not 'm')")]:
+        with pytest.raises(SimulationError) as refused:
+            P.check_value(system, "ext", name, text, "--grid")
+        assert str(refused.value) == f"--grid ext.{name}: {said}"
