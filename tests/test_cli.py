@@ -1253,6 +1253,18 @@ def test_the_reference_function_by_its_defaults_runs_as_the_command_does(tmp_pat
     with pytest.raises(SimulationError) as refused:
         runner.run_reference("paper_n1000_u0514", stop_time=1.0, progress=False, mooring="bridle")
     assert "--overwrite" in str(refused.value) and len(calls) == 1
+    runner.run_reference("paper_n1000_u0514", stop_time=0.5, progress=False, mooring="bridle", overwrite=True)
+    assert len(calls) == 2 and _times(out)[-1] == pytest.approx(0.5)                        # written again
+
+
+def test_the_reference_from_the_equilibrium_starts_its_window_after_the_ripples_ramp(tmp_path):
+    """--start equilibrium grows the ripple in over rotor.ripple_ramp (60 s): the reference's
+    design window starts after it, capped at half the run (the paper's start: 300 s, capped)."""
+    from umpcosim import runner
+    design = runner.run_reference("paper_n1000_u0514", stop_time=2.0, start="equilibrium", plots=False,
+                                  out=tmp_path / "e", progress=False)["design"]
+    assert design["window_s"] == [1.0, 2.0]
+    assert design["window_rule"] == "the ripple's ramp, min(rotor.ripple_ramp = 60 s, 0.5 x run) = 1 s after t0"
 
 
 def test_the_reference_function_checks_the_disk_and_announces_a_large_run(tmp_path, monkeypatch):
