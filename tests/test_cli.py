@@ -1259,7 +1259,8 @@ def test_the_reference_function_by_its_defaults_runs_as_the_command_does(tmp_pat
 
 def test_the_reference_from_the_equilibrium_starts_its_window_after_the_ripples_ramp(tmp_path):
     """--start equilibrium grows the ripple in over rotor.ripple_ramp (60 s): the reference's
-    design window starts after it, capped at half the run (the paper's start: 300 s, capped)."""
+    design window starts after it, capped at half the run (from the paper's start: 600 s after t0,
+    capped the same way)."""
     from umpcosim import runner
     design = runner.run_reference("paper_n1000_u0514", stop_time=2.0, start="equilibrium", plots=False,
                                   out=tmp_path / "e", progress=False)["design"]

@@ -472,3 +472,43 @@ def test_a_parameter_of_an_fmu_that_is_not_ours_is_typed_by_the_ssd_alone():
         with pytest.raises(SimulationError) as refused:
             P.check_value(system, "ext", name, text, "--grid")
         assert str(refused.value) == f"--grid ext.{name}: {said}"
+
+
+@pytest.mark.parametrize("kind, value, typed", [
+    ("Boolean", True, True), ("Boolean", np.bool_(False), False), ("Boolean", 1, True), ("Boolean", " Off ", False),
+    ("Integer", 3.0, 3), ("Integer", np.int64(-2), -2), ("Real", 2, 2.0), ("String", 5, "5")])
+def test_a_python_value_is_typed_as_its_parameter(kind, value, typed):
+    """A value given from Python (a case built in code, a sweep's spec) rather than as text."""
+    got = P.typed_value(kind, value, "w")
+    assert got == typed and type(got) is type(typed)
+
+
+@pytest.mark.parametrize("kind, value, said", [
+    ("Integer", True, "w: True is not a number (an Integer is expected)"),
+    ("Integer", None, "w: None is not a number (an Integer is expected)"),
+    ("Real", None, "w: None is not a number"), ("Real", [1.0], "w: [1.0] is not a number"),
+    ("Integer", 2.5, "w: 2.5 is not a whole number (an Integer is expected)"),
+    ("Integer", math.inf, "w: inf is not a whole number (an Integer is expected)"),
+    ("Boolean", 2, "w: 2 is not a Boolean (true/false, yes/no, on/off or 1/0)")])
+def test_a_python_value_that_is_not_of_its_parameters_type_is_refused(kind, value, said):
+    from umpcosim.errors import SimulationError
+    with pytest.raises(SimulationError) as refused:
+        P.typed_value(kind, value, "w")
+    assert str(refused.value) == said
+
+
+def test_an_unknown_parameter_of_a_named_instance_lists_its_parameters_when_none_is_near():
+    """instance.name with no parameter of that name near: the instance's parameters are listed
+    (sorted; inputs and outputs are not parameters); a near one is suggested instead."""
+    from umpcosim import ssp
+    from umpcosim.errors import SimulationError
+    connectors = {"gain": ("parameter", "Integer", "N"), "length": ("parameter", "Real", "m"),
+                  "force": ("output", "Real", "N")}
+    system = ssp.System(Path("x"), {"ext": ssp.Component("ext", "resources/Foreign.fmu", connectors)}, [])
+    for name, said in [("ext.zzz", "--set: ext has no parameter 'zzz'; its parameters are: gain, length"),
+                       ("ext.force", "--set: ext has no parameter 'force'; its parameters are: gain, length"),
+                       ("ext.lenght", "--set: ext has no parameter 'lenght'; did you mean ext.length?")]:
+        with pytest.raises(SimulationError) as refused:
+            P.distribute(system, {name: "1"}, "--set")
+        assert str(refused.value) == said
+    assert P.distribute(system, {"ext.gain": "2", "length": "0.5"}, "--set") == {"ext": {"gain": 2, "length": 0.5}}
