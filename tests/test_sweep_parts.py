@@ -1457,3 +1457,45 @@ def test_a_sweep_whose_plots_cannot_be_written_stops_with_its_table_written(tmp_
     assert (drawn_grid, names, drawn_out, client) == (grid, ["net_buoyancy-1000", "net_buoyancy-1200"], out, None)
     assert [r["case"] for r in stopped.value.rows] == names and stopped.value.rows == rows
     assert [r["case"] for r in table.read_table(out / "sweep.csv")] == names
+
+
+def test_a_sweep_stopped_by_ctrl_c_between_cases_keeps_what_finished(tmp_path, monkeypatch):
+    """Ctrl-C during the second of three cases (in this process): SweepInterrupted with the table
+    written, the finished case ok and the others unfinished; the interrupted case's temporary
+    folder removed."""
+    from umpcosim import runner
+    from umpcosim.sweeps.grid import parse_grid
+    from umpcosim.sweeps.signals import SweepInterrupted
+    fake = _Cases(monkeypatch)
+
+    def interrupted(**given):
+        fake(**given)
+        if len(fake.calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "run_case", interrupted)
+    out = tmp_path / "s"
+    with pytest.raises(SweepInterrupted) as stopped:
+        sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200,1400"]), out, stop_time=5.0, workers=0,
+                        progress=False, plots=False)
+    assert str(stopped.value) == "interrupted; 1 of 3 cases finished; re-run the same command to resume"
+    rows = [(r["case"], r["status"], r["error"]) for r in stopped.value.rows]
+    assert rows == [("net_buoyancy-1000", "ok", ""), ("net_buoyancy-1200", "unfinished", "interrupted"),
+                    ("net_buoyancy-1400", "unfinished", "interrupted")]
+    assert [(r["case"], r["status"]) for r in table.read_table(out / "sweep.csv")] == [(c, s) for c, s, _ in rows]
+    assert sorted(p.name for p in out.iterdir()) == ["net_buoyancy-1000", "sweep.csv", "sweep.json"]
+
+
+def test_a_sweep_stopped_by_ctrl_c_before_it_holds_its_folder_ran_nothing(tmp_path, monkeypatch):
+    from umpcosim.sweeps.grid import parse_grid
+    from umpcosim.sweeps.signals import SweepInterrupted
+    fake = _Cases(monkeypatch)
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "_lock_folder", interrupted)
+    with pytest.raises(SweepInterrupted) as stopped:
+        sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200"]), tmp_path / "s", stop_time=5.0, workers=0,
+                        progress=False)
+    assert (str(stopped.value), stopped.value.rows, fake.calls) == ("interrupted before any case ran", [], [])
