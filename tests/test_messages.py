@@ -249,6 +249,14 @@ def test_a_catalogue_lines_properties_are_printed_in_its_units():
     assert cli._line_text(None) == [] and cli._line_text(dict(line, nominal_diameter_m=None)) == []
 
 
+def test_a_runs_printed_summary_names_its_catalogue_line(tmp_path):
+    line = {"line_type": "wire", "nominal_diameter_m": 0.03, "mass_per_length_kg_m": 4.2, "wet_weight_N_m": 35.0,
+            "diameter_m": 0.03, "axial_stiffness_N": 5e7, "breaking_load_N": 7e5}
+    printed = cli._fmt_summary(_summary(tmp_path, line=line)).splitlines()
+    assert printed[4:] == ["  line: wire 30 mm (MoorPy's database): 4.2 kg/m, wet 35 N/m, diameter 30 mm, EA 5e+07 N, "
+                           "MBL 7e+05 N", f"  written to {tmp_path}/ ()"]
+
+
 def test_the_most_loaded_line_is_named_with_several_lines():
     s = {"design_lines": {"line1": {}, "line2": {}, "line3": {}}, "design": {"line": "line2"},
          "design_whole_run": {"line": "line1"}}
