@@ -1462,7 +1462,7 @@ def test_a_sweep_whose_plots_cannot_be_written_stops_with_its_table_written(tmp_
 def test_a_sweep_stopped_by_ctrl_c_between_cases_keeps_what_finished(tmp_path, monkeypatch):
     """Ctrl-C during the second of three cases (in this process): SweepInterrupted with the table
     written, the finished case ok and the others unfinished; the interrupted case's temporary
-    folder removed."""
+    folder removed, an earlier sweep's kept (only a finished sweep removes every sweep's)."""
     from umpcosim import runner
     from umpcosim.sweeps.grid import parse_grid
     from umpcosim.sweeps.signals import SweepInterrupted
@@ -1475,6 +1475,8 @@ def test_a_sweep_stopped_by_ctrl_c_between_cases_keeps_what_finished(tmp_path, m
 
     monkeypatch.setattr(runner, "run_case", interrupted)
     out = tmp_path / "s"
+    theirs = out / ".tmp-net_buoyancy-1000~0e0e0e0e~99"                # an earlier sweep's attempt
+    theirs.mkdir(parents=True)
     with pytest.raises(SweepInterrupted) as stopped:
         sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200,1400"]), out, stop_time=5.0, workers=0,
                         progress=False, plots=False)
@@ -1483,7 +1485,7 @@ def test_a_sweep_stopped_by_ctrl_c_between_cases_keeps_what_finished(tmp_path, m
     assert rows == [("net_buoyancy-1000", "ok", ""), ("net_buoyancy-1200", "unfinished", "interrupted"),
                     ("net_buoyancy-1400", "unfinished", "interrupted")]
     assert [(r["case"], r["status"]) for r in table.read_table(out / "sweep.csv")] == [(c, s) for c, s, _ in rows]
-    assert sorted(p.name for p in out.iterdir()) == ["net_buoyancy-1000", "sweep.csv", "sweep.json"]
+    assert sorted(p.name for p in out.iterdir()) == [theirs.name, "net_buoyancy-1000", "sweep.csv", "sweep.json"]
 
 
 def test_a_sweep_stopped_by_ctrl_c_before_it_holds_its_folder_ran_nothing(tmp_path, monkeypatch):
@@ -1499,3 +1501,24 @@ def test_a_sweep_stopped_by_ctrl_c_before_it_holds_its_folder_ran_nothing(tmp_pa
         sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000,1200"]), tmp_path / "s", stop_time=5.0, workers=0,
                         progress=False)
     assert (str(stopped.value), stopped.value.rows, fake.calls) == ("interrupted before any case ran", [], [])
+
+
+def test_a_sweep_in_this_process_leaves_dasks_loggers_as_they_are(tmp_path, monkeypatch):
+    """Dask's log levels are raised only while cases run on a cluster, not for a sweep run here."""
+    import logging
+
+    pytest.importorskip("distributed")                                  # configures its loggers
+    from umpcosim import runner
+    from umpcosim.sweeps.grid import parse_grid
+    fake = _Cases(monkeypatch)
+    levels = []
+
+    def case(**given):
+        levels.append(logging.getLogger("distributed").level)
+        fake(**given)
+
+    monkeypatch.setattr(runner, "run_case", case)
+    before = logging.getLogger("distributed").level
+    sweep.run_sweep(parse_grid(["platform.net_buoyancy=1000"]), tmp_path / "s", stop_time=5.0, workers=0,
+                    progress=False, plots=False)
+    assert before != logging.NOTSET and levels == [before]
