@@ -83,3 +83,22 @@ def test_a_folder_that_cannot_be_read_is_left_to_claim_out(tmp_path, monkeypatch
         raise PermissionError(13, "Permission denied")
     monkeypatch.setattr(est.shutil, "disk_usage", fails)
     est.check_space(tmp_path / "x", est.Estimate(10, 3, 1e15, 1.0))
+
+
+def test_the_wall_time_estimate_counts_each_lines_segments_and_the_turbines_factor():
+    """STEP_SECONDS per line and per segment of every line, each macro step; the Turbine's
+    steps TURBINE_STEP_FACTOR times the paper rotor's."""
+    from umpcosim import estimate as E
+    from umpcosim import runner
+
+    def seconds(sets, mooring="single", rotor="paper"):
+        system, params, grid = runner.plan(sets=sets, stop_time=10.0, system_path=runner.system_folder(rotor, mooring))
+        assert grid.n_steps == 200
+        return E.estimate(system, params, grid).seconds
+
+    s0, s1 = E.STEP_SECONDS
+    assert seconds(["cable.segments=40"]) == pytest.approx(200 * (s0 + 40 * s1), rel=1e-12)
+    assert seconds(["cable.segments=40", "cable2.segments=30"], mooring="bridle") == pytest.approx(
+        200 * (2 * s0 + 70 * s1), rel=1e-12)
+    assert seconds(["cable.segments=40"], rotor="turbine") == pytest.approx(
+        E.TURBINE_STEP_FACTOR * 200 * (s0 + 40 * s1), rel=1e-12)
