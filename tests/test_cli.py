@@ -1086,6 +1086,33 @@ def test_fmu_warnings_come_before_the_error_of_a_failed_run(tmp_path, capsys):
     assert err[1].startswith("umpcosim: error: cable at t = ") and "strain" in err[1], err
 
 
+def test_a_run_that_an_fmu_stops_midway_keeps_what_it_recorded(tmp_path, monkeypatch):
+    """run.json says "running" while the steps go; an error of the run (a plain SimulationError,
+    as an FMU's failure is) after 1.5 s: results.csv keeps the rows to 1.5 s, run.json and
+    summary.json say failed, with the error and where it stopped."""
+    from umpcosim import master, runner
+    seen = []
+
+    class Bar:
+        def update(self, n):
+            seen.append(json.loads((tmp_path / "f" / "run.json").read_text())["status"])
+            if len(seen) == 30:
+                raise SimulationError("platform: the FMU failed")
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(master, "_progress", lambda total, enabled: Bar())
+    with pytest.raises(SimulationError) as failed:
+        runner.run_case(stop_time=3.0, out=tmp_path / "f", plots=False, progress=False)
+    assert str(failed.value) == "platform: the FMU failed" and set(seen) == {"running"}
+    assert _times(tmp_path / "f")[-1] == pytest.approx(1.5)
+    record = json.loads((tmp_path / "f" / "run.json").read_text())
+    assert (record["status"], record["error"], record["stopped_at"]) == ("failed", "platform: the FMU failed",
+                                                                       pytest.approx(1.5))
+    assert json.loads((tmp_path / "f" / "summary.json").read_text())["status"] == "failed"
+
+
 def test_a_clean_run_has_no_warnings(tmp_path, capsys):
     out = tmp_path / "ok"
     assert main(["run", "--stop-time", "2", "--no-plots", "--out", str(out)]) == 0
