@@ -1086,31 +1086,51 @@ def test_fmu_warnings_come_before_the_error_of_a_failed_run(tmp_path, capsys):
     assert err[1].startswith("umpcosim: error: cable at t = ") and "strain" in err[1], err
 
 
-def test_a_run_that_an_fmu_stops_midway_keeps_what_it_recorded(tmp_path, monkeypatch):
-    """run.json says "running" while the steps go; an error of the run (a plain SimulationError,
-    as an FMU's failure is) after 1.5 s: results.csv keeps the rows to 1.5 s, run.json and
-    summary.json say failed, with the error and where it stopped."""
-    from umpcosim import master, runner
+@pytest.mark.parametrize("interrupted", [False, True])
+def test_a_run_stopped_midway_keeps_what_it_recorded(tmp_path, monkeypatch, interrupted):
+    """run.json says "running" while the steps go; an error of the run after 1.5 s (a plain
+    SimulationError, as an FMU's failure is, or the Interrupted of a Ctrl-C): results.csv keeps
+    the rows to 1.5 s, run.json and summary.json say failed (interrupted), with the error and
+    where it stopped, the case, the wall time until then; the plots are drawn."""
+    import time as clock
+
+    from umpcosim import interrupt, master, runner
     seen = []
+    error = interrupt.stopped(1.5) if interrupted else SimulationError("platform: the FMU failed")
 
     class Bar:
         def update(self, n):
             seen.append(json.loads((tmp_path / "f" / "run.json").read_text())["status"])
             if len(seen) == 30:
-                raise SimulationError("platform: the FMU failed")
+                raise error
 
         def close(self):
             pass
 
     monkeypatch.setattr(master, "_progress", lambda total, enabled: Bar())
+    wall = clock.perf_counter()
     with pytest.raises(SimulationError) as failed:
-        runner.run_case(stop_time=3.0, out=tmp_path / "f", plots=False, progress=False)
-    assert str(failed.value) == "platform: the FMU failed" and set(seen) == {"running"}
+        runner.run_case(stop_time=3.0, out=tmp_path / "f", progress=False)
+    wall = clock.perf_counter() - wall
+    status, said = ("interrupted", "interrupted at t = 1.5 s") if interrupted else ("failed", "platform: the FMU failed")
+    assert failed.value is error and str(error) == said and set(seen) == {"running"}
     assert _times(tmp_path / "f")[-1] == pytest.approx(1.5)
     record = json.loads((tmp_path / "f" / "run.json").read_text())
-    assert (record["status"], record["error"], record["stopped_at"]) == ("failed", "platform: the FMU failed",
-                                                                       pytest.approx(1.5))
-    assert json.loads((tmp_path / "f" / "summary.json").read_text())["status"] == "failed"
+    assert (record["status"], record["error"], record["stopped_at"]) == (status, said, pytest.approx(1.5))
+    summary = json.loads((tmp_path / "f" / "summary.json").read_text())
+    assert (summary["status"], summary["case"]) == (status, "paper_n1000_u0514") and 0 < summary["wall_time_s"] < wall
+    assert (tmp_path / "f" / "trajectory.png").is_file() and (tmp_path / "f" / "cable_shape.png").is_file()
+
+
+def test_a_run_of_two_rows_is_drawn_and_names_its_catalogue_line(tmp_path):
+    """The plots need two rows (t = 0 and the stop); summary.json's `line` holds the catalogue
+    line's properties (docs/mooring.md)."""
+    from umpcosim import runner
+    summary = runner.run_case(stop_time=0.5, output_interval=0.5, sets=["cable.line_type=polyester"],
+                              out=tmp_path / "p", progress=False)
+    assert _times(tmp_path / "p") == [0.0, 0.5]
+    assert (tmp_path / "p" / "trajectory.png").is_file() and (tmp_path / "p" / "cable_shape.png").is_file()
+    assert (summary["line"]["line_type"], summary["line"]["nominal_diameter_m"]) == ("polyester", 0.008)
 
 
 def test_a_clean_run_has_no_warnings(tmp_path, capsys):
