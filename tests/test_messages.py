@@ -520,3 +520,25 @@ def test_an_unknown_parameter_of_a_named_instance_lists_its_parameters_when_none
             P.distribute(system, {name: "1"}, "--set")
         assert str(refused.value) == said
     assert P.distribute(system, {"ext.gain": "2", "length": "0.5"}, "--set") == {"ext": {"gain": 2, "length": 0.5}}
+
+
+def test_a_compiled_code_cache_that_cannot_be_written_is_said_once(tmp_path, monkeypatch, capsys):
+    """The first run of a process asks whether the numba cache under the user's cache folder can
+    be written; a problem is said once on stderr, in cache_warning's words, and kept in SAID."""
+    from umpcosim import paths
+    from umpcosim.packed.physics import jit
+    monkeypatch.setattr(runner, "_CACHE_CHECKED", [])
+    monkeypatch.setattr(runner, "SAID", [])
+    monkeypatch.setattr(paths, "cache_dir", lambda: tmp_path)
+    asked = []
+
+    def problem(folder):
+        asked.append(folder)
+        return "it is on a read-only file system"
+
+    monkeypatch.setattr(jit, "cache_problem", problem)
+    runner.warn_about_the_cache()
+    runner.warn_about_the_cache()
+    said = jit.cache_warning(tmp_path / "numba", "it is on a read-only file system")
+    assert asked == [tmp_path / "numba"] and runner.SAID == [said] and str(tmp_path / "numba") in said
+    assert capsys.readouterr().err == f"umpcosim: warning: {said}\n"
