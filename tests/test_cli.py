@@ -1133,6 +1133,25 @@ def test_a_run_of_two_rows_is_drawn_and_names_its_catalogue_line(tmp_path):
     assert (summary["line"]["line_type"], summary["line"]["nominal_diameter_m"]) == ("polyester", 0.008)
 
 
+def test_export_moordyn_writes_the_layout_and_rotor_asked(tmp_path, capsys):
+    """`umpcosim export-moordyn` in this process: --mooring bridle's two lines; --rotor turbine
+    is a system of its own, whose lines are the paper's."""
+    (tmp_path / "b").mkdir()
+    (tmp_path / "t").mkdir()
+    assert main(["export-moordyn", "--mooring", "bridle", "--out", str(tmp_path / "b" / "m.dat")]) == 0
+    assert main(["export-moordyn", "--rotor", "turbine", "--out", str(tmp_path / "t" / "m.dat")]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        f"wrote {tmp_path / 'b' / 'm.dat'}", f"wrote {tmp_path / 'b' / 'current_profile.txt'}",
+        f"wrote {tmp_path / 't' / 'm.dat'}", f"wrote {tmp_path / 't' / 'current_profile.txt'}"]
+
+    def line_names(path):                       # the LineType column of the LINES table
+        table = path.read_text().split("LINES")[1].split("\n---")[0].splitlines()[3:]
+        return [line.split()[1] for line in table if line.strip()]
+
+    assert line_names(tmp_path / "b" / "m.dat") == ["cable", "cable2"]
+    assert line_names(tmp_path / "t" / "m.dat") == ["cable"]
+
+
 def test_a_clean_run_has_no_warnings(tmp_path, capsys):
     out = tmp_path / "ok"
     assert main(["run", "--stop-time", "2", "--no-plots", "--out", str(out)]) == 0

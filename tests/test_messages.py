@@ -542,3 +542,15 @@ def test_a_compiled_code_cache_that_cannot_be_written_is_said_once(tmp_path, mon
     said = jit.cache_warning(tmp_path / "numba", "it is on a read-only file system")
     assert asked == [tmp_path / "numba"] and runner.SAID == [said] and str(tmp_path / "numba") in said
     assert capsys.readouterr().err == f"umpcosim: warning: {said}\n"
+
+
+def test_the_equilibrium_start_grows_the_ripple_in_unless_a_ramp_is_given():
+    """start_sets("equilibrium"): the pose and each line's static start, and
+    rotor.ripple_ramp=60 unless the user's sets give one."""
+    grown = runner.start_sets("equilibrium", "paper_n1000_u0514", ["platform.net_buoyancy=1200"])
+    given = runner.start_sets("equilibrium", "paper_n1000_u0514", ["rotor.ripple_ramp=10"])
+    assert grown[0] == "platform.net_buoyancy=1200" and grown[-2:] == ["cable.static_start=true", "rotor.ripple_ramp=60"]
+    assert given[0] == "rotor.ripple_ramp=10" and given[-1] == "cable.static_start=true"
+    assert [s for s in given if "ripple_ramp" in s] == ["rotor.ripple_ramp=10"]
+    assert {s.partition("=")[0] for s in grown if s.startswith("platform.initial.")} == {
+        f"platform.initial.{k}" for k in ("x", "y", "z", "roll", "pitch", "yaw")}

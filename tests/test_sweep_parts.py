@@ -1280,6 +1280,9 @@ def _refusal(**given):
     ({"sets": ["cable.line_type=chain", "cable.diameter=0.1"]}, "cable.diameter = 0.1 m contradicts line_type = "
      "'chain', which sets it (0.0144 m at nominal_diameter = 0.008 m): leave diameter at its default 0.008 m or "
      "use line_type = 'paper'"),
+    ({"sets": ["cable.line_type=chain", "cable.cd_normal=1.2"]}, "cable.cd_normal is given (1.2) with "
+     "cable.line_type = 'chain', which sets it from MoorPy's line property database (1.333 at nominal_diameter = "
+     "0.008 m): give one of them"),
     ({"sets": ["platform.net_buoyancy=9=9"]}, "--set platform.net_buoyancy: '9=9' is not a number (write the number alone, in N: 9, "
      "not '=9')"),
     ({"grid": ["platform.net_buoyancy=1000,abc"]}, "--grid platform.net_buoyancy: 'abc' is not a number"),
