@@ -554,3 +554,16 @@ def test_the_equilibrium_start_grows_the_ripple_in_unless_a_ramp_is_given():
     assert [s for s in given if "ripple_ramp" in s] == ["rotor.ripple_ramp=10"]
     assert {s.partition("=")[0] for s in grown if s.startswith("platform.initial.")} == {
         f"platform.initial.{k}" for k in ("x", "y", "z", "roll", "pitch", "yaw")}
+
+
+def test_a_missing_case_file_beside_a_system_points_at_its_layout_folder(tmp_path):
+    """--case FOLDER/x.ssv that does not exist, in a folder holding a SystemStructure.ssd (a layout
+    folder of import-moordyn): run it with --mooring FOLDER."""
+    from umpcosim.errors import SimulationError
+    (tmp_path / "SystemStructure.ssd").write_text("<x/>")
+    with pytest.raises(SimulationError) as refused:
+        P.resolve_case(str(tmp_path / "case.ssv"))
+    said = str(refused.value)
+    assert said.startswith(f"--case {tmp_path / 'case.ssv'}: a case is one of the named cases (")
+    assert said.endswith(f"; No such file or directory: {tmp_path} holds a system (umpcosim import-moordyn writes a "
+                         f"layout folder): run it with --mooring {tmp_path}")
