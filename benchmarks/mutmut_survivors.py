@@ -51,7 +51,8 @@ def run(name: str, tests: list[str]) -> tuple[str, str]:
             null = os.open(os.devnull, os.O_WRONLY)
             os.dup2(null, 1)
             os.dup2(null, 2)
-            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", *tests], plugins=[first])
+            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", "-o",
+                                "tmp_path_retention_policy=none", *tests], plugins=[first])
             os.write(w, json.dumps([int(code), first.failed]).encode())
         finally:
             os._exit(0)
