@@ -121,8 +121,8 @@ if "Slave" not in globals():         # the import: everything happens here, once
             build_id = fh.read().strip()                 # "<Model>_<digest>"
         model = build_id.partition("_")[0]
         warnings = _environment(here, model)
-        global _MODEL, _PYSTATE_OFFSET
-        _MODEL, _PYSTATE_OFFSET = model, None
+        global _MODEL, _PYSTATE_OFFSET, _PACKED
+        _MODEL, _PYSTATE_OFFSET, _PACKED = model, None, "_umpcosim_packed_" + build_id
         if os.path.isfile(os.path.join(packed, "PYSTATE")):
             with open(os.path.join(packed, "PYSTATE"), encoding="utf-8") as fh:
                 _PYSTATE_OFFSET = int(fh.read().strip(), 16)
@@ -140,7 +140,7 @@ if "Slave" not in globals():         # the import: everything happens here, once
             return module
 
         try:
-            pack = load("_umpcosim_packed_" + build_id, os.path.join(packed, "__init__.py"), [packed])
+            pack = load(_PACKED, os.path.join(packed, "__init__.py"), [packed])
             for name in ("interface", "datafile", "fmi", "slave"):     # everything, while the files exist
                 pack.load(name)
         except ImportError as e:
@@ -212,12 +212,28 @@ if "Slave" not in globals():         # the import: everything happens here, once
             use_count.value += 1
             _HELD_STATES.add(base)
 
+    def _repoint(resources: str) -> None:
+        """The packed package and its subpackages search this instance's resources folder for
+        what they import later (the Cable's physics.statics, imported when a static start asks
+        for it) when the folder they were imported from is gone: an earlier extraction of this
+        FMU removed after its run, as fmpy's simulate_fmu removes its own."""
+        import os
+        packed = os.path.join(resources, "umpcosim_packed")
+        for name, module in list(sys.modules.items()):
+            path = getattr(module, "__path__", None)
+            if (name == _PACKED or name.startswith(_PACKED + ".")) and path is not None \
+                    and not all(os.path.isdir(p) for p in path):
+                module.__path__ = [os.path.join(packed, *name[len(_PACKED) + 1:].split(".")) if name != _PACKED
+                                   else packed]
+
     def _instance_run(namespace: dict) -> None:
         """pythonfmu's run of this file for an instance: undo what it did to sys.path and give
-        the module's namespace back the reference that pythonfmu's findClass releases."""
+        the module's namespace back the reference that pythonfmu's findClass releases; point
+        the packed package at this instance's resources if its first folder is gone (_repoint)."""
         import os
         if sys.path and os.path.isfile(os.path.join(sys.path[0], __name__ + ".py")):
             _hold_py_state(sys.path[0])    # this instance's resources folder, which pythonfmu put first
+            _repoint(sys.path[0])
         _off_sys_path()
         _KEEP_REFERENCE(namespace)
 

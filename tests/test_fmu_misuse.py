@@ -217,3 +217,28 @@ def test_a_forked_process_unzips_its_own_fmus_and_leaves_its_parents(built, tmp_
     assert r["again"] == r["child"]                                    # unzipped once per process
     assert r["parent_kept"] and r["child_removed"]
     assert r["again_in_parent"] == r["parent"]
+
+
+AGAIN = textwrap.dedent(r"""
+    import json, sys
+    import fmpy
+    cable = sys.argv[1]
+    straight = fmpy.simulate_fmu(cable, stop_time=0.1, step_size=0.05)     # unzipped, run, its folder removed
+    static = fmpy.simulate_fmu(cable, stop_time=0.1, step_size=0.05, start_values={"static_start": True})
+    print(json.dumps([float(straight["top_tension"][-1]), float(static["top_tension"][-1])]))
+""")
+
+
+def test_an_fmu_run_again_after_its_first_folder_is_gone_imports_what_it_needs(built, tmp_path):
+    """A host that unzips an FMU for each run and removes the folder after it (fmpy's
+    simulate_fmu): the second run, in the same process, imports what the first did not (the
+    Cable's static shape, physics.statics) from its own folder (umpcosim_boot's _repoint).
+    Before, it looked in the removed folder: "No module named ...physics.statics"."""
+    script = tmp_path / "again.py"
+    script.write_text(AGAIN)
+    out = subprocess.run([sys.executable, str(script), str(built["Cable"])], capture_output=True, text=True,
+                         timeout=120, cwd=str(tmp_path), env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert out.returncode == 0 and "Error" not in out.stderr, out.stderr[-2000:]
+    straight, static = json.loads(out.stdout.strip().splitlines()[-1])
+    assert straight > 0 and abs(static - straight) > 0.1 * straight     # the catenary's tension, not the
+                                                                        # straight line's (nor 0, refused)
