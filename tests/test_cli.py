@@ -1118,7 +1118,8 @@ def test_a_run_stopped_midway_keeps_what_it_recorded(tmp_path, monkeypatch, inte
     record = json.loads((tmp_path / "f" / "run.json").read_text())
     assert (record["status"], record["error"], record["stopped_at"]) == (status, said, pytest.approx(1.5))
     summary = json.loads((tmp_path / "f" / "summary.json").read_text())
-    assert (summary["status"], summary["case"]) == (status, "paper_n1000_u0514") and 0 < summary["wall_time_s"] < wall
+    assert (summary["status"], summary["case"], summary["error"]) == (status, "paper_n1000_u0514", said)
+    assert 0 < summary["wall_time_s"] < wall
     assert (tmp_path / "f" / "trajectory.png").is_file() and (tmp_path / "f" / "cable_shape.png").is_file()
 
 

@@ -567,3 +567,27 @@ def test_a_missing_case_file_beside_a_system_points_at_its_layout_folder(tmp_pat
     assert said.startswith(f"--case {tmp_path / 'case.ssv'}: a case is one of the named cases (")
     assert said.endswith(f"; No such file or directory: {tmp_path} holds a system (umpcosim import-moordyn writes a "
                          f"layout folder): run it with --mooring {tmp_path}")
+
+
+@pytest.mark.parametrize("filename, said", [
+    ("/x/out/summary.json", "cannot write out/summary.json: No space left on device (results.csv is complete)"),
+    (None, "cannot write the summary or the plots into out: No space left on device (results.csv is complete)")])
+def test_a_summary_that_a_full_disk_stops_is_an_output_error_naming_the_file(monkeypatch, filename, said):
+    """finish_run: the run done, summary.json (or a plot) cannot be written: an OutputError with
+    the errno, the file and the folder, and run.json told "failed" with it, at the run's end."""
+    import errno
+    from types import SimpleNamespace
+
+    from umpcosim.errors import OutputError
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", *([filename] if filename else []))
+
+    monkeypatch.setattr(runner, "write_run", full)
+    told = []
+    with pytest.raises(OutputError) as stopped:
+        runner.finish_run(Path("out"), "c", lambda: {"time": [0.0]}, {}, SimpleNamespace(h=0.05, stop=9.0), "jacobi",
+                          False, {}, record=lambda status, **details: told.append((status, details)))
+    e = stopped.value
+    assert (str(e), e.errno, e.filename, e.out) == (said, errno.ENOSPC, filename, Path("out"))
+    assert told == [("failed", {"error": said, "stopped_at": 9.0})]
