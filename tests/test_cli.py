@@ -1153,6 +1153,18 @@ def test_export_moordyn_writes_the_layout_and_rotor_asked(tmp_path, capsys):
     assert line_names(tmp_path / "t" / "m.dat") == ["cable"]
 
 
+def test_export_and_import_moordyn_in_this_process_say_what_they_did(tmp_path, capsys):
+    """export-moordyn's file read back by import-moordyn: a layout folder, said on stdout, and its
+    note (what the import could not take over) on stderr; --overwrite replaces a reference's files."""
+    assert main(["export-moordyn", "--out", str(tmp_path / "m.dat")]) == 0
+    capsys.readouterr()
+    assert main(["import-moordyn", str(tmp_path / "m.dat"), "--out", str(tmp_path / "layout")]) == 0
+    out, err = capsys.readouterr()
+    assert str(tmp_path / "layout") in out and err.startswith("umpcosim: note: ") and len(err.splitlines()) == 1
+    ref = ["reference", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]
+    assert main(ref) == 0 and main(ref) == 2 and main([*ref, "--overwrite"]) == 0
+
+
 def test_a_clean_run_has_no_warnings(tmp_path, capsys):
     out = tmp_path / "ok"
     assert main(["run", "--stop-time", "2", "--no-plots", "--out", str(out)]) == 0
