@@ -1306,7 +1306,7 @@ def _refusal(**given):
     ({"grid": ["cable2.nominal_diameter=0.1,0.2"], "rotor": "turbine", "mooring": "spread"}, None),
     ({"grid": ["cable2.nominal_diameter=0.1,0.2"]}, "--grid: unknown parameter 'cable2.nominal_diameter'; did you "
      "mean cable.nominal_diameter or cable.diameter or cable.internal_damping?"),
-    ({"start": "nope"}, "unknown start 'nope'")])
+    ({"start": "nope"}, "unknown start 'nope'"), ({"rotor": "nope"}, "--rotor 'nope': not one of paper, turbine")])
 def test_a_sweep_is_checked_whole_before_it_runs(given, message):
     """grid.validate refuses what a run of any of its cases would, in the words of the option that
     gave it; the defaults (the paper's start, the single line) pass."""
