@@ -218,13 +218,13 @@ if "Slave" not in globals():         # the import: everything happens here, once
         for it) when the folder they were imported from is gone: an earlier extraction of this
         FMU removed after its run, as fmpy's simulate_fmu removes its own."""
         import os
+        pack = sys.modules.get(_PACKED)
+        if pack is None or all(os.path.isdir(p) for p in pack.__path__):
+            return                          # the usual case: nothing to look through
         packed = os.path.join(resources, "umpcosim_packed")
         for name, module in list(sys.modules.items()):
-            path = getattr(module, "__path__", None)
-            if (name == _PACKED or name.startswith(_PACKED + ".")) and path is not None \
-                    and not all(os.path.isdir(p) for p in path):
-                module.__path__ = [os.path.join(packed, *name[len(_PACKED) + 1:].split(".")) if name != _PACKED
-                                   else packed]
+            if (name == _PACKED or name.startswith(_PACKED + ".")) and hasattr(module, "__path__"):
+                module.__path__ = [os.path.join(packed, *name.split(".")[1:])]
 
     def _instance_run(namespace: dict) -> None:
         """pythonfmu's run of this file for an instance: undo what it did to sys.path and give
