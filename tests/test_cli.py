@@ -1202,6 +1202,7 @@ def test_a_step_too_long_for_the_platform_modes_is_warned_of_before_the_run(tmp_
     assert 0.25 < shortest / 10 and capsys.readouterr().err == ""
 
 
+@pytest.mark.slow                   # two builds, 9 s (the slow tier: docs/testing.md)
 def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tmp_path, capsys, monkeypatch):
     """`umpcosim build --out DIR` prints "built PATH" for every file it writes, and each path is
     there; --cross-check DIR adds "wrote PATH" for each file of fmpy's layout. An empty or a file
@@ -1256,6 +1257,7 @@ def test_build_names_each_file_it_writes_and_refuses_a_bad_folder_in_one_line(tm
     assert said and all(Path(line.removeprefix("built ")).is_relative_to(tmp_path / "cache") for line in said)
 
 
+@pytest.mark.slow                   # three reference runs, 9 s (the slow tier: docs/testing.md)
 def test_the_reference_commands_tolerances_give_the_converged_answer(tmp_path):
     """`umpcosim reference` at its default tolerances ends within 1 µm and 1e-6 rad of Radau at
     rtol 1e-10, atol 1e-11 after 10 s (they differ by 3e-11 m at 30 s, docs/VALIDATION.md §3), and

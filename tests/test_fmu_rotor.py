@@ -233,6 +233,7 @@ def test_ripple_ramp_with_a_force_table_is_refused(tmp_path):
     assert RotorModel.from_parameters(dict(p, ripple_ramp=0.0)).table is not None
 
 
+@pytest.mark.slow                   # compiles the kernels afresh, 9 s (the slow tier: docs/testing.md)
 def test_an_fmus_compiled_kernels_go_to_the_user_cache_of_its_build(built, tmp_path):
     """Inside an FMU numba keeps its compiled code in $UMPCOSIM_CACHE_DIR/numba/BUILD_ID, the
     BUILD_ID the FMU packs beside its package (umpcosim/packed/physics/jit.py), not beside the

@@ -168,7 +168,8 @@ def test_c_host_runs_each_fmu_alone(built, c_host, tmp_path, model):
     assert_same(c, ref, columns)
 
 
-@pytest.mark.parametrize("ssd", ["SystemStructure.ssd", "variants/turbine/SystemStructure.ssd"],
+@pytest.mark.parametrize("ssd", ["SystemStructure.ssd",           # the turbine's, 6 s, in the slow tier
+                                 pytest.param("variants/turbine/SystemStructure.ssd", marks=pytest.mark.slow)],
                          ids=["paper-rotor", "turbine"])
 def test_c_host_runs_the_coupled_system(built, c_host, tmp_path, ssd):
     """Jacobi over the SSD's connections, with the SSD's parameter bindings: the system and its
@@ -351,6 +352,7 @@ CYCLES_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow                   # 300 instances each, 6-9 s (the slow tier, beside test_instances.py)
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads the resident memory from /proc")
 @pytest.mark.parametrize("model", MODELS)
 def test_no_memory_growth_per_instance(built, tmp_path, model):

@@ -237,6 +237,7 @@ def test_static_equilibrium_force_vector_and_sign(case):
     assert np.abs(full - nodes).max() < 0.02
 
 
+@pytest.mark.slow                   # a long MoorDyn run, 6 s (the slow tier: docs/testing.md)
 def test_a_catalogue_chain_at_rest_against_moordyn():
     """A catalogue line reaches MoorDyn as it reaches our kernel (both through line_types.resolve):
     MoorPy's 10 mm studless chain (2.0 kg/m, EA 8.5 MN, volume-equivalent diameter 18 mm, Cd

@@ -85,7 +85,7 @@ def test_moordyn_reads_every_exported_file_and_its_statics_agree_with_ours(tmp_p
         assert theirs[0] > 0.5 * ours[0] > 0.0          # the current's drag pulls the fairlead downstream
 
 
-@pytest.mark.parametrize("case", ["paper_n1000_u0514", "literal_n1000_u0514"])
+@pytest.mark.parametrize("case", ["paper_n1000_u0514", pytest.param("literal_n1000_u0514", marks=pytest.mark.slow)])  # 5 s each
 def test_an_exported_case_imported_back_as_a_case_file_runs_bit_for_bit_as_the_case(tmp_path, case):
     path = exported(tmp_path, "--case", case)
     done = cli("import-moordyn", str(path), "--out", "imported", "--name", "lines", cwd=tmp_path)
@@ -306,6 +306,7 @@ def test_a_current_needs_its_profile_and_it_must_be_uniform_along_x(tmp_path):
         mf.read_file(path)
 
 
+@pytest.mark.slow                   # commands in processes of their own, 10 s (the slow tier: docs/testing.md)
 def test_the_commands_refuse_what_would_be_overwritten_or_misnamed(tmp_path):
     path = exported(tmp_path)
     again = cli("export-moordyn", "--out", str(path), cwd=tmp_path)
@@ -321,6 +322,21 @@ def test_the_commands_refuse_what_would_be_overwritten_or_misnamed(tmp_path):
     assert cli("import-moordyn", str(path), "--out", "y", "--name", "lines", cwd=tmp_path).returncode == 0
     twice = cli("import-moordyn", str(path), "--out", "y", "--name", "lines", cwd=tmp_path)
     assert twice.returncode == 2 and "y/lines.ssv: exists" in twice.stderr
+
+
+def test_export_makes_the_folders_of_its_file_as_run_does_and_refuses_a_file_in_the_way(tmp_path):
+    """--out a/b/lines.dat with a/b missing: the folders are made (as `run --out` makes its own),
+    the current profile written beside the file; a parent that is a file is refused by name, and
+    nothing is written."""
+    out = tmp_path / "a" / "b" / "lines.dat"
+    written = mf.export("paper_n1000_u0514", None, "paper", out)
+    assert written == [out, out.parent / mf.CURRENT_FILE] and all(p.stat().st_size > 0 for p in written)
+    assert mf.read_file(out)                      # what was written reads back as a MoorDyn file
+    (tmp_path / "f").write_text("")
+    with pytest.raises(mf.SimulationError) as e:
+        mf.export("paper_n1000_u0514", None, "paper", tmp_path / "f" / "lines.dat")
+    assert str(e.value) == f"--out {tmp_path / 'f' / 'lines.dat'}: {tmp_path / 'f'} is a file, not a folder"
+    assert (tmp_path / "f").read_text() == ""
 
 
 def test_a_layout_imported_over_one_of_more_lines_leaves_no_line_of_it_behind(tmp_path):

@@ -202,7 +202,7 @@ LINES = [("bridle", "cable"), ("bridle", "cable2"),
          ("spread", "cable"), ("spread", "cable2"), ("spread", "cable3"), ("spread", "cable4")]
 
 
-@pytest.mark.parametrize("layout", ["bridle", "spread"])
+@pytest.mark.parametrize("layout", ["bridle", pytest.param("spread", marks=pytest.mark.slow)])   # spread: 5 s, slow tier
 def test_the_fairleads_follow_the_platform_and_both_start_at_rest(layout):
     """At t = 0 each fairlead is where the equilibrium puts it, and both codes' lines at rest there
     (ours from the static solve with the current, MoorDyn's after PRE_ROLL s held still in it)

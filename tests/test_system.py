@@ -227,6 +227,7 @@ def test_cosimulation_tracks_the_reference_with_the_thrust_along_the_current(tmp
     assert np.degrees(np.abs(data[:, header.index("platform.roll")] - reference["platform.roll"]).max()) < roll
 
 
+@pytest.mark.slow                   # a run to the seabed, 18 s (the slow tier: docs/testing.md)
 def test_the_reference_stops_at_the_seabed_as_the_platform_fmu_does(tmp_path):
     """A sinking hull (net_buoyancy -500 N): the reference stops at the first row with the hull's
     bottom below the seabed, as Platform.fmu refuses that step, keeping the rows before it."""

@@ -84,6 +84,7 @@ def test_the_mutation_run_takes_every_test_file_once_the_cheapest_tiers_first():
     assert ranks == sorted(ranks) and ranks[0] == 0
 
 
+@pytest.mark.slow                   # two long runs, 25 s (the slow tier: docs/testing.md)
 def test_pitch_coupling_script_shows_the_mass_matrix_terms_drive_the_pitch(tmp_path):
     """docs/VALIDATION.md §4: without the m*S(r_g) blocks of M_RB the forced pitch at the ripple
     falls by two orders of magnitude; the surge-pitch estimate is within 25 % of the model's."""

@@ -470,8 +470,11 @@ def export(case: str, sets: list[str] | None, rotor: str, out: str | Path, overw
     _refuse_existing(out, overwrite, "--out")
     if profile is not None:
         _refuse_existing(out.parent / CURRENT_FILE, overwrite, "the current profile")
+    if out.parent.exists() and not out.parent.is_dir():
+        raise SimulationError(f"--out {out}: {out.parent} is a file, not a folder")
     written = []
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)          # as `run --out` makes its folder
         folders.write_whole(out, text)
         written.append(out)
         if profile is not None:
