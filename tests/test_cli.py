@@ -321,6 +321,25 @@ def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeyp
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
 
 
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_an_overwrite_counts_the_results_it_replaces_as_free_space(tmp_path, capsys, monkeypatch, command):
+    """With --overwrite the old results.csv, which the run removes first, counts as free: half of
+    it free on the disk is refused for a new folder and enough to run over the old one (the
+    estimate is within 3 % of the file: test_the_reference_estimates_and_checks_alike)."""
+    import shutil
+    from collections import namedtuple
+    usage = namedtuple("usage", "total used free")
+    first, other = tmp_path / "r", tmp_path / "s"
+    assert main([command, "--stop-time", "1", "--no-plots", "--out", str(first)]) == 0
+    size = (first / "results.csv").stat().st_size
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**9, 10**9 - size // 2, size // 2))
+    capsys.readouterr()
+    assert main([command, "--stop-time", "1", "--no-plots", "--out", str(other)]) == 2
+    assert "more than the" in capsys.readouterr().err and not other.exists()
+    assert main([command, "--stop-time", "1", "--no-plots", "--out", str(first), "--overwrite"]) == 0
+    assert json.loads((first / "summary.json").read_text())["status"] == "ok"
+
+
 def test_a_large_run_is_announced_with_its_estimate(tmp_path, capsys, monkeypatch):
     from umpcosim import estimate, runner
     system, params, grid = runner.plan(stop_time=1e6, output_interval=1.0)

@@ -274,6 +274,9 @@ def test_fmu_warnings_are_one_line_each_with_their_count_and_first_time(monkeypa
     assert cli._warning_lines(warnings) == [
         "umpcosim: warning: cable: tension above the breaking load (logged 3 times, first at t = 12.5 s)",
         "umpcosim: warning: rotor: slow (logged 1 time)"]
+    assert cli._warning_lines(warnings[::-1]) == [          # a warning said before does not end the list
+        "umpcosim: warning: rotor: slow (logged 1 time)",
+        "umpcosim: warning: cable: tension above the breaking load (logged 3 times, first at t = 12.5 s)"]
     assert cli._warning_lines(None) == []
 
 
@@ -503,6 +506,28 @@ def test_a_python_value_that_is_not_of_its_parameters_type_is_refused(kind, valu
     with pytest.raises(SimulationError) as refused:
         P.typed_value(kind, value, "w")
     assert str(refused.value) == said
+
+
+_NOT_AN_INTEGER = "is not an Integer (a whole number: digits 0-9 with an optional sign, no point or exponent)"
+
+
+@pytest.mark.parametrize("kind, text, said", [
+    ("Integer", "2147483648", "'2147483648' is outside the range of an Integer (-2147483648 to 2147483647)"),
+    ("Integer", " -2147483649", "' -2147483649' is outside the range of an Integer (-2147483648 to 2147483647)"),
+    ("Integer", "2.5", f"'2.5' {_NOT_AN_INTEGER}"), ("Integer", " 1e3 ", f"' 1e3 ' {_NOT_AN_INTEGER}"),
+    ("Integer", "abc", "'abc' is not a number (an Integer is expected)"),
+    ("Real", "NaN", "'NaN' is not a finite number"), ("Real", "-INF", "'-INF' is not a finite number"),
+    ("Real", "1,5", "'1,5' is not a number (the decimal separator is a point: 1.5)")])
+def test_a_text_that_is_not_of_its_parameters_type_is_refused_saying_why(kind, text, said):
+    """A text read as the SSP reads its type: xs:int's range is -2^31 .. 2^31 - 1 (XML Schema 1.0);
+    a number with a point or an exponent is a number, but not an Integer; NaN and INF are doubles,
+    but no parameter takes them."""
+    from umpcosim.errors import SimulationError
+    with pytest.raises(SimulationError) as refused:
+        P.typed_value(kind, text, "w", "m")
+    assert str(refused.value) == f"w: {said}"
+    assert P.typed_value("Integer", "2147483647", "w") == 2 ** 31 - 1
+    assert P.typed_value("Integer", "-2147483648", "w") == -2 ** 31
 
 
 def test_an_unknown_parameter_of_a_named_instance_lists_its_parameters_when_none_is_near():
