@@ -591,6 +591,10 @@ def test_design_blocks_table_entries_and_monitor():
     assert design.table_entries(whole, design.WHOLE_RUN_TABLE_KEYS) == {
         k: whole[k] for k in design.WHOLE_RUN_TABLE_KEYS}
     assert design.table_entries(None) == dict.fromkeys(design.TABLE_KEYS)
+    # a layout's other line: both blocks name it (summary.json's design_lines)
+    params = {"breaking_load": 900.0, "line_type": "chain", "nominal_diameter": 0.01}
+    assert [b["line"] for b in design.design_blocks(totals, params, "cable2")] == ["cable2", "cable2"]
+    assert window["line"] == whole["line"] == "cable"
     assert design.table_entries({"window_s": None, "fatigue": None}) == dict.fromkeys(design.TABLE_KEYS)
     rotor = {"current_speed": 0.514, "reference_speed": 0.514, "ripple_frequency": 0.25, "thrust_ripple": 0.1,
              "torque_ripple": 0.0, "ripple_ramp": 60.0}

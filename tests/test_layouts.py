@@ -124,6 +124,7 @@ def test_a_layout_runs_records_its_lines_and_designs_each(tmp_path, capsys):
         inside = (t >= lo - 1e-9) & (t <= hi + 1e-9)
         assert block["line"] == inst and block["top_tension_max_N"] == pytest.approx(column[inside].max(), rel=1e-11)
         assert s["design_lines"][inst]["design_whole_run"]["top_tension_max_N"] == pytest.approx(column.max(), rel=1e-11)
+        assert s["design_lines"][inst]["design_whole_run"]["line"] == inst
         assert s["lines"][inst]["line_type"] == "nylon"
     worst = design.most_loaded({i: b["design"] for i, b in s["design_lines"].items()})
     assert s["design"] == s["design_lines"][worst]["design"] and s["design"]["line"] == worst

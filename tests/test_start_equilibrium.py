@@ -62,6 +62,21 @@ def test_run_from_equilibrium_has_no_snap(tmp_path):
     assert "cable.static_start=true" in record["settings"]["sets"]
 
 
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_an_equilibrium_start_keeps_a_step_that_does_not_divide_the_default_times(tmp_path, command):
+    """--step 0.07 with --stop-time 0.42 (6 steps): the time options reach the equilibrium's own
+    check whole; the default step (0.05 s) does not divide 0.42 s, nor 0.07 s the default stop
+    time (600 s), so either one lost there refuses a valid run."""
+    out = tmp_path / command
+    assert main([command, "--start", "equilibrium", "--stop-time", "0.42", "--step", "0.07", "--no-plots",
+                 "--out", str(out)]) == 0
+    _system, eq = equilibrium.find(runner.parameter_values(runner.ssp.read_ssd(runner.SSP_DIR), {}))
+    table = rows(out)
+    assert float(table[-1]["time"]) == pytest.approx(0.42, abs=1e-12)
+    assert float(table[0]["platform.x"]) == pytest.approx(eq.pose[0], abs=1e-9)
+    assert float(table[0]["cable.top_tension"]) == pytest.approx(eq.top_tension, rel=1e-6)
+
+
 def test_paper_start_snaps(tmp_path):
     out = tmp_path / "paper"
     assert main(["run", "--stop-time", "5", "--no-plots", "--out", str(out)]) == 0
