@@ -1180,6 +1180,11 @@ def test_export_and_import_moordyn_in_this_process_say_what_they_did(tmp_path, c
     assert main(["import-moordyn", str(tmp_path / "m.dat"), "--out", str(tmp_path / "layout")]) == 0
     out, err = capsys.readouterr()
     assert str(tmp_path / "layout") in out and err.startswith("umpcosim: note: ") and len(err.splitlines()) == 1
+    again = ["import-moordyn", str(tmp_path / "m.dat"), "--out", str(tmp_path / "layout")]
+    assert main(again) == 2 and "exists (--overwrite replaces it)" in capsys.readouterr().err
+    assert main([*again, "--overwrite"]) == 0
+    assert main(["export-moordyn", "--out", str(tmp_path / "m.dat")]) == 2
+    assert main(["export-moordyn", "--out", str(tmp_path / "m.dat"), "--overwrite"]) == 0
     ref = ["reference", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]
     assert main(ref) == 0 and main(ref) == 2 and main([*ref, "--overwrite"]) == 0
 
