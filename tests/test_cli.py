@@ -1373,10 +1373,11 @@ def test_the_reference_from_the_equilibrium_starts_its_window_after_the_ripples_
     assert design["window_rule"] == "the ripple's ramp, min(rotor.ripple_ramp = 60 s, 0.5 x run) = 1 s after t0"
 
 
-def test_the_reference_function_checks_the_disk_and_announces_a_large_run(tmp_path, monkeypatch):
+def test_the_reference_function_checks_the_disk_and_announces_a_large_run(tmp_path, monkeypatch, capsys):
     """By default the space check refuses a reference the disk cannot hold, before anything is
     written; a large one (its estimate) is announced to notify when there is one, in the
-    estimate's words for its folder, and runs without one all the same."""
+    estimate's words for its folder, and runs without one all the same; the command says it on
+    stderr."""
     import shutil
     from collections import namedtuple
 
@@ -1399,6 +1400,10 @@ def test_the_reference_function_checks_the_disk_and_announces_a_large_run(tmp_pa
     summary = runner.run_reference("paper_n1000_u0514", stop_time=0.5, progress=False, plots=False,
                                    out=tmp_path / "quiet", space_check=False)
     assert summary["status"] == "ok"
+    capsys.readouterr()
+    assert main(["reference", "--stop-time", "0.5", "--no-plots", "--no-space-check", "--out", str(tmp_path / "c")]) == 0
+    assert capsys.readouterr().err == (f"umpcosim: this run writes about 2 GB to {tmp_path / 'c' / 'results.csv'} "
+                                       "(10 rows of 3 values) and takes about 1 s (--output-interval writes fewer rows)\n")
 
 
 def test_the_reference_function_refuses_a_tolerance_outside_0_1_and_runs_the_layout_asked(tmp_path):
