@@ -157,6 +157,42 @@ def test_an_argument_type_names_the_text_and_what_it_must_be(text, error):
     assert seconds("2.5") == 2.5 and seconds("1e3") == 1000.0
 
 
+_SECONDS = ("'abc' is not a number of seconds", "'0' must be a positive, finite number of seconds", "2.5", 2.5)
+_NUMBERS = {   # (command, option): (refusal of 'abc', refusal of the bad number, a good text, its value)
+    **{(c, o): _SECONDS for c in ("run", "reference", "sweep") for o in ("--stop-time", "--step")},
+    ("run", "--output-interval"): _SECONDS, ("sweep", "--output-interval"): _SECONDS,
+    ("run", "--checkpoint-every"): _SECONDS,
+    **{(c, "--settle"): ("'abc' is not a number of seconds", "'-1' must be a finite number of seconds, 0 or more",
+                         "0", 0.0) for c in ("run", "sweep")},
+    ("reference", "--rtol"): ("'abc' is not a number", "'1' must be a number between 0 and 1 (exclusive)", "1e-6", 1e-6),
+    ("sweep", "--workers"): ("'abc' is not a whole number", "'-1' must be 0 (serial, in this process) or more", "3", 3),
+}
+
+
+@pytest.mark.parametrize("command, option", sorted(_NUMBERS))
+def test_every_numeric_option_is_read_and_refused_by_its_type(command, option, capsys):
+    """Each option that takes a number is typed as it is read: a text that is no number, and a
+    number outside its range, end the command with status 2 naming the option; a good one reaches
+    the command as a number, not as its text."""
+    not_a_number, out_of_range, good, value = _NUMBERS[command, option]
+    bad = out_of_range.split("'")[1]
+    required = ["--grid", "current_speed=0.3", "--out", "x"] if command == "sweep" else []
+    for text, said in (("abc", not_a_number), (bad, out_of_range)):
+        with pytest.raises(SystemExit) as ended:
+            cli.parser().parse_args([command, *required, option, text])
+        assert ended.value.code == 2
+        assert f"argument {option}: {said}" in capsys.readouterr().err
+    got = getattr(cli.parser().parse_args([command, *required, option, good]), option[2:].replace("-", "_"))
+    assert got == value and type(got) is type(value)
+
+
+def test_the_table_of_numeric_options_is_every_typed_option():
+    import argparse
+    sub = next(a for a in cli.parser()._actions if isinstance(a, argparse._SubParsersAction))
+    typed = {(name, a.option_strings[0]) for name, p in sub.choices.items() for a in p._actions if a.type is not None}
+    assert typed == set(_NUMBERS)
+
+
 def test_every_sweep_option_reaches_the_sweep(monkeypatch, tmp_path):
     """`umpcosim sweep` hands each of its options to umpcosim.sweep.run_sweep as given (a stub
     here, which records them and finishes no case)."""

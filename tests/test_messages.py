@@ -616,3 +616,29 @@ def test_a_summary_that_a_full_disk_stops_is_an_output_error_naming_the_file(mon
     e = stopped.value
     assert (str(e), e.errno, e.filename, e.out) == (said, errno.ENOSPC, filename, Path("out"))
     assert told == [("failed", {"error": said, "stopped_at": 9.0})]
+
+
+def test_a_folder_name_may_have_255_bytes_and_no_more(tmp_path):
+    """NAME_MAX is 255 bytes per name on Linux, macOS and Windows file systems: a name of 255
+    bytes, multi-byte characters counted by their bytes, is a folder the run can make."""
+    from umpcosim.errors import SimulationError
+    for name in ("a" * 255, "é" * 127 + "a"):                 # 255 bytes each
+        runner.check_names(tmp_path / name / "x")
+        (tmp_path / name).mkdir()
+    for name in ("a" * 256, "é" * 128):
+        with pytest.raises(SimulationError) as refused:
+            runner.check_names(tmp_path / name / "x", "--out")
+        assert str(refused.value) == (f"--out: a folder name of 256 bytes ({name[:20]}...); "
+                                      "a file system takes at most 255 per name")
+
+
+def test_a_case_file_may_have_a_million_bytes_and_no_more(tmp_path):
+    """A case given by path is read whole: up to 1,000,000 bytes (the shipped ones have a few kB)."""
+    from umpcosim.errors import SimulationError
+    case = tmp_path / "big.ssv"
+    case.write_bytes(b" " * 1_000_000)
+    assert P.resolve_case(str(case)) == str(case.resolve())
+    case.write_bytes(b" " * 1_000_001)
+    with pytest.raises(SimulationError) as refused:
+        P.resolve_case(str(case))
+    assert str(refused.value) == f"--case {case}: 1000001 bytes, more than a parameter file's 1000000 bytes"
