@@ -642,3 +642,21 @@ def test_a_case_file_may_have_a_million_bytes_and_no_more(tmp_path):
     with pytest.raises(SimulationError) as refused:
         P.resolve_case(str(case))
     assert str(refused.value) == f"--case {case}: 1000001 bytes, more than a parameter file's 1000000 bytes"
+
+
+def test_an_unknown_case_lists_the_shipped_cases_and_a_malformed_set_says_its_form():
+    """The cases are the .ssv files of ssp/cases, sorted, comma-separated; a --set or --grid item
+    without `=` or without a name is quoted with the form it must have."""
+    from umpcosim.errors import SimulationError
+    shipped = sorted(f.stem for f in (Path(__file__).resolve().parent.parent / "ssp" / "cases").glob("*.ssv"))
+    assert len(shipped) > 3
+    with pytest.raises(SimulationError) as refused:
+        P.case_parameters("nope")
+    assert str(refused.value) == (f"unknown case 'nope'; cases are: {', '.join(shipped)} "
+                                  "(or the path of an .ssv parameter file)")
+    for option, items, bad in (("--set", ["abc"], "abc"), ("--grid", ["a.b=1", "=2"], "=2"),
+                               ("--set", [" =1"], " =1")):
+        with pytest.raises(SimulationError) as refused:
+            P.parse_sets(items, option)
+        assert str(refused.value) == f"{option} {bad!r}: expected instance.variable=value"
+    assert P.parse_sets([" a.b = 1 ", "c="], "--set") == {"a.b": "1", "c": ""}
