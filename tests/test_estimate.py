@@ -102,3 +102,11 @@ def test_the_wall_time_estimate_counts_each_lines_segments_and_the_turbines_fact
         200 * (2 * s0 + 70 * s1), rel=1e-12)
     assert seconds(["cable.segments=40"], rotor="turbine") == pytest.approx(
         E.TURBINE_STEP_FACTOR * 200 * (s0 + 40 * s1), rel=1e-12)
+    # without a --set, the segments the SSD binds (a layout folder's own, written by import-moordyn),
+    # and 20 for a line whose SSD gives none
+    system, params, grid = runner.plan(stop_time=10.0)
+    assert "segments" not in params.get("cable", {})
+    system.components["cable"].parameters["segments"] = 30
+    assert E.estimate(system, params, grid).seconds == pytest.approx(200 * (s0 + 30 * s1), rel=1e-12)
+    del system.components["cable"].parameters["segments"]
+    assert E.estimate(system, params, grid).seconds == pytest.approx(200 * (s0 + 20 * s1), rel=1e-12)
