@@ -1187,6 +1187,7 @@ def test_export_and_import_moordyn_in_this_process_say_what_they_did(tmp_path, c
     assert main(["export-moordyn", "--out", str(tmp_path / "m.dat"), "--overwrite"]) == 0
     ref = ["reference", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]
     assert main(ref) == 0 and main(ref) == 2 and main([*ref, "--overwrite"]) == 0
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["results.csv", "summary.json"]   # no plots
 
 
 def test_a_clean_run_has_no_warnings(tmp_path, capsys):

@@ -10,6 +10,7 @@ import math
 import os
 import signal
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -286,3 +287,18 @@ def test_ctrl_c_in_a_sweep_outside_its_cases_is_one_line(monkeypatch, tmp_path, 
     assert cli.main(["sweep", "--grid", "current_speed=0.3,0.4", "--workers", "0", "--out", str(tmp_path / "s")]) == 130
     said = capsys.readouterr()
     assert said.err == "umpcosim: interrupted\n" and said.out == ""
+
+
+def test_the_version_is_the_projects_everywhere_it_is_said(capsys):
+    """`umpcosim --version`, the installed package's metadata and the FMUs' generation tool
+    version all give pyproject.toml's version (the FMUs' when the package is not installed)."""
+    import tomllib
+    from importlib.metadata import version
+
+    from umpcosim.packed.slave import ComponentSlave
+    root = Path(__file__).resolve().parent.parent
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]["version"]
+    assert version("umpcosim") == ComponentSlave.version == project
+    with pytest.raises(SystemExit) as ended:
+        cli.parser().parse_args(["--version"])
+    assert ended.value.code == 0 and capsys.readouterr().out == f"umpcosim {project}\n"
