@@ -463,3 +463,10 @@ def test_the_platforms_seabed_follows_the_cables_and_a_contradiction_is_refused(
         runner.overrides(system, runner.DEFAULT_CASE, ["platform.seabed_depth=30", "cable.seabed_depth=31"])
     assert str(err.value) == ("platform.seabed_depth = 30.0 and cable.seabed_depth = 31.0: they are one seabed; "
                               "give them one value (a bare seabed_depth=VALUE sets both)")
+    bridle = runner.ssp.read_ssd(runner.system_folder("paper", "bridle"))      # the platform and two lines
+    with pytest.raises(SimulationError) as err:
+        runner.overrides(bridle, runner.DEFAULT_CASE, ["platform.seabed_depth=30", "cable2.seabed_depth=31"])
+    assert str(err.value) == ("platform.seabed_depth = 30.0 and cable2.seabed_depth = 31.0: they are one seabed; "
+                              "give them one value (a bare seabed_depth=VALUE sets all of them)")
+    p = runner.overrides(bridle, runner.DEFAULT_CASE, ["cable2.seabed_depth=40"])
+    assert [p[i]["seabed_depth"] for i in ("platform", "cable", "cable2")] == [40.0] * 3

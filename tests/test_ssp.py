@@ -285,7 +285,10 @@ def _ssv_body(tmp_path, parameters: str):
      "<Parameter >: a parameter needs a name and one typed value"),
     ('<ssv:Parameter name="p"><ssv:Real value="1" /><ssv:Real value="2" /></ssv:Parameter>',
      "<Parameter name='p'>: a parameter needs a name and one typed value"),
-    ('<ssv:Parameter name="p" />', "<Parameter name='p'>: a parameter needs a name and one typed value")])
+    ('<ssv:Parameter name="p" />', "<Parameter name='p'>: a parameter needs a name and one typed value"),
+    # a typed value outside the SSV namespace is none of the standard's
+    ('<ssv:Parameter name="p"><Real xmlns="" value="1" /></ssv:Parameter>',
+     "<Parameter name='p'>: a parameter needs a name and one typed value")])
 def test_a_bad_parameter_is_refused_with_the_file_and_the_element_named(tmp_path, parameters, message):
     f = _ssv_body(tmp_path, parameters)
     with pytest.raises(ssp.SSPError) as e:
@@ -443,6 +446,13 @@ def test_an_ssd_experiment_is_read_with_the_defaults_for_what_it_leaves_out(tmp_
     ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
      '<ssv:Parameter name="p"><ssv:Real value="x" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
      '</ssd:ParameterValues></ssd:ParameterBinding>', "", "<Real value='x'>: 'x' is not a Real"),
+    # inline values are read as an SSV's: a name and one typed value each
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter name="p" /></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "", "<Parameter name='p'>: a parameter needs a name and one typed value"),
+    ("", '<ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="i"><ssv:Parameters>'
+     '<ssv:Parameter><ssv:Real value="1" /></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>'
+     '</ssd:ParameterValues></ssd:ParameterBinding>', "", "<Parameter >: a parameter needs a name and one typed value"),
     ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="-1" /></ssd:DefaultExperiment>',
      "step size -1.0 must be positive"),
     ("", "", '<ssd:DefaultExperiment><osp:FixedStepAlgorithm baseStepSize="INF" /></ssd:DefaultExperiment>',

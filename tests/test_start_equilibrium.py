@@ -98,6 +98,9 @@ def test_reference_from_equilibrium(tmp_path):
     (["modes", "--set", "platform.net_buoyancy=-100"], "sinks"),
     (["run", "--rotor", "turbine", "--start", "equilibrium"], "needs the paper's rotor"),
     (["reference", "--rotor", "turbine", "--start", "equilibrium"], "needs the paper's rotor"),
+    (["run", "--start", "equilibrium", "--set", "rotor.force_table=loads.csv"],
+     "--start equilibrium needs the paper's parametric rotor (mean_thrust, mean_torque); "
+     "rotor.force_table = 'loads.csv' is not supported"),
 ])
 def test_no_equilibrium_is_a_usage_error(args, words, tmp_path, capsys):
     assert main(args + ["--out", str(tmp_path / "x")]) == 2

@@ -334,10 +334,19 @@ def read_ssv(path: str | Path) -> dict[str, object]:
         root = ET.parse(path).getroot()
     except (OSError, ET.ParseError) as e:
         raise SSPError(f"{path}: cannot read parameter set: {e}") from None
+    return _parameter_values(root, path)
+
+
+_SSV_TYPED = {q("ssv", kind) for kind in ("Real", "Integer", "Boolean", "String")}
+
+
+def _parameter_values(parent: ET.Element, path) -> dict[str, object]:
+    """Name -> value of the ssv:Parameter elements under parent (an SSV file's root or an SSD's
+    inline ssd:ParameterValues): each has a name and one typed value in the SSV namespace."""
     out = {}
-    for p in root.iter(q("ssv", "Parameter")):
+    for p in parent.iter(q("ssv", "Parameter")):
         name = p.get("name")
-        typed = [c for c in p if c.tag.split("}")[-1] in ("Real", "Integer", "Boolean", "String")]
+        typed = [c for c in p if c.tag in _SSV_TYPED]
         if not name or len(typed) != 1:
             raise SSPError(f"{_where(path, p)}: a parameter needs a name and one typed value")
         out[name] = _value(typed[0], path)
@@ -378,11 +387,7 @@ def read_ssd(path: str | Path) -> System:
             src = b.get("source")
             if src is None:
                 inline = b.find(q("ssd", "ParameterValues"))
-                values = {}
-                if inline is not None:
-                    for p in inline.iter(q("ssv", "Parameter")):
-                        typed = [c for c in p if c.tag.split("}")[-1] in ("Real", "Integer", "Boolean", "String")]
-                        values[p.get("name")] = _value(typed[0], path)
+                values = _parameter_values(inline, path) if inline is not None else {}
             else:
                 values = read_ssv(resolve(path.parent, src))
             prefix = b.get("prefix", "")
