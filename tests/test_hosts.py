@@ -168,8 +168,9 @@ def test_c_host_runs_each_fmu_alone(built, c_host, tmp_path, model):
     assert_same(c, ref, columns)
 
 
-@pytest.mark.parametrize("ssd", ["SystemStructure.ssd",           # the turbine's, 6 s, in the slow tier
-                                 pytest.param("variants/turbine/SystemStructure.ssd", marks=pytest.mark.slow)],
+@pytest.mark.parametrize("ssd", ["SystemStructure.ssd",
+                                 pytest.param("variants/turbine/SystemStructure.ssd",    # 6 s: the slow tier
+                                              marks=pytest.mark.slow)],
                          ids=["paper-rotor", "turbine"])
 def test_c_host_runs_the_coupled_system(built, c_host, tmp_path, ssd):
     """Jacobi over the SSD's connections, with the SSD's parameter bindings: the system and its

@@ -85,7 +85,8 @@ def test_moordyn_reads_every_exported_file_and_its_statics_agree_with_ours(tmp_p
         assert theirs[0] > 0.5 * ours[0] > 0.0          # the current's drag pulls the fairlead downstream
 
 
-@pytest.mark.parametrize("case", ["paper_n1000_u0514", pytest.param("literal_n1000_u0514", marks=pytest.mark.slow)])  # 5 s each
+@pytest.mark.parametrize("case", ["paper_n1000_u0514",                  # 5 s each: the literal case in the slow tier
+                                  pytest.param("literal_n1000_u0514", marks=pytest.mark.slow)])
 def test_an_exported_case_imported_back_as_a_case_file_runs_bit_for_bit_as_the_case(tmp_path, case):
     path = exported(tmp_path, "--case", case)
     done = cli("import-moordyn", str(path), "--out", "imported", "--name", "lines", cwd=tmp_path)
