@@ -282,6 +282,10 @@ def test_the_estimate_of_results_csv_is_that_of_the_real_writer(tmp_path, rotor,
     est = estimate(system, params, grid)
     assert est.rows == len(_times(out)) and est.columns == len(_whole_rows(out / "results.csv")[0])
     assert est.bytes == pytest.approx((out / "results.csv").stat().st_size, rel=0.03)
+    from umpcosim.estimate import BYTES_PER_VALUE
+    with open(out / "results.csv", "rb") as f:
+        header = len(f.readline())                     # the header line, its newline included, exactly
+    assert est.bytes - est.rows * est.columns * BYTES_PER_VALUE == pytest.approx(header, abs=1e-3)
 
 
 def test_a_run_that_cannot_fit_its_folder_is_refused(tmp_path, capsys):
@@ -1140,6 +1144,17 @@ def test_a_run_stopped_midway_keeps_what_it_recorded(tmp_path, monkeypatch, inte
     assert (summary["status"], summary["case"], summary["error"]) == (status, "paper_n1000_u0514", said)
     assert 0 < summary["wall_time_s"] < wall
     assert (tmp_path / "f" / "trajectory.png").is_file() and (tmp_path / "f" / "cable_shape.png").is_file()
+
+
+@pytest.mark.parametrize("progress", [True, False, None])
+def test_a_runs_progress_bar_is_the_one_asked_for(tmp_path, monkeypatch, progress):
+    """run_case's progress (True: a bar even off a terminal, False: none, None: on a terminal only)
+    reaches the master's bar as given, once, over every step."""
+    from umpcosim import master, runner
+    asked = []
+    monkeypatch.setattr(master, "_progress", lambda total, enabled: asked.append((total, enabled)))
+    runner.run_case(stop_time=0.5, out=tmp_path / "p", plots=False, progress=progress)
+    assert asked == [(10, progress)]
 
 
 def test_a_run_of_two_rows_is_drawn_and_names_its_catalogue_line(tmp_path):

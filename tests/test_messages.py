@@ -660,3 +660,16 @@ def test_an_unknown_case_lists_the_shipped_cases_and_a_malformed_set_says_its_fo
             P.parse_sets(items, option)
         assert str(refused.value) == f"{option} {bad!r}: expected instance.variable=value"
     assert P.parse_sets([" a.b = 1 ", "c="], "--set") == {"a.b": "1", "c": ""}
+
+
+def test_a_value_outside_its_declared_range_is_refused_in_the_declarations_words(tmp_path):
+    """check_value: the option and the instance, then the declaration's own check without its
+    leading "parameter " (the variable is named once)."""
+    from umpcosim import ssp
+    from umpcosim.errors import SimulationError
+    system = ssp.read_ssd(runner.SSP_DIR)
+    for name, text, said in (("length", "-1", "length = -1.0 is outside the allowed range (0, 100000] m"),
+                             ("segments", "0", "segments = 0 is outside the allowed range [2, 1000]")):
+        with pytest.raises(SimulationError) as refused:
+            P.check_value(system, "cable", name, text, "--set")
+        assert str(refused.value) == f"--set cable.{name}: {said}"
