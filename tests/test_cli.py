@@ -1146,6 +1146,24 @@ def test_a_run_stopped_midway_keeps_what_it_recorded(tmp_path, monkeypatch, inte
     assert (tmp_path / "f" / "trajectory.png").is_file() and (tmp_path / "f" / "cable_shape.png").is_file()
 
 
+def test_a_folder_a_run_holds_names_the_run_to_another_command(tmp_path, monkeypatch):
+    """While run_case writes into its folder, another command's lock on it is refused naming the
+    holder: this process, a run."""
+    from umpcosim import folders, runner
+    out, seen = tmp_path / "o", []
+
+    def inside(*args, **kwargs):
+        with pytest.raises(SimulationError) as e:
+            folders.lock(out, "modes", "--out")
+        seen.append(str(e.value))
+        return {}
+
+    monkeypatch.setattr(runner, "_run", inside)
+    runner.run_case(stop_time=0.5, out=out, plots=False, progress=False)
+    assert seen == [f"--out {out} is in use by another umpcosim command (pid {os.getpid()}, run), which is "
+                    "writing into it; wait for it to end, or choose another folder"]
+
+
 @pytest.mark.parametrize("progress", [True, False, None])
 def test_a_runs_progress_bar_is_the_one_asked_for(tmp_path, monkeypatch, progress):
     """run_case's progress (True: a bar even off a terminal, False: none, None: on a terminal only)

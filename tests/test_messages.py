@@ -673,3 +673,18 @@ def test_a_value_outside_its_declared_range_is_refused_in_the_declarations_words
         with pytest.raises(SimulationError) as refused:
             P.check_value(system, "cable", name, text, "--set")
         assert str(refused.value) == f"--set cable.{name}: {said}"
+
+
+def test_a_build_that_fails_is_said_in_its_own_words(monkeypatch):
+    """runner.ensure_built: the build's error (a folder it cannot write, pythonfmu missing, ...) as
+    the command's one-line error, its text unchanged."""
+    from umpcosim import build
+    from umpcosim.errors import SimulationError
+
+    def fails(quiet=True):
+        raise build.BuildError("cannot build the FMUs into /nowhere (Read-only file system)")
+
+    monkeypatch.setattr(build, "ensure_built", fails)
+    with pytest.raises(SimulationError) as refused:
+        runner.ensure_built()
+    assert str(refused.value) == "cannot build the FMUs into /nowhere (Read-only file system)"
