@@ -1218,6 +1218,12 @@ def test_export_and_import_moordyn_in_this_process_say_what_they_did(tmp_path, c
     assert main([*again, "--overwrite"]) == 0
     assert main(["export-moordyn", "--out", str(tmp_path / "m.dat")]) == 2
     assert main(["export-moordyn", "--out", str(tmp_path / "m.dat"), "--overwrite"]) == 0
+    assert main(["export-moordyn", "--set", "current_speed=0", "--set", "cable.segments=30",
+                 "--out", str(tmp_path / "still" / "m.dat")]) == 0           # every --set, each one's effect
+    from umpcosim import moordyn_file
+    still = moordyn_file.read_file(tmp_path / "still" / "m.dat")
+    assert still["sea"]["current_speed"] == 0.0 and still["lines"][0]["cable"]["segments"] == 30
+    assert not (tmp_path / "still" / "current_profile.txt").exists()
     ref = ["reference", "--stop-time", "0.5", "--no-plots", "--out", str(tmp_path / "r")]
     assert main(ref) == 0 and main(ref) == 2 and main([*ref, "--overwrite"]) == 0
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["results.csv", "summary.json"]   # no plots
