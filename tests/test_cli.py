@@ -323,6 +323,7 @@ def test_no_space_check_runs_what_the_estimate_refuses(tmp_path, capsys, monkeyp
     assert "more than the 5 kB free there" in capsys.readouterr().err
     assert main(["run", "--stop-time", "1", "--no-plots", "--out", str(out), "--no-space-check"]) == 0
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+    assert json.loads((out / "run.json").read_text())["status"] == "ok"
 
 
 @pytest.mark.parametrize("command", ["run", "reference"])
@@ -1142,6 +1143,7 @@ def test_a_run_stopped_midway_keeps_what_it_recorded(tmp_path, monkeypatch, inte
     assert (record["status"], record["error"], record["stopped_at"]) == (status, said, pytest.approx(1.5))
     summary = json.loads((tmp_path / "f" / "summary.json").read_text())
     assert (summary["status"], summary["case"], summary["error"]) == (status, "paper_n1000_u0514", said)
+    assert summary["units"]["platform.x"] == "m" and summary["units"]["cable.top_tension"] == "N"   # as a whole run's
     assert 0 < summary["wall_time_s"] < wall
     assert (tmp_path / "f" / "trajectory.png").is_file() and (tmp_path / "f" / "cable_shape.png").is_file()
 
