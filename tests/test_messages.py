@@ -642,6 +642,11 @@ def test_a_case_file_may_have_a_million_bytes_and_no_more(tmp_path):
     with pytest.raises(SimulationError) as refused:
         P.resolve_case(str(case))
     assert str(refused.value) == f"--case {case}: 1000001 bytes, more than a parameter file's 1000000 bytes"
+    shipped = sorted(f.stem for f in (Path(__file__).resolve().parent.parent / "ssp" / "cases").glob("*.ssv"))
+    with pytest.raises(SimulationError) as refused:
+        P.resolve_case("x/y.txt")
+    assert str(refused.value) == (f"--case x/y.txt: a case is one of the named cases ({', '.join(shipped)}) or the "
+                                  "path of an .ssv parameter file, ending in .ssv")
 
 
 def test_an_unknown_case_lists_the_shipped_cases_and_a_malformed_set_says_its_form():
