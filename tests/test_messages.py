@@ -665,6 +665,10 @@ def test_an_unknown_case_lists_the_shipped_cases_and_a_malformed_set_says_its_fo
             P.parse_sets(items, option)
         assert str(refused.value) == f"{option} {bad!r}: expected instance.variable=value"
     assert P.parse_sets([" a.b = 1 ", "c="], "--set") == {"a.b": "1", "c": ""}
+    from umpcosim import ssp
+    with pytest.raises(SimulationError) as refused:          # the items' syntax, first, with its option
+        P.checked_sets(ssp.read_ssd(runner.SSP_DIR), ["cable.length=40", "abc"], "--grid")
+    assert str(refused.value) == "--grid 'abc': expected instance.variable=value"
 
 
 def test_a_value_outside_its_declared_range_is_refused_in_the_declarations_words(tmp_path):
